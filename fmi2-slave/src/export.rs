@@ -1,0 +1,679 @@
+//! The C ABI: pointer and length checks, panic containment, and the `export_fmi2!` macro that
+//! gives a model crate all 34 FMI 2.0 Co-Simulation functions.
+
+use crate::Model;
+use crate::ffi::fmi2Status::*;
+use crate::ffi::*;
+use crate::instance::{Instance, Snapshot};
+use crate::logging::Logger;
+use crate::state::Function;
+use std::any::Any;
+use std::ffi::{CStr, c_char};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::PathBuf;
+
+fn panic_text(payload: &(dyn Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic".to_string()
+    }
+}
+
+/// # Safety
+/// `c` is NULL or a pointer returned by `fmi2Instantiate` of this library.
+unsafe fn instance<'a, M: Model>(c: fmi2Component, name: &str) -> Option<&'a mut Instance<M>> {
+    if c.is_null() {
+        eprintln!(
+            "{}: {name}: fmi2Component is NULL",
+            M::info().model_identifier
+        );
+        return None;
+    }
+    // SAFETY: non-NULL; the importer passes back what fmi2Instantiate returned. The tag check
+    // catches a component of another FMU or an already freed one in most cases.
+    let inst = unsafe { &mut *(c as *mut Instance<M>) };
+    if !inst.is_genuine() {
+        eprintln!(
+            "{}: {name}: fmi2Component is not a live instance of this FMU",
+            M::info().model_identifier
+        );
+        return None;
+    }
+    Some(inst)
+}
+
+/// Run `body` on a checked instance in an allowed state, containing any panic as fmi2Fatal.
+///
+/// # Safety
+/// As for [`instance`].
+pub unsafe fn guarded<M: Model>(
+    c: fmi2Component,
+    name: &str,
+    function: Function,
+    body: impl FnOnce(&mut Instance<M>) -> fmi2Status,
+) -> fmi2Status {
+    let Some(inst) = (unsafe { instance::<M>(c, name) }) else {
+        return fmi2Error;
+    };
+    if !inst.allowed(function, name) {
+        return fmi2Error;
+    }
+    let raw: *mut Instance<M> = inst;
+    // SAFETY: `raw` is the live instance from above; the closure holds the only reference.
+    match catch_unwind(AssertUnwindSafe(|| body(unsafe { &mut *raw }))) {
+        Ok(status) => status,
+        Err(payload) => {
+            let text = panic_text(payload.as_ref());
+            // SAFETY: the instance memory is still valid; its contents are declared fatal.
+            unsafe { &mut *raw }.fatal(&format!("{name}: internal error: {text}"))
+        }
+    }
+}
+
+/// A C array as a slice: NULL is allowed only for an empty array.
+///
+/// # Safety
+/// A non-NULL `p` points to `n` readable elements.
+unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+    if n == 0 {
+        return Some(&[]);
+    }
+    if p.is_null() || n > isize::MAX as usize / size_of::<T>().max(1) {
+        return None;
+    }
+    Some(unsafe { std::slice::from_raw_parts(p, n) })
+}
+
+/// # Safety
+/// A non-NULL `p` points to `n` writable elements.
+unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+    if n == 0 {
+        return Some(&mut []);
+    }
+    if p.is_null() || n > isize::MAX as usize / size_of::<T>().max(1) {
+        return None;
+    }
+    Some(unsafe { std::slice::from_raw_parts_mut(p, n) })
+}
+
+fn null_array<M: Model>(inst: &Instance<M>, function: &str, what: &str, n: usize) -> fmi2Status {
+    inst.error(&format!(
+        "{function}: {what} is NULL (or too long) but nvr = {n}"
+    ))
+}
+
+/// # Safety
+/// A non-NULL `s` is a NUL-terminated string.
+unsafe fn c_str<'a>(s: fmi2String) -> Option<&'a CStr> {
+    if s.is_null() {
+        None
+    } else {
+        Some(unsafe { CStr::from_ptr(s) })
+    }
+}
+
+/// `fmuResourceLocation` as a directory: `file:///p`, `file:/p`, `file://localhost/p`, percent-encoded.
+pub fn resource_path(uri: &str) -> Result<PathBuf, String> {
+    let rest = uri
+        .strip_prefix("file://localhost/")
+        .map(|r| format!("/{r}"))
+        .or_else(|| uri.strip_prefix("file:///").map(|r| format!("/{r}")))
+        .or_else(|| {
+            uri.strip_prefix("file:/")
+                .filter(|r| !r.starts_with('/'))
+                .map(|r| format!("/{r}"))
+        })
+        .ok_or_else(|| format!("fmuResourceLocation \"{uri}\" is not a local file: URI"))?;
+    let bytes = rest.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'%' {
+            let hex = bytes
+                .get(i + 1..i + 3)
+                .and_then(|h| std::str::from_utf8(h).ok())
+                .and_then(|h| u8::from_str_radix(h, 16).ok())
+                .ok_or_else(|| format!("fmuResourceLocation \"{uri}\" has a bad %-escape"))?;
+            out.push(hex);
+            i += 3;
+        } else {
+            out.push(bytes[i]);
+            i += 1;
+        }
+    }
+    use std::os::unix::ffi::OsStringExt;
+    Ok(PathBuf::from(std::ffi::OsString::from_vec(out)))
+}
+
+pub fn types_platform() -> *const c_char {
+    FMI2_TYPES_PLATFORM.as_ptr()
+}
+
+pub fn version() -> *const c_char {
+    FMI2_VERSION.as_ptr()
+}
+
+/// # Safety
+/// FMI 2.0 `fmi2Instantiate` contract: strings NUL-terminated or NULL, `functions` NULL or valid.
+pub unsafe fn instantiate<M: Model>(
+    instance_name: fmi2String,
+    fmu_type: fmi2Type,
+    guid: fmi2String,
+    resource_location: fmi2String,
+    functions: *const fmi2CallbackFunctions,
+    _visible: fmi2Boolean,
+    logging_on: fmi2Boolean,
+) -> fmi2Component {
+    let id = M::info().model_identifier;
+    let result = catch_unwind(|| {
+        if functions.is_null() {
+            eprintln!("{id}: fmi2Instantiate: callback functions are NULL");
+            return std::ptr::null_mut();
+        }
+        // SAFETY: non-NULL, per contract a valid struct; copied.
+        let functions = unsafe { *functions };
+        if functions.logger.is_none() {
+            eprintln!("{id}: fmi2Instantiate: the logger callback is NULL");
+            return std::ptr::null_mut();
+        }
+        let name = unsafe { c_str(instance_name) }.map(CStr::to_owned);
+        let name_for_log = name.clone().unwrap_or_else(|| c"?".to_owned());
+        let logger = Logger::new(
+            functions.logger,
+            functions.componentEnvironment,
+            name_for_log,
+            logging_on != fmi2False,
+        );
+        let refuse = |message: String| {
+            logger.log(
+                crate::logging::Category::Error,
+                &format!("fmi2Instantiate: {message}"),
+            );
+            std::ptr::null_mut()
+        };
+        match &name {
+            None => return refuse("instanceName is NULL".into()),
+            Some(n) if n.is_empty() => return refuse("instanceName is empty".into()),
+            _ => {}
+        }
+        if fmu_type != fmi2CoSimulation {
+            return refuse(format!(
+                "fmuType {fmu_type} requested; {id} is a Co-Simulation FMU only (fmi2CoSimulation = 1)"
+            ));
+        }
+        let expected = M::info().guid();
+        match unsafe { c_str(guid) } {
+            None => return refuse(format!("fmuGUID is NULL; expected {expected}")),
+            Some(g) if g.to_bytes() != expected.as_bytes() => {
+                return refuse(format!(
+                    "fmuGUID {} does not match this binary's {expected}: modelDescription.xml and binary are from different builds",
+                    g.to_string_lossy()
+                ));
+            }
+            _ => {}
+        }
+        let layout = match M::info().layout() {
+            Ok(l) => l,
+            Err(e) => return refuse(format!("inconsistent variable table: {e}")),
+        };
+        let resource_dir = match unsafe { c_str(resource_location) } {
+            None => None,
+            Some(uri) => match resource_path(&uri.to_string_lossy()) {
+                Ok(p) => Some(p),
+                Err(e) => {
+                    logger.log(
+                        crate::logging::Category::Warning,
+                        &format!("fmi2Instantiate: {e}; ignored"),
+                    );
+                    None
+                }
+            },
+        };
+        let inst = Box::new(Instance::<M>::new(logger, layout, resource_dir));
+        Box::into_raw(inst) as fmi2Component
+    });
+    result.unwrap_or_else(|payload| {
+        eprintln!(
+            "{id}: fmi2Instantiate: internal error: {}",
+            panic_text(payload.as_ref())
+        );
+        std::ptr::null_mut()
+    })
+}
+
+/// # Safety
+/// `c` is NULL or from `fmi2Instantiate`; it is not used afterwards.
+pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
+    let _ = catch_unwind(|| {
+        if c.is_null() {
+            return;
+        }
+        let Some(inst) = (unsafe { instance::<M>(c, "fmi2FreeInstance") }) else {
+            return;
+        };
+        if !inst.allowed(Function::Reset, "fmi2FreeInstance")
+            && inst.machine != crate::state::Machine::Fatal
+        {
+            return;
+        }
+        inst.retire();
+        // SAFETY: created by Box::into_raw in instantiate; retired so a second free is refused.
+        drop(unsafe { Box::from_raw(c as *mut Instance<M>) });
+    });
+}
+
+/// # Safety
+/// FMI 2.0 contract for `fmi2SetDebugLogging`.
+pub unsafe fn set_debug_logging<M: Model>(
+    c: fmi2Component,
+    logging_on: fmi2Boolean,
+    n: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
+    unsafe {
+        guarded::<M>(
+            c,
+            "fmi2SetDebugLogging",
+            Function::SetDebugLogging,
+            |inst| {
+                let Some(list) = slice(categories, n) else {
+                    return null_array(inst, "fmi2SetDebugLogging", "categories[]", n);
+                };
+                let mut names = Vec::with_capacity(n);
+                for &p in list {
+                    match c_str(p) {
+                        Some(s) => names.push(s.to_bytes()),
+                        None => return inst.error("fmi2SetDebugLogging: a category name is NULL"),
+                    }
+                }
+                inst.set_debug_logging(logging_on != fmi2False, &names)
+            },
+        )
+    }
+}
+
+/// # Safety
+/// FMI 2.0 contract.
+pub unsafe fn setup_experiment<M: Model>(
+    c: fmi2Component,
+    _tolerance_defined: fmi2Boolean,
+    _tolerance: fmi2Real,
+    start: fmi2Real,
+    stop_defined: fmi2Boolean,
+    stop: fmi2Real,
+) -> fmi2Status {
+    unsafe {
+        guarded::<M>(
+            c,
+            "fmi2SetupExperiment",
+            Function::SetupExperiment,
+            |inst| inst.setup_experiment(start, (stop_defined != fmi2False).then_some(stop)),
+        )
+    }
+}
+
+macro_rules! simple {
+    ($fn_name:ident, $c_name:literal, $function:expr, $method:ident) => {
+        /// # Safety
+        /// FMI 2.0 contract.
+        pub unsafe fn $fn_name<M: Model>(c: fmi2Component) -> fmi2Status {
+            unsafe { guarded::<M>(c, $c_name, $function, |inst| inst.$method()) }
+        }
+    };
+}
+simple!(
+    enter_initialization_mode,
+    "fmi2EnterInitializationMode",
+    Function::EnterInitializationMode,
+    enter_initialization_mode
+);
+simple!(
+    exit_initialization_mode,
+    "fmi2ExitInitializationMode",
+    Function::ExitInitializationMode,
+    exit_initialization_mode
+);
+simple!(terminate, "fmi2Terminate", Function::Terminate, terminate);
+simple!(reset, "fmi2Reset", Function::Reset, reset);
+
+macro_rules! getter {
+    ($fn_name:ident, $c_name:literal, $t:ty, |$inst:ident, $vrs:ident, $out:ident| $body:expr) => {
+        /// # Safety
+        /// FMI 2.0 contract: `vr` and `value` point to `nvr` elements each.
+        pub unsafe fn $fn_name<M: Model>(
+            c: fmi2Component,
+            vr: *const fmi2ValueReference,
+            nvr: usize,
+            value: *mut $t,
+        ) -> fmi2Status {
+            unsafe {
+                guarded::<M>(c, $c_name, Function::GetValue, |$inst| {
+                    let Some($vrs) = slice(vr, nvr) else {
+                        return null_array($inst, $c_name, "vr[]", nvr);
+                    };
+                    let Some($out) = slice_mut(value, nvr) else {
+                        return null_array($inst, $c_name, "value[]", nvr);
+                    };
+                    $body
+                })
+            }
+        }
+    };
+}
+getter!(get_real, "fmi2GetReal", fmi2Real, |inst, vrs, out| inst
+    .get_real(vrs, out));
+getter!(
+    get_integer,
+    "fmi2GetInteger",
+    fmi2Integer,
+    |inst, vrs, out| inst.get_integer(vrs, out)
+);
+getter!(
+    get_boolean,
+    "fmi2GetBoolean",
+    fmi2Boolean,
+    |inst, vrs, _out| { inst.no_variables_of_type(vrs, "fmi2GetBoolean", "Boolean") }
+);
+getter!(
+    get_string,
+    "fmi2GetString",
+    fmi2String,
+    |inst, vrs, _out| { inst.no_variables_of_type(vrs, "fmi2GetString", "String") }
+);
+
+macro_rules! setter {
+    ($fn_name:ident, $c_name:literal, $t:ty, $function:expr, |$inst:ident, $vrs:ident, $vals:ident| $body:expr) => {
+        /// # Safety
+        /// FMI 2.0 contract: `vr` and `value` point to `nvr` elements each.
+        pub unsafe fn $fn_name<M: Model>(
+            c: fmi2Component,
+            vr: *const fmi2ValueReference,
+            nvr: usize,
+            value: *const $t,
+        ) -> fmi2Status {
+            unsafe {
+                guarded::<M>(c, $c_name, $function, |$inst| {
+                    let Some($vrs) = slice(vr, nvr) else {
+                        return null_array($inst, $c_name, "vr[]", nvr);
+                    };
+                    let Some($vals) = slice(value, nvr) else {
+                        return null_array($inst, $c_name, "value[]", nvr);
+                    };
+                    $body
+                })
+            }
+        }
+    };
+}
+setter!(
+    set_real,
+    "fmi2SetReal",
+    fmi2Real,
+    Function::SetReal,
+    |inst, vrs, vals| inst.set_real(vrs, vals)
+);
+setter!(
+    set_integer,
+    "fmi2SetInteger",
+    fmi2Integer,
+    Function::SetOther,
+    |inst, vrs, vals| { inst.set_integer(vrs, vals) }
+);
+setter!(
+    set_boolean,
+    "fmi2SetBoolean",
+    fmi2Boolean,
+    Function::SetOther,
+    |inst, vrs, _vals| { inst.no_variables_of_type(vrs, "fmi2SetBoolean", "Boolean") }
+);
+setter!(
+    set_string,
+    "fmi2SetString",
+    fmi2String,
+    Function::SetOther,
+    |inst, vrs, _vals| { inst.no_variables_of_type(vrs, "fmi2SetString", "String") }
+);
+
+/// # Safety
+/// `state` is NULL or from `fmi2GetFMUstate`/`fmi2DeSerializeFMUstate` of this library.
+unsafe fn snapshot<'a, M: Model>(
+    inst: &Instance<M>,
+    state: fmi2FMUstate,
+    function: &str,
+) -> Result<&'a mut Snapshot<M>, fmi2Status> {
+    if state.is_null() {
+        return Err(inst.error(&format!("{function}: FMUstate is NULL")));
+    }
+    let snap = unsafe { &mut *(state as *mut Snapshot<M>) };
+    if !snap.is_genuine() {
+        return Err(inst.error(&format!(
+            "{function}: FMUstate is not a live state of this FMU"
+        )));
+    }
+    Ok(snap)
+}
+
+/// # Safety
+/// FMI 2.0 contract.
+pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    unsafe {
+        guarded::<M>(c, "fmi2GetFMUstate", Function::FmuState, |inst| {
+            if state.is_null() {
+                return inst.error("fmi2GetFMUstate: FMUstate pointer is NULL");
+            }
+            if (*state).is_null() {
+                *state = Box::into_raw(inst.snapshot()) as fmi2FMUstate;
+                return fmi2OK;
+            }
+            match snapshot::<M>(inst, *state, "fmi2GetFMUstate") {
+                Ok(s) => {
+                    inst.overwrite_snapshot(s);
+                    fmi2OK
+                }
+                Err(status) => status,
+            }
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0 contract.
+pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
+    unsafe {
+        guarded::<M>(
+            c,
+            "fmi2SetFMUstate",
+            Function::FmuState,
+            |inst| match snapshot::<M>(inst, state, "fmi2SetFMUstate") {
+                Ok(s) => inst.restore(s),
+                Err(status) => status,
+            },
+        )
+    }
+}
+
+/// # Safety
+/// FMI 2.0 contract.
+pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    unsafe {
+        guarded::<M>(c, "fmi2FreeFMUstate", Function::FmuState, |inst| {
+            if state.is_null() {
+                return inst.error("fmi2FreeFMUstate: FMUstate pointer is NULL");
+            }
+            if (*state).is_null() {
+                return fmi2OK;
+            }
+            match snapshot::<M>(inst, *state, "fmi2FreeFMUstate") {
+                Ok(s) => {
+                    s.retire();
+                    drop(Box::from_raw(*state as *mut Snapshot<M>));
+                    *state = std::ptr::null_mut();
+                    fmi2OK
+                }
+                Err(status) => status,
+            }
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0 contract.
+pub unsafe fn serialized_fmu_state_size<M: Model>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    size: *mut usize,
+) -> fmi2Status {
+    unsafe {
+        guarded::<M>(
+            c,
+            "fmi2SerializedFMUstateSize",
+            Function::FmuState,
+            |inst| {
+                if size.is_null() {
+                    return inst.error("fmi2SerializedFMUstateSize: size pointer is NULL");
+                }
+                match snapshot::<M>(inst, state, "fmi2SerializedFMUstateSize") {
+                    Ok(s) => {
+                        *size = inst.serialize(s).len();
+                        fmi2OK
+                    }
+                    Err(status) => status,
+                }
+            },
+        )
+    }
+}
+
+/// # Safety
+/// FMI 2.0 contract: `bytes` holds `size` writable bytes.
+pub unsafe fn serialize_fmu_state<M: Model>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    bytes: *mut fmi2Byte,
+    size: usize,
+) -> fmi2Status {
+    unsafe {
+        guarded::<M>(c, "fmi2SerializeFMUstate", Function::FmuState, |inst| {
+            let s = match snapshot::<M>(inst, state, "fmi2SerializeFMUstate") {
+                Ok(s) => s,
+                Err(status) => return status,
+            };
+            let data = inst.serialize(s);
+            if size != data.len() {
+                return inst.error(&format!(
+                    "fmi2SerializeFMUstate: size is {size}, fmi2SerializedFMUstateSize says {}",
+                    data.len()
+                ));
+            }
+            let Some(out) = slice_mut(bytes as *mut u8, size) else {
+                return inst.error("fmi2SerializeFMUstate: serializedState is NULL");
+            };
+            out.copy_from_slice(&data);
+            fmi2OK
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0 contract: `bytes` holds `size` readable bytes.
+pub unsafe fn deserialize_fmu_state<M: Model>(
+    c: fmi2Component,
+    bytes: *const fmi2Byte,
+    size: usize,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
+    unsafe {
+        guarded::<M>(c, "fmi2DeSerializeFMUstate", Function::FmuState, |inst| {
+            if state.is_null() {
+                return inst.error("fmi2DeSerializeFMUstate: FMUstate pointer is NULL");
+            }
+            let Some(data) = slice(bytes as *const u8, size) else {
+                return inst.error("fmi2DeSerializeFMUstate: serializedState is NULL");
+            };
+            let decoded = match inst.deserialize(data) {
+                Ok(d) => d,
+                Err(e) => return inst.error(&format!("fmi2DeSerializeFMUstate: {e}")),
+            };
+            if (*state).is_null() {
+                *state = Box::into_raw(decoded) as fmi2FMUstate;
+                return fmi2OK;
+            }
+            match snapshot::<M>(inst, *state, "fmi2DeSerializeFMUstate") {
+                Ok(s) => {
+                    *s = *decoded;
+                    fmi2OK
+                }
+                Err(status) => status,
+            }
+        })
+    }
+}
+
+/// The functions this FMU declares it does not provide: legal in their states, refused with a reason.
+///
+/// # Safety
+/// As for [`guarded`].
+pub unsafe fn unsupported<M: Model>(
+    c: fmi2Component,
+    name: &str,
+    function: Function,
+    reason: &str,
+) -> fmi2Status {
+    unsafe {
+        guarded::<M>(c, name, function, |inst| {
+            inst.error(&format!("{name}: not supported: {reason}"))
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0 contract.
+pub unsafe fn do_step<M: Model>(c: fmi2Component, point: fmi2Real, h: fmi2Real) -> fmi2Status {
+    unsafe {
+        guarded::<M>(c, "fmi2DoStep", Function::DoStep, |inst| {
+            inst.do_step(point, h)
+        })
+    }
+}
+
+/// `fmi2GetXxxStatus`: only fmi2LastSuccessfulTime (Real) and fmi2Terminated (Boolean) are answered.
+///
+/// # Safety
+/// FMI 2.0 contract: `value` is NULL or writable.
+pub unsafe fn get_status<M: Model, T>(
+    c: fmi2Component,
+    name: &str,
+    kind: fmi2StatusKind,
+    value: *mut T,
+    answer: impl FnOnce(&Instance<M>, fmi2StatusKind) -> Option<T>,
+) -> fmi2Status {
+    unsafe {
+        guarded::<M>(c, name, Function::GetStatus, |inst| {
+            if value.is_null() {
+                return inst.error(&format!("{name}: value pointer is NULL"));
+            }
+            match answer(inst, kind) {
+                Some(v) => {
+                    *value = v;
+                    fmi2OK
+                }
+                None => fmi2Discard,
+            }
+        })
+    }
+}
+
+pub fn real_status<M: Model>(inst: &Instance<M>, kind: fmi2StatusKind) -> Option<fmi2Real> {
+    (kind == fmi2LastSuccessfulTime).then(|| inst.time())
+}
+
+pub fn boolean_status<M: Model>(_inst: &Instance<M>, kind: fmi2StatusKind) -> Option<fmi2Boolean> {
+    (kind == fmi2Terminated).then_some(fmi2False)
+}
+
+pub fn no_status<M: Model, T>(_inst: &Instance<M>, _kind: fmi2StatusKind) -> Option<T> {
+    None
+}

@@ -1,0 +1,524 @@
+//! One FMU instance: the state machine, argument checks and the calls into the model, in safe
+//! Rust. `export.rs` turns the C arguments into the slices and values used here.
+
+use crate::codec::{self, DecodeError, Decoder, Encoder};
+use crate::ffi::fmi2Status::{self, *};
+use crate::logging::{Category, Logger};
+use crate::state::{Function, Machine, State};
+use crate::variables::Causality;
+use crate::{Layout, Model, Notes, Values, Variable};
+use std::any::TypeId;
+use std::path::PathBuf;
+
+const INSTANCE_TAG: u64 = 0x5346_4d55_2d49_4e53;
+const SNAPSHOT_TAG: u64 = 0x5346_4d55_2d53_4e50;
+
+/// Whether the feedthrough outputs reflect the inputs currently set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Outputs {
+    /// Computed from the current inputs at the current time.
+    Fresh,
+    /// An input or parameter changed since they were computed.
+    Stale,
+    /// Held from the last committed sample until new inputs arrive.
+    Held,
+}
+
+/// Everything an FMU state holds: the values, the model's internal state and the timing.
+#[derive(Clone)]
+struct Core<M> {
+    state: State,
+    values: Values,
+    model: Option<M>,
+    time: f64,
+    start_time: f64,
+    stop_time: Option<f64>,
+    outputs: Outputs,
+}
+
+/// An FMU state handed out by `fmi2GetFMUstate`; the tags let us refuse foreign pointers.
+#[repr(C)]
+pub struct Snapshot<M> {
+    tag: u64,
+    model: TypeId,
+    core: Core<M>,
+}
+
+#[repr(C)]
+pub struct Instance<M: Model> {
+    tag: u64,
+    model_type: TypeId,
+    pub(crate) machine: Machine,
+    pub(crate) logger: Logger,
+    layout: &'static Layout,
+    resource_dir: Option<PathBuf>,
+    core: Core<M>,
+}
+
+/// Relative tolerance on communication points: masters compute t_k = t0 + k h in floating point.
+fn time_tolerance(t: f64, h: f64) -> f64 {
+    1e-9 * t.abs().max(h.abs()).max(1.0)
+}
+
+impl<M: Model> Core<M> {
+    fn new(layout: &Layout) -> Core<M> {
+        Core {
+            state: State::Instantiated,
+            values: layout.start_values(),
+            model: None,
+            time: 0.0,
+            start_time: 0.0,
+            stop_time: None,
+            outputs: Outputs::Stale,
+        }
+    }
+}
+
+impl<M: Model> Instance<M> {
+    pub fn new(logger: Logger, layout: &'static Layout, resource_dir: Option<PathBuf>) -> Self {
+        Instance {
+            tag: INSTANCE_TAG,
+            model_type: TypeId::of::<M>(),
+            machine: Machine::Live(State::Instantiated),
+            logger,
+            layout,
+            resource_dir,
+            core: Core::new(layout),
+        }
+    }
+
+    /// True when this memory really is a live instance of this model.
+    pub fn is_genuine(&self) -> bool {
+        self.tag == INSTANCE_TAG && self.model_type == TypeId::of::<M>()
+    }
+
+    pub fn retire(&mut self) {
+        self.tag = 0;
+    }
+
+    pub fn resource_dir(&self) -> Option<&PathBuf> {
+        self.resource_dir.as_ref()
+    }
+
+    pub fn error(&self, message: &str) -> fmi2Status {
+        self.logger.log(Category::Error, message);
+        fmi2Error
+    }
+
+    pub fn info(&self, message: &str) {
+        self.logger.log(Category::Info, message);
+    }
+
+    pub fn fatal(&mut self, message: &str) -> fmi2Status {
+        self.machine = Machine::Fatal;
+        self.logger.log(Category::Fatal, message);
+        fmi2Fatal
+    }
+
+    /// The allowed-state check every function starts with.
+    pub fn allowed(&self, function: Function, name: &str) -> bool {
+        if function.allows(self.machine) {
+            true
+        } else {
+            self.error(&format!("{name}: illegal call in state {}", self.machine));
+            false
+        }
+    }
+
+    fn live_state(&self) -> State {
+        match self.machine {
+            Machine::Live(s) => s,
+            Machine::Fatal => State::Error,
+        }
+    }
+
+    fn enter(&mut self, state: State) {
+        self.machine = Machine::Live(state);
+        self.core.state = state;
+    }
+
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[&[u8]]) -> fmi2Status {
+        match self.logger.configure(on, categories) {
+            Ok(()) => fmi2OK,
+            Err(e) => self.error(&format!("fmi2SetDebugLogging: {e}")),
+        }
+    }
+
+    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> fmi2Status {
+        if !start.is_finite() {
+            return self.error(&format!(
+                "fmi2SetupExperiment: startTime {start} is not finite"
+            ));
+        }
+        if let Some(stop) = stop {
+            if !(stop >= start) {
+                return self.error(&format!(
+                    "fmi2SetupExperiment: stopTime {stop} is before startTime {start}"
+                ));
+            }
+        }
+        self.core.start_time = start;
+        self.core.time = start;
+        self.core.stop_time = stop;
+        fmi2OK
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> fmi2Status {
+        self.enter(State::InitializationMode);
+        self.core.model = None;
+        self.core.outputs = Outputs::Stale;
+        fmi2OK
+    }
+
+    /// Build the model from the parameters if they changed; log its warnings.
+    fn ensure_initialized(&mut self) -> Result<(), String> {
+        if self.core.model.is_none() {
+            let mut notes = Notes::default();
+            let model = M::initialize(&mut self.core.values, self.core.start_time, &mut notes)?;
+            for w in &notes.warnings {
+                self.logger.log(Category::Warning, w);
+            }
+            self.core.model = Some(model);
+            self.core.outputs = Outputs::Stale;
+        }
+        Ok(())
+    }
+
+    /// Bring the outputs up to date with the inputs (direct feedthrough), unless they are held.
+    fn refresh_outputs(&mut self, force: bool) -> Result<(), String> {
+        if self.live_state() == State::InitializationMode {
+            self.ensure_initialized()?;
+        }
+        let due = match self.core.outputs {
+            Outputs::Fresh => false,
+            Outputs::Stale => true,
+            Outputs::Held => force,
+        };
+        if due {
+            let core = &mut self.core;
+            if let Some(model) = core.model.as_mut() {
+                model.compute_outputs(&mut core.values, core.time)?;
+                core.outputs = Outputs::Fresh;
+            }
+        }
+        Ok(())
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> fmi2Status {
+        if let Err(e) = self.refresh_outputs(true) {
+            // Stay in initialization mode: the caller can correct the parameter and try again.
+            self.core.model = None;
+            return self.error(&format!("fmi2ExitInitializationMode: {e}"));
+        }
+        self.enter(State::StepComplete);
+        self.info(&format!("initialized at t = {}", self.core.time));
+        fmi2OK
+    }
+
+    pub fn terminate(&mut self) -> fmi2Status {
+        self.enter(State::Terminated);
+        fmi2OK
+    }
+
+    pub fn reset(&mut self) -> fmi2Status {
+        self.core = Core::new(self.layout);
+        self.machine = Machine::Live(State::Instantiated);
+        self.info("reset to start values");
+        fmi2OK
+    }
+
+    fn lookup<'a>(
+        &self,
+        table: &'a [&'static Variable],
+        vr: u32,
+        function: &str,
+        type_name: &str,
+    ) -> Result<&'a Variable, fmi2Status> {
+        match table.get(vr as usize) {
+            Some(v) => Ok(v),
+            None => Err(self.error(&format!(
+                "{function}: unknown {type_name} value reference {vr} (this FMU has {} {type_name} variables, value references 0..{})",
+                table.len(),
+                table.len().saturating_sub(1)
+            ))),
+        }
+    }
+
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> fmi2Status {
+        if let Err(e) = self.refresh_outputs(false) {
+            return self.error(&format!("fmi2GetReal: {e}"));
+        }
+        for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
+            if let Err(s) = self.lookup(&self.layout.real, *vr, "fmi2GetReal", "Real") {
+                return s;
+            }
+            *slot = self.core.values.real[*vr as usize];
+        }
+        fmi2OK
+    }
+
+    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> fmi2Status {
+        if let Err(e) = self.refresh_outputs(false) {
+            return self.error(&format!("fmi2GetInteger: {e}"));
+        }
+        for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
+            if let Err(s) = self.lookup(&self.layout.integer, *vr, "fmi2GetInteger", "Integer") {
+                return s;
+            }
+            *slot = self.core.values.integer[*vr as usize];
+        }
+        fmi2OK
+    }
+
+    /// This FMU has no Boolean or String variables: any value reference is unknown.
+    pub fn no_variables_of_type(&self, vrs: &[u32], function: &str, type_name: &str) -> fmi2Status {
+        match vrs.first() {
+            None => fmi2OK,
+            Some(vr) => self
+                .lookup(&[], *vr, function, type_name)
+                .err()
+                .unwrap_or(fmi2Error),
+        }
+    }
+
+    /// Checks the whole batch before writing any of it, so that a rejected call changes nothing.
+    fn check_settable(&self, v: &Variable, function: &str) -> Result<(), fmi2Status> {
+        let state = self.live_state();
+        if v.settable_in(state) {
+            return Ok(());
+        }
+        let what = match v.causality {
+            Causality::Parameter => format!("fixed parameter `{}`", v.name),
+            Causality::Input => format!("input `{}`", v.name),
+            Causality::Output => format!("output `{}`", v.name),
+            Causality::Local => format!("local variable `{}`", v.name),
+        };
+        let reason = match v.causality {
+            Causality::Output | Causality::Local => "it is computed by the FMU".to_string(),
+            _ => format!("not allowed in state {}", self.machine),
+        };
+        Err(self.error(&format!("{function}: {what} cannot be set: {reason}")))
+    }
+
+    fn mark_changed(&mut self, any_parameter: bool) {
+        if any_parameter || self.live_state() == State::InitializationMode {
+            self.core.model = None;
+        }
+        self.core.outputs = Outputs::Stale;
+    }
+
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> fmi2Status {
+        let mut any_parameter = false;
+        for (vr, value) in vrs.iter().zip(values) {
+            let v = match self.lookup(&self.layout.real, *vr, "fmi2SetReal", "Real") {
+                Ok(v) => v,
+                Err(s) => return s,
+            };
+            if let Err(s) = self.check_settable(v, "fmi2SetReal") {
+                return s;
+            }
+            if !value.is_finite() {
+                return self.error(&format!(
+                    "fmi2SetReal: `{}` = {value} rejected: the value must be finite; `{}` keeps {}",
+                    v.name, v.name, self.core.values.real[*vr as usize]
+                ));
+            }
+            if let Err(e) = M::check_real(*vr, *value, &self.core.values) {
+                return self.error(&format!(
+                    "fmi2SetReal: `{}` = {value} rejected: {e}",
+                    v.name
+                ));
+            }
+            any_parameter |= v.causality == Causality::Parameter;
+        }
+        for (vr, value) in vrs.iter().zip(values) {
+            self.core.values.real[*vr as usize] = *value;
+        }
+        if !vrs.is_empty() {
+            self.mark_changed(any_parameter);
+        }
+        fmi2OK
+    }
+
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> fmi2Status {
+        let mut any_parameter = false;
+        for (vr, value) in vrs.iter().zip(values) {
+            let v = match self.lookup(&self.layout.integer, *vr, "fmi2SetInteger", "Integer") {
+                Ok(v) => v,
+                Err(s) => return s,
+            };
+            if let Err(s) = self.check_settable(v, "fmi2SetInteger") {
+                return s;
+            }
+            if let Err(e) = M::check_integer(*vr, *value, &self.core.values) {
+                return self.error(&format!(
+                    "fmi2SetInteger: `{}` = {value} rejected: {e}",
+                    v.name
+                ));
+            }
+            any_parameter |= v.causality == Causality::Parameter;
+        }
+        for (vr, value) in vrs.iter().zip(values) {
+            self.core.values.integer[*vr as usize] = *value;
+        }
+        if !vrs.is_empty() {
+            self.mark_changed(any_parameter);
+        }
+        fmi2OK
+    }
+
+    pub fn do_step(&mut self, point: f64, h: f64) -> fmi2Status {
+        let time = self.core.time;
+        if !(h > 0.0) || !h.is_finite() {
+            return self.error(&format!(
+                "fmi2DoStep: communicationStepSize must be positive and finite, got {h}"
+            ));
+        }
+        if !point.is_finite() || (point - time).abs() > time_tolerance(time, h) {
+            return self.error(&format!(
+                "fmi2DoStep: currentCommunicationPoint {point} does not match the instance's time {time}"
+            ));
+        }
+        if let Some(stop) = self.core.stop_time {
+            if point + h > stop + time_tolerance(stop, h) {
+                return self.error(&format!(
+                    "fmi2DoStep: step from {point} by {h} would pass the stop time {stop} set in fmi2SetupExperiment"
+                ));
+            }
+        }
+        let result = self.refresh_outputs(true).and_then(|()| {
+            let core = &mut self.core;
+            match core.model.as_mut() {
+                Some(model) => model.do_step(&mut core.values, point, h),
+                None => Err("model not initialized".to_string()),
+            }
+        });
+        match result {
+            Ok(()) => {
+                self.core.time = point + h;
+                self.core.outputs = Outputs::Held;
+                fmi2OK
+            }
+            Err(e) => {
+                self.enter(State::Error);
+                self.error(&format!("fmi2DoStep at t = {point}, h = {h}: {e}"))
+            }
+        }
+    }
+
+    pub fn time(&self) -> f64 {
+        self.core.time
+    }
+
+    pub fn snapshot(&self) -> Box<Snapshot<M>> {
+        Box::new(Snapshot {
+            tag: SNAPSHOT_TAG,
+            model: TypeId::of::<M>(),
+            core: self.core.clone(),
+        })
+    }
+
+    pub fn overwrite_snapshot(&self, target: &mut Snapshot<M>) {
+        target.core = self.core.clone();
+    }
+
+    pub fn restore(&mut self, snapshot: &Snapshot<M>) -> fmi2Status {
+        self.core = snapshot.core.clone();
+        self.machine = Machine::Live(self.core.state);
+        fmi2OK
+    }
+
+    pub fn serialize(&self, snapshot: &Snapshot<M>) -> Vec<u8> {
+        let c = &snapshot.core;
+        let mut e = Encoder::default();
+        e.u8(c.state as u8);
+        e.f64(c.time);
+        e.f64(c.start_time);
+        e.u8(u8::from(c.stop_time.is_some()));
+        e.f64(c.stop_time.unwrap_or(0.0));
+        e.u8(match c.outputs {
+            Outputs::Fresh => 0,
+            Outputs::Stale => 1,
+            Outputs::Held => 2,
+        });
+        e.u64(c.values.real.len() as u64);
+        c.values.real.iter().for_each(|v| e.f64(*v));
+        e.u64(c.values.integer.len() as u64);
+        c.values.integer.iter().for_each(|v| e.i32(*v));
+        match &c.model {
+            Some(m) => {
+                e.u8(1);
+                m.encode(&mut e);
+            }
+            None => e.u8(0),
+        }
+        codec::frame(M::info().guid(), e)
+    }
+
+    pub fn deserialize(&self, data: &[u8]) -> Result<Box<Snapshot<M>>, DecodeError> {
+        let mut d = codec::unframe(M::info().guid(), data)?;
+        let bad = |what: &str| DecodeError(format!("invalid state data: {what}"));
+        let state = State::from_u8(d.u8()?).ok_or_else(|| bad("unknown FMI state"))?;
+        let time = d.finite()?;
+        let start_time = d.finite()?;
+        let has_stop = d.u8()? == 1;
+        let stop = d.f64()?;
+        let outputs = match d.u8()? {
+            0 => Outputs::Fresh,
+            1 => Outputs::Stale,
+            2 => Outputs::Held,
+            _ => return Err(bad("unknown output status")),
+        };
+        let n_real = d.u64()?;
+        if n_real != self.layout.real.len() as u64 {
+            return Err(bad("wrong number of Real variables"));
+        }
+        let real = (0..n_real)
+            .map(|_| d.finite())
+            .collect::<Result<Vec<_>, _>>()?;
+        let n_int = d.u64()?;
+        if n_int != self.layout.integer.len() as u64 {
+            return Err(bad("wrong number of Integer variables"));
+        }
+        let integer = (0..n_int).map(|_| d.i32()).collect::<Result<Vec<_>, _>>()?;
+        let model = match d.u8()? {
+            0 => None,
+            1 => Some(M::decode(&mut d)?),
+            _ => return Err(bad("model flag")),
+        };
+        if !d.is_empty() {
+            return Err(bad("trailing bytes after the model state"));
+        }
+        Ok(Box::new(Snapshot {
+            tag: SNAPSHOT_TAG,
+            model: TypeId::of::<M>(),
+            core: Core {
+                state,
+                values: Values { real, integer },
+                model,
+                time,
+                start_time,
+                stop_time: has_stop.then_some(stop),
+                outputs,
+            },
+        }))
+    }
+}
+
+impl<M: Model> Snapshot<M> {
+    pub fn is_genuine(&self) -> bool {
+        self.tag == SNAPSHOT_TAG && self.model == TypeId::of::<M>()
+    }
+    pub fn retire(&mut self) {
+        self.tag = 0;
+    }
+}
+
+/// Helper for `Model::decode` implementations.
+pub fn decode_finite_array<const N: usize>(d: &mut Decoder) -> Result<[f64; N], DecodeError> {
+    let mut out = [0.0; N];
+    for slot in &mut out {
+        *slot = d.finite()?;
+    }
+    Ok(out)
+}

@@ -1,0 +1,22 @@
+//! A generic FMI 2.0 Co-Simulation export runtime. A model implements [`Model`] in safe Rust and
+//! calls [`export_fmi2!`]; this crate supplies the C ABI, the state machine with one allowed-state
+//! mask per function, argument checks, logging, FMU state (de)serialization and the
+//! modelDescription.xml that matches the binary.
+
+pub mod codec;
+pub mod export;
+pub mod ffi;
+mod instance;
+pub mod logging;
+mod macros;
+mod model;
+pub mod state;
+mod values;
+pub mod variables;
+pub mod xml;
+
+pub use instance::{Instance, Snapshot, decode_finite_array};
+pub use model::{Model, ModelInfo, Notes};
+pub use state::State;
+pub use values::Values;
+pub use variables::{Causality, Depends, Layout, Start, Type, Variability, Variable};

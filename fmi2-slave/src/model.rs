@@ -1,0 +1,103 @@
+//! The interface between the generic FMI 2.0 runtime and one model.
+
+use crate::codec::{DecodeError, Decoder, Encoder};
+use crate::{Layout, Values, Variable};
+use std::sync::OnceLock;
+
+/// Static facts of one FMU: written once in the model crate as a `static`.
+pub struct ModelInfo {
+    pub model_identifier: &'static str,
+    pub model_name: &'static str,
+    pub description: &'static str,
+    pub version: &'static str,
+    pub variables: &'static [Variable],
+    pub default_step: f64,
+    pub default_stop: f64,
+    layout: OnceLock<Result<Layout, String>>,
+    guid: OnceLock<String>,
+}
+
+impl ModelInfo {
+    pub const fn new(
+        model_identifier: &'static str,
+        description: &'static str,
+        variables: &'static [Variable],
+        default_stop: f64,
+        default_step: f64,
+    ) -> ModelInfo {
+        ModelInfo {
+            model_identifier,
+            model_name: model_identifier,
+            description,
+            version: env!("CARGO_PKG_VERSION"),
+            variables,
+            default_step,
+            default_stop,
+            layout: OnceLock::new(),
+            guid: OnceLock::new(),
+        }
+    }
+
+    /// The checked value-reference layout; an inconsistent table is a programming error that
+    /// the model's own tests catch, and `fmi2Instantiate` reports instead of panicking.
+    pub fn layout(&'static self) -> Result<&'static Layout, &'static str> {
+        self.layout
+            .get_or_init(|| Layout::new(self.variables))
+            .as_ref()
+            .map_err(|e| e.as_str())
+    }
+
+    /// The GUID is a hash of everything else the model description says, so it changes exactly
+    /// when the interface does, and the XML and the binary agree by construction.
+    pub fn guid(&'static self) -> &'static str {
+        self.guid.get_or_init(|| crate::xml::guid_of(self))
+    }
+
+    pub fn variable(&'static self, name: &str) -> Option<&'static Variable> {
+        self.variables.iter().find(|v| v.name == name)
+    }
+}
+
+/// Messages a model hands back to the runtime, which forwards them to the importer's logger.
+#[derive(Default)]
+pub struct Notes {
+    pub warnings: Vec<String>,
+}
+
+impl Notes {
+    pub fn warn(&mut self, message: impl Into<String>) {
+        self.warnings.push(message.into());
+    }
+}
+
+/// One FMU's behaviour. Implementations are plain safe Rust; the runtime owns the C boundary.
+pub trait Model: Clone + Sized + 'static {
+    fn info() -> &'static ModelInfo;
+
+    /// Check one value at `fmi2SetReal` time (range, sign); `values` holds the other current values.
+    fn check_real(_vr: u32, _value: f64, _values: &Values) -> Result<(), String> {
+        Ok(())
+    }
+
+    /// Check one value at `fmi2SetInteger` time.
+    fn check_integer(_vr: u32, _value: i32, _values: &Values) -> Result<(), String> {
+        Ok(())
+    }
+
+    /// Build the internal state from the parameters (validating those that depend on each other)
+    /// and set the initial outputs. Called in initialization mode; may be called repeatedly.
+    fn initialize(values: &mut Values, start_time: f64, notes: &mut Notes) -> Result<Self, String>;
+
+    /// Compute the outputs that depend on inputs (direct feedthrough) at the current time. Must be
+    /// idempotent: repeated calls with unchanged inputs give the same outputs.
+    fn compute_outputs(&mut self, _values: &mut Values, _time: f64) -> Result<(), String> {
+        Ok(())
+    }
+
+    /// Advance from `time` to `time + h`, inputs held constant, and update the outputs.
+    fn do_step(&mut self, values: &mut Values, time: f64, h: f64) -> Result<(), String>;
+
+    /// Internal state beyond the variable values, as plain data.
+    fn encode(&self, out: &mut Encoder);
+    fn decode(input: &mut Decoder) -> Result<Self, DecodeError>;
+}

@@ -1,0 +1,23 @@
+/// The current value of every variable, indexed by value reference within each type.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Values {
+    pub real: Vec<f64>,
+    pub integer: Vec<i32>,
+}
+
+impl Values {
+    #[inline]
+    pub fn r(&self, vr: u32) -> f64 {
+        self.real[vr as usize]
+    }
+
+    #[inline]
+    pub fn set_r(&mut self, vr: u32, value: f64) {
+        self.real[vr as usize] = value;
+    }
+
+    #[inline]
+    pub fn i(&self, vr: u32) -> i32 {
+        self.integer[vr as usize]
+    }
+}

@@ -1,0 +1,230 @@
+//! The variable table: the single source of truth from which value storage, access rules,
+//! modelDescription.xml and the GUID are derived.
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    Input,
+    Output,
+    Local,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variability {
+    Fixed,
+    Tunable,
+    Continuous,
+    Discrete,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Start {
+    Real(f64),
+    Integer(i32),
+    /// A calculated variable has no start value.
+    RealCalculated,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Type {
+    Real,
+    Integer,
+}
+
+/// What an output depends on, by variable name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Depends {
+    Nothing,
+    On(&'static [&'static str]),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Variable {
+    pub name: &'static str,
+    pub value_reference: u32,
+    pub description: &'static str,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub start: Start,
+    pub unit: Option<&'static str>,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    /// Outputs only: the inputs this output depends on while stepping (feedthrough).
+    pub output_depends: Depends,
+    /// Outputs only: the inputs and exact-initial variables it depends on in initialization mode.
+    pub initial_depends: Depends,
+}
+
+impl Variable {
+    const fn new(name: &'static str, vr: u32, causality: Causality, start: Start) -> Variable {
+        let variability = match causality {
+            Causality::Parameter => Variability::Fixed,
+            _ => match start {
+                Start::Integer(_) => Variability::Discrete,
+                _ => Variability::Continuous,
+            },
+        };
+        Variable {
+            name,
+            value_reference: vr,
+            description: "",
+            causality,
+            variability,
+            start,
+            unit: None,
+            min: None,
+            max: None,
+            output_depends: Depends::Nothing,
+            initial_depends: Depends::Nothing,
+        }
+    }
+
+    pub const fn real_parameter(vr: u32, name: &'static str, start: f64) -> Variable {
+        Variable::new(name, vr, Causality::Parameter, Start::Real(start))
+    }
+
+    pub const fn integer_parameter(vr: u32, name: &'static str, start: i32) -> Variable {
+        Variable::new(name, vr, Causality::Parameter, Start::Integer(start))
+    }
+
+    pub const fn real_input(vr: u32, name: &'static str) -> Variable {
+        Variable::new(name, vr, Causality::Input, Start::Real(0.0))
+    }
+
+    pub const fn real_output(vr: u32, name: &'static str) -> Variable {
+        Variable::new(name, vr, Causality::Output, Start::RealCalculated)
+    }
+
+    pub const fn describe(mut self, description: &'static str) -> Variable {
+        self.description = description;
+        self
+    }
+
+    pub const fn unit(mut self, unit: &'static str) -> Variable {
+        self.unit = Some(unit);
+        self
+    }
+
+    pub const fn range(mut self, min: f64, max: f64) -> Variable {
+        self.min = Some(min);
+        self.max = Some(max);
+        self
+    }
+
+    pub const fn min(mut self, min: f64) -> Variable {
+        self.min = Some(min);
+        self
+    }
+
+    pub const fn depends(mut self, step: Depends, initial: Depends) -> Variable {
+        self.output_depends = step;
+        self.initial_depends = initial;
+        self
+    }
+
+    pub const fn value_type(&self) -> Type {
+        match self.start {
+            Start::Integer(_) => Type::Integer,
+            _ => Type::Real,
+        }
+    }
+
+    /// `initial` attribute as modelDescription.xml states it.
+    pub const fn initial(&self) -> &'static str {
+        match (self.causality, self.start) {
+            (_, Start::RealCalculated) => "calculated",
+            (Causality::Parameter, _) => "exact",
+            _ => "",
+        }
+    }
+
+    /// May fmi2SetReal/fmi2SetInteger write this variable in the given state?
+    pub fn settable_in(&self, state: crate::State) -> bool {
+        use crate::State::*;
+        match (self.causality, self.variability) {
+            (Causality::Input, _) => {
+                matches!(state, Instantiated | InitializationMode | StepComplete)
+            }
+            (Causality::Parameter, Variability::Tunable) => {
+                matches!(state, Instantiated | InitializationMode | StepComplete)
+            }
+            (Causality::Parameter, _) => matches!(state, Instantiated | InitializationMode),
+            _ => false,
+        }
+    }
+}
+
+/// Per-type lookup from value reference to table entry, checked once per model.
+#[derive(Debug)]
+pub struct Layout {
+    pub real: Vec<&'static Variable>,
+    pub integer: Vec<&'static Variable>,
+}
+
+impl Layout {
+    /// Value references must be dense (0..n) and unique within each type: storage is indexed by them.
+    pub fn new(table: &'static [Variable]) -> Result<Layout, String> {
+        let mut layout = Layout {
+            real: Vec::new(),
+            integer: Vec::new(),
+        };
+        for t in [Type::Real, Type::Integer] {
+            let mut of_type: Vec<&'static Variable> =
+                table.iter().filter(|v| v.value_type() == t).collect();
+            of_type.sort_by_key(|v| v.value_reference);
+            for (i, v) in of_type.iter().enumerate() {
+                if v.value_reference as usize != i {
+                    return Err(format!(
+                        "{t:?} value references must be 0..{} without gaps or repeats; `{}` has {}",
+                        of_type.len(),
+                        v.name,
+                        v.value_reference
+                    ));
+                }
+            }
+            match t {
+                Type::Real => layout.real = of_type,
+                Type::Integer => layout.integer = of_type,
+            }
+        }
+        let mut names: Vec<&str> = table.iter().map(|v| v.name).collect();
+        names.sort_unstable();
+        if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
+            return Err(format!("variable name `{}` appears twice", w[0]));
+        }
+        for v in table {
+            for dep in [v.output_depends, v.initial_depends] {
+                if let Depends::On(list) = dep {
+                    if let Some(missing) = list.iter().find(|n| !names.contains(n)) {
+                        return Err(format!(
+                            "`{}` depends on unknown variable `{missing}`",
+                            v.name
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(layout)
+    }
+
+    pub fn start_values(&self) -> crate::Values {
+        crate::Values {
+            real: self
+                .real
+                .iter()
+                .map(|v| match v.start {
+                    Start::Real(x) => x,
+                    _ => 0.0,
+                })
+                .collect(),
+            integer: self
+                .integer
+                .iter()
+                .map(|v| match v.start {
+                    Start::Integer(x) => x,
+                    _ => 0,
+                })
+                .collect(),
+        }
+    }
+}

@@ -1,0 +1,210 @@
+//! modelDescription.xml, generated from the variable table (the single source of truth).
+
+use crate::logging::CATEGORIES;
+use crate::variables::{Causality, Depends, Start, Variability};
+use crate::{ModelInfo, Variable};
+use std::fmt::Write;
+
+fn escape(text: &str) -> String {
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+        .replace('\'', "&apos;")
+}
+
+/// SI base-unit exponents of the units our models use.
+fn base_unit(unit: &str) -> &'static str {
+    match unit {
+        "m" => r#"m="1""#,
+        "rad" => r#"rad="1""#,
+        "s" => r#"s="1""#,
+        "m/s" => r#"m="1" s="-1""#,
+        "rad/s" => r#"s="-1" rad="1""#,
+        "rad/s2" => r#"s="-2" rad="1""#,
+        _ => "",
+    }
+}
+
+fn causality(v: &Variable) -> &'static str {
+    match v.causality {
+        Causality::Parameter => "parameter",
+        Causality::Input => "input",
+        Causality::Output => "output",
+        Causality::Local => "local",
+    }
+}
+
+fn variability(v: &Variable) -> &'static str {
+    match v.variability {
+        Variability::Fixed => "fixed",
+        Variability::Tunable => "tunable",
+        Variability::Continuous => "continuous",
+        Variability::Discrete => "discrete",
+    }
+}
+
+/// 1-based indices in ModelVariables, ascending, as ModelStructure wants them.
+fn indices(info: &ModelInfo, depends: Depends) -> String {
+    let Depends::On(names) = depends else {
+        return String::new();
+    };
+    let mut idx: Vec<usize> = names
+        .iter()
+        .filter_map(|n| {
+            info.variables
+                .iter()
+                .position(|v| v.name == *n)
+                .map(|i| i + 1)
+        })
+        .collect();
+    idx.sort_unstable();
+    idx.iter()
+        .map(usize::to_string)
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+fn render(info: &ModelInfo, guid: &str) -> String {
+    let mut x = String::new();
+    let w = &mut x;
+    let _ = writeln!(w, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
+    let _ = writeln!(
+        w,
+        r#"<fmiModelDescription fmiVersion="2.0" modelName="{}" guid="{guid}" description="{}" generationTool="sphere-fmu fmi2-slave" version="{}" variableNamingConvention="flat" numberOfEventIndicators="0">"#,
+        escape(info.model_name),
+        escape(info.description),
+        info.version
+    );
+    let _ = writeln!(
+        w,
+        r#"  <CoSimulation modelIdentifier="{}" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>"#,
+        info.model_identifier
+    );
+    let mut units: Vec<&str> = info.variables.iter().filter_map(|v| v.unit).collect();
+    units.sort_unstable();
+    units.dedup();
+    if !units.is_empty() {
+        let _ = writeln!(w, "  <UnitDefinitions>");
+        for u in units {
+            let _ = writeln!(
+                w,
+                r#"    <Unit name="{}"><BaseUnit {}/></Unit>"#,
+                escape(u),
+                base_unit(u)
+            );
+        }
+        let _ = writeln!(w, "  </UnitDefinitions>");
+    }
+    let _ = writeln!(w, "  <LogCategories>");
+    for (name, description) in CATEGORIES {
+        let _ = writeln!(
+            w,
+            r#"    <Category name="{}" description="{}"/>"#,
+            name.to_str().unwrap_or(""),
+            escape(description)
+        );
+    }
+    let _ = writeln!(w, "  </LogCategories>");
+    let _ = writeln!(
+        w,
+        r#"  <DefaultExperiment startTime="0" stopTime="{}" stepSize="{}"/>"#,
+        info.default_stop, info.default_step
+    );
+    let _ = writeln!(w, "  <ModelVariables>");
+    for (i, v) in info.variables.iter().enumerate() {
+        let initial = match v.initial() {
+            "" => String::new(),
+            s => format!(r#" initial="{s}""#),
+        };
+        let _ = writeln!(w, "    <!-- index {} -->", i + 1);
+        let _ = writeln!(
+            w,
+            r#"    <ScalarVariable name="{}" valueReference="{}" description="{}" causality="{}" variability="{}"{initial}>"#,
+            escape(v.name),
+            v.value_reference,
+            escape(v.description),
+            causality(v),
+            variability(v)
+        );
+        let mut attrs = String::new();
+        match v.start {
+            Start::Real(s) => {
+                let _ = write!(attrs, r#" start="{s}""#);
+            }
+            Start::Integer(s) => {
+                let _ = write!(attrs, r#" start="{s}""#);
+            }
+            Start::RealCalculated => {}
+        }
+        if let Some(u) = v.unit {
+            let _ = write!(attrs, r#" unit="{}""#, escape(u));
+        }
+        let integer = matches!(v.start, Start::Integer(_));
+        for (key, value) in [("min", v.min), ("max", v.max)] {
+            if let Some(m) = value {
+                if integer {
+                    let _ = write!(attrs, r#" {key}="{}""#, m as i64);
+                } else {
+                    let _ = write!(attrs, r#" {key}="{m}""#);
+                }
+            }
+        }
+        let element = if integer { "Integer" } else { "Real" };
+        let _ = writeln!(w, "      <{element}{attrs}/>");
+        let _ = writeln!(w, "    </ScalarVariable>");
+    }
+    let _ = writeln!(w, "  </ModelVariables>");
+    let _ = writeln!(w, "  <ModelStructure>");
+    let outputs: Vec<(usize, &Variable)> = info
+        .variables
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == Causality::Output)
+        .map(|(i, v)| (i + 1, v))
+        .collect();
+    if !outputs.is_empty() {
+        let _ = writeln!(w, "    <Outputs>");
+        for (i, v) in &outputs {
+            let _ = writeln!(
+                w,
+                r#"      <Unknown index="{i}" dependencies="{}"/>"#,
+                indices(info, v.output_depends)
+            );
+        }
+        let _ = writeln!(w, "    </Outputs>");
+        let _ = writeln!(w, "    <InitialUnknowns>");
+        for (i, v) in outputs.iter().filter(|(_, v)| v.initial() == "calculated") {
+            let _ = writeln!(
+                w,
+                r#"      <Unknown index="{i}" dependencies="{}"/>"#,
+                indices(info, v.initial_depends)
+            );
+        }
+        let _ = writeln!(w, "    </InitialUnknowns>");
+    }
+    let _ = writeln!(w, "  </ModelStructure>");
+    let _ = writeln!(w, "</fmiModelDescription>");
+    x
+}
+
+pub(crate) fn guid_of(info: &ModelInfo) -> String {
+    let body = render(info, "");
+    let bytes = body.as_bytes();
+    let hi = crate::codec::fnv1a(bytes, crate::codec::FNV_OFFSET);
+    let lo = crate::codec::fnv1a(bytes, hi ^ 0x9e37_79b9_7f4a_7c15);
+    let hex = format!("{hi:016x}{lo:016x}");
+    format!(
+        "{{{}-{}-{}-{}-{}}}",
+        &hex[0..8],
+        &hex[8..12],
+        &hex[12..16],
+        &hex[16..20],
+        &hex[20..32]
+    )
+}
+
+/// The complete modelDescription.xml of a model.
+pub fn model_description(info: &'static ModelInfo) -> String {
+    render(info, info.guid())
+}

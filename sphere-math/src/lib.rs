@@ -1,0 +1,9 @@
+//! The mathematics of the pendulum-driven spherical robot (Li & Zhan 2019), as plain Rust over
+//! nalgebra: no FFI, no FMI. The FMU crates wrap it.
+
+pub mod controller;
+pub mod kinematics;
+pub mod noise;
+pub mod ode;
+pub mod reference;
+pub mod scenario;

@@ -1,0 +1,110 @@
+//! The built-in reference trajectories (SPEC section 4). Both are exact solutions of the
+//! kinematics, so their feed-forward drives the plant along them open loop.
+
+use crate::kinematics::{Actuation, Tracked};
+use std::f64::consts::FRAC_PI_2;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Trajectory {
+    /// Straight line through (x0, y0) with the given heading (rad) and speed (m/s).
+    Line {
+        x0: f64,
+        y0: f64,
+        heading: f64,
+        speed: f64,
+    },
+    /// Circle about (cx, cy) of radius `radius`, angular rate `rate` (>0 counter-clockwise),
+    /// starting at angle `phase`.
+    Circle {
+        cx: f64,
+        cy: f64,
+        radius: f64,
+        rate: f64,
+        phase: f64,
+    },
+}
+
+/// The desired tracked states and their derivative at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Desired {
+    pub q: Tracked,
+    pub q_dot: Tracked,
+}
+
+fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+impl Trajectory {
+    pub fn at(&self, t: f64, sphere_radius: f64) -> Desired {
+        match *self {
+            Trajectory::Line {
+                x0,
+                y0,
+                heading,
+                speed,
+            } => {
+                let (s, c) = heading.sin_cos();
+                Desired {
+                    q: Tracked::new(
+                        x0 + speed * t * c,
+                        y0 + speed * t * s,
+                        heading + FRAC_PI_2,
+                        0.0,
+                    ),
+                    q_dot: Tracked::new(speed * c, speed * s, 0.0, 0.0),
+                }
+            }
+            Trajectory::Circle {
+                cx,
+                cy,
+                radius,
+                rate,
+                phase,
+            } => {
+                let th = phase + rate * t;
+                let (s, c) = th.sin_cos();
+                let sg = sign(rate);
+                Desired {
+                    q: Tracked::new(
+                        cx + radius * c,
+                        cy + radius * s,
+                        th + FRAC_PI_2 + sg * FRAC_PI_2,
+                        sg * (sphere_radius / radius).atan(),
+                    ),
+                    q_dot: Tracked::new(-radius * rate * s, radius * rate * c, rate, 0.0),
+                }
+            }
+        }
+    }
+
+    /// The actuation that realises the trajectory exactly.
+    pub fn feed_forward(&self, sphere_radius: f64) -> Actuation {
+        match *self {
+            Trajectory::Line { speed, .. } => Actuation::new(speed / sphere_radius, 0.0),
+            Trajectory::Circle { radius, rate, .. } => {
+                let beta = (sphere_radius / radius).atan();
+                Actuation::new(radius * rate.abs() / (sphere_radius * beta.cos()), 0.0)
+            }
+        }
+    }
+
+    /// Distance from (x, y) to the path curve.
+    pub fn path_distance(&self, x: f64, y: f64) -> f64 {
+        match *self {
+            Trajectory::Line {
+                x0, y0, heading, ..
+            } => {
+                let (s, c) = heading.sin_cos();
+                ((x - x0) * s - (y - y0) * c).abs()
+            }
+            Trajectory::Circle { cx, cy, radius, .. } => ((x - cx).hypot(y - cy) - radius).abs(),
+        }
+    }
+}

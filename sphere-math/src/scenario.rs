@@ -1,0 +1,228 @@
+//! The paper's experiments (SPEC section 6) and their metrics.
+
+use crate::controller::{ControllerParams, ControllerState, MotorLimit, Shunting};
+use crate::kinematics::{Actuation, CompensatedConfig, Config, Hold, Tracked, advance};
+use crate::reference::Trajectory;
+use std::f64::consts::FRAC_PI_4;
+
+pub const SPHERE_RADIUS: f64 = 0.3;
+pub const SHUNTING: Shunting = Shunting {
+    a: 10.0,
+    b: 1.0,
+    d: 1.0,
+};
+pub const MOTORS: [MotorLimit; 2] = [
+    MotorLimit {
+        max_speed: 3.0,
+        max_accel: 5.0,
+    },
+    MotorLimit {
+        max_speed: 1.0,
+        max_accel: 2.0,
+    },
+];
+pub const DEFAULT_MAGNIFICATION: [f64; 4] = [1.5, 1.5, 1.0, 5.0];
+pub const STEP: f64 = 0.01;
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    pub name: &'static str,
+    pub trajectory: Trajectory,
+    /// Plant initial configuration [x0, y0, psi0, beta0, phi0].
+    pub initial: Config,
+    pub magnification: Tracked,
+    pub stop: f64,
+    pub noise_sigma: f64,
+    pub noise_seed: i64,
+}
+
+pub fn line_trajectory() -> Trajectory {
+    Trajectory::Line {
+        x0: 0.0,
+        y0: 0.0,
+        heading: FRAC_PI_4,
+        speed: 0.3,
+    }
+}
+
+pub fn circle_trajectory() -> Trajectory {
+    Trajectory::Circle {
+        cx: 0.0,
+        cy: 0.0,
+        radius: 2.0,
+        rate: 0.15,
+        phase: 0.0,
+    }
+}
+
+pub fn paper_scenarios() -> Vec<Scenario> {
+    let line = Scenario {
+        name: "line",
+        trajectory: line_trajectory(),
+        initial: Config::new(
+            -0.5 * FRAC_PI_4.sin(),
+            0.5 * FRAC_PI_4.cos(),
+            3.0 * FRAC_PI_4 - 0.3,
+            0.0,
+            0.0,
+        ),
+        magnification: Tracked::new(1.0, 1.0, 4.0, 3.0),
+        stop: 120.0,
+        noise_sigma: 0.0,
+        noise_seed: 1,
+    };
+    let circle = Scenario {
+        name: "circle",
+        trajectory: circle_trajectory(),
+        initial: Config::new(2.5, 0.0, std::f64::consts::PI + 0.3, 0.0, 0.0),
+        magnification: Tracked::from(DEFAULT_MAGNIFICATION),
+        stop: 300.0,
+        noise_sigma: 0.0,
+        noise_seed: 1,
+    };
+    let noisy = |s: &Scenario, name| Scenario {
+        name,
+        noise_sigma: 0.1,
+        ..s.clone()
+    };
+    let (line_noise, circle_noise) = (noisy(&line, "line-noise"), noisy(&circle, "circle-noise"));
+    vec![line, circle, line_noise, circle_noise]
+}
+
+pub fn scenario(name: &str) -> Option<Scenario> {
+    paper_scenarios().into_iter().find(|s| s.name == name)
+}
+
+/// One recorded communication point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Record {
+    pub time: f64,
+    pub x: f64,
+    pub y: f64,
+    pub error: Tracked,
+    pub motor_speed: Actuation,
+}
+
+/// The closed loop in the paper's zero-delay order: plant outputs, controller sample, both step.
+/// Pure math; the FMU tests compare against it.
+pub fn simulate(s: &Scenario, step: f64) -> Vec<Record> {
+    let params = ControllerParams {
+        sphere_radius: SPHERE_RADIUS,
+        shunting: SHUNTING,
+        magnification: s.magnification,
+        motors: MOTORS,
+        noise_sigma: s.noise_sigma,
+    };
+    let mut controller = ControllerState::new(Actuation::zeros(), s.noise_seed);
+    let mut plant = CompensatedConfig::new(s.initial);
+    let n = (s.stop / step).round() as usize;
+    let mut out = Vec::with_capacity(n + 1);
+    for k in 0..=n {
+        let t = k as f64 * step;
+        let p = plant.value();
+        let q = Tracked::new(p[0], p[1], p[2], p[3]);
+        let sample = params.sample(&controller, &q, &s.trajectory.at(t, SPHERE_RADIUS), t);
+        out.push(Record {
+            time: t,
+            x: p[0],
+            y: p[1],
+            error: sample.error,
+            motor_speed: sample.motor_speed,
+        });
+        if k == n {
+            break;
+        }
+        controller.commit(&sample);
+        let hold = Hold {
+            u1: sample.motor_speed[0],
+            u2: sample.motor_speed[1],
+            ..Hold::default()
+        };
+        advance(&mut plant, &hold, SPHERE_RADIUS, 1.2, step);
+    }
+    out
+}
+
+/// SPEC section 6 metrics of one run; the steady window is t >= T/2.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Metrics {
+    pub final_position_error: f64,
+    pub steady_max_position_error: f64,
+    pub steady_rms_position_error: f64,
+    pub mean_path_distance: f64,
+    pub steady_max_path_distance: f64,
+    pub steady_max_abs_e_psi: f64,
+    pub steady_max_abs_e_beta: f64,
+    pub max_abs_motor1_speed: f64,
+    pub max_abs_motor2_speed: f64,
+    pub max_abs_motor1_accel: f64,
+    pub max_abs_motor2_accel: f64,
+}
+
+impl Metrics {
+    pub const NAMES: [&'static str; 11] = [
+        "final_position_error",
+        "steady_max_position_error",
+        "steady_rms_position_error",
+        "mean_path_distance",
+        "steady_max_path_distance",
+        "steady_max_abs_e_psi",
+        "steady_max_abs_e_beta",
+        "max_abs_motor1_speed",
+        "max_abs_motor2_speed",
+        "max_abs_motor1_accel",
+        "max_abs_motor2_accel",
+    ];
+
+    pub fn values(&self) -> [f64; 11] {
+        [
+            self.final_position_error,
+            self.steady_max_position_error,
+            self.steady_rms_position_error,
+            self.mean_path_distance,
+            self.steady_max_path_distance,
+            self.steady_max_abs_e_psi,
+            self.steady_max_abs_e_beta,
+            self.max_abs_motor1_speed,
+            self.max_abs_motor2_speed,
+            self.max_abs_motor1_accel,
+            self.max_abs_motor2_accel,
+        ]
+    }
+
+    pub fn of(records: &[Record], path: &Trajectory) -> Metrics {
+        let stop = records.last().map_or(0.0, |r| r.time);
+        let steady: Vec<&Record> = records.iter().filter(|r| r.time >= stop / 2.0).collect();
+        let pos = |r: &Record| r.error[0].hypot(r.error[1]);
+        let max_of = |it: &mut dyn Iterator<Item = f64>| it.fold(0.0, f64::max);
+        let accel = |i: usize| {
+            records
+                .windows(2)
+                .map(|w| {
+                    (w[1].motor_speed[i] - w[0].motor_speed[i]).abs() / (w[1].time - w[0].time)
+                })
+                .fold(0.0, f64::max)
+        };
+        Metrics {
+            final_position_error: records.last().map_or(0.0, pos),
+            steady_max_position_error: max_of(&mut steady.iter().map(|r| pos(r))),
+            steady_rms_position_error: (steady.iter().map(|r| pos(r).powi(2)).sum::<f64>()
+                / steady.len().max(1) as f64)
+                .sqrt(),
+            mean_path_distance: records
+                .iter()
+                .map(|r| path.path_distance(r.x, r.y))
+                .sum::<f64>()
+                / records.len().max(1) as f64,
+            steady_max_path_distance: max_of(
+                &mut steady.iter().map(|r| path.path_distance(r.x, r.y)),
+            ),
+            steady_max_abs_e_psi: max_of(&mut steady.iter().map(|r| r.error[2].abs())),
+            steady_max_abs_e_beta: max_of(&mut steady.iter().map(|r| r.error[3].abs())),
+            max_abs_motor1_speed: max_of(&mut records.iter().map(|r| r.motor_speed[0].abs())),
+            max_abs_motor2_speed: max_of(&mut records.iter().map(|r| r.motor_speed[1].abs())),
+            max_abs_motor1_accel: accel(0),
+            max_abs_motor2_accel: accel(1),
+        }
+    }
+}
