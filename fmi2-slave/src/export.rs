@@ -375,13 +375,13 @@ getter!(
     get_boolean,
     "fmi2GetBoolean",
     fmi2Boolean,
-    |inst, vrs, _out| { inst.no_variables_of_type(vrs, "fmi2GetBoolean", "Boolean") }
+    |inst, vrs, _out| inst.no_variables_of_type(vrs, "fmi2GetBoolean", "Boolean")
 );
 getter!(
     get_string,
     "fmi2GetString",
     fmi2String,
-    |inst, vrs, _out| { inst.no_variables_of_type(vrs, "fmi2GetString", "String") }
+    |inst, vrs, _out| inst.no_variables_of_type(vrs, "fmi2GetString", "String")
 );
 
 macro_rules! setter {
@@ -420,21 +420,21 @@ setter!(
     "fmi2SetInteger",
     fmi2Integer,
     Function::SetOther,
-    |inst, vrs, vals| { inst.set_integer(vrs, vals) }
+    |inst, vrs, vals| inst.set_integer(vrs, vals)
 );
 setter!(
     set_boolean,
     "fmi2SetBoolean",
     fmi2Boolean,
     Function::SetOther,
-    |inst, vrs, _vals| { inst.no_variables_of_type(vrs, "fmi2SetBoolean", "Boolean") }
+    |inst, vrs, _vals| inst.no_variables_of_type(vrs, "fmi2SetBoolean", "Boolean")
 );
 setter!(
     set_string,
     "fmi2SetString",
     fmi2String,
     Function::SetOther,
-    |inst, vrs, _vals| { inst.no_variables_of_type(vrs, "fmi2SetString", "String") }
+    |inst, vrs, _vals| inst.no_variables_of_type(vrs, "fmi2SetString", "String")
 );
 
 /// # Safety

@@ -150,12 +150,12 @@ impl<M: Model> Instance<M> {
                 "fmi2SetupExperiment: startTime {start} is not finite"
             ));
         }
-        if let Some(stop) = stop {
-            if !(stop >= start) {
-                return self.error(&format!(
-                    "fmi2SetupExperiment: stopTime {stop} is before startTime {start}"
-                ));
-            }
+        if let Some(stop) = stop
+            && (stop.is_nan() || stop < start)
+        {
+            return self.error(&format!(
+                "fmi2SetupExperiment: stopTime {stop} is before startTime {start}"
+            ));
         }
         self.core.start_time = start;
         self.core.time = start;
@@ -369,7 +369,7 @@ impl<M: Model> Instance<M> {
 
     pub fn do_step(&mut self, point: f64, h: f64) -> fmi2Status {
         let time = self.core.time;
-        if !(h > 0.0) || !h.is_finite() {
+        if h.is_nan() || h <= 0.0 || h.is_infinite() {
             return self.error(&format!(
                 "fmi2DoStep: communicationStepSize must be positive and finite, got {h}"
             ));
@@ -379,12 +379,12 @@ impl<M: Model> Instance<M> {
                 "fmi2DoStep: currentCommunicationPoint {point} does not match the instance's time {time}"
             ));
         }
-        if let Some(stop) = self.core.stop_time {
-            if point + h > stop + time_tolerance(stop, h) {
-                return self.error(&format!(
+        if let Some(stop) = self.core.stop_time
+            && point + h > stop + time_tolerance(stop, h)
+        {
+            return self.error(&format!(
                     "fmi2DoStep: step from {point} by {h} would pass the stop time {stop} set in fmi2SetupExperiment"
                 ));
-            }
         }
         let result = self.refresh_outputs(true).and_then(|()| {
             let core = &mut self.core;

@@ -20,3 +20,4 @@ pub use model::{Model, ModelInfo, Notes};
 pub use state::State;
 pub use values::Values;
 pub use variables::{Causality, Depends, Layout, Start, Type, Variability, Variable};
+pub mod testkit;

@@ -194,13 +194,13 @@ impl Layout {
         }
         for v in table {
             for dep in [v.output_depends, v.initial_depends] {
-                if let Depends::On(list) = dep {
-                    if let Some(missing) = list.iter().find(|n| !names.contains(n)) {
-                        return Err(format!(
-                            "`{}` depends on unknown variable `{missing}`",
-                            v.name
-                        ));
-                    }
+                if let Depends::On(list) = dep
+                    && let Some(missing) = list.iter().find(|n| !names.contains(n))
+                {
+                    return Err(format!(
+                        "`{}` depends on unknown variable `{missing}`",
+                        v.name
+                    ));
                 }
             }
         }

@@ -1,1 +1,8 @@
+//! `SpherePlant`: the rolling kinematics of the pendulum-driven spherical robot as an FMI 2.0
+//! Co-Simulation FMU. The model is safe Rust in `model.rs`; the C ABI comes from `fmi2-slave`.
 
+pub mod model;
+
+pub use model::SpherePlant;
+
+fmi2_slave::export_fmi2!(crate::model::SpherePlant);
