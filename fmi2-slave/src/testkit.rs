@@ -78,6 +78,10 @@ pub fn callbacks(sink: &LogSink) -> fmi2CallbackFunctions {
     }
 }
 
+/// An FMU state handed out by the instance under test.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FmuState(pub fmi2FMUstate);
+
 pub struct Slave<M: Model> {
     pub c: fmi2Component,
     sink: Box<LogSink>,
@@ -223,20 +227,22 @@ impl<M: Model> Slave<M> {
     pub fn do_step(&self, t: f64, h: f64) -> fmi2Status {
         unsafe { x::do_step::<M>(self.c, t, h) }
     }
-    pub fn get_state(&self) -> Result<fmi2FMUstate, fmi2Status> {
+    pub fn get_state(&self) -> Result<FmuState, fmi2Status> {
         let mut s: fmi2FMUstate = std::ptr::null_mut();
         match unsafe { x::get_fmu_state::<M>(self.c, &mut s) } {
-            fmi2OK => Ok(s),
+            fmi2OK => Ok(FmuState(s)),
             e => Err(e),
         }
     }
-    pub fn set_state(&self, s: fmi2FMUstate) -> fmi2Status {
-        unsafe { x::set_fmu_state::<M>(self.c, s) }
+    pub fn set_state(&self, s: FmuState) -> fmi2Status {
+        unsafe { x::set_fmu_state::<M>(self.c, s.0) }
     }
-    pub fn free_state(&self, mut s: fmi2FMUstate) -> fmi2Status {
-        unsafe { x::free_fmu_state::<M>(self.c, &mut s) }
+    pub fn free_state(&self, s: FmuState) -> fmi2Status {
+        let mut p = s.0;
+        unsafe { x::free_fmu_state::<M>(self.c, &mut p) }
     }
-    pub fn serialize(&self, s: fmi2FMUstate) -> Result<Vec<u8>, fmi2Status> {
+    pub fn serialize(&self, state: FmuState) -> Result<Vec<u8>, fmi2Status> {
+        let s = state.0;
         let mut size = 0usize;
         let status = unsafe { x::serialized_fmu_state_size::<M>(self.c, s, &mut size) };
         if status != fmi2OK {
@@ -250,7 +256,7 @@ impl<M: Model> Slave<M> {
             e => Err(e),
         }
     }
-    pub fn deserialize(&self, data: &[u8]) -> Result<fmi2FMUstate, fmi2Status> {
+    pub fn deserialize(&self, data: &[u8]) -> Result<FmuState, fmi2Status> {
         let mut s: fmi2FMUstate = std::ptr::null_mut();
         match unsafe {
             x::deserialize_fmu_state::<M>(
@@ -260,7 +266,7 @@ impl<M: Model> Slave<M> {
                 &mut s,
             )
         } {
-            fmi2OK => Ok(s),
+            fmi2OK => Ok(FmuState(s)),
             e => Err(e),
         }
     }
@@ -445,23 +451,23 @@ impl<M: Model> Slave<M> {
                 }
                 Call::SetFMUstate => {
                     let s = state();
-                    let status = x::set_fmu_state::<M>(c, s);
+                    let status = x::set_fmu_state::<M>(c, s.0);
                     donor.free_state(s);
                     status
                 }
                 Call::FreeFMUstate => {
                     // A state of this instance's own, so the free itself is what is tested.
-                    let mut s = state();
+                    let mut s = state().0;
                     let status = x::free_fmu_state::<M>(c, &mut s);
                     if !s.is_null() {
-                        donor.free_state(s);
+                        donor.free_state(FmuState(s));
                     }
                     status
                 }
                 Call::SerializedFMUstateSize => {
                     let s = state();
                     let mut n = 0usize;
-                    let status = x::serialized_fmu_state_size::<M>(c, s, &mut n);
+                    let status = x::serialized_fmu_state_size::<M>(c, s.0, &mut n);
                     donor.free_state(s);
                     status
                 }
@@ -469,8 +475,12 @@ impl<M: Model> Slave<M> {
                     let s = state();
                     let size = donor.serialize(s).expect("donor serialize").len();
                     let mut buf = vec![0u8; size];
-                    let status =
-                        x::serialize_fmu_state::<M>(c, s, buf.as_mut_ptr() as *mut fmi2Byte, size);
+                    let status = x::serialize_fmu_state::<M>(
+                        c,
+                        s.0,
+                        buf.as_mut_ptr() as *mut fmi2Byte,
+                        size,
+                    );
                     donor.free_state(s);
                     status
                 }

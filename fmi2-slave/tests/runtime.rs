@@ -389,12 +389,12 @@ fn fmu_state_round_trips_bit_for_bit() {
     assert_eq!(run(&other, 5, 10), first);
     assert_eq!(other.free_state(restored), fmi2OK);
     // Overwriting an existing state in place.
-    let mut st = state;
+    let mut st = state.0;
     assert_eq!(
         unsafe { fmi2_slave::export::get_fmu_state::<Probe>(s.c, &mut st) },
         fmi2OK
     );
-    assert_eq!(st, state);
+    assert_eq!(st, state.0);
     assert_eq!(s.free_state(state), fmi2OK);
 }
 
@@ -431,7 +431,7 @@ fn bad_state_blobs_are_refused() {
     let status = unsafe {
         fmi2_slave::export::serialize_fmu_state::<Probe>(
             s.c,
-            state,
+            state.0,
             buf.as_mut_ptr() as *mut fmi2Byte,
             4,
         )
@@ -440,7 +440,12 @@ fn bad_state_blobs_are_refused() {
     assert!(s.last_message().contains("size is 4"));
     // A state pointer that is not ours.
     let mut junk = [0u64; 8];
-    assert_eq!(s.set_state(junk.as_mut_ptr() as fmi2FMUstate), fmi2Error);
+    assert_eq!(
+        s.set_state(fmi2_slave::testkit::FmuState(
+            junk.as_mut_ptr() as fmi2FMUstate
+        )),
+        fmi2Error
+    );
     assert!(s.last_message().contains("not a live state"));
     s.free_state(state);
 }

@@ -15,7 +15,10 @@ fn outputs(s: &S) -> Vec<f64> {
 
 #[test]
 fn model_description_is_generated_from_the_variable_table() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../modelDescription/SpherePlant.xml");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../modelDescription/SpherePlant.xml"
+    );
     let generated = fmi2_slave::xml::model_description(&fmu_plant::model::INFO);
     if std::env::var_os("UPDATE_MODEL_DESCRIPTION").is_some() {
         std::fs::write(path, &generated).unwrap();
@@ -36,12 +39,22 @@ fn every_function_in_every_state_follows_the_masks() {
 #[test]
 fn outputs_start_at_the_initial_configuration() {
     let s = S::new("p");
-    for (name, v) in [("x0", 1.0), ("y0", -2.0), ("psi0", 7.0), ("beta0", -0.5), ("phi0", 3.0)] {
+    for (name, v) in [
+        ("x0", 1.0),
+        ("y0", -2.0),
+        ("psi0", 7.0),
+        ("beta0", -0.5),
+        ("phi0", 3.0),
+    ] {
         assert_eq!(s.set(name, v), fmi2OK);
     }
     s.setup(0.0, None);
     s.enter_initialization_mode();
-    assert_eq!(outputs(&s), vec![1.0, -2.0, 7.0, -0.5, 3.0], "initial unknowns");
+    assert_eq!(
+        outputs(&s),
+        vec![1.0, -2.0, 7.0, -0.5, 3.0],
+        "initial unknowns"
+    );
     assert_eq!(s.exit_initialization_mode(), fmi2OK);
     assert_eq!(outputs(&s), vec![1.0, -2.0, 7.0, -0.5, 3.0]);
     assert_eq!(s.get("R"), 0.3);
@@ -61,13 +74,19 @@ fn invalid_parameters_are_refused_naming_the_variable() {
     ] {
         assert_eq!(s.set(name, v), fmi2Error, "{name}");
         let m = s.last_message();
-        assert!(m.contains(&format!("`{name}`")) && m.contains(expect), "{m}");
+        assert!(
+            m.contains(&format!("`{name}`")) && m.contains(expect),
+            "{m}"
+        );
     }
     assert_eq!(s.set("beta0", 1.3), fmi2OK);
     s.setup(0.0, None);
     s.enter_initialization_mode();
     assert_eq!(s.exit_initialization_mode(), fmi2Error);
-    assert!(s.last_message().contains("beta0 = 1.3 lies beyond the stop beta_max = 1.2"));
+    assert!(
+        s.last_message()
+            .contains("beta0 = 1.3 lies beyond the stop beta_max = 1.2")
+    );
     assert_eq!(s.set("beta0", 1.0), fmi2OK);
     assert_eq!(s.exit_initialization_mode(), fmi2OK);
     assert_eq!(s.set("R", 0.5), fmi2Error, "fixed after initialization");
@@ -85,14 +104,27 @@ fn stepping_the_fmu_equals_the_exact_step() {
     let mut highest_beta: f64 = 0.0;
     for k in 0..3000 {
         let t = k as f64 * h;
-        let hold = Hold { u1: 2.0 * (0.5 * t).sin(), u2: 0.3 * (0.2 * t).cos(), slip_vx: 0.01, slip_vy: -0.02 };
+        let hold = Hold {
+            u1: 2.0 * (0.5 * t).sin(),
+            u2: 0.3 * (0.2 * t).cos(),
+            slip_vx: 0.01,
+            slip_vy: -0.02,
+        };
         s.set_real(
-            &[S::vr("motor1_speed"), S::vr("motor2_speed"), S::vr("slip_vx"), S::vr("slip_vy")],
+            &[
+                S::vr("motor1_speed"),
+                S::vr("motor2_speed"),
+                S::vr("slip_vx"),
+                S::vr("slip_vy"),
+            ],
             &[hold.u1, hold.u2, hold.slip_vx, hold.slip_vy],
         );
         assert_eq!(s.do_step(t, h), fmi2OK);
         advance(&mut reference, &hold, 0.3, 1.2, h);
-        assert_eq!(outputs(&s), reference.value().iter().copied().collect::<Vec<_>>());
+        assert_eq!(
+            outputs(&s),
+            reference.value().iter().copied().collect::<Vec<_>>()
+        );
         highest_beta = highest_beta.max(s.get("beta"));
     }
     assert_eq!(highest_beta, 1.2, "the cosine drove beta into the stop");
@@ -102,7 +134,10 @@ fn drive(s: &S, from: usize, n: usize) -> Vec<Vec<f64>> {
     (from..from + n)
         .map(|k| {
             let t = k as f64 * 0.01;
-            s.set_real(&[S::vr("motor1_speed"), S::vr("motor2_speed")], &[1.0 + t.sin(), 0.2 * t.cos()]);
+            s.set_real(
+                &[S::vr("motor1_speed"), S::vr("motor2_speed")],
+                &[1.0 + t.sin(), 0.2 * t.cos()],
+            );
             assert_eq!(s.do_step(t, 0.01), fmi2OK);
             outputs(s)
         })
@@ -127,7 +162,11 @@ fn state_save_restore_and_serialize_continue_bit_identically() {
     s.free_state(st);
     assert_eq!(s.reset(), fmi2OK);
     s.initialize(0.0);
-    assert_eq!(outputs(&s), vec![0.0; 5], "reset returns to the start values");
+    assert_eq!(
+        outputs(&s),
+        vec![0.0; 5],
+        "reset returns to the start values"
+    );
 }
 
 #[test]
@@ -153,11 +192,22 @@ fn exported_symbols_work() {
     use std::ffi::{CStr, CString};
     unsafe {
         assert_eq!(CStr::from_ptr(fmi2GetVersion()).to_str().unwrap(), "2.0");
-        assert_eq!(CStr::from_ptr(fmi2GetTypesPlatform()).to_str().unwrap(), "default");
+        assert_eq!(
+            CStr::from_ptr(fmi2GetTypesPlatform()).to_str().unwrap(),
+            "default"
+        );
         let sink = Box::new(LogSink::default());
         let cb = callbacks(&sink);
         let guid = CString::new(fmu_plant::model::INFO.guid()).unwrap();
-        let c = fmi2Instantiate(c"sym".as_ptr(), 1, guid.as_ptr(), c"file:///tmp".as_ptr(), &cb, 0, 1);
+        let c = fmi2Instantiate(
+            c"sym".as_ptr(),
+            1,
+            guid.as_ptr(),
+            c"file:///tmp".as_ptr(),
+            &cb,
+            0,
+            1,
+        );
         assert!(!c.is_null());
         assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
         assert_eq!(fmi2EnterInitializationMode(c), fmi2OK);
@@ -165,13 +215,27 @@ fn exported_symbols_work() {
         assert_eq!(fmi2SetReal(c, [7u32].as_ptr(), 1, [1.0].as_ptr()), fmi2OK);
         assert_eq!(fmi2DoStep(c, 0.0, 1.0, 1), fmi2OK);
         let mut phi = [0.0];
-        assert_eq!(fmi2GetReal(c, [15u32].as_ptr(), 1, phi.as_mut_ptr()), fmi2OK);
+        assert_eq!(
+            fmi2GetReal(c, [15u32].as_ptr(), 1, phi.as_mut_ptr()),
+            fmi2OK
+        );
         assert_eq!(phi[0], 1.0);
-        assert_eq!(fmi2GetReal(c, [16u32].as_ptr(), 1, phi.as_mut_ptr()), fmi2Error);
+        assert_eq!(
+            fmi2GetReal(c, [16u32].as_ptr(), 1, phi.as_mut_ptr()),
+            fmi2Error
+        );
         assert_eq!(fmi2CancelStep(c), fmi2Error);
         fmi2FreeInstance(c);
         let lines = sink.lines.lock().unwrap();
-        assert!(lines.iter().any(|(_, _, m)| m.contains("unknown Real value reference 16")));
-        assert!(lines.iter().any(|(_, _, m)| m.contains("illegal call in state stepComplete")));
+        assert!(
+            lines
+                .iter()
+                .any(|(_, _, m)| m.contains("unknown Real value reference 16"))
+        );
+        assert!(
+            lines
+                .iter()
+                .any(|(_, _, m)| m.contains("illegal call in state stepComplete"))
+        );
     }
 }

@@ -5,7 +5,11 @@ use sphere_math::kinematics::{Actuation, Tracked};
 use sphere_math::reference::Trajectory;
 use std::f64::consts::PI;
 
-const SH: Shunting = Shunting { a: 10.0, b: 1.0, d: 1.0 };
+const SH: Shunting = Shunting {
+    a: 10.0,
+    b: 1.0,
+    d: 1.0,
+};
 
 fn rk4_shunting(s: &Shunting, mut v: f64, e: f64, dt: f64, n: usize) -> f64 {
     let f = |v: f64| -s.a * v + (s.b - v) * e.max(0.0) - (s.d + v) * (-e).max(0.0);
@@ -22,13 +26,33 @@ fn rk4_shunting(s: &Shunting, mut v: f64, e: f64, dt: f64, n: usize) -> f64 {
 
 #[test]
 fn exact_shunting_step_matches_a_fine_integration() {
-    let s = Shunting { a: 10.0, b: 1.0, d: 2.0 };
-    for &(v0, e, dt) in &[(0.0, 0.3, 0.01), (0.5, -4.0, 0.2), (-1.5, 7.0, 1.0), (0.9, 0.0, 0.5)] {
+    let s = Shunting {
+        a: 10.0,
+        b: 1.0,
+        d: 2.0,
+    };
+    for &(v0, e, dt) in &[
+        (0.0, 0.3, 0.01),
+        (0.5, -4.0, 0.2),
+        (-1.5, 7.0, 1.0),
+        (0.9, 0.0, 0.5),
+    ] {
         let exact = s.step(v0, e, dt);
         let fine = rk4_shunting(&s, v0, e, dt, 20_000);
-        assert!((exact - fine).abs() < 1e-12, "{v0} {e} {dt}: {exact} vs {fine}");
+        assert!(
+            (exact - fine).abs() < 1e-12,
+            "{v0} {e} {dt}: {exact} vs {fine}"
+        );
     }
-    assert_eq!(Shunting { a: 0.0, b: 1.0, d: 1.0 }.step(0.4, 0.0, 1.0), 0.4);
+    assert_eq!(
+        Shunting {
+            a: 0.0,
+            b: 1.0,
+            d: 1.0
+        }
+        .step(0.4, 0.0, 1.0),
+        0.4
+    );
 }
 
 proptest! {
@@ -80,7 +104,16 @@ fn params(r: f64) -> ControllerParams {
         sphere_radius: r,
         shunting: SH,
         magnification: Tracked::new(1.5, 1.5, 1.0, 5.0),
-        motors: [MotorLimit { max_speed: 30.0, max_accel: 1e9 }, MotorLimit { max_speed: 10.0, max_accel: 1e9 }],
+        motors: [
+            MotorLimit {
+                max_speed: 30.0,
+                max_accel: 1e9,
+            },
+            MotorLimit {
+                max_speed: 10.0,
+                max_accel: 1e9,
+            },
+        ],
         noise_sigma: 0.0,
     }
 }
@@ -89,9 +122,26 @@ fn params(r: f64) -> ControllerParams {
 fn zero_error_commands_the_feed_forward() {
     let r = 0.3;
     let paths = [
-        Trajectory::Line { x0: 0.0, y0: 0.0, heading: 0.785, speed: 0.3 },
-        Trajectory::Circle { cx: 0.0, cy: 0.0, radius: 2.0, rate: 0.15, phase: 0.0 },
-        Trajectory::Circle { cx: 1.0, cy: 0.0, radius: 1.0, rate: -0.3, phase: 1.0 },
+        Trajectory::Line {
+            x0: 0.0,
+            y0: 0.0,
+            heading: 0.785,
+            speed: 0.3,
+        },
+        Trajectory::Circle {
+            cx: 0.0,
+            cy: 0.0,
+            radius: 2.0,
+            rate: 0.15,
+            phase: 0.0,
+        },
+        Trajectory::Circle {
+            cx: 1.0,
+            cy: 0.0,
+            radius: 1.0,
+            rate: -0.3,
+            phase: 1.0,
+        },
     ];
     for path in paths {
         let p = params(r);
@@ -102,7 +152,12 @@ fn zero_error_commands_the_feed_forward() {
             let s = p.sample(&state, &d.q, &d, t);
             assert!(s.error.norm() < 1e-15);
             let ff = path.feed_forward(r);
-            assert!((s.command - ff).norm() < 1e-12, "{path:?}: {} vs {}", s.command, ff);
+            assert!(
+                (s.command - ff).norm() < 1e-12,
+                "{path:?}: {} vs {}",
+                s.command,
+                ff
+            );
             state.commit(&s);
         }
     }
@@ -111,8 +166,22 @@ fn zero_error_commands_the_feed_forward() {
 #[test]
 fn first_sample_outputs_the_initial_motor_speeds() {
     let mut p = params(0.3);
-    p.motors = [MotorLimit { max_speed: 3.0, max_accel: 5.0 }, MotorLimit { max_speed: 1.0, max_accel: 2.0 }];
-    let path = Trajectory::Line { x0: 0.0, y0: 0.0, heading: 0.0, speed: 0.3 };
+    p.motors = [
+        MotorLimit {
+            max_speed: 3.0,
+            max_accel: 5.0,
+        },
+        MotorLimit {
+            max_speed: 1.0,
+            max_accel: 2.0,
+        },
+    ];
+    let path = Trajectory::Line {
+        x0: 0.0,
+        y0: 0.0,
+        heading: 0.0,
+        speed: 0.3,
+    };
     let state = ControllerState::new(Actuation::new(0.5, -0.2), 1);
     let d = path.at(0.0, 0.3);
     let s = p.sample(&state, &Tracked::new(1.0, 1.0, 0.0, 0.0), &d, 0.0);
@@ -125,14 +194,22 @@ fn noise_is_reproducible_and_normal() {
     use sphere_math::noise::Noise;
     let mut a = Noise::seeded(7);
     let mut b = Noise::seeded(7);
-    let draws: Vec<f64> = (0..50_000).flat_map(|_| {
-        let (x, y) = a.normal_pair();
-        assert_eq!((x, y), b.normal_pair());
-        [x, y]
-    }).collect();
+    let draws: Vec<f64> = (0..50_000)
+        .flat_map(|_| {
+            let (x, y) = a.normal_pair();
+            assert_eq!((x, y), b.normal_pair());
+            [x, y]
+        })
+        .collect();
     let n = draws.len() as f64;
     let mean = draws.iter().sum::<f64>() / n;
     let var = draws.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
-    assert!(mean.abs() < 0.02 && (var - 1.0).abs() < 0.02, "mean {mean} var {var}");
-    assert_ne!(Noise::seeded(1).normal_pair(), Noise::seeded(2).normal_pair());
+    assert!(
+        mean.abs() < 0.02 && (var - 1.0).abs() < 0.02,
+        "mean {mean} var {var}"
+    );
+    assert_ne!(
+        Noise::seeded(1).normal_pair(),
+        Noise::seeded(2).normal_pair()
+    );
 }

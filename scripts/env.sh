@@ -1,0 +1,46 @@
+# Sourced by run.sh and test.sh: installs what a fresh machine lacks, and says so.
+set -euo pipefail
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+VENV="$ROOT/.venv"
+
+step() { printf '\n==> %s\n' "$*"; }
+
+apt_updated=0
+# need_apt PACKAGE [COMMAND]: install a Debian package when it (or its command) is missing.
+need_apt() {
+    local package="$1" command="${2:-}"
+    if [ -n "$command" ] && command -v "$command" >/dev/null 2>&1; then return 0; fi
+    if dpkg -s "$package" >/dev/null 2>&1; then return 0; fi
+    echo "installing $package (apt-get)"
+    if [ "$apt_updated" = 0 ]; then
+        $SUDO apt-get update -qq
+        apt_updated=1
+    fi
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "$package" >/dev/null
+}
+
+SUDO=""
+if [ "$(id -u)" != 0 ] && command -v sudo >/dev/null 2>&1; then SUDO="sudo"; fi
+
+ensure_rust() {
+    command -v cargo >/dev/null 2>&1 || { echo "cargo not found: install the stable Rust toolchain (rustup)" >&2; exit 1; }
+    need_apt binutils nm        # nm, objdump: the packager checks the exported symbols
+}
+
+# The pinned Python test environment in .venv, rebuilt when tests/requirements.txt changes.
+ensure_venv() {
+    local stamp="$VENV/.requirements.sha256" want
+    want="$(sha256sum "$ROOT/tests/requirements.txt" | cut -d' ' -f1)"
+    if [ -x "$VENV/bin/python" ] && [ "$(cat "$stamp" 2>/dev/null)" = "$want" ]; then return 0; fi
+    step "creating the Python test environment in .venv (pinned: tests/requirements.txt)"
+    python3 -m venv "$VENV" 2>/dev/null || { need_apt python3-venv; python3 -m venv "$VENV"; }
+    "$VENV/bin/pip" install -q --upgrade pip
+    "$VENV/bin/pip" install -q -r "$ROOT/tests/requirements.txt"
+    echo "$want" > "$stamp"
+}
+
+package_fmus() {
+    step "packaging the FMUs into target/fmu"
+    cargo run --release -q -p build-tools -- package
+}

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Every test: formatting, lints, the Rust unit and FMI-level tests, then FMPy (pytest) on the packaged
+# FMUs. Installs what is missing first. Fails when a test runner collects no test.
+source "$(dirname "$0")/scripts/env.sh"
+cd "$ROOT"
+ensure_rust
+
+step "cargo fmt --check"
+cargo fmt --all -- --check
+
+step "cargo clippy (warnings are errors)"
+cargo clippy --workspace --all-targets -q -- -D warnings
+
+step "cargo test"
+mkdir -p target
+cargo test --workspace 2>&1 | tee target/cargo-test.log
+passed=$(grep -E '^test result: ok\.' target/cargo-test.log | awk '{s += $4} END {print s + 0}')
+[ "$passed" -gt 0 ] || { echo "cargo test ran no test" >&2; exit 1; }
+
+package_fmus
+ensure_venv
+
+step "pytest with FMPy"
+set +e
+"$VENV/bin/python" -m pytest tests -q -p no:cacheprovider
+rc=$?
+set -e
+[ "$rc" = 5 ] && { echo "pytest collected no test" >&2; exit 1; }
+[ "$rc" = 0 ] || exit "$rc"
+echo
+echo "all tests passed: $passed Rust tests, pytest above"

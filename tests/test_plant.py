@@ -1,0 +1,155 @@
+"""SpherePlant from the outside, as an FMPy user loads it."""
+import math
+import shutil
+import subprocess
+import zipfile
+
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu
+from fmpy.validation import validate_fmu
+
+from fmpy.fmi1 import FMICallException
+
+from sphere import capturing_callbacks, constant_inputs_closed_form, open_slave
+
+OUTPUTS = ["x", "y", "psi", "beta", "phi"]
+
+
+def test_validates_with_no_problems(plant_fmu):
+    assert validate_fmu(plant_fmu) == []
+    # Schema validation against the FMI 2.0 XSD that FMPy ships.
+    md = read_model_description(plant_fmu, validate=True)
+    assert md.coSimulation.modelIdentifier == "SpherePlant"
+    assert md.coSimulation.canHandleVariableCommunicationStepSize
+    assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
+
+
+def test_variables_and_defaults_follow_the_spec(plant_fmu):
+    md = read_model_description(plant_fmu)
+    v = {sv.name: sv for sv in md.modelVariables}
+    defaults = dict(R=0.3, beta_max=1.2, x0=0, y0=0, psi0=0, beta0=0, phi0=0)
+    for name, start in defaults.items():
+        assert v[name].causality == "parameter" and v[name].variability == "fixed"
+        assert v[name].initial == "exact" and float(v[name].start) == start
+    for name in ["motor1_speed", "motor2_speed", "slip_vx", "slip_vy"]:
+        assert v[name].causality == "input" and float(v[name].start) == 0.0
+    assert [o.variable.name for o in md.outputs] == OUTPUTS
+    # No output depends on an input: the plant has no direct feedthrough.
+    assert all(o.dependencies == [] for o in md.outputs)
+    assert v["motor1_speed"].unit == "rad/s" and v["x"].unit == "m"
+
+
+def test_archive_layout_and_exports(plant_fmu, tmp_path):
+    with zipfile.ZipFile(plant_fmu) as z:
+        names = set(z.namelist())
+        assert {"modelDescription.xml", "binaries/linux64/SpherePlant.so", "documentation/index.html"} <= names
+        z.extractall(tmp_path)
+        assert "J(p)" in z.read("documentation/index.html").decode()
+    if shutil.which("nm"):
+        out = subprocess.run(["nm", "-D", "--defined-only", str(tmp_path / "binaries/linux64/SpherePlant.so")],
+                             capture_output=True, text=True, check=True).stdout
+        symbols = {line.split()[2] for line in out.splitlines() if len(line.split()) == 3}
+        assert len(symbols) == 34 and all(s.startswith("fmi2") for s in symbols)
+
+
+@pytest.mark.parametrize("u1,u2,beta0", [(1.0, 0.0, 0.3), (2.0, 0.0, 0.0), (1.5, 0.05, -0.2)])
+def test_simulate_with_input_table_matches_closed_form(plant_fmu, u1, u2, beta0):
+    stop = 10.0
+    signals = np.array([(0.0, u1, u2), (stop, u1, u2)],
+                       dtype=[("time", np.float64), ("motor1_speed", np.float64), ("motor2_speed", np.float64)])
+    start = dict(psi0=0.4, beta0=beta0, x0=1.0, y0=-1.0)
+    result = simulate_fmu(plant_fmu, fmi_type="CoSimulation", start_time=0.0, stop_time=stop, step_size=0.01,
+                          output_interval=0.1, input=signals, start_values=start, output=OUTPUTS)
+    for row in result[::10]:
+        expected = constant_inputs_closed_form(row["time"], u1, u2, **start)
+        for name in ["psi", "beta", "phi"]:
+            assert row[name] == pytest.approx(expected[name], abs=1e-12)
+        if expected["x"] is not None:
+            assert row["x"] == pytest.approx(expected["x"], abs=1e-12)
+            assert row["y"] == pytest.approx(expected["y"], abs=1e-12)
+
+
+def instantiate(plant_fmu, tmp_path, name="plant"):
+    return open_slave(plant_fmu, tmp_path, "SpherePlant", name)
+
+
+def drive(fmu, vr, k0, n, h=0.01):
+    rows = []
+    for k in range(k0, k0 + n):
+        t = k * h
+        fmu.setReal([vr["motor1_speed"], vr["motor2_speed"]], [1.0 + math.sin(t), 0.2 * math.cos(t)])
+        fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+        rows.append(fmu.getReal([vr[n] for n in OUTPUTS]))
+    return rows
+
+
+def test_fmu2slave_state_get_set_serialize_and_reset(plant_fmu, tmp_path):
+    fmu, vr = instantiate(plant_fmu, tmp_path)
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    drive(fmu, vr, 0, 100)
+    state = fmu.getFMUstate()
+    blob = fmu.serializeFMUstate(state)
+    ahead = drive(fmu, vr, 100, 300)
+    fmu.setFMUstate(state)
+    assert drive(fmu, vr, 100, 300) == ahead
+    fmu.freeFMUstate(state)
+    # The serialized state restores in another instance and continues identically.
+    other, _ = instantiate(plant_fmu, tmp_path, "other")
+    restored = other.deSerializeFMUstate(blob)
+    other.setFMUstate(restored)
+    assert drive(other, vr, 100, 300) == ahead
+    other.freeFMUstate(restored)
+    other.terminate()
+    other.freeInstance()
+    # Reset and reuse the same instance for a second run with other parameters.
+    fmu.reset()
+    fmu.setReal([vr["x0"]], [5.0])
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    assert fmu.getReal([vr["x"]]) == [5.0]
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+def test_bad_input_is_refused_with_a_message(plant_fmu, tmp_path):
+    messages = []
+    fmu, vr = open_slave(plant_fmu, tmp_path, "SpherePlant", "bad", messages)
+
+    def refused(call, expect):
+        messages.clear()
+        with pytest.raises(FMICallException):
+            call()
+        assert any(expect in m for _, _, m in messages), messages
+
+    refused(lambda: fmu.setReal([vr["R"]], [-1.0]), "`R` = -1 rejected: R must be > 0")
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    refused(lambda: fmu.setReal([vr["motor1_speed"]], [float("nan")]), "`motor1_speed` = NaN rejected")
+    refused(lambda: fmu.doStep(currentCommunicationPoint=1.0, communicationStepSize=0.1),
+            "currentCommunicationPoint 1 does not match the instance's time 0")
+    refused(lambda: fmu.setReal([vr["beta_max"]], [1.0]), "fixed parameter `beta_max` cannot be set")
+    refused(lambda: fmu.getReal([999]), "unknown Real value reference 999")
+    refused(lambda: fmu.enterInitializationMode(), "illegal call in state stepComplete")
+    # Still usable after the refusals.
+    fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.1)
+    assert fmu.getReal([vr["R"]]) == [0.3]
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+def test_instantiate_refuses_a_wrong_guid(plant_fmu, tmp_path):
+    import zipfile
+    from fmpy.fmi2 import FMU2Slave
+    with zipfile.ZipFile(plant_fmu) as z:
+        z.extractall(tmp_path / "g")
+    messages = []
+    fmu = FMU2Slave(guid="{00000000-0000-0000-0000-000000000000}", unzipDirectory=str(tmp_path / "g"),
+                    modelIdentifier="SpherePlant", instanceName="g")
+    with pytest.raises(Exception, match="Failed to instantiate"):
+        fmu.instantiate(callbacks=capturing_callbacks(messages), loggingOn=True)
+    assert any("does not match this binary" in m for _, _, m in messages), messages
