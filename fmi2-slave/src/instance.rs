@@ -386,10 +386,12 @@ impl<M: Model> Instance<M> {
                     "fmi2DoStep: step from {point} by {h} would pass the stop time {stop} set in fmi2SetupExperiment"
                 ));
         }
+        // The model steps from the instance's own time: outputs were sampled at it, and the
+        // caller's point may differ from it by rounding.
         let result = self.refresh_outputs(true).and_then(|()| {
             let core = &mut self.core;
             match core.model.as_mut() {
-                Some(model) => model.do_step(&mut core.values, point, h),
+                Some(model) => model.do_step(&mut core.values, core.time, h),
                 None => Err("model not initialized".to_string()),
             }
         });
@@ -481,9 +483,10 @@ impl<M: Model> Instance<M> {
             return Err(bad("wrong number of Integer variables"));
         }
         let integer = (0..n_int).map(|_| d.i32()).collect::<Result<Vec<_>, _>>()?;
+        let values = Values { real, integer };
         let model = match d.u8()? {
             0 => None,
-            1 => Some(M::decode(&mut d)?),
+            1 => Some(M::decode(&mut d, &values)?),
             _ => return Err(bad("model flag")),
         };
         if !d.is_empty() {
@@ -494,7 +497,7 @@ impl<M: Model> Instance<M> {
             model: TypeId::of::<M>(),
             core: Core {
                 state,
-                values: Values { real, integer },
+                values,
                 model,
                 time,
                 start_time,

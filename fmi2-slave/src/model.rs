@@ -94,10 +94,12 @@ pub trait Model: Clone + Sized + 'static {
         Ok(())
     }
 
-    /// Advance from `time` to `time + h`, inputs held constant, and update the outputs.
+    /// Advance from `time` (the instance's time, at which the outputs were computed) by `h`, inputs
+    /// held constant, and update the outputs.
     fn do_step(&mut self, values: &mut Values, time: f64, h: f64) -> Result<(), String>;
 
     /// Internal state beyond the variable values, as plain data.
     fn encode(&self, out: &mut Encoder);
-    fn decode(input: &mut Decoder) -> Result<Self, DecodeError>;
+    /// Read what `encode` wrote; `values` are the restored variable values (parameters included).
+    fn decode(input: &mut Decoder, values: &Values) -> Result<Self, DecodeError>;
 }

@@ -73,7 +73,7 @@ impl Model for Probe {
         out.f64(self.integral);
         out.u64(self.samples);
     }
-    fn decode(input: &mut Decoder) -> Result<Self, DecodeError> {
+    fn decode(input: &mut Decoder, _: &Values) -> Result<Self, DecodeError> {
         Ok(Probe {
             integral: input.finite()?,
             samples: input.u64()?,

@@ -172,7 +172,7 @@ impl Model for SpherePlant {
             .for_each(|v| out.f64(*v));
     }
 
-    fn decode(input: &mut Decoder) -> Result<Self, DecodeError> {
+    fn decode(input: &mut Decoder, _values: &Values) -> Result<Self, DecodeError> {
         let [a, b, c, d, e, f, g, h, i, j] = decode_finite_array::<10>(input)?;
         Ok(SpherePlant {
             configuration: CompensatedConfig::from_parts(
