@@ -41,7 +41,9 @@ fn trajectory_of(values: &Values) -> Result<Option<Trajectory>, String> {
             rate: r(vr::CIRCLE_RATE),
             phase: r(vr::CIRCLE_PHASE),
         })),
-        other => Err(format!("trajectory = {other} is unknown (0 = external, 1 = line, 2 = circle)")),
+        other => Err(format!(
+            "trajectory = {other} is unknown (0 = external, 1 = line, 2 = circle)"
+        )),
     }
 }
 
@@ -49,8 +51,14 @@ fn trajectory_of(values: &Values) -> Result<Option<Trajectory>, String> {
 fn configure(values: &Values) -> Result<(ControllerParams, Option<Trajectory>), String> {
     let r = |v| values.r(v);
     let motors = [
-        MotorLimit { max_speed: r(vr::MOTOR1_MAX_SPEED), max_accel: r(vr::MOTOR1_MAX_ACCEL) },
-        MotorLimit { max_speed: r(vr::MOTOR2_MAX_SPEED), max_accel: r(vr::MOTOR2_MAX_ACCEL) },
+        MotorLimit {
+            max_speed: r(vr::MOTOR1_MAX_SPEED),
+            max_accel: r(vr::MOTOR1_MAX_ACCEL),
+        },
+        MotorLimit {
+            max_speed: r(vr::MOTOR2_MAX_SPEED),
+            max_accel: r(vr::MOTOR2_MAX_ACCEL),
+        },
     ];
     let speed0 = [r(vr::MOTOR1_SPEED0), r(vr::MOTOR2_SPEED0)];
     for i in 0..2 {
@@ -65,7 +73,11 @@ fn configure(values: &Values) -> Result<(ControllerParams, Option<Trajectory>), 
     }
     let params = ControllerParams {
         sphere_radius: r(vr::R),
-        shunting: Shunting { a: r(vr::A), b: r(vr::B), d: r(vr::D) },
+        shunting: Shunting {
+            a: r(vr::A),
+            b: r(vr::B),
+            d: r(vr::D),
+        },
         magnification: Tracked::new(r(vr::FX), r(vr::FY), r(vr::FPSI), r(vr::FBETA)),
         motors,
         noise_sigma: r(vr::NOISE_SIGMA),
@@ -77,7 +89,10 @@ impl SphereController {
     fn desired(&self, values: &Values, time: f64) -> Desired {
         match &self.trajectory {
             Some(t) => t.at(time, self.params.sphere_radius),
-            None => Desired { q: four(values, vr::REFERENCE_IN), q_dot: four(values, vr::REFERENCE_IN + 4) },
+            None => Desired {
+                q: four(values, vr::REFERENCE_IN),
+                q_dot: four(values, vr::REFERENCE_IN + 4),
+            },
         }
     }
 
@@ -147,7 +162,12 @@ impl Model for SphereController {
     /// Sample k from the inputs now set; repeated calls give the same sample (the noise draw is
     /// taken from a copy of the generator and only committed by `do_step`).
     fn compute_outputs(&mut self, values: &mut Values, time: f64) -> Result<(), String> {
-        let sample = self.params.sample(&self.state, &four(values, vr::MEASURED), &self.desired(values, time), time);
+        let sample = self.params.sample(
+            &self.state,
+            &four(values, vr::MEASURED),
+            &self.desired(values, time),
+            time,
+        );
         Self::publish(&sample, values);
         self.pending = Some(sample);
         Ok(())
@@ -158,8 +178,15 @@ impl Model for SphereController {
             self.compute_outputs(values, time)?;
         }
         let sample = self.pending.take().ok_or("no sample to commit")?;
-        if !(sample.command.iter().chain(sample.motor_speed.iter()).all(|v| v.is_finite())) {
-            return Err(format!("the control law gave non-finite commands at t = {time}"));
+        if !(sample
+            .command
+            .iter()
+            .chain(sample.motor_speed.iter())
+            .all(|v| v.is_finite()))
+        {
+            return Err(format!(
+                "the control law gave non-finite commands at t = {time}"
+            ));
         }
         self.state.commit(&sample);
         // The outputs keep showing sample k until the inputs of t_{k+1} arrive.
@@ -169,7 +196,9 @@ impl Model for SphereController {
 
     fn encode(&self, out: &mut Encoder) {
         let s = &self.state;
-        s.vs.iter().chain(s.motor_speed.iter()).for_each(|v| out.f64(*v));
+        s.vs.iter()
+            .chain(s.motor_speed.iter())
+            .for_each(|v| out.f64(*v));
         out.u8(u8::from(s.last_sample.is_some()));
         out.f64(s.last_sample.unwrap_or(0.0));
         s.noise.words().iter().for_each(|w| out.u64(*w));
@@ -181,8 +210,10 @@ impl Model for SphereController {
         let has_last = input.u8()? == 1;
         let last = input.f64()?;
         let words = [input.u64()?, input.u64()?, input.u64()?, input.u64()?];
-        let noise = Noise::from_words(words).ok_or_else(|| DecodeError("invalid noise generator state".into()))?;
-        let (params, trajectory) = configure(values).map_err(|e| DecodeError(format!("invalid parameters in state: {e}")))?;
+        let noise = Noise::from_words(words)
+            .ok_or_else(|| DecodeError("invalid noise generator state".into()))?;
+        let (params, trajectory) = configure(values)
+            .map_err(|e| DecodeError(format!("invalid parameters in state: {e}")))?;
         Ok(SphereController {
             params,
             trajectory,

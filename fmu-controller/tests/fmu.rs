@@ -21,7 +21,10 @@ fn speeds(c: &C) -> [f64; 2] {
 
 #[test]
 fn model_description_is_generated_from_the_variable_table() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../modelDescription/SphereController.xml");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../modelDescription/SphereController.xml"
+    );
     let generated = fmi2_slave::xml::model_description(&fmu_controller::variables::INFO);
     if std::env::var_os("UPDATE_MODEL_DESCRIPTION").is_some() {
         std::fs::write(path, &generated).unwrap();
@@ -44,39 +47,83 @@ fn defaults_follow_the_spec() {
     let c = C::new("c");
     c.initialize(0.0);
     let expected = [
-        ("R", 0.3), ("A", 10.0), ("B", 1.0), ("D", 1.0), ("fx", 1.5), ("fy", 1.5), ("fpsi", 1.0),
-        ("fbeta", 5.0), ("motor1_max_speed", 3.0), ("motor1_max_accel", 5.0), ("motor2_max_speed", 1.0),
-        ("motor2_max_accel", 2.0), ("motor1_speed0", 0.0), ("motor2_speed0", 0.0), ("noise_sigma", 0.0),
-        ("line_x0", 0.0), ("line_y0", 0.0), ("line_heading", 0.0), ("line_speed", 0.3), ("circle_cx", 0.0),
-        ("circle_cy", 0.0), ("circle_radius", 2.0), ("circle_rate", 0.15), ("circle_phase", 0.0),
+        ("R", 0.3),
+        ("A", 10.0),
+        ("B", 1.0),
+        ("D", 1.0),
+        ("fx", 1.5),
+        ("fy", 1.5),
+        ("fpsi", 1.0),
+        ("fbeta", 5.0),
+        ("motor1_max_speed", 3.0),
+        ("motor1_max_accel", 5.0),
+        ("motor2_max_speed", 1.0),
+        ("motor2_max_accel", 2.0),
+        ("motor1_speed0", 0.0),
+        ("motor2_speed0", 0.0),
+        ("noise_sigma", 0.0),
+        ("line_x0", 0.0),
+        ("line_y0", 0.0),
+        ("line_heading", 0.0),
+        ("line_speed", 0.3),
+        ("circle_cx", 0.0),
+        ("circle_cy", 0.0),
+        ("circle_radius", 2.0),
+        ("circle_rate", 0.15),
+        ("circle_phase", 0.0),
     ];
     for (name, v) in expected {
         assert_eq!(c.get(name), v, "{name}");
     }
-    assert_eq!(c.get_integer(&[C::vr("noise_seed"), C::vr("trajectory")]), Ok(vec![1, 2]));
+    assert_eq!(
+        c.get_integer(&[C::vr("noise_seed"), C::vr("trajectory")]),
+        Ok(vec![1, 2])
+    );
     // Default circle reference at t = 0.
     assert_eq!(c.get("x_ref"), 2.0);
     assert_eq!(c.get("beta_ref"), (0.3f64 / 2.0).atan());
-    assert_eq!(speeds(&c), [0.0, 0.0], "at t_0 the outputs equal the initial motor speeds");
+    assert_eq!(
+        speeds(&c),
+        [0.0, 0.0],
+        "at t_0 the outputs equal the initial motor speeds"
+    );
 }
 
 #[test]
 fn invalid_parameters_are_refused_naming_the_variable() {
     let c = C::new("c");
     for (name, v) in [
-        ("R", 0.0), ("A", -1.0), ("B", -0.1), ("D", -2.0), ("motor1_max_speed", -1.0), ("motor2_max_accel", -1.0),
-        ("circle_radius", 0.0), ("noise_sigma", -0.1), ("fx", f64::NAN), ("line_speed", f64::INFINITY),
+        ("R", 0.0),
+        ("A", -1.0),
+        ("B", -0.1),
+        ("D", -2.0),
+        ("motor1_max_speed", -1.0),
+        ("motor2_max_accel", -1.0),
+        ("circle_radius", 0.0),
+        ("noise_sigma", -0.1),
+        ("fx", f64::NAN),
+        ("line_speed", f64::INFINITY),
     ] {
         assert_eq!(c.set(name, v), fmi2Error, "{name}");
-        assert!(c.last_message().contains(&format!("`{name}`")), "{}", c.last_message());
+        assert!(
+            c.last_message().contains(&format!("`{name}`")),
+            "{}",
+            c.last_message()
+        );
     }
     assert_eq!(c.set_int("trajectory", 3), fmi2Error);
-    assert!(c.last_message().contains("`trajectory` = 3 rejected: trajectory = 3 is unknown"));
+    assert!(
+        c.last_message()
+            .contains("`trajectory` = 3 rejected: trajectory = 3 is unknown")
+    );
     assert_eq!(c.set("motor2_speed0", 1.5), fmi2OK);
     c.setup(0.0, None);
     c.enter_initialization_mode();
     assert_eq!(c.exit_initialization_mode(), fmi2Error);
-    assert!(c.last_message().contains("motor2_speed0 = 1.5 exceeds motor2_max_speed = 1"));
+    assert!(
+        c.last_message()
+            .contains("motor2_speed0 = 1.5 exceeds motor2_max_speed = 1")
+    );
     c.set("motor2_speed0", 0.5);
     assert_eq!(c.exit_initialization_mode(), fmi2OK);
     assert_eq!(speeds(&c), [0.0, 0.5]);
@@ -91,7 +138,9 @@ fn unstable_priorities_are_warned_about() {
     assert_eq!(c.initialize(0.0), fmi2OK);
     let log = c.log();
     assert!(
-        log.iter().any(|(s, cat, m)| *s == fmi2Warning && cat == "logStatusWarning" && m.contains("fbeta = 5 <= fy = 5")),
+        log.iter().any(|(s, cat, m)| *s == fmi2Warning
+            && cat == "logStatusWarning"
+            && m.contains("fbeta = 5 <= fy = 5")),
         "{log:?}"
     );
     let quiet = C::new("q");
@@ -116,7 +165,10 @@ fn outputs_follow_inputs_hold_after_a_step_and_reads_do_not_advance() {
     }
     measure(&c, [2.4, 0.01, 3.4, 0.0]);
     let changed = speeds(&c);
-    assert_ne!(changed, first, "a new measurement at the same instant replaces the sample");
+    assert_ne!(
+        changed, first,
+        "a new measurement at the same instant replaces the sample"
+    );
     assert_eq!(c.do_step(0.01, 0.01), fmi2OK);
     assert_eq!(speeds(&c), changed, "outputs hold until new inputs arrive");
     // A step with no new inputs commits the sample computed from the inputs currently set.
@@ -127,21 +179,46 @@ fn outputs_follow_inputs_hold_after_a_step_and_reads_do_not_advance() {
 
 fn configure(c: &C, s: &Scenario) {
     let f = s.magnification;
-    for (name, v) in [("fx", f[0]), ("fy", f[1]), ("fpsi", f[2]), ("fbeta", f[3]), ("noise_sigma", s.noise_sigma)] {
+    for (name, v) in [
+        ("fx", f[0]),
+        ("fy", f[1]),
+        ("fpsi", f[2]),
+        ("fbeta", f[3]),
+        ("noise_sigma", s.noise_sigma),
+    ] {
         assert_eq!(c.set(name, v), fmi2OK);
     }
     c.set_int("noise_seed", s.noise_seed as i32);
     match s.trajectory {
-        Trajectory::Line { x0, y0, heading, speed } => {
+        Trajectory::Line {
+            x0,
+            y0,
+            heading,
+            speed,
+        } => {
             c.set_int("trajectory", 1);
-            for (n, v) in [("line_x0", x0), ("line_y0", y0), ("line_heading", heading), ("line_speed", speed)] {
+            for (n, v) in [
+                ("line_x0", x0),
+                ("line_y0", y0),
+                ("line_heading", heading),
+                ("line_speed", speed),
+            ] {
                 c.set(n, v);
             }
         }
-        Trajectory::Circle { cx, cy, radius, rate, phase } => {
+        Trajectory::Circle {
+            cx,
+            cy,
+            radius,
+            rate,
+            phase,
+        } => {
             c.set_int("trajectory", 2);
             for (n, v) in [
-                ("circle_cx", cx), ("circle_cy", cy), ("circle_radius", radius), ("circle_rate", rate),
+                ("circle_cx", cx),
+                ("circle_cy", cy),
+                ("circle_radius", radius),
+                ("circle_rate", rate),
                 ("circle_phase", phase),
             ] {
                 c.set(n, v);
@@ -151,7 +228,13 @@ fn configure(c: &C, s: &Scenario) {
 }
 
 /// Controller FMU + exact plant step in the paper's order; must equal the pure-math loop.
-fn closed_loop(_s: &Scenario, c: &C, from: usize, to: usize, plant: &mut CompensatedConfig) -> Vec<[f64; 3]> {
+fn closed_loop(
+    _s: &Scenario,
+    c: &C,
+    from: usize,
+    to: usize,
+    plant: &mut CompensatedConfig,
+) -> Vec<[f64; 3]> {
     let h = 0.01;
     let mut out = Vec::new();
     for k in from..to {
@@ -161,7 +244,17 @@ fn closed_loop(_s: &Scenario, c: &C, from: usize, to: usize, plant: &mut Compens
         let u = speeds(c);
         out.push([c.get("position_error"), u[0], u[1]]);
         assert_eq!(c.do_step(t, h), fmi2OK);
-        advance(plant, &Hold { u1: u[0], u2: u[1], ..Hold::default() }, 0.3, 1.2, h);
+        advance(
+            plant,
+            &Hold {
+                u1: u[0],
+                u2: u[1],
+                ..Hold::default()
+            },
+            0.3,
+            1.2,
+            h,
+        );
     }
     out
 }
@@ -178,7 +271,11 @@ fn closed_loop_through_the_fmu_equals_the_math_bit_for_bit() {
         let fmu = closed_loop(&s, &c, 0, n, &mut plant);
         let math = simulate(&s, 0.01);
         for (k, (a, b)) in fmu.iter().zip(&math).enumerate() {
-            let expected = [b.error[0].hypot(b.error[1]), b.motor_speed[0], b.motor_speed[1]];
+            let expected = [
+                b.error[0].hypot(b.error[1]),
+                b.motor_speed[0],
+                b.motor_speed[1],
+            ];
             assert_eq!(*a, expected, "{name} at step {k}");
         }
         let steady = fmu[n / 2..].iter().map(|r| r[0]).fold(0.0, f64::max);
@@ -202,12 +299,20 @@ fn noise_is_part_of_the_state_and_reset_restarts_it() {
     let ahead = closed_loop(&s, &c, 500, 1000, &mut plant);
     c.set_state(state);
     let mut p2 = saved_plant;
-    assert_eq!(closed_loop(&s, &c, 500, 1000, &mut p2), ahead, "get/set state reproduces the noise");
+    assert_eq!(
+        closed_loop(&s, &c, 500, 1000, &mut p2),
+        ahead,
+        "get/set state reproduces the noise"
+    );
     let other = C::new("other");
     let restored = other.deserialize(&blob).unwrap();
     other.set_state(restored);
     let mut p3 = saved_plant;
-    assert_eq!(closed_loop(&s, &other, 500, 1000, &mut p3), ahead, "the serialized state too");
+    assert_eq!(
+        closed_loop(&s, &other, 500, 1000, &mut p3),
+        ahead,
+        "the serialized state too"
+    );
     other.free_state(restored);
     c.free_state(state);
     // Same seed, same run, after a reset.
@@ -226,7 +331,11 @@ fn noise_is_part_of_the_state_and_reset_restarts_it() {
     c.set_int("noise_seed", 2);
     c.initialize(0.0);
     let mut p = CompensatedConfig::new(s.initial);
-    assert_ne!(closed_loop(&s, &c, 0, 300, &mut p), first, "another seed, other noise");
+    assert_ne!(
+        closed_loop(&s, &c, 0, 300, &mut p),
+        first,
+        "another seed, other noise"
+    );
 }
 
 #[test]
@@ -237,8 +346,23 @@ fn external_reference_with_zero_error_commands_the_feed_forward() {
     c.set("motor1_max_speed", 100.0);
     c.set("motor2_max_accel", 1e6);
     c.initialize(0.0);
-    let path = Trajectory::Circle { cx: 0.0, cy: 0.0, radius: 2.0, rate: 0.15, phase: 0.0 };
-    let names = ["x_ref_in", "y_ref_in", "psi_ref_in", "beta_ref_in", "dx_ref_in", "dy_ref_in", "dpsi_ref_in", "dbeta_ref_in"];
+    let path = Trajectory::Circle {
+        cx: 0.0,
+        cy: 0.0,
+        radius: 2.0,
+        rate: 0.15,
+        phase: 0.0,
+    };
+    let names = [
+        "x_ref_in",
+        "y_ref_in",
+        "psi_ref_in",
+        "beta_ref_in",
+        "dx_ref_in",
+        "dy_ref_in",
+        "dpsi_ref_in",
+        "dbeta_ref_in",
+    ];
     for k in 0..10 {
         let t = k as f64 * 0.1;
         let d = path.at(t, 0.3);
@@ -248,7 +372,10 @@ fn external_reference_with_zero_error_commands_the_feed_forward() {
         measure(&c, [d.q[0], d.q[1], d.q[2], d.q[3]]);
         let cmd = [c.get("motor1_speed_cmd"), c.get("motor2_speed_cmd")];
         let ff = path.feed_forward(0.3);
-        assert!((cmd[0] - ff[0]).abs() < 1e-12 && cmd[1].abs() < 1e-12, "{cmd:?} vs {ff}");
+        assert!(
+            (cmd[0] - ff[0]).abs() < 1e-12 && cmd[1].abs() < 1e-12,
+            "{cmd:?} vs {ff}"
+        );
         assert_eq!(c.get("x_ref"), d.q[0]);
         assert_eq!(c.get("position_error"), 0.0);
         c.do_step(t, 0.1);
@@ -264,11 +391,17 @@ fn variable_steps_use_the_elapsed_time() {
     measure(&c, [0.0, 0.0, 0.0, 0.0]);
     // Rate limit over the actual 0.05 s: |w1| <= 5 * 0.05.
     let w = speeds(&c);
-    assert!((w[0].abs() - 0.25).abs() < 1e-15 || w[0].abs() < 0.25, "{w:?}");
+    assert!(
+        (w[0].abs() - 0.25).abs() < 1e-15 || w[0].abs() < 0.25,
+        "{w:?}"
+    );
     c.do_step(0.05, 0.3);
     measure(&c, [0.0, 0.0, 0.0, 0.0]);
     let w2 = speeds(&c);
-    assert!((w2[0] - w[0]).abs() <= 5.0 * 0.3 + 1e-12 && (w2[0] - w[0]).abs() > 5.0 * 0.05, "{w:?} {w2:?}");
+    assert!(
+        (w2[0] - w[0]).abs() <= 5.0 * 0.3 + 1e-12 && (w2[0] - w[0]).abs() > 5.0 * 0.05,
+        "{w:?} {w2:?}"
+    );
     // The pseudo-inverse used is G^+ at the measured state.
     let g = tracked_pseudo_inverse(0.0, 0.0, 0.3);
     assert!(g[(0, 0)] == 0.0);

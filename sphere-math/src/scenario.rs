@@ -120,7 +120,11 @@ pub fn simulate(s: &Scenario, step: f64) -> Vec<Record> {
     for k in 0..=n {
         // As an FMU sees it: t_k = (currentCommunicationPoint + h) of the last step, with the
         // master's points t_j = j h computed from the step count.
-        let t = if k == 0 { 0.0 } else { (k - 1) as f64 * step + step };
+        let t = if k == 0 {
+            0.0
+        } else {
+            (k - 1) as f64 * step + step
+        };
         let p = plant.value();
         let q = Tracked::new(p[0], p[1], p[2], p[3]);
         let sample = params.sample(&controller, &q, &s.trajectory.at(t, SPHERE_RADIUS), t);
