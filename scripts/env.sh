@@ -26,6 +26,8 @@ if [ "$(id -u)" != 0 ] && command -v sudo >/dev/null 2>&1; then SUDO="sudo"; fi
 ensure_rust() {
     command -v cargo >/dev/null 2>&1 || { echo "cargo not found: install the stable Rust toolchain (rustup)" >&2; exit 1; }
     need_apt binutils nm        # nm, objdump: the packager checks the exported symbols
+    need_apt libclang-dev       # the fmi crate (the master's FMU import) runs bindgen
+    need_apt fonts-dejavu-core  # the font of the plots
 }
 
 # The pinned Python test environment in .venv, rebuilt when tests/requirements.txt changes.
@@ -38,6 +40,12 @@ ensure_venv() {
     "$VENV/bin/pip" install -q --upgrade pip
     "$VENV/bin/pip" install -q -r "$ROOT/tests/requirements.txt"
     echo "$want" > "$stamp"
+}
+
+# The paper's four scenarios through the master: CSV, PNG plots, metrics.md.
+run_paper() {
+    step "running the paper's scenarios with the co-simulation master into ${1:-results}/"
+    cargo run --release -q -p master --bin cosim -- paper --out-dir "${1:-results}"
 }
 
 package_fmus() {

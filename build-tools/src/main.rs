@@ -2,6 +2,7 @@
 
 mod docs;
 mod fmu;
+mod ssp;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
@@ -65,12 +66,21 @@ fn main() -> Result<()> {
             let status = build.status().context("running cargo build")?;
             anyhow::ensure!(status.success(), "cargo build --release failed");
             std::fs::create_dir_all(&out_dir)?;
-            for (package, id) in available {
+            for &(package, id) in &available {
                 let lib = root
                     .join("target/release")
                     .join(format!("lib{}.so", package.replace('-', "_")));
                 let path = fmu::package(&root, id, &lib, &out_dir)?;
                 println!("wrote {}", path.display());
+            }
+            if available.len() == FMUS.len() {
+                let circle =
+                    sphere_math::scenario::scenario("circle").expect("the circle scenario");
+                let path = ssp::write_archive(&root, &out_dir, &circle)?;
+                println!(
+                    "wrote {} (both FMUs, connections, the circle scenario's start values)",
+                    path.display()
+                );
             }
             Ok(())
         }

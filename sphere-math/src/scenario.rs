@@ -232,3 +232,63 @@ impl Metrics {
         }
     }
 }
+
+/// A start value for one FMU variable.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StartValue {
+    Real(f64),
+    Integer(i32),
+}
+
+/// The start values that set a scenario up in the coupled system, as (instance, variable, value)
+/// with instances `plant` and `controller`: the one place SSP files and the master take them from.
+pub fn settings(s: &Scenario) -> Vec<(&'static str, &'static str, StartValue)> {
+    use StartValue::{Integer, Real};
+    let mut v = vec![
+        ("plant", "R", Real(SPHERE_RADIUS)),
+        ("plant", "x0", Real(s.initial[0])),
+        ("plant", "y0", Real(s.initial[1])),
+        ("plant", "psi0", Real(s.initial[2])),
+        ("plant", "beta0", Real(s.initial[3])),
+        ("plant", "phi0", Real(s.initial[4])),
+        ("controller", "R", Real(SPHERE_RADIUS)),
+        ("controller", "A", Real(SHUNTING.a)),
+        ("controller", "B", Real(SHUNTING.b)),
+        ("controller", "D", Real(SHUNTING.d)),
+        ("controller", "fx", Real(s.magnification[0])),
+        ("controller", "fy", Real(s.magnification[1])),
+        ("controller", "fpsi", Real(s.magnification[2])),
+        ("controller", "fbeta", Real(s.magnification[3])),
+        ("controller", "noise_sigma", Real(s.noise_sigma)),
+        ("controller", "noise_seed", Integer(s.noise_seed as i32)),
+    ];
+    match s.trajectory {
+        Trajectory::Line {
+            x0,
+            y0,
+            heading,
+            speed,
+        } => v.extend([
+            ("controller", "trajectory", Integer(1)),
+            ("controller", "line_x0", Real(x0)),
+            ("controller", "line_y0", Real(y0)),
+            ("controller", "line_heading", Real(heading)),
+            ("controller", "line_speed", Real(speed)),
+        ]),
+        Trajectory::Circle {
+            cx,
+            cy,
+            radius,
+            rate,
+            phase,
+        } => v.extend([
+            ("controller", "trajectory", Integer(2)),
+            ("controller", "circle_cx", Real(cx)),
+            ("controller", "circle_cy", Real(cy)),
+            ("controller", "circle_radius", Real(radius)),
+            ("controller", "circle_rate", Real(rate)),
+            ("controller", "circle_phase", Real(phase)),
+        ]),
+    }
+    v
+}

@@ -1,0 +1,270 @@
+//! PNG figures in the spirit of the paper's: path against the reference, the four errors, the motor
+//! speeds, the position error, phi.
+
+use crate::observer::Table;
+use anyhow::{Context, Result, anyhow};
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+const FONT_PATHS: [&str; 3] = [
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/TTF/DejaVuSans.ttf",
+];
+
+/// plotters draws text with ab_glyph from a font we hand it: DejaVu Sans from the system.
+fn ensure_font() -> Result<()> {
+    static LOADED: OnceLock<Result<(), String>> = OnceLock::new();
+    LOADED
+        .get_or_init(|| {
+            let path = FONT_PATHS
+                .iter()
+                .find(|p| Path::new(p).exists())
+                .ok_or("no DejaVuSans.ttf found for the plots: install the Debian package fonts-dejavu-core")?;
+            let bytes: &'static [u8] = Box::leak(std::fs::read(path).map_err(|e| e.to_string())?.into_boxed_slice());
+            plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
+                .map_err(|_| format!("{path} is not a usable font"))
+        })
+        .clone()
+        .map_err(|e| anyhow!(e))
+}
+
+fn err(e: impl std::fmt::Display) -> anyhow::Error {
+    anyhow!("plotting: {e}")
+}
+
+pub struct Series<'a> {
+    pub label: &'a str,
+    pub x: &'a [f64],
+    pub y: &'a [f64],
+    pub color: RGBColor,
+    pub dashed: bool,
+}
+
+pub struct Panel<'a> {
+    pub y_label: &'a str,
+    pub series: Vec<Series<'a>>,
+}
+
+fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-9);
+    (lo - pad, hi + pad)
+}
+
+/// Stacked panels sharing the x axis; `square` makes x and y spans equal (for paths).
+pub fn panels(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    panels: &[Panel],
+    square: bool,
+) -> Result<()> {
+    ensure_font()?;
+    let height = if square {
+        800
+    } else {
+        260 * panels.len() as u32 + 60
+    };
+    let root = BitMapBackend::new(path, (900, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let root = root.titled(title, ("sans-serif", 22)).map_err(err)?;
+    for (area, panel) in root.split_evenly((panels.len(), 1)).iter().zip(panels) {
+        let (mut x0, mut x1) = range(panel.series.iter().flat_map(|s| s.x.iter().copied()));
+        let (mut y0, mut y1) = range(panel.series.iter().flat_map(|s| s.y.iter().copied()));
+        if square {
+            let half = (x1 - x0).max(y1 - y0) / 2.0;
+            let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+            (x0, x1, y0, y1) = (cx - half, cx + half, cy - half, cy + half);
+        }
+        let mut chart = ChartBuilder::on(area)
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc(panel.y_label)
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(err)?;
+        for s in &panel.series {
+            let points = s.x.iter().copied().zip(s.y.iter().copied());
+            let style = s.color.stroke_width(2);
+            let color = s.color;
+            if s.dashed {
+                chart
+                    .draw_series(DashedLineSeries::new(points, 6, 4, style))
+                    .map_err(err)?
+            } else {
+                chart
+                    .draw_series(LineSeries::new(points, style))
+                    .map_err(err)?
+            }
+            .label(s.label)
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
+        }
+        if square {
+            // The start, as the paper marks it.
+            if let Some(s) = panel.series.first() {
+                if let (Some(&x), Some(&y)) = (s.x.first(), s.y.first()) {
+                    chart
+                        .draw_series(std::iter::once(Cross::new((x, y), 8, RED.stroke_width(3))))
+                        .map_err(err)?
+                        .label("start");
+                }
+            }
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .draw()
+            .map_err(err)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// The five figures of one scenario run; returns the files written.
+pub fn scenario_figures(dir: &Path, name: &str, table: &Table) -> Result<Vec<PathBuf>> {
+    let c = |n: &str| {
+        table
+            .column(n)
+            .with_context(|| format!("the run did not record {n}"))
+    };
+    let t = &table.time;
+    let (x, y, xr, yr) = (
+        c("plant.x")?,
+        c("plant.y")?,
+        c("controller.x_ref")?,
+        c("controller.y_ref")?,
+    );
+    let errors = [
+        c("controller.e_x")?,
+        c("controller.e_y")?,
+        c("controller.e_psi")?,
+        c("controller.e_beta")?,
+    ];
+    let (w1, w2, c1, c2) = (
+        c("controller.motor1_speed")?,
+        c("controller.motor2_speed")?,
+        c("controller.motor1_speed_cmd")?,
+        c("controller.motor2_speed_cmd")?,
+    );
+    let (pe, phi) = (c("controller.position_error")?, c("plant.phi")?);
+    let solid = |label, x, y, color| Series {
+        label,
+        x,
+        y,
+        color,
+        dashed: false,
+    };
+    let dashed = |label, x, y, color| Series {
+        label,
+        x,
+        y,
+        color,
+        dashed: true,
+    };
+    let file = |suffix: &str| dir.join(format!("{name}_{suffix}.png"));
+    let mut written = Vec::new();
+
+    let p = file("path");
+    let path_panel = Panel {
+        y_label: "y [m]",
+        series: vec![
+            solid("actual path", &x, &y, BLUE),
+            dashed("reference", &xr, &yr, BLACK),
+        ],
+    };
+    panels(&p, &format!("{name}: path"), "x [m]", &[path_panel], true)?;
+    written.push(p);
+
+    let p = file("errors");
+    let labels = ["e_x [m]", "e_y [m]", "e_psi [rad]", "e_beta [rad]"];
+    let error_panels: Vec<Panel> = labels
+        .iter()
+        .zip(&errors)
+        .map(|(l, e)| Panel {
+            y_label: l,
+            series: vec![solid(l, t, e, BLUE)],
+        })
+        .collect();
+    panels(
+        &p,
+        &format!("{name}: tracking errors"),
+        "t [s]",
+        &error_panels,
+        false,
+    )?;
+    written.push(p);
+
+    let p = file("motors");
+    let motor_panels = [
+        Panel {
+            y_label: "motor 1 [rad/s]",
+            series: vec![
+                solid("limited", t, &w1, BLUE),
+                dashed("commanded", t, &c1, RED),
+            ],
+        },
+        Panel {
+            y_label: "motor 2 [rad/s]",
+            series: vec![
+                solid("limited", t, &w2, BLUE),
+                dashed("commanded", t, &c2, RED),
+            ],
+        },
+    ];
+    panels(
+        &p,
+        &format!("{name}: motor speeds"),
+        "t [s]",
+        &motor_panels,
+        false,
+    )?;
+    written.push(p);
+
+    let p = file("position_error");
+    let pe_panel = Panel {
+        y_label: "hypot(e_x, e_y) [m]",
+        series: vec![solid("position error", t, &pe, BLUE)],
+    };
+    panels(
+        &p,
+        &format!("{name}: position error"),
+        "t [s]",
+        &[pe_panel],
+        false,
+    )?;
+    written.push(p);
+
+    let p = file("phi");
+    panels(
+        &p,
+        &format!("{name}: roll angle"),
+        "t [s]",
+        &[Panel {
+            y_label: "phi [rad]",
+            series: vec![solid("phi", t, &phi, BLUE)],
+        }],
+        false,
+    )?;
+    written.push(p);
+    Ok(written)
+}

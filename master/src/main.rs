@@ -1,0 +1,258 @@
+//! `cosim`: run FMI 2.0 Co-Simulation systems described in SSP, and the paper's experiments.
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use master::algorithm::Scheme;
+use master::execution::{Execution, Options, Override};
+use master::experiments::{self, plots};
+use master::observer::CsvObserver;
+use master::system::ssp;
+use sphere_math::scenario::{STEP, paper_scenarios};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "cosim",
+    version,
+    about = "Co-simulation master for FMI 2.0 Co-Simulation FMUs",
+    long_about = "Couples FMI 2.0 Co-Simulation FMUs described by an SSP 1.0 system (a .ssp archive, or a \
+                  .ssd file with the FMUs beside it), steps them at a fixed communication step in an order \
+                  derived from their direct feedthrough, and writes every communication point to CSV.\n\n\
+                  Examples:\n  cosim run target/fmu/SphereRobot.ssp --stop 60 --step 0.01 --out run.csv\n  \
+                  cosim run SYSTEM.ssp --stop 60 --step 0.01 --out run.csv --set plant.R=0.35 --set controller.fbeta=6\n  \
+                  cosim paper --out-dir results"
+)]
+struct Cli {
+    /// More output: -v shows the FMUs' info messages, -vv debug, -vvv trace.
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    verbose: u8,
+    /// Only errors.
+    #[arg(short, long, global = true)]
+    quiet: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Args, Clone)]
+struct Coupling {
+    /// Start value INSTANCE.VARIABLE=VALUE, applied before initialization (repeatable).
+    #[arg(long = "set", value_name = "INSTANCE.VAR=VALUE")]
+    set: Vec<Override>,
+    /// Step all FMUs in parallel from the previous values (Jacobi) instead of in feedthrough order.
+    #[arg(long)]
+    jacobi: bool,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Simulate a system and write every communication point to CSV.
+    Run {
+        /// The system: a .ssp archive or a .ssd file.
+        system: PathBuf,
+        /// Stop time in s [default: the system's DefaultExperiment stopTime].
+        #[arg(long)]
+        stop: Option<f64>,
+        /// Communication step in s.
+        #[arg(long, default_value_t = STEP)]
+        step: f64,
+        /// The CSV file to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Record only these variables (comma-separated INSTANCE.VAR) [default: every Real output].
+        #[arg(long, value_delimiter = ',')]
+        record: Vec<String>,
+        #[command(flatten)]
+        coupling: Coupling,
+    },
+    /// Run the paper's four scenarios (line, circle, line-noise, circle-noise): CSV, plots, metrics.
+    Paper {
+        /// Where the CSV files, PNG plots and metrics.md go.
+        #[arg(long, default_value = "results")]
+        out_dir: PathBuf,
+        /// The coupled system.
+        #[arg(long, default_value = "target/fmu/SphereRobot.ssp")]
+        ssp: PathBuf,
+        /// Communication step in s.
+        #[arg(long, default_value_t = STEP)]
+        step: f64,
+        #[command(flatten)]
+        coupling: Coupling,
+    },
+}
+
+fn options(c: &Coupling, verbose: u8) -> Options {
+    Options {
+        scheme: if c.jacobi {
+            Scheme::Jacobi
+        } else {
+            Scheme::GaussSeidel
+        },
+        overrides: c.set.clone(),
+        record: None,
+        fmu_logging: verbose > 0,
+    }
+}
+
+fn progress_bar(label: &str) -> ProgressBar {
+    let bar = ProgressBar::new(1);
+    bar.set_style(
+        ProgressStyle::with_template("{prefix:>12} [{bar:40}] {percent:>3}% {elapsed}")
+            .expect("template")
+            .progress_chars("=> "),
+    );
+    bar.set_prefix(label.to_string());
+    bar
+}
+
+fn parse_record(list: &[String]) -> Result<Option<Vec<(String, String)>>> {
+    if list.is_empty() {
+        return Ok(None);
+    }
+    list.iter()
+        .map(|r| {
+            r.split_once('.')
+                .map(|(i, v)| (i.trim().to_string(), v.trim().to_string()))
+                .with_context(|| format!("--record {r}: expected INSTANCE.VARIABLE"))
+        })
+        .collect::<Result<Vec<_>>>()
+        .map(Some)
+}
+
+fn run(
+    system: &Path,
+    stop: Option<f64>,
+    step: f64,
+    out: &Path,
+    record: &[String],
+    opts: Options,
+) -> Result<()> {
+    let structure = ssp::load(system)?;
+    let stop = match stop.or(structure.stop_time) {
+        Some(s) => s,
+        None => bail!(
+            "no --stop given and {} has no DefaultExperiment stopTime",
+            system.display()
+        ),
+    };
+    let opts = Options {
+        record: parse_record(record)?,
+        ..opts
+    };
+    let mut execution = Execution::new(&structure, &opts)?;
+    let mut csv = CsvObserver::create(out, execution.columns())?;
+    let bar = progress_bar("simulating");
+    let result = execution.run(stop, step, &mut csv, &|k, n| {
+        bar.set_length(n as u64);
+        bar.set_position(k as u64);
+    });
+    bar.finish_and_clear();
+    csv.finish()?;
+    result.with_context(|| {
+        format!(
+            "the run stopped; the rows computed so far are in {}",
+            out.display()
+        )
+    })?;
+    let steps = execution.steps(stop, step)?;
+    println!(
+        "{}: {} steps of {step} s to t = {stop} ({} order: {}), {} columns -> {}",
+        system.display(),
+        steps,
+        if opts.scheme == Scheme::Jacobi {
+            "Jacobi"
+        } else {
+            "Gauss-Seidel"
+        },
+        execution.order().join(", "),
+        execution.columns().len(),
+        out.display()
+    );
+    Ok(())
+}
+
+fn paper(out_dir: &Path, ssp_file: &Path, step: f64, opts: Options) -> Result<()> {
+    if !ssp_file.exists() {
+        bail!(
+            "{} not found: package the FMUs first (./run.sh or cargo run --release -p build-tools -- package)",
+            ssp_file.display()
+        );
+    }
+    std::fs::create_dir_all(out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
+    let mut runs = Vec::new();
+    for s in paper_scenarios() {
+        let csv = out_dir.join(format!("{}.csv", s.name));
+        let bar = progress_bar(s.name);
+        let run = experiments::run_scenario(ssp_file, &s, step, &csv, &opts, &|k, n| {
+            bar.set_length(n as u64);
+            bar.set_position(k as u64);
+        })?;
+        bar.finish_and_clear();
+        let figures = plots::scenario_figures(out_dir, s.name, &run.table)?;
+        let m = &run.metrics;
+        println!(
+            "{:>12}: steady max position error {:.2} mm, mean path distance {:.2} mm, max |u1| {:.3} rad/s, max |u2| {:.3} rad/s -> {} + {} plots",
+            s.name,
+            m.steady_max_position_error * 1e3,
+            m.mean_path_distance * 1e3,
+            m.max_abs_motor1_speed,
+            m.max_abs_motor2_speed,
+            csv.display(),
+            figures.len()
+        );
+        runs.push(run);
+    }
+    let table = experiments::markdown(&runs);
+    let claims = experiments::claims(&runs);
+    let text = format!(
+        "# The paper's experiments\n\nStep {step} s, {} scheme. Metrics as defined in SPEC section 6 (steady window t >= T/2).\n\n{table}\n## The paper's claims\n\n{claims}",
+        if opts.scheme == Scheme::Jacobi {
+            "Jacobi"
+        } else {
+            "Gauss-Seidel (zero-delay)"
+        }
+    );
+    let md = out_dir.join("metrics.md");
+    std::fs::write(&md, &text).with_context(|| format!("writing {}", md.display()))?;
+    println!("\n{table}\n{claims}\nwritten: {}", md.display());
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    std::panic::set_hook(Box::new(|info| {
+        eprintln!("cosim: internal error: {info}");
+    }));
+    let cli = Cli::parse();
+    master::logging::init(if cli.quiet { -1 } else { cli.verbose as i8 });
+    let result = match &cli.command {
+        Command::Run {
+            system,
+            stop,
+            step,
+            out,
+            record,
+            coupling,
+        } => run(
+            system,
+            *stop,
+            *step,
+            out,
+            record,
+            options(coupling, cli.verbose),
+        ),
+        Command::Paper {
+            out_dir,
+            ssp,
+            step,
+            coupling,
+        } => paper(out_dir, ssp, *step, options(coupling, cli.verbose)),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,90 @@
+//! Observers of a run: a CSV file, or a table kept in memory.
+
+use crate::execution::Observer;
+use anyhow::{Context, Result};
+use std::path::Path;
+
+/// `time,<instance>.<variable>,...`, one row per communication point, shortest round-trip floats.
+pub struct CsvObserver {
+    writer: csv::Writer<std::io::BufWriter<std::fs::File>>,
+    buffers: Vec<ryu::Buffer>,
+}
+
+impl CsvObserver {
+    pub fn create(path: &Path, columns: &[String]) -> Result<CsvObserver> {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        }
+        let file =
+            std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
+        let mut writer = csv::Writer::from_writer(std::io::BufWriter::with_capacity(1 << 16, file));
+        writer.write_field("time")?;
+        for c in columns {
+            writer.write_field(c)?;
+        }
+        writer.write_record(None::<&[u8]>)?;
+        Ok(CsvObserver {
+            writer,
+            buffers: (0..=columns.len()).map(|_| ryu::Buffer::new()).collect(),
+        })
+    }
+
+    /// Flush everything written so far (also done on drop, but this reports errors).
+    pub fn finish(&mut self) -> Result<()> {
+        self.writer.flush()?;
+        Ok(())
+    }
+}
+
+impl Observer for CsvObserver {
+    fn record(&mut self, time: f64, values: &[f64]) -> Result<()> {
+        let (first, rest) = self.buffers.split_first_mut().expect("time column");
+        self.writer.write_field(first.format(time))?;
+        for (b, v) in rest.iter_mut().zip(values) {
+            self.writer.write_field(b.format(*v))?;
+        }
+        self.writer.write_record(None::<&[u8]>)?;
+        Ok(())
+    }
+}
+
+/// Rows kept in memory, for metrics and plots.
+#[derive(Debug, Clone, Default)]
+pub struct Table {
+    pub columns: Vec<String>,
+    pub time: Vec<f64>,
+    pub values: Vec<Vec<f64>>,
+}
+
+impl Table {
+    pub fn new(columns: &[String]) -> Table {
+        Table {
+            columns: columns.to_vec(),
+            time: Vec::new(),
+            values: Vec::new(),
+        }
+    }
+
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let i = self.columns.iter().position(|c| c == name)?;
+        Some(self.values.iter().map(|r| r[i]).collect())
+    }
+}
+
+impl Observer for Table {
+    fn record(&mut self, time: f64, values: &[f64]) -> Result<()> {
+        self.time.push(time);
+        self.values.push(values.to_vec());
+        Ok(())
+    }
+}
+
+/// Both at once.
+pub struct Tee<'a>(pub &'a mut dyn Observer, pub &'a mut dyn Observer);
+
+impl Observer for Tee<'_> {
+    fn record(&mut self, time: f64, values: &[f64]) -> Result<()> {
+        self.0.record(time, values)?;
+        self.1.record(time, values)
+    }
+}
