@@ -111,6 +111,9 @@ const GL8: [(f64, f64); 4] = [
     (0.960_289_856_497_536_3, 0.101_228_536_290_376_3),
 ];
 
+/// Beyond this many 8-node panels per step (phase changes over 1000 rad) accuracy is given up.
+const MAX_PANELS: f64 = 1000.0;
+
 /// One stretch of constant (u1, u2) with beta inside the stops. Returns (dx, dy, dpsi).
 /// The centre velocity is `R e^{i psi} (u2 - i u1 cos beta)` (as x + i y), so with psi = psi0 + dpsi(s):
 /// dx + i dy = R e^{i psi0} * integral of e^{i dpsi(s)} (u2 - i u1 cos(beta0 + u2 s)) ds.
@@ -123,7 +126,8 @@ fn segment(psi0: f64, beta0: f64, u1: f64, u2: f64, radius: f64, tau: f64) -> (f
     } else if theta <= 0.2 {
         (&GL5, 1)
     } else {
-        (&GL8, theta.ceil() as usize)
+        // Capped so that absurd inputs cost bounded time instead of hanging the importer.
+        (&GL8, theta.ceil().min(MAX_PANELS) as usize)
     };
     let width = tau / panels as f64;
     let (mut re, mut im) = (0.0, 0.0);
