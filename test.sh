@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Every test: formatting, lints, the Rust unit and FMI-level tests, then FMPy (pytest) on the packaged
-# FMUs. Installs what is missing first. Fails when a test runner collects no test.
+# Every test: formatting, lints, packaging, the Rust unit, FMI-level and master tests, then pytest
+# (FMPy, the master against an FMPy loop, a pythonfmu FMU). Installs what is missing first. Fails
+# when a test runner collects no test.
 source "$(dirname "$0")/scripts/env.sh"
 cd "$ROOT"
 ensure_rust
@@ -11,13 +12,17 @@ cargo fmt --all -- --check
 step "cargo clippy (warnings are errors)"
 cargo clippy --workspace --all-targets -q -- -D warnings
 
+# The master's tests and pytest use the packaged FMUs and the release cosim binary.
+package_fmus
+step "building the co-simulation master (release)"
+cargo build --release -q -p master --bin cosim
+
 step "cargo test"
 mkdir -p target
 cargo test --workspace 2>&1 | tee target/cargo-test.log
 passed=$(grep -E '^test result: ok\.' target/cargo-test.log | awk '{s += $4} END {print s + 0}')
 [ "$passed" -gt 0 ] || { echo "cargo test ran no test" >&2; exit 1; }
 
-package_fmus
 ensure_venv
 
 step "pytest with FMPy"

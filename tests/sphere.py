@@ -60,3 +60,64 @@ def open_slave(fmu_path, directory, model_identifier, name, messages=None):
     fmu.instantiate(callbacks=callbacks, loggingOn=messages is not None)
     fmu._keep_callbacks = callbacks  # the C side holds a pointer to them
     return fmu, {v.name: v.valueReference for v in md.modelVariables}
+
+
+# The paper's scenarios as start values (SPEC section 6).
+SCENARIOS = {
+    "line": dict(controller=dict(trajectory=1, line_heading=math.pi / 4, line_speed=0.3,
+                                 fx=1.0, fy=1.0, fpsi=4.0, fbeta=3.0),
+                 plant=dict(x0=-0.5 * math.sin(math.pi / 4), y0=0.5 * math.cos(math.pi / 4),
+                            psi0=3 * math.pi / 4 - 0.3),
+                 stop=120.0),
+    "circle": dict(controller=dict(trajectory=2, circle_radius=2.0, circle_rate=0.15),
+                   plant=dict(x0=2.5, y0=0.0, psi0=math.pi + 0.3), stop=300.0),
+}
+MEASURED = ["x", "y", "psi", "beta"]
+MOTORS = ["motor1_speed", "motor2_speed"]
+
+
+def set_start(fmu, fmu_path, values):
+    """Start values by name, as Real or Integer per the model description."""
+    from fmpy import read_model_description
+    md = read_model_description(fmu_path)
+    kinds = {v.name: (v.type, v.valueReference) for v in md.modelVariables}
+    for name, value in values.items():
+        kind, vr = kinds[name]
+        if kind == "Integer":
+            fmu.setInteger([vr], [int(value)])
+        else:
+            fmu.setReal([vr], [float(value)])
+
+
+def coupled_loop(plant_fmu, controller_fmu, tmp_path, name, noise_sigma=0.0, h=0.01):
+    """Plant and controller in FMU2Slave instances, in the paper's zero-delay order (SPEC section 7):
+    read the plant, set and read the controller, set the plant, step both. Rows: (t, position_error,
+    motor1_speed, motor2_speed)."""
+    spec = SCENARIOS[name]
+    plant, pvr = open_slave(plant_fmu, tmp_path, "SpherePlant", f"plant-{name}-{noise_sigma}")
+    ctrl, cvr = open_slave(controller_fmu, tmp_path, "SphereController", f"ctrl-{name}-{noise_sigma}")
+    set_start(plant, plant_fmu, spec["plant"])
+    set_start(ctrl, controller_fmu, dict(spec["controller"], noise_sigma=noise_sigma, noise_seed=1))
+    for fmu in (plant, ctrl):
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+    n = round(spec["stop"] / h)
+    rows = []
+    for k in range(n + 1):
+        t = k * h
+        q = plant.getReal([pvr[v] for v in MEASURED])
+        ctrl.setReal([cvr[v] for v in MEASURED], q)
+        u = ctrl.getReal([cvr[v] for v in MOTORS])
+        rows.append((t, ctrl.getReal([cvr["position_error"]])[0], *u))
+        if k == n:
+            break
+        plant.setReal([pvr[v] for v in MOTORS], u)
+        ctrl.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+        plant.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+    for fmu in (plant, ctrl):
+        fmu.terminate()
+        fmu.freeInstance()
+    return rows
+
+

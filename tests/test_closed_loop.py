@@ -3,62 +3,8 @@ checked against the paper's claims (SPEC section 6)."""
 import math
 
 import pytest
-from fmpy import read_model_description
 
-from sphere import open_slave
-
-SCENARIOS = {
-    "line": dict(controller=dict(trajectory=1, line_heading=math.pi / 4, line_speed=0.3,
-                                 fx=1.0, fy=1.0, fpsi=4.0, fbeta=3.0),
-                 plant=dict(x0=-0.5 * math.sin(math.pi / 4), y0=0.5 * math.cos(math.pi / 4),
-                            psi0=3 * math.pi / 4 - 0.3),
-                 stop=120.0),
-    "circle": dict(controller=dict(trajectory=2, circle_radius=2.0, circle_rate=0.15),
-                   plant=dict(x0=2.5, y0=0.0, psi0=math.pi + 0.3), stop=300.0),
-}
-MEASURED = ["x", "y", "psi", "beta"]
-MOTORS = ["motor1_speed", "motor2_speed"]
-
-
-def set_start(fmu, fmu_path, values):
-    md = read_model_description(fmu_path)
-    kinds = {v.name: (v.type, v.valueReference) for v in md.modelVariables}
-    for name, value in values.items():
-        kind, vr = kinds[name]
-        if kind == "Integer":
-            fmu.setInteger([vr], [int(value)])
-        else:
-            fmu.setReal([vr], [float(value)])
-
-
-def run(plant_fmu, controller_fmu, tmp_path, name, noise_sigma=0.0, h=0.01):
-    spec = SCENARIOS[name]
-    plant, pvr = open_slave(plant_fmu, tmp_path, "SpherePlant", f"plant-{name}-{noise_sigma}")
-    ctrl, cvr = open_slave(controller_fmu, tmp_path, "SphereController", f"ctrl-{name}-{noise_sigma}")
-    set_start(plant, plant_fmu, spec["plant"])
-    set_start(ctrl, controller_fmu, dict(spec["controller"], noise_sigma=noise_sigma, noise_seed=1))
-    for fmu in (plant, ctrl):
-        fmu.setupExperiment(startTime=0.0)
-        fmu.enterInitializationMode()
-        fmu.exitInitializationMode()
-    n = round(spec["stop"] / h)
-    rows = []
-    for k in range(n + 1):
-        t = k * h
-        q = plant.getReal([pvr[v] for v in MEASURED])
-        ctrl.setReal([cvr[v] for v in MEASURED], q)
-        u = ctrl.getReal([cvr[v] for v in MOTORS])
-        rows.append((t, ctrl.getReal([cvr["position_error"]])[0], *u))
-        if k == n:
-            break
-        plant.setReal([pvr[v] for v in MOTORS], u)
-        ctrl.doStep(currentCommunicationPoint=t, communicationStepSize=h)
-        plant.doStep(currentCommunicationPoint=t, communicationStepSize=h)
-    for fmu in (plant, ctrl):
-        fmu.terminate()
-        fmu.freeInstance()
-    return rows
-
+from sphere import coupled_loop as run
 
 def metrics(rows, h=0.01):
     stop = rows[-1][0]

@@ -470,8 +470,8 @@ impl Execution {
         let mut columns = Vec::new();
         match &options.record {
             None => {
-                for ci in 0..slaves.len() {
-                    let outputs: Vec<(u32, String)> = slaves[ci]
+                for (ci, slave) in slaves.iter_mut().enumerate() {
+                    let outputs: Vec<(u32, String)> = slave
                         .md
                         .variables
                         .iter()
@@ -479,8 +479,8 @@ impl Execution {
                         .map(|v| (v.value_reference, v.name.clone()))
                         .collect();
                     for (vr, name) in outputs {
-                        recorded.push((ci, slaves[ci].read_slot(vr)));
-                        columns.push(format!("{}.{name}", slaves[ci].name));
+                        recorded.push((ci, slave.read_slot(vr)));
+                        columns.push(format!("{}.{name}", slave.name));
                     }
                 }
             }
@@ -629,7 +629,7 @@ impl Execution {
         }
         let span = stop - self.start_time;
         let n = (span / h).round();
-        if !(n >= 1.0) || ((n * h - span).abs() > 1e-9 * span.abs().max(1.0)) {
+        if n.is_nan() || n < 1.0 || ((n * h - span).abs() > 1e-9 * span.abs().max(1.0)) {
             bail!(
                 "the stop time {stop} is not a whole number of steps of {h} after the start time {}",
                 self.start_time

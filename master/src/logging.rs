@@ -25,14 +25,14 @@ impl log::Log for CapturingLogger {
     }
 
     fn log(&self, record: &log::Record) {
-        if is_fmu_message(record) {
-            if let Ok(mut recent) = self.recent.lock() {
-                let lines = recent.entry(record.target().to_string()).or_default();
-                if lines.len() == KEPT_LINES {
-                    lines.pop_front();
-                }
-                lines.push_back(format!("[{}] {}", record.level(), record.args()));
+        if is_fmu_message(record)
+            && let Ok(mut recent) = self.recent.lock()
+        {
+            let lines = recent.entry(record.target().to_string()).or_default();
+            if lines.len() == KEPT_LINES {
+                lines.pop_front();
             }
+            lines.push_back(format!("[{}] {}", record.level(), record.args()));
         }
         if self.terminal.matches(record) {
             self.terminal.log(record);
@@ -85,9 +85,9 @@ pub fn recent(instance: &str) -> Vec<String> {
 
 /// Forget what an instance logged (e.g. between the runs of a sweep).
 pub fn clear(instance: &str) {
-    if let Some(l) = LOGGER.get() {
-        if let Ok(mut r) = l.recent.lock() {
-            r.remove(instance);
-        }
+    if let Some(l) = LOGGER.get()
+        && let Ok(mut r) = l.recent.lock()
+    {
+        r.remove(instance);
     }
 }

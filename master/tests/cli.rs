@@ -12,12 +12,19 @@ fn fmu_dir() -> PathBuf {
 }
 
 fn cosim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cosim")).args(args).output().expect("cosim runs")
+    Command::new(env!("CARGO_BIN_EXE_cosim"))
+        .args(args)
+        .output()
+        .expect("cosim runs")
 }
 
 fn ok(args: &[&str]) -> String {
     let out = cosim(args);
-    assert!(out.status.success(), "cosim {args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "cosim {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
@@ -30,7 +37,12 @@ fn refused(args: &[&str], expect: &[&str]) -> String {
     for e in expect {
         assert!(err.contains(e), "stderr lacks `{e}`:\n{err}");
     }
-    assert!(!err.contains("panicked") && !err.contains("RUST_BACKTRACE") && !err.contains("internal error"), "{err}");
+    assert!(
+        !err.contains("panicked")
+            && !err.contains("RUST_BACKTRACE")
+            && !err.contains("internal error"),
+        "{err}"
+    );
     err
 }
 
@@ -38,12 +50,17 @@ fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
     let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
-    let rows = lines.map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect()).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect())
+        .collect();
     (header, rows)
 }
 
 fn col(header: &[String], rows: &[Vec<f64>], name: &str) -> Vec<f64> {
-    let i = header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name}"));
+    let i = header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name}"));
     rows.iter().map(|r| r[i]).collect()
 }
 
@@ -52,12 +69,31 @@ fn run_writes_every_communication_point() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run.csv");
     let ssp = fmu_dir().join("SphereRobot.ssp");
-    let stdout = ok(&["run", ssp.to_str().unwrap(), "--stop", "3", "--step", "0.01", "--out", out.to_str().unwrap()]);
-    assert!(stdout.contains("Gauss-Seidel order: plant, controller"), "{stdout}");
+    let stdout = ok(&[
+        "run",
+        ssp.to_str().unwrap(),
+        "--stop",
+        "3",
+        "--step",
+        "0.01",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        stdout.contains("Gauss-Seidel order: plant, controller"),
+        "{stdout}"
+    );
     let (header, rows) = read_csv(&out);
     assert_eq!(header[0], "time");
-    assert!(header.contains(&"plant.x".to_string()) && header.contains(&"controller.motor1_speed".to_string()));
-    assert_eq!(header.len(), 1 + 5 + 13, "time, the plant's 5 and the controller's 13 outputs");
+    assert!(
+        header.contains(&"plant.x".to_string())
+            && header.contains(&"controller.motor1_speed".to_string())
+    );
+    assert_eq!(
+        header.len(),
+        1 + 5 + 13,
+        "time, the plant's 5 and the controller's 13 outputs"
+    );
     assert_eq!(rows.len(), 301);
     for (k, r) in rows.iter().enumerate() {
         assert_eq!(r[0], k as f64 * 0.01, "t_k = k h from the step count");
@@ -72,8 +108,20 @@ fn set_and_record_and_jacobi() {
     let ssp = fmu_dir().join("SphereRobot.ssp");
     let out = dir.path().join("a.csv");
     ok(&[
-        "run", ssp.to_str().unwrap(), "--stop", "1", "--step", "0.1", "--out", out.to_str().unwrap(),
-        "--set", "plant.x0=1.25", "--set", "controller.trajectory=1", "--record", "plant.x,controller.x_ref",
+        "run",
+        ssp.to_str().unwrap(),
+        "--stop",
+        "1",
+        "--step",
+        "0.1",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "plant.x0=1.25",
+        "--set",
+        "controller.trajectory=1",
+        "--record",
+        "plant.x,controller.x_ref",
     ]);
     let (header, rows) = read_csv(&out);
     assert_eq!(header, vec!["time", "plant.x", "controller.x_ref"]);
@@ -82,27 +130,62 @@ fn set_and_record_and_jacobi() {
     let gs = dir.path().join("gs.csv");
     let jacobi = dir.path().join("j.csv");
     let s = ssp.to_str().unwrap();
-    ok(&["run", s, "--stop", "60", "--out", gs.to_str().unwrap(), "--record", "controller.motor1_speed,controller.position_error"]);
-    let stdout = ok(&["run", s, "--stop", "60", "--out", jacobi.to_str().unwrap(), "--record", "controller.motor1_speed,controller.position_error", "--jacobi"]);
+    ok(&[
+        "run",
+        s,
+        "--stop",
+        "60",
+        "--out",
+        gs.to_str().unwrap(),
+        "--record",
+        "controller.motor1_speed,controller.position_error",
+    ]);
+    let stdout = ok(&[
+        "run",
+        s,
+        "--stop",
+        "60",
+        "--out",
+        jacobi.to_str().unwrap(),
+        "--record",
+        "controller.motor1_speed,controller.position_error",
+        "--jacobi",
+    ]);
     assert!(stdout.contains("Jacobi"));
     let (_, a) = read_csv(&gs);
     let (_, b) = read_csv(&jacobi);
     assert_ne!(a, b, "one step of delay changes the numbers");
     // Jacobi: the plant sees the controller's previous sample: at t_1 it still has w_0 = 0.
     assert_eq!(b[1][1], 0.0);
-    assert!(b.last().unwrap()[2] < 0.3, "the delayed loop still converges: {:?}", b.last());
+    assert!(
+        b.last().unwrap()[2] < 0.3,
+        "the delayed loop still converges: {:?}",
+        b.last()
+    );
 }
 
 #[test]
 fn paper_reproduces_the_claims() {
     let dir = tempfile::tempdir().unwrap();
     let ssp = fmu_dir().join("SphereRobot.ssp");
-    let stdout = ok(&["paper", "--out-dir", dir.path().to_str().unwrap(), "--ssp", ssp.to_str().unwrap()]);
+    let stdout = ok(&[
+        "paper",
+        "--out-dir",
+        dir.path().to_str().unwrap(),
+        "--ssp",
+        ssp.to_str().unwrap(),
+    ]);
     for name in ["line", "circle", "line-noise", "circle-noise"] {
         assert!(stdout.contains(name));
         for suffix in ["path", "errors", "motors", "position_error", "phi"] {
             let png = dir.path().join(format!("{name}_{suffix}.png"));
-            assert!(std::fs::metadata(&png).map(|m| m.len() > 1000).unwrap_or(false), "{}", png.display());
+            assert!(
+                std::fs::metadata(&png)
+                    .map(|m| m.len() > 1000)
+                    .unwrap_or(false),
+                "{}",
+                png.display()
+            );
         }
     }
     let md = std::fs::read_to_string(dir.path().join("metrics.md")).unwrap();
@@ -113,23 +196,47 @@ fn paper_reproduces_the_claims() {
         let (header, rows) = read_csv(&dir.path().join(format!("{name}.csv")));
         assert_eq!(rows.len(), (stop / 0.01) as usize + 1);
         let t = col(&header, &rows, "time");
-        let (ex, ey) = (col(&header, &rows, "controller.e_x"), col(&header, &rows, "controller.e_y"));
-        let steady = (0..t.len()).filter(|&k| t[k] >= stop / 2.0).map(|k| ex[k].hypot(ey[k])).fold(0.0, f64::max);
+        let (ex, ey) = (
+            col(&header, &rows, "controller.e_x"),
+            col(&header, &rows, "controller.e_y"),
+        );
+        let steady = (0..t.len())
+            .filter(|&k| t[k] >= stop / 2.0)
+            .map(|k| ex[k].hypot(ey[k]))
+            .fold(0.0, f64::max);
         assert!(steady < claim, "{name}: {steady}");
-        for (m, limit, accel) in [("controller.motor1_speed", 3.0, 5.0), ("controller.motor2_speed", 1.0, 2.0)] {
+        for (m, limit, accel) in [
+            ("controller.motor1_speed", 3.0, 5.0),
+            ("controller.motor2_speed", 1.0, 2.0),
+        ] {
             let w = col(&header, &rows, m);
             assert!(w.iter().all(|v| v.abs() <= limit));
-            assert!(w.windows(2).all(|p| (p[1] - p[0]).abs() / 0.01 <= accel + 1e-9));
+            assert!(
+                w.windows(2)
+                    .all(|p| (p[1] - p[0]).abs() / 0.01 <= accel + 1e-9)
+            );
         }
     }
 }
 
-fn ssd(dir: &Path, components: &[(&str, &str)], connections: &[(&str, &str, &str, &str)]) -> PathBuf {
+fn ssd(
+    dir: &Path,
+    components: &[(&str, &str)],
+    connections: &[(&str, &str, &str, &str)],
+) -> PathBuf {
     let fmus = fmu_dir();
-    let mut s = String::from(r#"<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" version="1.0" name="T"><ssd:System name="T"><ssd:Elements>"#);
+    let mut s = String::from(
+        r#"<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" version="1.0" name="T"><ssd:System name="T"><ssd:Elements>"#,
+    );
     for (name, fmu) in components {
-        let path = if fmu.starts_with('/') { fmu.to_string() } else { fmus.join(fmu).display().to_string() };
-        s.push_str(&format!(r#"<ssd:Component name="{name}" source="{path}"/>"#));
+        let path = if fmu.starts_with('/') {
+            fmu.to_string()
+        } else {
+            fmus.join(fmu).display().to_string()
+        };
+        s.push_str(&format!(
+            r#"<ssd:Component name="{name}" source="{path}"/>"#
+        ));
     }
     s.push_str("</ssd:Elements><ssd:Connections>");
     for (a, av, b, bv) in connections {
@@ -148,7 +255,16 @@ fn refusals_say_what_is_wrong() {
     let out = d.join("o.csv");
     let o = out.to_str().unwrap();
     let run = |ssd: &Path, extra: &[&str]| {
-        let mut args = vec!["run", ssd.to_str().unwrap(), "--stop", "1", "--step", "0.01", "--out", o];
+        let mut args = vec![
+            "run",
+            ssd.to_str().unwrap(),
+            "--stop",
+            "1",
+            "--step",
+            "0.01",
+            "--out",
+            o,
+        ];
         args.extend_from_slice(extra);
         args.into_iter().map(String::from).collect::<Vec<_>>()
     };
@@ -156,30 +272,130 @@ fn refusals_say_what_is_wrong() {
         let a: Vec<&str> = args.iter().map(String::as_str).collect();
         refused(&a, expect)
     };
-    check(vec!["run".into(), "/nonexistent.ssp".into(), "--stop".into(), "1".into(), "--out".into(), o.into()], &["does not exist"]);
+    check(
+        vec![
+            "run".into(),
+            "/nonexistent.ssp".into(),
+            "--stop".into(),
+            "1".into(),
+            "--out".into(),
+            o.into(),
+        ],
+        &["does not exist"],
+    );
     let missing = ssd(d, &[("plant", "/nonexistent/Plant.fmu")], &[]);
     check(run(&missing, &[]), &["component plant", "does not exist"]);
-    let unknown = ssd(d, &[("plant", "SpherePlant.fmu"), ("controller", "SphereController.fmu")], &[("plant", "xx", "controller", "x")]);
-    check(run(&unknown, &[]), &["connection plant.xx -> controller.x", "unknown variable `plant.xx`"]);
-    let types = ssd(d, &[("plant", "SpherePlant.fmu"), ("controller", "SphereController.fmu")], &[("plant", "x", "controller", "trajectory")]);
-    check(run(&types, &[]), &["type mismatch", "x is Real but trajectory is Integer"]);
+    let unknown = ssd(
+        d,
+        &[
+            ("plant", "SpherePlant.fmu"),
+            ("controller", "SphereController.fmu"),
+        ],
+        &[("plant", "xx", "controller", "x")],
+    );
+    check(
+        run(&unknown, &[]),
+        &[
+            "connection plant.xx -> controller.x",
+            "unknown variable `plant.xx`",
+        ],
+    );
+    let types = ssd(
+        d,
+        &[
+            ("plant", "SpherePlant.fmu"),
+            ("controller", "SphereController.fmu"),
+        ],
+        &[("plant", "x", "controller", "trajectory")],
+    );
+    check(
+        run(&types, &[]),
+        &["type mismatch", "x is Real but trajectory is Integer"],
+    );
     let looped = ssd(
         d,
-        &[("c1", "SphereController.fmu"), ("c2", "SphereController.fmu")],
-        &[("c1", "motor1_speed", "c2", "x"), ("c2", "motor1_speed", "c1", "x")],
+        &[
+            ("c1", "SphereController.fmu"),
+            ("c2", "SphereController.fmu"),
+        ],
+        &[
+            ("c1", "motor1_speed", "c2", "x"),
+            ("c2", "motor1_speed", "c1", "x"),
+        ],
     );
-    check(run(&looped, &[]), &["algebraic loop", "c1.motor1_speed -> c2.x", "c2.motor1_speed -> c1.x", "--jacobi"]);
+    check(
+        run(&looped, &[]),
+        &[
+            "algebraic loop",
+            "c1.motor1_speed -> c2.x",
+            "c2.motor1_speed -> c1.x",
+            "--jacobi",
+        ],
+    );
     let plant = ssd(d, &[("plant", "SpherePlant.fmu")], &[]);
-    check(run(&plant, &["--set", "plant.nonsense=1"]), &["unknown variable `plant.nonsense`", "beta_max"]);
-    check(run(&plant, &["--set", "nobody.x0=1"]), &["unknown instance `nobody`"]);
-    check(run(&plant, &["--set", "plant.R=-1"]), &["setting start value R = -1", "`R` = -1 rejected: R must be > 0"]);
+    check(
+        run(&plant, &["--set", "plant.nonsense=1"]),
+        &["unknown variable `plant.nonsense`", "beta_max"],
+    );
+    check(
+        run(&plant, &["--set", "nobody.x0=1"]),
+        &["unknown instance `nobody`"],
+    );
+    check(
+        run(&plant, &["--set", "plant.R=-1"]),
+        &[
+            "setting start value R = -1",
+            "`R` = -1 rejected: R must be > 0",
+        ],
+    );
     // A failing doStep: a ground drift so large that the position overflows in the second step.
-    let overflow = ["run", plant.to_str().unwrap(), "--stop", "3", "--step", "1", "--out", o, "--set", "plant.slip_vx=1.5e308"];
-    let err = refused(&overflow, &["plant (SpherePlant): fmi2DoStep at t = 1 failed", "the FMU logged", "non-finite"]);
+    let overflow = [
+        "run",
+        plant.to_str().unwrap(),
+        "--stop",
+        "3",
+        "--step",
+        "1",
+        "--out",
+        o,
+        "--set",
+        "plant.slip_vx=1.5e308",
+    ];
+    let err = refused(
+        &overflow,
+        &[
+            "plant (SpherePlant): fmi2DoStep at t = 1 failed",
+            "the FMU logged",
+            "non-finite",
+        ],
+    );
     assert!(err.contains("rows computed so far"), "{err}");
     let (_, rows) = read_csv(&out);
     assert_eq!(rows.len(), 2, "t_0 and t_1 were written before the failure");
     // Absurd but finite inputs cost bounded time (no hang).
-    ok(&["run", plant.to_str().unwrap(), "--stop", "1", "--step", "0.5", "--out", o, "--set", "plant.motor1_speed=1e300"]);
-    refused(&["run", plant.to_str().unwrap(), "--stop", "1", "--step", "0.03", "--out", o], &["not a whole number of steps"]);
+    ok(&[
+        "run",
+        plant.to_str().unwrap(),
+        "--stop",
+        "1",
+        "--step",
+        "0.5",
+        "--out",
+        o,
+        "--set",
+        "plant.motor1_speed=1e300",
+    ]);
+    refused(
+        &[
+            "run",
+            plant.to_str().unwrap(),
+            "--stop",
+            "1",
+            "--step",
+            "0.03",
+            "--out",
+            o,
+        ],
+        &["not a whole number of steps"],
+    );
 }

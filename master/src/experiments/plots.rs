@@ -118,13 +118,13 @@ pub fn panels(
         }
         if square {
             // The start, as the paper marks it.
-            if let Some(s) = panel.series.first() {
-                if let (Some(&x), Some(&y)) = (s.x.first(), s.y.first()) {
-                    chart
-                        .draw_series(std::iter::once(Cross::new((x, y), 8, RED.stroke_width(3))))
-                        .map_err(err)?
-                        .label("start");
-                }
+            if let Some(s) = panel.series.first()
+                && let (Some(&x), Some(&y)) = (s.x.first(), s.y.first())
+            {
+                chart
+                    .draw_series(std::iter::once(Cross::new((x, y), 8, RED.stroke_width(3))))
+                    .map_err(err)?
+                    .label("start");
             }
         }
         chart
