@@ -223,3 +223,23 @@ fn pseudo_inverse_matches_svd_and_columns_are_orthogonal() {
         assert!((svd - closed).abs().max() < 1e-13, "psi {psi} beta {beta}");
     }
 }
+
+#[test]
+fn absurd_inputs_take_bounded_work() {
+    // Once looped for ceil(u1 h) panels: 1e305 of them. Now capped; the result is only finite or not.
+    let p = Config::new(0.0, 0.0, 1.0, 0.2, 0.0);
+    for u1 in [1e300, -1e300, f64::MAX] {
+        let d = step_increment(
+            &p,
+            &Hold {
+                u1,
+                u2: 0.5,
+                ..Hold::default()
+            },
+            R,
+            BETA_MAX,
+            0.5,
+        );
+        assert_eq!(d[3], 0.25, "beta is still exact");
+    }
+}
