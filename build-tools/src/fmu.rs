@@ -7,44 +7,6 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// The 34 functions of FMI 2.0 Co-Simulation: the 25 common ones and the 9 CS ones.
-pub const FMI2_CS_FUNCTIONS: [&str; 34] = [
-    "fmi2GetTypesPlatform",
-    "fmi2GetVersion",
-    "fmi2SetDebugLogging",
-    "fmi2Instantiate",
-    "fmi2FreeInstance",
-    "fmi2SetupExperiment",
-    "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode",
-    "fmi2Terminate",
-    "fmi2Reset",
-    "fmi2GetReal",
-    "fmi2GetInteger",
-    "fmi2GetBoolean",
-    "fmi2GetString",
-    "fmi2SetReal",
-    "fmi2SetInteger",
-    "fmi2SetBoolean",
-    "fmi2SetString",
-    "fmi2GetFMUstate",
-    "fmi2SetFMUstate",
-    "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize",
-    "fmi2SerializeFMUstate",
-    "fmi2DeSerializeFMUstate",
-    "fmi2GetDirectionalDerivative",
-    "fmi2SetRealInputDerivatives",
-    "fmi2GetRealOutputDerivatives",
-    "fmi2DoStep",
-    "fmi2CancelStep",
-    "fmi2GetStatus",
-    "fmi2GetRealStatus",
-    "fmi2GetIntegerStatus",
-    "fmi2GetBooleanStatus",
-    "fmi2GetStringStatus",
-];
-
 /// Libraries a shared object loaded into someone else's process may need on Linux.
 const ALLOWED_DEPENDENCIES: [&str; 5] = [
     "linux-vdso",
@@ -74,7 +36,7 @@ pub fn check_exports(lib: &Path) -> Result<()> {
         .lines()
         .filter_map(|l| l.split_whitespace().nth(2))
         .collect();
-    let expected: BTreeSet<&str> = FMI2_CS_FUNCTIONS.into_iter().collect();
+    let expected: BTreeSet<&str> = fmi2_slave::ffi::FMI2_CS_FUNCTIONS.into_iter().collect();
     let missing: Vec<_> = expected.difference(&defined).collect();
     let extra: Vec<_> = defined.difference(&expected).collect();
     ensure!(

@@ -695,3 +695,18 @@ pub fn check_state_machine<M: Model>() -> Vec<String> {
     }
     failures
 }
+
+/// The committed modelDescription.xml must be what the variable table generates; with
+/// `UPDATE_MODEL_DESCRIPTION` set it is rewritten first.
+pub fn check_committed_model_description(info: &'static crate::ModelInfo, path: &str) {
+    let generated = crate::xml::model_description(info);
+    if std::env::var_os("UPDATE_MODEL_DESCRIPTION").is_some() {
+        std::fs::write(path, &generated).expect("writing modelDescription.xml");
+    }
+    let committed = std::fs::read_to_string(path).unwrap_or_default();
+    assert!(
+        committed == generated,
+        "{path} is out of date with the variable table of {}: run UPDATE_MODEL_DESCRIPTION=1 cargo test",
+        info.model_identifier
+    );
+}

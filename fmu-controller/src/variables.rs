@@ -54,35 +54,41 @@ pub const TRAJECTORY_EXTERNAL: i32 = 0;
 pub const TRAJECTORY_LINE: i32 = 1;
 pub const TRAJECTORY_CIRCLE: i32 = 2;
 
-const ALL_INPUTS: &[&str] = &[
-    "x",
-    "y",
-    "psi",
-    "beta",
-    "x_ref_in",
-    "y_ref_in",
-    "psi_ref_in",
-    "beta_ref_in",
-    "dx_ref_in",
-    "dy_ref_in",
-    "dpsi_ref_in",
-    "dbeta_ref_in",
-];
-/// In initialization mode the commands also depend on the exact-initial parameters.
-const ALL_KNOWNS: &[&str] = &[
-    "x",
-    "y",
-    "psi",
-    "beta",
-    "x_ref_in",
-    "y_ref_in",
-    "psi_ref_in",
-    "beta_ref_in",
-    "dx_ref_in",
-    "dy_ref_in",
-    "dpsi_ref_in",
-    "dbeta_ref_in",
+const fn concat<const A: usize, const B: usize, const N: usize>(
+    a: [&'static str; A],
+    b: [&'static str; B],
+) -> [&'static str; N] {
+    assert!(A + B == N);
+    let mut out = [""; N];
+    let mut i = 0;
+    while i < N {
+        out[i] = if i < A { a[i] } else { b[i - A] };
+        i += 1;
+    }
+    out
+}
+
+const MEASURED: [&str; 4] = ["x", "y", "psi", "beta"];
+const REFERENCE_VALUES: [&str; 4] = ["x_ref_in", "y_ref_in", "psi_ref_in", "beta_ref_in"];
+const REFERENCE_RATES: [&str; 4] = ["dx_ref_in", "dy_ref_in", "dpsi_ref_in", "dbeta_ref_in"];
+const ALL_INPUTS: [&str; 12] =
+    concat::<8, 4, 12>(concat(MEASURED, REFERENCE_VALUES), REFERENCE_RATES);
+/// The parameters that shape the built-in references.
+const REFERENCE_PARAMETERS: [&str; 11] = [
     "R",
+    "trajectory",
+    "line_x0",
+    "line_y0",
+    "line_heading",
+    "line_speed",
+    "circle_cx",
+    "circle_cy",
+    "circle_radius",
+    "circle_rate",
+    "circle_phase",
+];
+/// The other parameters the first commands depend on (the acceleration limits do not: dt_0 = 0).
+const LAW_PARAMETERS: [&str; 13] = [
     "A",
     "B",
     "D",
@@ -96,17 +102,11 @@ const ALL_KNOWNS: &[&str] = &[
     "motor2_speed0",
     "noise_sigma",
     "noise_seed",
-    "trajectory",
-    "line_x0",
-    "line_y0",
-    "line_heading",
-    "line_speed",
-    "circle_cx",
-    "circle_cy",
-    "circle_radius",
-    "circle_rate",
-    "circle_phase",
 ];
+/// In initialization mode the commands also depend on the exact-initial parameters.
+const ALL_KNOWNS: [&str; 36] =
+    concat::<12, 24, 36>(ALL_INPUTS, concat(REFERENCE_PARAMETERS, LAW_PARAMETERS));
+const REFERENCE_KNOWNS: [&str; 15] = concat(REFERENCE_PARAMETERS, REFERENCE_VALUES);
 
 /// `unit` "" marks a dimensionless parameter.
 const fn parameter(
@@ -155,25 +155,8 @@ const fn reference_out(
     Variable::real_output(vr, name)
         .unit(unit)
         .describe("Reference q_d at the current sample")
-        .depends(Depends::On(own), Depends::On(REFERENCE_KNOWNS_WITH_INPUTS))
+        .depends(Depends::On(own), Depends::On(&REFERENCE_KNOWNS))
 }
-const REFERENCE_KNOWNS_WITH_INPUTS: &[&str] = &[
-    "R",
-    "trajectory",
-    "line_x0",
-    "line_y0",
-    "line_heading",
-    "line_speed",
-    "circle_cx",
-    "circle_cy",
-    "circle_radius",
-    "circle_rate",
-    "circle_phase",
-    "x_ref_in",
-    "y_ref_in",
-    "psi_ref_in",
-    "beta_ref_in",
-];
 
 pub static VARIABLES: [Variable; 51] = [
     parameter(
@@ -414,7 +397,7 @@ pub static VARIABLES: [Variable; 51] = [
         "motor1_speed",
         "rad/s",
         "Drive motor speed u1 after the limiter",
-        ALL_INPUTS,
+        &ALL_INPUTS,
         &["motor1_speed0"],
     ),
     output(
@@ -422,7 +405,7 @@ pub static VARIABLES: [Variable; 51] = [
         "motor2_speed",
         "rad/s",
         "Steer motor speed u2 after the limiter",
-        ALL_INPUTS,
+        &ALL_INPUTS,
         &["motor2_speed0"],
     ),
     output(
@@ -430,16 +413,16 @@ pub static VARIABLES: [Variable; 51] = [
         "motor1_speed_cmd",
         "rad/s",
         "Commanded u1 before the limiter",
-        ALL_INPUTS,
-        ALL_KNOWNS,
+        &ALL_INPUTS,
+        &ALL_KNOWNS,
     ),
     output(
         vr::MOTOR2_SPEED_CMD,
         "motor2_speed_cmd",
         "rad/s",
         "Commanded u2 before the limiter",
-        ALL_INPUTS,
-        ALL_KNOWNS,
+        &ALL_INPUTS,
+        &ALL_KNOWNS,
     ),
     reference_out(vr::REFERENCE_OUT, "x_ref", "m", &["x_ref_in"]),
     reference_out(vr::REFERENCE_OUT + 1, "y_ref", "m", &["y_ref_in"]),
@@ -451,7 +434,7 @@ pub static VARIABLES: [Variable; 51] = [
         "m",
         "True error x_d - x (no noise)",
         &["x", "x_ref_in"],
-        ALL_KNOWNS,
+        &ALL_KNOWNS,
     ),
     output(
         vr::ERROR + 1,
@@ -459,7 +442,7 @@ pub static VARIABLES: [Variable; 51] = [
         "m",
         "True error y_d - y (no noise)",
         &["y", "y_ref_in"],
-        ALL_KNOWNS,
+        &ALL_KNOWNS,
     ),
     output(
         vr::ERROR + 2,
@@ -467,7 +450,7 @@ pub static VARIABLES: [Variable; 51] = [
         "rad",
         "True error psi_d - psi, wrapped to (-pi, pi]",
         &["psi", "psi_ref_in"],
-        ALL_KNOWNS,
+        &ALL_KNOWNS,
     ),
     output(
         vr::ERROR + 3,
@@ -475,7 +458,7 @@ pub static VARIABLES: [Variable; 51] = [
         "rad",
         "True error beta_d - beta (no noise)",
         &["beta", "beta_ref_in"],
-        ALL_KNOWNS,
+        &ALL_KNOWNS,
     ),
     output(
         vr::POSITION_ERROR,
@@ -483,7 +466,7 @@ pub static VARIABLES: [Variable; 51] = [
         "m",
         "hypot(e_x, e_y)",
         &["x", "y", "x_ref_in", "y_ref_in"],
-        ALL_KNOWNS,
+        &ALL_KNOWNS,
     ),
     Variable::integer_parameter(vi::NOISE_SEED, "noise_seed", 1)
         .describe("Seed of the deterministic noise generator"),

@@ -4,7 +4,7 @@ use fmi2_slave::testkit::{Slave, check_state_machine};
 use fmu_controller::SphereController;
 use sphere_math::kinematics::{CompensatedConfig, Hold, advance, tracked_pseudo_inverse};
 use sphere_math::reference::Trajectory;
-use sphere_math::scenario::{Scenario, scenario, simulate};
+use sphere_math::scenario::{Scenario, StartValue, scenario, settings, simulate};
 
 type C = Slave<SphereController>;
 
@@ -21,18 +21,12 @@ fn speeds(c: &C) -> [f64; 2] {
 
 #[test]
 fn model_description_is_generated_from_the_variable_table() {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../modelDescription/SphereController.xml"
-    );
-    let generated = fmi2_slave::xml::model_description(&fmu_controller::variables::INFO);
-    if std::env::var_os("UPDATE_MODEL_DESCRIPTION").is_some() {
-        std::fs::write(path, &generated).unwrap();
-    }
-    let committed = std::fs::read_to_string(path).unwrap_or_default();
-    assert!(
-        committed == generated,
-        "modelDescription/SphereController.xml is out of date: run UPDATE_MODEL_DESCRIPTION=1 cargo test -p fmu-controller"
+    fmi2_slave::testkit::check_committed_model_description(
+        &fmu_controller::variables::INFO,
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../modelDescription/SphereController.xml"
+        ),
     );
 }
 
@@ -177,53 +171,15 @@ fn outputs_follow_inputs_hold_after_a_step_and_reads_do_not_advance() {
     assert_ne!(held, changed);
 }
 
+/// The scenario's controller start values, from the same table the SSP and the master use.
 fn configure(c: &C, s: &Scenario) {
-    let f = s.magnification;
-    for (name, v) in [
-        ("fx", f[0]),
-        ("fy", f[1]),
-        ("fpsi", f[2]),
-        ("fbeta", f[3]),
-        ("noise_sigma", s.noise_sigma),
-    ] {
-        assert_eq!(c.set(name, v), fmi2OK);
-    }
-    c.set_int("noise_seed", s.noise_seed as i32);
-    match s.trajectory {
-        Trajectory::Line {
-            x0,
-            y0,
-            heading,
-            speed,
-        } => {
-            c.set_int("trajectory", 1);
-            for (n, v) in [
-                ("line_x0", x0),
-                ("line_y0", y0),
-                ("line_heading", heading),
-                ("line_speed", speed),
-            ] {
-                c.set(n, v);
-            }
-        }
-        Trajectory::Circle {
-            cx,
-            cy,
-            radius,
-            rate,
-            phase,
-        } => {
-            c.set_int("trajectory", 2);
-            for (n, v) in [
-                ("circle_cx", cx),
-                ("circle_cy", cy),
-                ("circle_radius", radius),
-                ("circle_rate", rate),
-                ("circle_phase", phase),
-            ] {
-                c.set(n, v);
-            }
-        }
+    for (instance, name, value) in settings(s) {
+        let status = match (instance, value) {
+            ("controller", StartValue::Real(v)) => c.set(name, v),
+            ("controller", StartValue::Integer(v)) => c.set_int(name, v),
+            _ => fmi2OK,
+        };
+        assert_eq!(status, fmi2OK, "{name}");
     }
 }
 

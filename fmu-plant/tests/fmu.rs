@@ -15,18 +15,12 @@ fn outputs(s: &S) -> Vec<f64> {
 
 #[test]
 fn model_description_is_generated_from_the_variable_table() {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../modelDescription/SpherePlant.xml"
-    );
-    let generated = fmi2_slave::xml::model_description(&fmu_plant::model::INFO);
-    if std::env::var_os("UPDATE_MODEL_DESCRIPTION").is_some() {
-        std::fs::write(path, &generated).unwrap();
-    }
-    let committed = std::fs::read_to_string(path).unwrap_or_default();
-    assert!(
-        committed == generated,
-        "modelDescription/SpherePlant.xml is out of date: run UPDATE_MODEL_DESCRIPTION=1 cargo test -p fmu-plant"
+    fmi2_slave::testkit::check_committed_model_description(
+        &fmu_plant::model::INFO,
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../modelDescription/SpherePlant.xml"
+        ),
     );
 }
 

@@ -82,7 +82,8 @@ enum Command {
     },
 }
 
-fn options(c: &Coupling, verbose: u8) -> Options {
+/// FMUs log (so that warnings such as an unstable gain choice reach the user) unless -q.
+fn options(c: &Coupling, quiet: bool) -> Options {
     Options {
         scheme: if c.jacobi {
             Scheme::Jacobi
@@ -91,7 +92,7 @@ fn options(c: &Coupling, verbose: u8) -> Options {
         },
         overrides: c.set.clone(),
         record: None,
-        fmu_logging: verbose > 0,
+        fmu_logging: !quiet,
     }
 }
 
@@ -239,14 +240,14 @@ fn main() -> ExitCode {
             *step,
             out,
             record,
-            options(coupling, cli.verbose),
+            options(coupling, cli.quiet),
         ),
         Command::Paper {
             out_dir,
             ssp,
             step,
             coupling,
-        } => paper(out_dir, ssp, *step, options(coupling, cli.verbose)),
+        } => paper(out_dir, ssp, *step, options(coupling, cli.quiet)),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -399,3 +399,38 @@ fn refusals_say_what_is_wrong() {
         &["not a whole number of steps"],
     );
 }
+
+#[test]
+fn fmu_messages_follow_verbosity() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("v.csv");
+    let ssp = fmu_dir().join("SphereRobot.ssp");
+    let args = |extra: &[&str]| {
+        let mut a = extra.to_vec();
+        a.extend([
+            "run",
+            ssp.to_str().unwrap(),
+            "--stop",
+            "0.1",
+            "--out",
+            out.to_str().unwrap(),
+            "--set",
+            "controller.fbeta=1",
+        ]);
+        cosim(&a)
+    };
+    let stderr = |o: Output| String::from_utf8_lossy(&o.stderr).into_owned();
+    let default = stderr(args(&[]));
+    assert!(
+        default.contains("controller") && default.contains("fbeta = 1 <= fy = 1.5"),
+        "{default}"
+    );
+    assert!(
+        !default.contains("initialized at t = 0"),
+        "info is hidden by default: {default}"
+    );
+    let verbose = stderr(args(&["-v"]));
+    assert!(verbose.contains("initialized at t = 0"), "{verbose}");
+    let quiet = stderr(args(&["-q"]));
+    assert!(!quiet.contains("fbeta"), "{quiet}");
+}
