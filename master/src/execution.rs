@@ -638,33 +638,55 @@ impl Execution {
         Ok(n as usize)
     }
 
+    /// One communication point t_k = t0 + k h: exchange, record (if observed), then step to t_{k+1}
+    /// unless `last`.
+    pub fn communication_point(
+        &mut self,
+        k: usize,
+        h: f64,
+        observer: Option<&mut dyn Observer>,
+        last: bool,
+    ) -> Result<()> {
+        let t = self.start_time + k as f64 * h;
+        self.exchange(t)?;
+        if let Some(o) = observer {
+            self.record(t, o)?;
+        }
+        if !last {
+            self.step(t, h)?;
+        }
+        Ok(())
+    }
+
+    pub fn terminate(&mut self, time: f64) -> Result<()> {
+        for s in &mut self.slaves {
+            let r = s.instance.terminate();
+            check(s, "fmi2Terminate", time, r)?;
+        }
+        Ok(())
+    }
+
     /// Initialize, then step to `stop`, recording every communication point t_k = t0 + k h.
+    /// Returns the wall time of the stepping loop alone.
     pub fn run(
         &mut self,
         stop: f64,
         h: f64,
         observer: &mut dyn Observer,
         progress: &dyn Fn(usize, usize),
-    ) -> Result<()> {
+    ) -> Result<std::time::Duration> {
         let n = self.steps(stop, h)?;
         self.initialize(stop)?;
+        let started = std::time::Instant::now();
         for k in 0..=n {
-            let t = self.start_time + k as f64 * h;
-            self.exchange(t)?;
-            self.record(t, observer)?;
-            if k == n {
-                break;
-            }
-            self.step(t, h)?;
+            self.communication_point(k, h, Some(&mut *observer), k == n)?;
             if k % 1024 == 0 {
                 progress(k, n);
             }
         }
+        let elapsed = started.elapsed();
         progress(n, n);
-        for s in &mut self.slaves {
-            let r = s.instance.terminate();
-            check(s, "fmi2Terminate", stop, r)?;
-        }
-        Ok(())
+        self.terminate(stop)?;
+        Ok(elapsed)
     }
 }

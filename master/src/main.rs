@@ -150,7 +150,7 @@ fn run(
     });
     bar.finish_and_clear();
     csv.finish()?;
-    result.with_context(|| {
+    let elapsed = result.with_context(|| {
         format!(
             "the run stopped; the rows computed so far are in {}",
             out.display()
@@ -158,9 +158,10 @@ fn run(
     })?;
     let steps = execution.steps(stop, step)?;
     println!(
-        "{}: {} steps of {step} s to t = {stop} ({} order: {}), {} columns -> {}",
+        "{}: {} steps of {step} s to t = {stop} in {:.0} ns per step ({} order: {}), {} columns -> {}",
         system.display(),
         steps,
+        elapsed.as_secs_f64() * 1e9 / steps as f64,
         if opts.scheme == Scheme::Jacobi {
             "Jacobi"
         } else {
