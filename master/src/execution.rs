@@ -96,6 +96,7 @@ struct Slave {
 
 pub struct Execution {
     slaves: Vec<Slave>,
+    system_starts: Vec<(usize, String, Value)>,
     order: Vec<usize>,
     scheme: Scheme,
     recorded: Vec<(usize, usize)>,
@@ -311,6 +312,75 @@ impl Slave {
     }
 }
 
+/// The system's start values, then the overrides, checked against each FMU's variables.
+fn resolve_start_values(
+    slaves: &mut [Slave],
+    system_starts: &[(usize, String, Value)],
+    overrides: &[Override],
+) -> Result<()> {
+    let mut starts: Vec<(usize, String, Value)> = system_starts.to_vec();
+    for s in slaves.iter_mut() {
+        s.start_values.clear();
+    }
+    for o in overrides {
+        let ci = find_instance(&o.instance, slaves)
+            .with_context(|| format!("--set {}.{}", o.instance, o.variable))?;
+        let vi = slaves[ci].variable(&o.variable)?;
+        let ty = slaves[ci].md.variables[vi].var_type;
+        starts.push((
+            ci,
+            o.variable.clone(),
+            parse_start(
+                &o.value,
+                ty,
+                &format!("--set {}.{}", o.instance, o.variable),
+            )?,
+        ));
+    }
+    for (ci, name, value) in starts {
+        let s = &mut slaves[ci];
+        let vi = s.variable(&name)?;
+        let v = &s.md.variables[vi];
+        if v.causality != "parameter" && v.causality != "input" {
+            bail!(
+                "`{}.{name}` is {} {}: only parameters and inputs take start values",
+                s.name,
+                v.causality,
+                v.var_type.name()
+            );
+        }
+        let value = match (v.var_type, value) {
+            (VarType::Real, Value::Integer(i)) => Value::Real(f64::from(i)),
+            (VarType::Real, Value::Real(_))
+            | (VarType::Integer | VarType::Enumeration, Value::Integer(_))
+            | (VarType::Boolean, Value::Boolean(_)) => value,
+            (VarType::Integer | VarType::Enumeration, Value::Real(r)) if r.fract() == 0.0 => {
+                Value::Integer(r as i32)
+            }
+            (ty, value) => bail!(
+                "`{}.{name}` is {}, the value {value} does not fit",
+                s.name,
+                ty.name()
+            ),
+        };
+        let entry = (v.value_reference, v.var_type, value);
+        s.start_values
+            .retain(|(vr, ty, _)| !(*vr == entry.0 && *ty == entry.1));
+        s.start_values.push(entry);
+    }
+    Ok(())
+}
+
+fn find_instance(name: &str, slaves: &[Slave]) -> Result<usize> {
+    slaves.iter().position(|s| s.name == name).ok_or_else(|| {
+        let names: Vec<&str> = slaves.iter().map(|s| s.name.as_str()).collect();
+        anyhow!(
+            "unknown instance `{name}` (the system has: {})",
+            names.join(", ")
+        )
+    })
+}
+
 impl Execution {
     pub fn new(system: &SystemStructure, options: &Options) -> Result<Execution> {
         let mut slaves = Vec::new();
@@ -329,59 +399,13 @@ impl Execution {
                 )
             })
         };
-        // Start values: the system's, then the command line's.
-        let mut starts: Vec<(usize, String, Value)> = Vec::new();
-        for (ci, c) in system.components.iter().enumerate() {
-            for (name, value) in &c.parameters {
-                starts.push((ci, name.clone(), *value));
-            }
-        }
-        for o in &options.overrides {
-            let ci = find(&o.instance, &slaves)
-                .with_context(|| format!("--set {}.{}", o.instance, o.variable))?;
-            let vi = slaves[ci].variable(&o.variable)?;
-            let ty = slaves[ci].md.variables[vi].var_type;
-            starts.push((
-                ci,
-                o.variable.clone(),
-                parse_start(
-                    &o.value,
-                    ty,
-                    &format!("--set {}.{}", o.instance, o.variable),
-                )?,
-            ));
-        }
-        for (ci, name, value) in starts {
-            let s = &mut slaves[ci];
-            let vi = s.variable(&name)?;
-            let v = &s.md.variables[vi];
-            if v.causality != "parameter" && v.causality != "input" {
-                bail!(
-                    "`{}.{name}` is {} {}: only parameters and inputs take start values",
-                    s.name,
-                    v.causality,
-                    v.var_type.name()
-                );
-            }
-            let value = match (v.var_type, value) {
-                (VarType::Real, Value::Integer(i)) => Value::Real(f64::from(i)),
-                (VarType::Real, Value::Real(_))
-                | (VarType::Integer | VarType::Enumeration, Value::Integer(_))
-                | (VarType::Boolean, Value::Boolean(_)) => value,
-                (VarType::Integer | VarType::Enumeration, Value::Real(r)) if r.fract() == 0.0 => {
-                    Value::Integer(r as i32)
-                }
-                (ty, value) => bail!(
-                    "`{}.{name}` is {}, the value {value} does not fit",
-                    s.name,
-                    ty.name()
-                ),
-            };
-            let entry = (v.value_reference, v.var_type, value);
-            s.start_values
-                .retain(|(vr, ty, _)| !(*vr == entry.0 && *ty == entry.1));
-            s.start_values.push(entry);
-        }
+        let system_starts: Vec<(usize, String, Value)> = system
+            .components
+            .iter()
+            .enumerate()
+            .flat_map(|(ci, c)| c.parameters.iter().map(move |(n, v)| (ci, n.clone(), *v)))
+            .collect();
+        resolve_start_values(&mut slaves, &system_starts, &options.overrides)?;
         // Connections.
         let mut resolved = Vec::new();
         let mut dependencies = Vec::new();
@@ -505,6 +529,7 @@ impl Execution {
         let row = vec![0.0; recorded.len()];
         Ok(Execution {
             slaves,
+            system_starts,
             order,
             scheme: options.scheme,
             recorded,
@@ -595,6 +620,11 @@ impl Execution {
             check(s, "fmi2ExitInitializationMode", t0, r)?;
         }
         Ok(())
+    }
+
+    /// Replace the command-line start values (the system's stay) for the next `initialize`.
+    pub fn set_overrides(&mut self, overrides: &[Override]) -> Result<()> {
+        resolve_start_values(&mut self.slaves, &self.system_starts, overrides)
     }
 
     /// Every FMU back to its start values, ready for `initialize` (sweeps reuse loaded FMUs).

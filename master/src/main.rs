@@ -66,6 +66,21 @@ enum Command {
         #[command(flatten)]
         coupling: Coupling,
     },
+    /// Run a table of cases (CSV: case, scenario, [stop], [step], plant.VAR..., controller.VAR...) to
+    /// metrics, in parallel; one row per case, in the table's order.
+    Sweep {
+        /// The case table.
+        cases: PathBuf,
+        /// The results CSV: case, status (ok/error/diverged), message, metrics.
+        #[arg(long)]
+        out: PathBuf,
+        /// Parallel workers [default: the number of CPUs].
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// The coupled system.
+        #[arg(long, default_value = "target/fmu/SphereRobot.ssp")]
+        ssp: PathBuf,
+    },
     /// Run the paper's four scenarios (line, circle, line-noise, circle-noise): CSV, plots, metrics.
     Paper {
         /// Where the CSV files, PNG plots and metrics.md go.
@@ -221,6 +236,36 @@ fn paper(out_dir: &Path, ssp_file: &Path, step: f64, opts: Options) -> Result<()
     Ok(())
 }
 
+fn sweep(cases_file: &Path, out: &Path, jobs: Option<usize>, ssp_file: &Path) -> Result<()> {
+    use master::experiments::sweep::{Outcome, read_cases, run_cases, write_results};
+    if !ssp_file.exists() {
+        bail!(
+            "{} not found: package the FMUs first (./run.sh or cargo run --release -p build-tools -- package)",
+            ssp_file.display()
+        );
+    }
+    let cases = read_cases(cases_file)?;
+    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let bar = progress_bar("cases");
+    bar.set_length(cases.len() as u64);
+    let started = std::time::Instant::now();
+    let outcomes = run_cases(ssp_file, &cases, jobs, &|| bar.inc(1))?;
+    let seconds = started.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    write_results(out, &cases, &outcomes)?;
+    let count = |f: fn(&Outcome) -> bool| outcomes.iter().filter(|o| f(o)).count();
+    println!(
+        "{} cases on {jobs} workers in {seconds:.2} s ({:.1} simulations/s): {} ok, {} error, {} diverged -> {}",
+        cases.len(),
+        cases.len() as f64 / seconds,
+        count(|o| matches!(o, Outcome::Ok(_))),
+        count(|o| matches!(o, Outcome::Error(_))),
+        count(|o| matches!(o, Outcome::Diverged(_))),
+        out.display()
+    );
+    Ok(())
+}
+
 fn main() -> ExitCode {
     std::panic::set_hook(Box::new(|info| {
         eprintln!("cosim: internal error: {info}");
@@ -243,6 +288,12 @@ fn main() -> ExitCode {
             record,
             options(coupling, cli.quiet),
         ),
+        Command::Sweep {
+            cases,
+            out,
+            jobs,
+            ssp,
+        } => sweep(cases, out, *jobs, ssp),
         Command::Paper {
             out_dir,
             ssp,

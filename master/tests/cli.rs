@@ -434,3 +434,107 @@ fn fmu_messages_follow_verbosity() {
     let quiet = stderr(args(&["-q"]));
     assert!(!quiet.contains("fbeta"), "{quiet}");
 }
+
+#[test]
+fn sweep_runs_cases_in_order_and_reports_each_outcome() {
+    use sphere_math::scenario::{Metrics, scenario, simulate};
+    let dir = tempfile::tempdir().unwrap();
+    let ssp = fmu_dir().join("SphereRobot.ssp");
+    let cases = dir.path().join("cases.csv");
+    std::fs::write(
+        &cases,
+        "case,scenario,stop,controller.R,controller.fx,controller.fy,plant.R\n\
+         paper-line,line,,,,,\n\
+         bad-radius,line,,-1,,,\n\
+         pushed-away,line,,,-5,-5,\n\
+         short-circle,circle,30,,,,\n\
+         mismatch,line,,,,,0.33\n",
+    )
+    .unwrap();
+    let run = |jobs: &str, out: &Path| {
+        ok(&[
+            "sweep",
+            cases.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--jobs",
+            jobs,
+            "--ssp",
+            ssp.to_str().unwrap(),
+        ])
+    };
+    let one = dir.path().join("one.csv");
+    let two = dir.path().join("two.csv");
+    let stdout = run("2", &two);
+    assert!(
+        stdout.contains("5 cases on 2 workers") && stdout.contains("3 ok, 1 error, 1 diverged"),
+        "{stdout}"
+    );
+    run("1", &one);
+    assert_eq!(
+        std::fs::read_to_string(&one).unwrap(),
+        std::fs::read_to_string(&two).unwrap(),
+        "parallel = sequential"
+    );
+    let mut reader = csv::Reader::from_path(&two).unwrap();
+    let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
+    assert_eq!(&header[..3], ["case", "status", "message"]);
+    assert_eq!(&header[3..], Metrics::NAMES);
+    let rows: Vec<Vec<String>> = reader
+        .records()
+        .map(|r| r.unwrap().iter().map(String::from).collect())
+        .collect();
+    let names: Vec<&str> = rows.iter().map(|r| r[0].as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "paper-line",
+            "bad-radius",
+            "pushed-away",
+            "short-circle",
+            "mismatch"
+        ]
+    );
+    // The FMUs in a sweep give exactly the pure-math closed loop's metrics.
+    let line = scenario("line").unwrap();
+    let expected = Metrics::of(&simulate(&line, 0.01), &line.trajectory).values();
+    let got: Vec<f64> = rows[0][3..].iter().map(|v| v.parse().unwrap()).collect();
+    assert_eq!(rows[0][1], "ok");
+    assert_eq!(got, expected);
+    assert_eq!(rows[1][1], "error");
+    assert!(
+        rows[1][2].contains("`R` = -1 rejected: R must be > 0"),
+        "{}",
+        rows[1][2]
+    );
+    assert!(rows[1][3..].iter().all(String::is_empty));
+    assert_eq!(rows[2][1], "diverged");
+    assert!(rows[2][2].contains("> 10 m"), "{}", rows[2][2]);
+    assert_eq!(rows[3][1], "ok");
+    assert_eq!(rows[4][1], "ok", "a 10 % radius mismatch still tracks");
+    // Bad tables are refused.
+    std::fs::write(&cases, "case,scenario\nx,ellipse\n").unwrap();
+    refused(
+        &[
+            "sweep",
+            cases.to_str().unwrap(),
+            "--out",
+            one.to_str().unwrap(),
+            "--ssp",
+            ssp.to_str().unwrap(),
+        ],
+        &["unknown scenario `ellipse`"],
+    );
+    std::fs::write(&cases, "case,scenario,gain\nx,line,1\n").unwrap();
+    refused(
+        &[
+            "sweep",
+            cases.to_str().unwrap(),
+            "--out",
+            one.to_str().unwrap(),
+            "--ssp",
+            ssp.to_str().unwrap(),
+        ],
+        &["column `gain`"],
+    );
+}

@@ -128,8 +128,9 @@ pub fn simulate(s: &Scenario, step: f64) -> Vec<Record> {
         let p = plant.value();
         let q = Tracked::new(p[0], p[1], p[2], p[3]);
         let sample = params.sample(&controller, &q, &s.trajectory.at(t, SPHERE_RADIUS), t);
+        // Recorded at the master's communication point k h; sampled at the FMU's own time t.
         out.push(Record {
-            time: t,
+            time: k as f64 * step,
             x: p[0],
             y: p[1],
             error: sample.error,

@@ -1,6 +1,7 @@
 //! The paper's four experiments (SPEC section 6) on `SphereRobot.ssp`: runs, metrics, plots.
 
 pub mod plots;
+pub mod sweep;
 
 use crate::execution::{Execution, Observer, Options, Override};
 use crate::observer::{CsvObserver, Table, Tee};

@@ -1,0 +1,260 @@
+//! `cosim sweep`: a table of cases (SPEC section 8), each run to metrics, in parallel. Each worker
+//! loads the system once and reuses its FMU instances through fmi2Reset.
+
+use crate::execution::{Execution, Observer, Options, Override};
+use crate::system::ssp;
+use anyhow::{Context, Result, bail};
+use rayon::prelude::*;
+use sphere_math::kinematics::{Actuation, Tracked};
+use sphere_math::scenario::{Metrics, Record, STEP, Scenario, scenario};
+use std::path::Path;
+
+#[derive(Debug, Clone)]
+pub struct Case {
+    pub name: String,
+    pub scenario: Scenario,
+    pub stop: f64,
+    pub step: f64,
+    pub overrides: Vec<Override>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    Ok(Metrics),
+    Error(String),
+    Diverged(String),
+}
+
+/// The columns a sweep needs from a run.
+const RECORD: [(&str, &str); 8] = [
+    ("plant", "x"),
+    ("plant", "y"),
+    ("controller", "e_x"),
+    ("controller", "e_y"),
+    ("controller", "e_psi"),
+    ("controller", "e_beta"),
+    ("controller", "motor1_speed"),
+    ("controller", "motor2_speed"),
+];
+
+/// A position error beyond this, or a non-finite value, marks a run as diverged.
+pub const DIVERGENCE_LIMIT: f64 = 10.0;
+
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+struct Divergence(String);
+
+#[derive(Default)]
+struct Collector {
+    records: Vec<Record>,
+}
+
+impl Observer for Collector {
+    fn record(&mut self, time: f64, v: &[f64]) -> Result<()> {
+        if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+            let (instance, var) = RECORD[i];
+            return Err(Divergence(format!("{instance}.{var} is {} at t = {time}", v[i])).into());
+        }
+        let position_error = v[2].hypot(v[3]);
+        if position_error > DIVERGENCE_LIMIT {
+            return Err(Divergence(format!(
+                "position error {position_error:.3} m > {DIVERGENCE_LIMIT} m at t = {time}"
+            ))
+            .into());
+        }
+        self.records.push(Record {
+            time,
+            x: v[0],
+            y: v[1],
+            error: Tracked::new(v[2], v[3], v[4], v[5]),
+            motor_speed: Actuation::new(v[6], v[7]),
+        });
+        Ok(())
+    }
+}
+
+fn parse_number(text: &str, what: &str) -> Result<f64> {
+    text.parse()
+        .with_context(|| format!("{what}: `{text}` is not a number"))
+}
+
+/// Read a case table: `case`, `scenario`, optional `stop` and `step`, then `plant.VAR`/`controller.VAR`
+/// columns; an empty cell leaves that value as the scenario sets it.
+pub fn read_cases(path: &Path) -> Result<Vec<Case>> {
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_path(path)
+        .with_context(|| format!("reading {}", path.display()))?;
+    let header: Vec<String> = reader.headers()?.iter().map(String::from).collect();
+    for required in ["case", "scenario"] {
+        if !header.iter().any(|h| h == required) {
+            bail!(
+                "{}: the case table needs a `{required}` column (columns: {})",
+                path.display(),
+                header.join(", ")
+            );
+        }
+    }
+    for h in &header {
+        if !matches!(h.as_str(), "case" | "scenario" | "stop" | "step") && !h.contains('.') {
+            bail!(
+                "{}: column `{h}` is neither case, scenario, stop, step nor INSTANCE.VARIABLE",
+                path.display()
+            );
+        }
+    }
+    let mut cases = Vec::new();
+    for (line, row) in reader.records().enumerate() {
+        let row = row.with_context(|| format!("{}: row {}", path.display(), line + 2))?;
+        let cell = |name: &str| {
+            header
+                .iter()
+                .position(|h| h == name)
+                .and_then(|i| row.get(i))
+                .filter(|v| !v.is_empty())
+        };
+        let what = format!("{}: row {}", path.display(), line + 2);
+        let name = cell("case")
+            .with_context(|| format!("{what}: empty case name"))?
+            .to_string();
+        let scenario_name = cell("scenario").with_context(|| format!("{what}: empty scenario"))?;
+        let scenario = scenario(scenario_name)
+            .with_context(|| format!("{what}: unknown scenario `{scenario_name}` (line, circle, line-noise, circle-noise)"))?;
+        let stop = cell("stop")
+            .map(|v| parse_number(v, &what))
+            .transpose()?
+            .unwrap_or(scenario.stop);
+        let step = cell("step")
+            .map(|v| parse_number(v, &what))
+            .transpose()?
+            .unwrap_or(STEP);
+        let mut overrides = crate::experiments::overrides(&scenario);
+        for (i, h) in header.iter().enumerate() {
+            if let (Some((instance, variable)), Some(value)) =
+                (h.split_once('.'), row.get(i).filter(|v| !v.is_empty()))
+            {
+                overrides.push(Override {
+                    instance: instance.into(),
+                    variable: variable.into(),
+                    value: value.into(),
+                });
+            }
+        }
+        cases.push(Case {
+            name,
+            scenario,
+            stop,
+            step,
+            overrides,
+        });
+    }
+    if cases.is_empty() {
+        bail!("{}: the case table has no rows", path.display());
+    }
+    Ok(cases)
+}
+
+/// A loaded system kept by one worker between cases.
+struct Loaded {
+    execution: Execution,
+    _system: crate::system::SystemStructure,
+}
+
+fn run_case(cache: &mut Option<Loaded>, system_file: &Path, case: &Case) -> Outcome {
+    let mut attempt = || -> Result<Metrics> {
+        if let Some(loaded) = cache.as_mut() {
+            loaded.execution.reset()?;
+        } else {
+            let system = ssp::load(system_file)?;
+            let options = Options {
+                record: Some(
+                    RECORD
+                        .iter()
+                        .map(|(i, v)| (i.to_string(), v.to_string()))
+                        .collect(),
+                ),
+                ..Options::default()
+            };
+            let execution = Execution::new(&system, &options)?;
+            *cache = Some(Loaded {
+                execution,
+                _system: system,
+            });
+        }
+        let loaded = cache.as_mut().expect("loaded");
+        loaded.execution.set_overrides(&case.overrides)?;
+        let mut collector = Collector::default();
+        loaded
+            .execution
+            .run(case.stop, case.step, &mut collector, &|_, _| {})?;
+        Ok(Metrics::of(&collector.records, &case.scenario.trajectory))
+    };
+    let result = attempt();
+    match result {
+        Ok(m) => Outcome::Ok(m),
+        Err(e) => {
+            // The FMUs may be in an error state: load afresh for the next case.
+            *cache = None;
+            match e.downcast_ref::<Divergence>() {
+                Some(d) => Outcome::Diverged(d.0.clone()),
+                None => Outcome::Error(format!("{e:#}")),
+            }
+        }
+    }
+}
+
+/// Run every case on `jobs` threads; outcomes come back in the table's order.
+pub fn run_cases(
+    system_file: &Path,
+    cases: &[Case],
+    jobs: usize,
+    done: &(dyn Fn() + Sync),
+) -> Result<Vec<Outcome>> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()?;
+    Ok(pool.install(|| {
+        cases
+            .par_iter()
+            .with_max_len(cases.len().div_ceil(jobs.max(1)))
+            .map_init(
+                || None,
+                |cache, case| {
+                    let outcome = run_case(cache, system_file, case);
+                    done();
+                    outcome
+                },
+            )
+            .collect()
+    }))
+}
+
+/// `case,status,message,<metrics>`; metric cells empty unless ok.
+pub fn write_results(path: &Path, cases: &[Case], outcomes: &[Outcome]) -> Result<()> {
+    let mut w =
+        csv::Writer::from_path(path).with_context(|| format!("creating {}", path.display()))?;
+    let mut header = vec!["case", "status", "message"];
+    header.extend(Metrics::NAMES);
+    w.write_record(&header)?;
+    for (case, outcome) in cases.iter().zip(outcomes) {
+        let mut row = vec![case.name.clone()];
+        match outcome {
+            Outcome::Ok(m) => {
+                row.extend(["ok".to_string(), String::new()]);
+                row.extend(m.values().iter().map(|v| format!("{v:?}")));
+            }
+            Outcome::Error(msg) | Outcome::Diverged(msg) => {
+                let status = if matches!(outcome, Outcome::Error(_)) {
+                    "error"
+                } else {
+                    "diverged"
+                };
+                row.extend([status.to_string(), msg.replace('\n', " ")]);
+                row.extend(std::iter::repeat_n(String::new(), Metrics::NAMES.len()));
+            }
+        }
+        w.write_record(&row)?;
+    }
+    w.flush()?;
+    Ok(())
+}
