@@ -81,6 +81,33 @@ enum Command {
         #[arg(long, default_value = "target/fmu/SphereRobot.ssp")]
         ssp: PathBuf,
     },
+    /// Choose the magnification factors (fx, fy, fpsi, fbeta) that minimise the mean path distance:
+    /// a coarse grid, then Nelder-Mead within the bounds; every candidate is written to CSV.
+    Tune {
+        /// The objective: a scenario, or a weighted sum such as `line:1,circle:0.5`.
+        scenario: String,
+        /// Search ranges, e.g. fx=0.5:3,fbeta=1:8 [default: fx, fy 0.5:3, fpsi 0.5:5, fbeta 1:8].
+        #[arg(long, default_value = "")]
+        bounds: String,
+        /// Noise seeds averaged in noisy scenarios (seeds 1..N).
+        #[arg(long, default_value_t = 1)]
+        seeds: usize,
+        /// Grid points per factor.
+        #[arg(long, default_value_t = 3)]
+        grid: usize,
+        /// Nelder-Mead iterations after the grid (0: grid only).
+        #[arg(long, default_value_t = 30)]
+        iterations: u64,
+        /// Where candidates.csv and best.md go.
+        #[arg(long)]
+        out: PathBuf,
+        /// Parallel workers [default: the number of CPUs].
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// The coupled system.
+        #[arg(long, default_value = "target/fmu/SphereRobot.ssp")]
+        ssp: PathBuf,
+    },
     /// Run the paper's four scenarios (line, circle, line-noise, circle-noise): CSV, plots, metrics.
     Paper {
         /// Where the CSV files, PNG plots and metrics.md go.
@@ -266,6 +293,96 @@ fn sweep(cases_file: &Path, out: &Path, jobs: Option<usize>, ssp_file: &Path) ->
     Ok(())
 }
 
+#[allow(clippy::too_many_arguments)]
+fn tune(
+    objective: &str,
+    bounds: &str,
+    seeds: usize,
+    grid: usize,
+    iterations: u64,
+    out: &Path,
+    jobs: Option<usize>,
+    ssp_file: &Path,
+) -> Result<()> {
+    use master::experiments::tune::{
+        Bounds, FACTORS, Tuner, output_paths, parse_objective, write_candidates,
+    };
+    let terms = parse_objective(objective)?;
+    if terms.is_empty() {
+        bail!("no scenario given");
+    }
+    let bounds = Bounds::parse(bounds)?;
+    if !ssp_file.exists() {
+        bail!(
+            "{} not found: package the FMUs first (./run.sh or cargo run --release -p build-tools -- package)",
+            ssp_file.display()
+        );
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let bar = progress_bar("candidates");
+    bar.set_style(
+        ProgressStyle::with_template("{prefix:>12} {pos} evaluated {elapsed}").expect("template"),
+    );
+    let started = std::time::Instant::now();
+    let tuner = Tuner {
+        ssp: ssp_file,
+        terms,
+        seeds,
+        jobs: jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        bounds,
+        candidates: Default::default(),
+        progress: &|n| bar.set_position(n as u64),
+    };
+    let best = master::experiments::tune::tune(&tuner, grid, iterations)?;
+    bar.finish_and_clear();
+    let candidates = tuner
+        .candidates
+        .into_inner()
+        .map_err(|_| anyhow::anyhow!("candidate list poisoned"))?;
+    let (csv_path, md_path) = output_paths(out);
+    write_candidates(&csv_path, &candidates)?;
+    let count = |s: &str| candidates.iter().filter(|c| c.status == s).count();
+    let summary = format!(
+        "{} candidates in {:.1} s: {} ok, {} unstable (fbeta <= fy, not run), {} diverged, {} error",
+        candidates.len(),
+        started.elapsed().as_secs_f64(),
+        count("ok"),
+        count("unstable"),
+        count("diverged"),
+        count("error")
+    );
+    let Some(best) = best else {
+        bail!(
+            "{summary}: no candidate could be scored (see {})",
+            csv_path.display()
+        );
+    };
+    let factors: Vec<String> = FACTORS
+        .iter()
+        .zip(best.factors)
+        .map(|(n, v)| format!("{n} = {v:.4}"))
+        .collect();
+    let mut text = format!(
+        "# Tuning `{objective}`\n\n{summary}.\n\nBest ({} phase): {}; objective (mean path distance) {:.6} m.\n",
+        best.phase,
+        factors.join(", "),
+        best.objective.unwrap_or(f64::NAN)
+    );
+    if let Some(m) = best.metrics {
+        text.push_str("\n| metric | value |\n|---|---:|\n");
+        for (n, v) in sphere_math::scenario::Metrics::NAMES.iter().zip(m.values()) {
+            text.push_str(&format!("| {n} | {v:.6} |\n"));
+        }
+    }
+    std::fs::write(&md_path, &text).with_context(|| format!("writing {}", md_path.display()))?;
+    println!(
+        "{text}\ncandidates: {}\nbest: {}",
+        csv_path.display(),
+        md_path.display()
+    );
+    Ok(())
+}
+
 fn main() -> ExitCode {
     std::panic::set_hook(Box::new(|info| {
         eprintln!("cosim: internal error: {info}");
@@ -294,6 +411,25 @@ fn main() -> ExitCode {
             jobs,
             ssp,
         } => sweep(cases, out, *jobs, ssp),
+        Command::Tune {
+            scenario,
+            bounds,
+            seeds,
+            grid,
+            iterations,
+            out,
+            jobs,
+            ssp,
+        } => tune(
+            scenario,
+            bounds,
+            *seeds,
+            *grid,
+            *iterations,
+            out,
+            *jobs,
+            ssp,
+        ),
         Command::Paper {
             out_dir,
             ssp,

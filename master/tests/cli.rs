@@ -538,3 +538,207 @@ fn sweep_runs_cases_in_order_and_reports_each_outcome() {
         &["column `gain`"],
     );
 }
+
+#[test]
+fn tune_finds_what_brute_force_finds_and_reports_unstable_candidates() {
+    let dir = tempfile::tempdir().unwrap();
+    let ssp = fmu_dir().join("SphereRobot.ssp");
+    let out = dir.path().join("tune");
+    let bounds = "fx=0.8:1.6,fy=0.8:1.2,fpsi=4:4,fbeta=1:3";
+    let stdout = ok(&[
+        "tune",
+        "line",
+        "--bounds",
+        bounds,
+        "--grid",
+        "2",
+        "--iterations",
+        "0",
+        "--out",
+        out.to_str().unwrap(),
+        "--ssp",
+        ssp.to_str().unwrap(),
+    ]);
+    assert!(
+        stdout.contains("8 candidates") && stdout.contains("2 unstable"),
+        "{stdout}"
+    );
+    let mut reader = csv::Reader::from_path(out.join("candidates.csv")).unwrap();
+    let rows: Vec<Vec<String>> = reader
+        .records()
+        .map(|r| r.unwrap().iter().map(String::from).collect())
+        .collect();
+    assert_eq!(rows.len(), 8);
+    let unstable: Vec<&Vec<String>> = rows.iter().filter(|r| r[6] == "unstable").collect();
+    assert_eq!(unstable.len(), 2, "fbeta = 1 <= fy = 1.2, for each fx");
+    assert!(unstable[0][8].contains("fbeta = 1 <= fy = 1.2"));
+    // Brute force: the same grid as a sweep table.
+    let cases = dir.path().join("grid.csv");
+    let mut table = String::from(
+        "case,scenario,controller.fx,controller.fy,controller.fpsi,controller.fbeta\n",
+    );
+    for r in rows.iter().filter(|r| r[6] == "ok") {
+        table.push_str(&format!(
+            "{},line,{},{},{},{}\n",
+            r[0], r[2], r[3], r[4], r[5]
+        ));
+    }
+    std::fs::write(&cases, table).unwrap();
+    let results = dir.path().join("grid-results.csv");
+    ok(&[
+        "sweep",
+        cases.to_str().unwrap(),
+        "--out",
+        results.to_str().unwrap(),
+        "--ssp",
+        ssp.to_str().unwrap(),
+    ]);
+    let mut reader = csv::Reader::from_path(&results).unwrap();
+    let brute: Vec<(String, f64)> = reader
+        .records()
+        .map(|r| {
+            let r = r.unwrap();
+            (r[0].to_string(), r[6].parse::<f64>().unwrap())
+        })
+        .collect();
+    for (index, mean_path_distance) in &brute {
+        let row = rows.iter().find(|r| &r[0] == index).unwrap();
+        assert_eq!(
+            row[7].parse::<f64>().unwrap(),
+            *mean_path_distance,
+            "candidate {index}"
+        );
+    }
+    let (best_index, best_value) = brute
+        .iter()
+        .min_by(|a, b| a.1.partial_cmp(&b.1).unwrap())
+        .map(|(i, v)| (i.clone(), *v))
+        .unwrap();
+    let best_row = rows.iter().find(|r| r[0] == best_index).unwrap();
+    let best_md = std::fs::read_to_string(out.join("best.md")).unwrap();
+    assert!(best_md.contains(&format!("{best_value:.6}")), "{best_md}");
+    assert!(
+        best_md.contains(&format!(
+            "fbeta = {:.4}",
+            best_row[5].parse::<f64>().unwrap()
+        )),
+        "{best_md}"
+    );
+    // A local search after the grid never ends worse than the grid's best.
+    let refined = dir.path().join("refined");
+    ok(&[
+        "tune",
+        "line",
+        "--bounds",
+        bounds,
+        "--grid",
+        "2",
+        "--iterations",
+        "6",
+        "--out",
+        refined.to_str().unwrap(),
+        "--ssp",
+        ssp.to_str().unwrap(),
+    ]);
+    let mut reader = csv::Reader::from_path(refined.join("candidates.csv")).unwrap();
+    let objectives: Vec<(String, f64)> = reader
+        .records()
+        .filter_map(|r| {
+            let r = r.unwrap();
+            r[7].parse::<f64>().ok().map(|v| (r[1].to_string(), v))
+        })
+        .collect();
+    assert!(objectives.iter().any(|(phase, _)| phase == "local"));
+    let overall = objectives
+        .iter()
+        .map(|(_, v)| *v)
+        .fold(f64::INFINITY, f64::min);
+    assert!(overall <= best_value);
+    refused(
+        &[
+            "tune",
+            "line",
+            "--bounds",
+            "fz=1:2",
+            "--out",
+            refined.to_str().unwrap(),
+        ],
+        &["unknown factor `fz`"],
+    );
+    refused(
+        &[
+            "tune",
+            "ellipse",
+            "--out",
+            refined.to_str().unwrap(),
+            "--ssp",
+            ssp.to_str().unwrap(),
+        ],
+        &["unknown scenario `ellipse`"],
+    );
+}
+
+#[test]
+fn tune_objective_averages_seeds_and_weights_scenarios() {
+    let dir = tempfile::tempdir().unwrap();
+    let ssp = fmu_dir().join("SphereRobot.ssp");
+    let s = ssp.to_str().unwrap();
+    let point = "fx=1:1,fy=1:1,fpsi=4:4,fbeta=3:3";
+    let cases = dir.path().join("c.csv");
+    std::fs::write(
+        &cases,
+        "case,scenario,controller.fx,controller.fy,controller.fpsi,controller.fbeta,controller.noise_seed\n\
+         n1,line-noise,1,1,4,3,1\nn2,line-noise,1,1,4,3,2\nline,line,1,1,4,3,\ncircle,circle,1,1,4,3,\n",
+    )
+    .unwrap();
+    let results = dir.path().join("r.csv");
+    ok(&[
+        "sweep",
+        cases.to_str().unwrap(),
+        "--out",
+        results.to_str().unwrap(),
+        "--ssp",
+        s,
+    ]);
+    let mut reader = csv::Reader::from_path(&results).unwrap();
+    let mpd: Vec<f64> = reader
+        .records()
+        .map(|r| r.unwrap()[6].parse().unwrap())
+        .collect();
+    let objective = |out: &Path| -> f64 {
+        let mut r = csv::Reader::from_path(out.join("candidates.csv")).unwrap();
+        let row = r.records().next().unwrap().unwrap();
+        assert_eq!(&row[6], "ok");
+        row[7].parse().unwrap()
+    };
+    let noisy = dir.path().join("noisy");
+    ok(&[
+        "tune",
+        "line-noise",
+        "--seeds",
+        "2",
+        "--bounds",
+        point,
+        "--iterations",
+        "0",
+        "--out",
+        noisy.to_str().unwrap(),
+        "--ssp",
+        s,
+    ]);
+    assert!((objective(&noisy) - (mpd[0] + mpd[1]) / 2.0).abs() < 1e-15);
+    let weighted = dir.path().join("weighted");
+    ok(&[
+        "tune",
+        "line:1,circle:0.5",
+        "--bounds",
+        point,
+        "--iterations",
+        "0",
+        "--out",
+        weighted.to_str().unwrap(),
+        "--ssp",
+        s,
+    ]);
+    assert!((objective(&weighted) - (mpd[2] + 0.5 * mpd[3])).abs() < 1e-15);
+}

@@ -2,6 +2,7 @@
 
 pub mod plots;
 pub mod sweep;
+pub mod tune;
 
 use crate::execution::{Execution, Observer, Options, Override};
 use crate::observer::{CsvObserver, Table, Tee};
