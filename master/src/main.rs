@@ -328,7 +328,9 @@ fn tune(
         ssp: ssp_file,
         terms,
         seeds,
-        jobs: jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        runner: master::experiments::sweep::Runner::new(
+            jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        )?,
         bounds,
         candidates: Default::default(),
         progress: &|n| bar.set_position(n as u64),

@@ -7,7 +7,8 @@ use anyhow::{Context, Result, bail};
 use rayon::prelude::*;
 use sphere_math::kinematics::{Actuation, Tracked};
 use sphere_math::scenario::{Metrics, Record, STEP, Scenario, scenario};
-use std::path::Path;
+use std::cell::RefCell;
+use std::path::{Path, PathBuf};
 
 #[derive(Debug, Clone)]
 pub struct Case {
@@ -154,52 +155,97 @@ pub fn read_cases(path: &Path) -> Result<Vec<Case>> {
     Ok(cases)
 }
 
-/// A loaded system kept by one worker between cases.
+/// A loaded system kept by one worker thread between cases (FMU instances are not Send, so each
+/// thread keeps its own).
 struct Loaded {
+    system_file: PathBuf,
     execution: Execution,
     _system: crate::system::SystemStructure,
 }
 
-fn run_case(cache: &mut Option<Loaded>, system_file: &Path, case: &Case) -> Outcome {
-    let mut attempt = || -> Result<Metrics> {
-        if let Some(loaded) = cache.as_mut() {
-            loaded.execution.reset()?;
-        } else {
-            let system = ssp::load(system_file)?;
-            let options = Options {
-                record: Some(
-                    RECORD
-                        .iter()
-                        .map(|(i, v)| (i.to_string(), v.to_string()))
-                        .collect(),
-                ),
-                ..Options::default()
-            };
-            let execution = Execution::new(&system, &options)?;
-            *cache = Some(Loaded {
-                execution,
-                _system: system,
-            });
-        }
-        let loaded = cache.as_mut().expect("loaded");
-        loaded.execution.set_overrides(&case.overrides)?;
-        let mut collector = Collector::default();
-        loaded
-            .execution
-            .run(case.stop, case.step, &mut collector, &|_, _| {})?;
-        Ok(Metrics::of(&collector.records, &case.scenario.trajectory))
-    };
-    let result = attempt();
-    match result {
-        Ok(m) => Outcome::Ok(m),
-        Err(e) => {
-            // The FMUs may be in an error state: load afresh for the next case.
+thread_local! {
+    static LOADED: RefCell<Option<Loaded>> = const { RefCell::new(None) };
+}
+
+fn run_case(system_file: &Path, case: &Case) -> Outcome {
+    LOADED.with_borrow_mut(|cache| {
+        if cache.as_ref().is_some_and(|l| l.system_file != system_file) {
             *cache = None;
-            match e.downcast_ref::<Divergence>() {
-                Some(d) => Outcome::Diverged(d.0.clone()),
-                None => Outcome::Error(format!("{e:#}")),
+        }
+        let mut attempt = || -> Result<Metrics> {
+            if let Some(loaded) = cache.as_mut() {
+                loaded.execution.reset()?;
+            } else {
+                let system = ssp::load(system_file)?;
+                let options = Options {
+                    record: Some(
+                        RECORD
+                            .iter()
+                            .map(|(i, v)| (i.to_string(), v.to_string()))
+                            .collect(),
+                    ),
+                    ..Options::default()
+                };
+                let execution = Execution::new(&system, &options)?;
+                *cache = Some(Loaded {
+                    system_file: system_file.to_path_buf(),
+                    execution,
+                    _system: system,
+                });
+            }
+            let loaded = cache.as_mut().expect("loaded");
+            loaded.execution.set_overrides(&case.overrides)?;
+            let mut collector = Collector::default();
+            loaded
+                .execution
+                .run(case.stop, case.step, &mut collector, &|_, _| {})?;
+            Ok(Metrics::of(&collector.records, &case.scenario.trajectory))
+        };
+        match attempt() {
+            Ok(m) => Outcome::Ok(m),
+            Err(e) => {
+                // The FMUs may be in an error state: load afresh for the next case.
+                *cache = None;
+                match e.downcast_ref::<Divergence>() {
+                    Some(d) => Outcome::Diverged(d.0.clone()),
+                    None => Outcome::Error(format!("{e:#}")),
+                }
             }
         }
+    })
+}
+
+/// Worker threads that keep their loaded systems for as long as the runner lives.
+pub struct Runner {
+    pool: rayon::ThreadPool,
+}
+
+impl Runner {
+    pub fn new(jobs: usize) -> Result<Runner> {
+        Ok(Runner {
+            pool: rayon::ThreadPoolBuilder::new()
+                .num_threads(jobs.max(1))
+                .build()?,
+        })
+    }
+
+    /// Run every case; outcomes come back in the table's order.
+    pub fn run(
+        &self,
+        system_file: &Path,
+        cases: &[Case],
+        done: &(dyn Fn() + Sync),
+    ) -> Vec<Outcome> {
+        self.pool.install(|| {
+            cases
+                .par_iter()
+                .map(|case| {
+                    let outcome = run_case(system_file, case);
+                    done();
+                    outcome
+                })
+                .collect()
+        })
     }
 }
 
@@ -210,23 +256,7 @@ pub fn run_cases(
     jobs: usize,
     done: &(dyn Fn() + Sync),
 ) -> Result<Vec<Outcome>> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.max(1))
-        .build()?;
-    Ok(pool.install(|| {
-        cases
-            .par_iter()
-            .with_max_len(cases.len().div_ceil(jobs.max(1)))
-            .map_init(
-                || None,
-                |cache, case| {
-                    let outcome = run_case(cache, system_file, case);
-                    done();
-                    outcome
-                },
-            )
-            .collect()
-    }))
+    Ok(Runner::new(jobs)?.run(system_file, cases, done))
 }
 
 /// `case,status,message,<metrics>`; metric cells empty unless ok.

@@ -3,7 +3,7 @@
 //! averaged over noise seeds. Search: a coarse grid, then Nelder-Mead (argmin) from the best stable
 //! grid point, within the bounds. Every candidate is kept with its status.
 
-use super::sweep::{Case, Outcome, run_cases};
+use super::sweep::{Case, Outcome, Runner};
 use crate::execution::Override;
 use anyhow::{Context, Result, bail};
 use argmin::core::{CostFunction, Error as ArgminError, Executor};
@@ -127,7 +127,8 @@ pub struct Tuner<'a> {
     pub ssp: &'a Path,
     pub terms: Vec<(Scenario, f64)>,
     pub seeds: usize,
-    pub jobs: usize,
+    /// One set of workers for the whole search, so that loaded FMUs are reused across candidates.
+    pub runner: Runner,
     pub bounds: Bounds,
     pub candidates: Mutex<Vec<Candidate>>,
     pub progress: &'a (dyn Fn(usize) + Sync),
@@ -179,7 +180,7 @@ impl Tuner<'_> {
                 cases.extend(c);
             }
         }
-        let outcomes = run_cases(self.ssp, &cases, self.jobs, &|| {})?;
+        let outcomes = self.runner.run(self.ssp, &cases, &|| {});
         let mut result: Vec<Candidate> = points
             .iter()
             .map(|f| Candidate {
