@@ -118,7 +118,6 @@ def test_fmutool_check_is_clean(fmu, request):
 
 
 def test_fmucontainer_of_both_fmus_matches_our_master(cosim, plant_fmu, controller_fmu, tmp_path):
-    from fmpy import simulate_fmu
     # fmucontainer reads the SSP's structure but not its ParameterBindings (the container starts
     # from the FMUs' defaults), so the comparison run has no start values either.
     work = tmp_path / "container"
@@ -127,8 +126,18 @@ def test_fmucontainer_of_both_fmus_matches_our_master(cosim, plant_fmu, controll
     result = subprocess.run([toolbox("fmucontainer"), "-container", "SphereRobot.ssp:0.01", "-fmu-directory", str(work)],
                             cwd=work, capture_output=True, text=True)
     assert (work / "SphereRobot.fmu").exists(), result.stdout + result.stderr
-    rows = simulate_fmu(str(work / "SphereRobot.fmu"), stop_time=60, step_size=0.01, output_interval=0.01,
-                        output=["sphereplant.x", "sphereplant.y", "spherecontroller.motor1_speed"])
+    # fmucontainer 2.0's binary segfaults in its own fmi2Instantiate when the process has already loaded
+    # and freed many other FMU libraries (after the earlier tests of this suite; never on its own), so
+    # the container is simulated in a fresh process, as a tool would load it.
+    script = ("import json, sys\nfrom fmpy import simulate_fmu\n"
+              "r = simulate_fmu(sys.argv[1], stop_time=60, step_size=0.01, output_interval=0.01,\n"
+              "                 output=['sphereplant.x', 'sphereplant.y', 'spherecontroller.motor1_speed'])\n"
+              "print(json.dumps([list(map(float, row)) for row in r]))\n")
+    done = subprocess.run([sys.executable, "-c", script, str(work / "SphereRobot.fmu")], capture_output=True,
+                          text=True, check=True)
+    import json
+    rows = [dict(zip(["time", "sphereplant.x", "sphereplant.y", "spherecontroller.motor1_speed"], r))
+            for r in json.loads(done.stdout.strip().splitlines()[-1])]
     bare = tmp_path / "bare.ssd"
     bare.write_text(
         '<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
