@@ -254,8 +254,9 @@ pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
         let Some(inst) = (unsafe { instance::<M>(c, "fmi2FreeInstance") }) else {
             return;
         };
-        if !inst.allowed(Function::Reset, "fmi2FreeInstance")
-            && inst.machine != crate::state::Machine::Fatal
+        // Freeing is the one call a fatal instance still takes.
+        if inst.machine != crate::state::Machine::Fatal
+            && !inst.allowed(Function::Reset, "fmi2FreeInstance")
         {
             return;
         }

@@ -503,3 +503,15 @@ fn model_description_lists_structure() {
     assert!(xml.contains(r#"<Unknown index="4" dependencies="1 2"/>"#));
     assert!(xml.contains(r#"<Integer start="0"/>"#));
 }
+
+#[test]
+fn a_fatal_instance_is_freed_quietly() {
+    let s = ready();
+    s.set("fail", 2.0);
+    assert_eq!(s.do_step(0.0, 0.1), fmi2Fatal);
+    s.clear_log();
+    unsafe { fmi2_slave::export::free_instance::<Probe>(s.c) };
+    assert!(s.messages().is_empty(), "{:?}", s.messages());
+    // Already freed: the driver must not free it again.
+    std::mem::forget(s);
+}
