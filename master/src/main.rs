@@ -22,7 +22,9 @@ use std::process::ExitCode;
                   derived from their direct feedthrough, and writes every communication point to CSV.\n\n\
                   Examples:\n  cosim run target/fmu/SphereRobot.ssp --stop 60 --step 0.01 --out run.csv\n  \
                   cosim run SYSTEM.ssp --stop 60 --step 0.01 --out run.csv --set plant.R=0.35 --set controller.fbeta=6\n  \
-                  cosim paper --out-dir results"
+                  cosim paper --out-dir results\n  \
+                  cosim sweep cases.csv --out results.csv --jobs 2\n  \
+                  cosim tune line --bounds fx=0.5:3,fbeta=1:8 --out tuning"
 )]
 struct Cli {
     /// More output: -v shows the FMUs' info messages, -vv debug, -vvv trace.
@@ -87,7 +89,7 @@ enum Command {
         /// The objective: a scenario, or a weighted sum such as `line:1,circle:0.5`.
         scenario: String,
         /// Search ranges, e.g. fx=0.5:3,fbeta=1:8 [default: fx, fy 0.5:3, fpsi 0.5:5, fbeta 1:8].
-        #[arg(long, default_value = "")]
+        #[arg(long, default_value = "", hide_default_value = true)]
         bounds: String,
         /// Noise seeds averaged in noisy scenarios (seeds 1..N).
         #[arg(long, default_value_t = 1)]
