@@ -4,22 +4,17 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use fmi2_slave::testkit::{LogSink, callbacks};
 use fmu_controller::fmi2_exports::*;
 use fmu_controller::variables::vr;
-use sphere_math::controller::{ControllerParams, ControllerState};
+use sphere_math::controller::ControllerState;
 use sphere_math::kinematics::{Actuation, Tracked};
-use sphere_math::scenario::{MOTORS, SHUNTING, SPHERE_RADIUS, circle_trajectory};
+use sphere_math::scenario::{SPHERE_RADIUS, circle_trajectory, controller_params, scenario};
 use std::ffi::CString;
 use std::hint::black_box;
 
 fn sample(c: &mut Criterion) {
     let mut group = c.benchmark_group("controller h=0.01");
     group.bench_function("pure Rust sample+commit", |b| {
-        let params = ControllerParams {
-            sphere_radius: SPHERE_RADIUS,
-            shunting: SHUNTING,
-            magnification: Tracked::new(1.5, 1.5, 1.0, 5.0),
-            motors: MOTORS,
-            noise_sigma: 0.0,
-        };
+        let circle = scenario("circle").expect("the circle scenario");
+        let params = controller_params(&circle);
         let path = circle_trajectory();
         let mut state = ControllerState::new(Actuation::zeros(), 1);
         let mut k = 0u64;

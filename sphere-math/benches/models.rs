@@ -1,8 +1,8 @@
 //! The two models' math alone: one plant step and one controller sample + commit.
 use criterion::{Criterion, criterion_group, criterion_main};
-use sphere_math::controller::{ControllerParams, ControllerState};
+use sphere_math::controller::ControllerState;
 use sphere_math::kinematics::{Actuation, CompensatedConfig, Config, Hold, Tracked, advance};
-use sphere_math::scenario::{MOTORS, SHUNTING, SPHERE_RADIUS, circle_trajectory};
+use sphere_math::scenario::{SPHERE_RADIUS, circle_trajectory, controller_params, scenario};
 use std::hint::black_box;
 
 fn plant(c: &mut Criterion) {
@@ -20,13 +20,8 @@ fn plant(c: &mut Criterion) {
 }
 
 fn controller(c: &mut Criterion) {
-    let params = ControllerParams {
-        sphere_radius: SPHERE_RADIUS,
-        shunting: SHUNTING,
-        magnification: Tracked::new(1.5, 1.5, 1.0, 5.0),
-        motors: MOTORS,
-        noise_sigma: 0.0,
-    };
+    let circle = scenario("circle").expect("the circle scenario");
+    let params = controller_params(&circle);
     let path = circle_trajectory();
     c.bench_function("controller sample+commit", |b| {
         let mut state = ControllerState::new(Actuation::zeros(), 1);

@@ -103,16 +103,21 @@ pub struct Record {
     pub motor_speed: Actuation,
 }
 
-/// The closed loop in the paper's zero-delay order: plant outputs, controller sample, both step.
-/// Pure math; the FMU tests compare against it.
-pub fn simulate(s: &Scenario, step: f64) -> Vec<Record> {
-    let params = ControllerParams {
+/// The control law's parameters in a scenario: the paper's common settings with its factors and noise.
+pub fn controller_params(s: &Scenario) -> ControllerParams {
+    ControllerParams {
         sphere_radius: SPHERE_RADIUS,
         shunting: SHUNTING,
         magnification: s.magnification,
         motors: MOTORS,
         noise_sigma: s.noise_sigma,
-    };
+    }
+}
+
+/// The closed loop in the paper's zero-delay order: plant outputs, controller sample, both step.
+/// Pure math; the FMU tests compare against it.
+pub fn simulate(s: &Scenario, step: f64) -> Vec<Record> {
+    let params = controller_params(s);
     let mut controller = ControllerState::new(Actuation::zeros(), s.noise_seed);
     let mut plant = CompensatedConfig::new(s.initial);
     let n = (s.stop / step).round() as usize;

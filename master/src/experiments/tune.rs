@@ -135,14 +135,19 @@ pub struct Tuner<'a> {
 }
 
 impl Tuner<'_> {
+    /// Noise seeds averaged for one scenario: only noisy scenarios have more than one.
+    fn seeds_of(&self, s: &Scenario) -> usize {
+        if s.noise_sigma > 0.0 {
+            self.seeds.max(1)
+        } else {
+            1
+        }
+    }
+
     fn cases(&self, f: &[f64; 4]) -> Vec<Case> {
         let mut cases = Vec::new();
         for (s, _) in &self.terms {
-            let seeds = if s.noise_sigma > 0.0 {
-                self.seeds.max(1)
-            } else {
-                1
-            };
+            let seeds = self.seeds_of(s);
             for seed in 1..=seeds {
                 let mut overrides = super::overrides(s);
                 for (name, v) in FACTORS.iter().zip(f) {
@@ -203,11 +208,7 @@ impl Tuner<'_> {
             c.message.clear();
             let mut k = first;
             for (t, (s, _)) in self.terms.iter().enumerate() {
-                let seeds = if s.noise_sigma > 0.0 {
-                    self.seeds.max(1)
-                } else {
-                    1
-                };
+                let seeds = self.seeds_of(s);
                 for _ in 0..seeds {
                     match &outcomes[k] {
                         Outcome::Ok(m) => {
@@ -237,11 +238,7 @@ impl Tuner<'_> {
                         .filter(|(i, _)| *i == t)
                         .map(|(_, v)| *v)
                         .collect();
-                    let seeds = if s.noise_sigma > 0.0 {
-                        self.seeds.max(1)
-                    } else {
-                        1
-                    };
+                    let seeds = self.seeds_of(s);
                     objective += w * values.iter().sum::<f64>() / seeds as f64;
                 }
                 c.objective = Some(objective);
@@ -269,18 +266,6 @@ impl Tuner<'_> {
 
 /// Penalty for a point that cannot be scored (unstable, diverged, failed).
 const PENALTY: f64 = 1e6;
-
-impl CostFunction for Tuner<'_> {
-    type Param = Vec<f64>;
-    type Output = f64;
-    fn cost(&self, p: &Self::Param) -> Result<f64, ArgminError> {
-        let f = self.bounds.clamp(p);
-        let c = self
-            .evaluate("local", &[f])
-            .map_err(|e| ArgminError::msg(format!("{e:#}")))?;
-        Ok(c[0].objective.unwrap_or(PENALTY))
-    }
-}
 
 /// Grid, then Nelder-Mead for `iterations` steps. Returns the best candidate.
 pub fn tune(tuner: &Tuner, grid_points: usize, iterations: u64) -> Result<Option<Candidate>> {
@@ -326,7 +311,12 @@ impl CostFunction for TunerRef<'_, '_> {
     type Param = Vec<f64>;
     type Output = f64;
     fn cost(&self, p: &Self::Param) -> Result<f64, ArgminError> {
-        self.0.cost(p)
+        let f = self.0.bounds.clamp(p);
+        let c = self
+            .0
+            .evaluate("local", &[f])
+            .map_err(|e| ArgminError::msg(format!("{e:#}")))?;
+        Ok(c[0].objective.unwrap_or(PENALTY))
     }
 }
 
