@@ -438,9 +438,9 @@ setter!(
     |inst, vrs, _vals| inst.no_variables_of_type(vrs, "fmi2SetString", "String")
 );
 
-/// # Safety
-/// `state` is NULL or from `fmi2GetFMUstate`/`fmi2DeSerializeFMUstate` of this library.
-unsafe fn snapshot<'a, M: Model>(
+/// The state behind `state` when `inst` handed it out and has not freed it; never reads
+/// through any other pointer.
+fn snapshot<'a, M: Model>(
     inst: &Instance<M>,
     state: fmi2FMUstate,
     function: &str,
@@ -448,13 +448,14 @@ unsafe fn snapshot<'a, M: Model>(
     if state.is_null() {
         return Err(inst.error(&format!("{function}: FMUstate is NULL")));
     }
-    let snap = unsafe { &mut *(state as *mut Snapshot<M>) };
-    if !snap.is_genuine() {
+    let state = state as *mut Snapshot<M>;
+    if !inst.owns(state) {
         return Err(inst.error(&format!(
-            "{function}: FMUstate is not a live state of this FMU"
+            "{function}: FMUstate is not a live state of this instance (freed, or from another instance)"
         )));
     }
-    Ok(snap)
+    // SAFETY: a live Box owned by the instance, separate from the instance's own memory.
+    Ok(unsafe { &mut *state })
 }
 
 /// # Safety
@@ -466,7 +467,8 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
                 return inst.error("fmi2GetFMUstate: FMUstate pointer is NULL");
             }
             if (*state).is_null() {
-                *state = Box::into_raw(inst.snapshot()) as fmi2FMUstate;
+                let snapshot = inst.snapshot();
+                *state = inst.adopt(snapshot) as fmi2FMUstate;
                 return fmi2OK;
             }
             match snapshot::<M>(inst, *state, "fmi2GetFMUstate") {
@@ -509,8 +511,7 @@ pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstat
             }
             match snapshot::<M>(inst, *state, "fmi2FreeFMUstate") {
                 Ok(s) => {
-                    s.retire();
-                    drop(Box::from_raw(*state as *mut Snapshot<M>));
+                    inst.release(s);
                     *state = std::ptr::null_mut();
                     fmi2OK
                 }
@@ -599,7 +600,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
                 Err(e) => return inst.error(&format!("fmi2DeSerializeFMUstate: {e}")),
             };
             if (*state).is_null() {
-                *state = Box::into_raw(decoded) as fmi2FMUstate;
+                *state = inst.adopt(decoded) as fmi2FMUstate;
                 return fmi2OK;
             }
             match snapshot::<M>(inst, *state, "fmi2DeSerializeFMUstate") {

@@ -11,7 +11,6 @@ use std::any::TypeId;
 use std::path::PathBuf;
 
 const INSTANCE_TAG: u64 = 0x5346_4d55_2d49_4e53;
-const SNAPSHOT_TAG: u64 = 0x5346_4d55_2d53_4e50;
 
 /// Whether the feedthrough outputs reflect the inputs currently set.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -36,11 +35,9 @@ struct Core<M> {
     outputs: Outputs,
 }
 
-/// An FMU state handed out by `fmi2GetFMUstate`; the tags let us refuse foreign pointers.
-#[repr(C)]
+/// An FMU state handed out by `fmi2GetFMUstate`. The instance that made it owns it until
+/// `fmi2FreeFMUstate` or `fmi2FreeInstance`.
 pub struct Snapshot<M> {
-    tag: u64,
-    model: TypeId,
     core: Core<M>,
 }
 
@@ -53,6 +50,9 @@ pub struct Instance<M: Model> {
     layout: &'static Layout,
     resource_dir: Option<PathBuf>,
     core: Core<M>,
+    /// The FMU states handed out and not yet freed: a pointer is dereferenced only when it is
+    /// found here, so freed, foreign or made-up pointers are refused without being read.
+    states: Vec<*mut Snapshot<M>>,
 }
 
 /// Relative tolerance on communication points: masters compute t_k = t0 + k h in floating point.
@@ -84,6 +84,7 @@ impl<M: Model> Instance<M> {
             layout,
             resource_dir,
             core: Core::new(layout),
+            states: Vec::new(),
         }
     }
 
@@ -414,10 +415,32 @@ impl<M: Model> Instance<M> {
 
     pub fn snapshot(&self) -> Box<Snapshot<M>> {
         Box::new(Snapshot {
-            tag: SNAPSHOT_TAG,
-            model: TypeId::of::<M>(),
             core: self.core.clone(),
         })
+    }
+
+    /// Hand a state out to the importer; this instance keeps ownership.
+    pub fn adopt(&mut self, snapshot: Box<Snapshot<M>>) -> *mut Snapshot<M> {
+        let raw = Box::into_raw(snapshot);
+        self.states.push(raw);
+        raw
+    }
+
+    /// True when this instance handed `state` out and has not freed it.
+    pub fn owns(&self, state: *mut Snapshot<M>) -> bool {
+        self.states.contains(&state)
+    }
+
+    /// Free a state this instance owns; false when it does not own it.
+    pub fn release(&mut self, state: &mut Snapshot<M>) -> bool {
+        let state: *mut Snapshot<M> = state;
+        let Some(i) = self.states.iter().position(|&p| p == state) else {
+            return false;
+        };
+        self.states.swap_remove(i);
+        // SAFETY: from Box::into_raw, removed from `states` so freed exactly once.
+        drop(unsafe { Box::from_raw(state) });
+        true
     }
 
     pub fn overwrite_snapshot(&self, target: &mut Snapshot<M>) {
@@ -493,8 +516,6 @@ impl<M: Model> Instance<M> {
             return Err(bad("trailing bytes after the model state"));
         }
         Ok(Box::new(Snapshot {
-            tag: SNAPSHOT_TAG,
-            model: TypeId::of::<M>(),
             core: Core {
                 state,
                 values,
@@ -508,12 +529,13 @@ impl<M: Model> Instance<M> {
     }
 }
 
-impl<M: Model> Snapshot<M> {
-    pub fn is_genuine(&self) -> bool {
-        self.tag == SNAPSHOT_TAG && self.model == TypeId::of::<M>()
-    }
-    pub fn retire(&mut self) {
-        self.tag = 0;
+impl<M: Model> Drop for Instance<M> {
+    /// fmi2FreeInstance frees everything the FMU allocated, FMU states the importer kept included.
+    fn drop(&mut self) {
+        for state in self.states.drain(..) {
+            // SAFETY: from Box::into_raw and still owned, as in `release`.
+            drop(unsafe { Box::from_raw(state) });
+        }
     }
 }
 

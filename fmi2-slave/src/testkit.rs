@@ -401,7 +401,8 @@ impl Call {
 }
 
 impl<M: Model> Slave<M> {
-    /// Call one function with valid arguments; `donor` supplies FMU states.
+    /// Call one function with valid arguments. FMU states come from this instance where the
+    /// standard lets it make one, else from `donor` (the call is then refused before reading it).
     pub fn call(&self, call: Call, donor: &Slave<M>) -> fmi2Status {
         let c = self.c;
         let info = M::info();
@@ -416,7 +417,12 @@ impl<M: Model> Slave<M> {
         let mut boolean = [0i32; 1];
         let mut string: [fmi2String; 1] = [std::ptr::null()];
         let vr = [first_real];
-        let state = || donor.get_state().expect("donor state");
+        let owner = if standard_allows(Call::GetFMUstate, self.machine()) {
+            self
+        } else {
+            donor
+        };
+        let state = || owner.get_state().expect("FMU state");
         let time = instance_time(self);
         unsafe {
             match call {
@@ -452,7 +458,7 @@ impl<M: Model> Slave<M> {
                 Call::SetFMUstate => {
                     let s = state();
                     let status = x::set_fmu_state::<M>(c, s.0);
-                    donor.free_state(s);
+                    owner.free_state(s);
                     status
                 }
                 Call::FreeFMUstate => {
@@ -460,7 +466,7 @@ impl<M: Model> Slave<M> {
                     let mut s = state().0;
                     let status = x::free_fmu_state::<M>(c, &mut s);
                     if !s.is_null() {
-                        donor.free_state(FmuState(s));
+                        owner.free_state(FmuState(s));
                     }
                     status
                 }
@@ -468,12 +474,12 @@ impl<M: Model> Slave<M> {
                     let s = state();
                     let mut n = 0usize;
                     let status = x::serialized_fmu_state_size::<M>(c, s.0, &mut n);
-                    donor.free_state(s);
+                    owner.free_state(s);
                     status
                 }
                 Call::SerializeFMUstate => {
                     let s = state();
-                    let size = donor.serialize(s).expect("donor serialize").len();
+                    let size = owner.serialize(s).expect("serialize").len();
                     let mut buf = vec![0u8; size];
                     let status = x::serialize_fmu_state::<M>(
                         c,
@@ -481,13 +487,13 @@ impl<M: Model> Slave<M> {
                         buf.as_mut_ptr() as *mut fmi2Byte,
                         size,
                     );
-                    donor.free_state(s);
+                    owner.free_state(s);
                     status
                 }
                 Call::DeSerializeFMUstate => {
                     let s = state();
-                    let blob = donor.serialize(s).expect("donor serialize");
-                    donor.free_state(s);
+                    let blob = owner.serialize(s).expect("serialize");
+                    owner.free_state(s);
                     let mut out: fmi2FMUstate = std::ptr::null_mut();
                     let status = x::deserialize_fmu_state::<M>(
                         c,

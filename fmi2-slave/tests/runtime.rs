@@ -451,6 +451,28 @@ fn bad_state_blobs_are_refused() {
 }
 
 #[test]
+fn states_are_owned_by_their_instance() {
+    let s = ready();
+    let other = ready();
+    let state = s.get_state().unwrap();
+    // Another instance refuses it without reading it, and the owner still takes it.
+    assert_eq!(other.set_state(state), fmi2Error);
+    assert!(other.last_message().contains("from another instance"));
+    assert_eq!(s.set_state(state), fmi2OK);
+    // A freed state is refused, not read.
+    assert_eq!(s.free_state(state), fmi2OK);
+    assert_eq!(s.set_state(state), fmi2Error);
+    assert!(s.last_message().contains("not a live state"));
+    assert_eq!(s.free_state(state), fmi2Error);
+    // States still held at fmi2FreeInstance are freed with it (valgrind checks this in
+    // tests/test_memory.py); a deserialized one counts as handed out too.
+    let kept = s.get_state().unwrap();
+    let blob = s.serialize(kept).unwrap();
+    s.deserialize(&blob).unwrap();
+    drop(s);
+}
+
+#[test]
 fn debug_logging_categories() {
     let s = P::new("p");
     let set = |on, cats: &[&std::ffi::CStr]| {
