@@ -8,9 +8,11 @@ ensure_rust
 
 step "cargo fmt --check"
 cargo fmt --all -- --check
+cargo fmt --manifest-path fuzz/Cargo.toml -- --check
 
 step "cargo clippy (warnings are errors)"
 cargo clippy --workspace --all-targets -q -- -D warnings
+cargo clippy --manifest-path fuzz/Cargo.toml --all-targets -q -- -D warnings
 
 # The master's tests and pytest use the packaged FMUs and the release cosim binary.
 package_fmus
@@ -20,8 +22,13 @@ cargo build --release -q -p master --bin cosim
 step "cargo test"
 mkdir -p target
 cargo test --workspace 2>&1 | tee target/cargo-test.log
+step "replaying the fuzz corpus (fuzz/tests)"
+cargo test --release --manifest-path fuzz/Cargo.toml 2>&1 | tee -a target/cargo-test.log
 passed=$(grep -E '^test result: ok\.' target/cargo-test.log | awk '{s += $4} END {print s + 0}')
 [ "$passed" -gt 0 ] || { echo "cargo test ran no test" >&2; exit 1; }
+
+# A short coverage-guided run per FMU; the long runs are in RELIABILITY.md.
+bash scripts/fuzz.sh "${FUZZ_SECONDS:-30}"
 
 ensure_venv
 

@@ -28,6 +28,8 @@ ensure_rust() {
     need_apt binutils nm        # nm, objdump: the packager checks the exported symbols
     need_apt libclang-dev       # the fmi crate (the master's FMU import) runs bindgen
     need_apt fonts-dejavu-core  # the font of the plots
+    need_apt valgrind valgrind  # memcheck of the FMU binaries (tests/test_memory.py)
+    need_apt gcc gcc            # the C importer of tests/c
 }
 
 # The pinned Python test environment in .venv, rebuilt when tests/requirements.txt changes.

@@ -47,7 +47,7 @@ pub struct Instance<M: Model> {
     model_type: TypeId,
     pub(crate) machine: Machine,
     pub(crate) logger: Logger,
-    layout: &'static Layout,
+    layout: Layout,
     resource_dir: Option<PathBuf>,
     core: Core<M>,
     /// The FMU states handed out and not yet freed: a pointer is dereferenced only when it is
@@ -75,7 +75,8 @@ impl<M: Model> Core<M> {
 }
 
 impl<M: Model> Instance<M> {
-    pub fn new(logger: Logger, layout: &'static Layout, resource_dir: Option<PathBuf>) -> Self {
+    pub fn new(logger: Logger, layout: Layout, resource_dir: Option<PathBuf>) -> Self {
+        let core = Core::new(&layout);
         Instance {
             tag: INSTANCE_TAG,
             model_type: TypeId::of::<M>(),
@@ -83,7 +84,7 @@ impl<M: Model> Instance<M> {
             logger,
             layout,
             resource_dir,
-            core: Core::new(layout),
+            core,
             states: Vec::new(),
         }
     }
@@ -222,7 +223,7 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn reset(&mut self) -> fmi2Status {
-        self.core = Core::new(self.layout);
+        self.core = Core::new(&self.layout);
         self.machine = Machine::Live(State::Instantiated);
         self.info("reset to start values");
         fmi2OK

@@ -13,9 +13,14 @@ pub struct ModelInfo {
     pub variables: &'static [Variable],
     pub default_step: f64,
     pub default_stop: f64,
-    layout: OnceLock<Result<Layout, String>>,
-    guid: OnceLock<String>,
+    /// Cached without a heap allocation: a library's statics are never dropped, and what they
+    /// point to would be lost at every `dlclose`.
+    guid: OnceLock<GuidText>,
 }
+
+/// `{xxxxxxxx-xxxx-xxxx-xxxx-xxxxxxxxxxxx}`
+pub const GUID_LEN: usize = 38;
+struct GuidText([u8; GUID_LEN]);
 
 impl ModelInfo {
     pub const fn new(
@@ -33,24 +38,26 @@ impl ModelInfo {
             variables,
             default_step,
             default_stop,
-            layout: OnceLock::new(),
             guid: OnceLock::new(),
         }
     }
 
-    /// The checked value-reference layout; an inconsistent table is a programming error that
-    /// the model's own tests catch, and `fmi2Instantiate` reports instead of panicking.
-    pub fn layout(&'static self) -> Result<&'static Layout, &'static str> {
-        self.layout
-            .get_or_init(|| Layout::new(self.variables))
-            .as_ref()
-            .map_err(|e| e.as_str())
+    /// The checked value-reference layout (each instance keeps its own); an inconsistent table is
+    /// a programming error that the model's own tests catch, and `fmi2Instantiate` reports
+    /// instead of panicking.
+    pub fn layout(&'static self) -> Result<Layout, String> {
+        Layout::new(self.variables)
     }
 
     /// The GUID is a hash of everything else the model description says, so it changes exactly
     /// when the interface does, and the XML and the binary agree by construction.
     pub fn guid(&'static self) -> &'static str {
-        self.guid.get_or_init(|| crate::xml::guid_of(self))
+        let text = self.guid.get_or_init(|| {
+            let mut bytes = [0; GUID_LEN];
+            bytes.copy_from_slice(crate::xml::guid_of(self).as_bytes());
+            GuidText(bytes)
+        });
+        std::str::from_utf8(&text.0).expect("the GUID is ASCII")
     }
 
     pub fn variable(&'static self, name: &str) -> Option<&'static Variable> {

@@ -1,0 +1,48 @@
+"""Memory: the FMU binaries, loaded with dlopen by a small C importer (tests/c/cycles.c), run
+1,000 instantiate/initialise/step/free cycles and 1,000 get/serialize/deserialize/restore/free
+state cycles under valgrind memcheck, then dlclose: no invalid access and no byte left allocated."""
+import pathlib
+import re
+import shutil
+import subprocess
+import zipfile
+
+import pytest
+from fmpy import read_model_description
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+CYCLES = 1000
+
+
+@pytest.fixture(scope="module")
+def cycles(tmp_path_factory) -> str:
+    gcc = shutil.which("gcc")
+    assert gcc, "gcc is needed to build the C importer"
+    exe = tmp_path_factory.mktemp("c") / "cycles"
+    subprocess.run([gcc, "-O1", "-g", "-Wall", "-Wextra", "-Werror", "-o", str(exe),
+                    str(ROOT / "tests" / "c" / "cycles.c"), "-ldl"], check=True)
+    return str(exe)
+
+
+@pytest.mark.parametrize("fmu", ["plant_fmu", "controller_fmu"])
+def test_cycles_under_valgrind_leave_nothing_behind(fmu, cycles, request, tmp_path):
+    valgrind = shutil.which("valgrind")
+    assert valgrind, "valgrind is needed (Debian package valgrind)"
+    path = request.getfixturevalue(fmu)
+    md = read_model_description(path)
+    with zipfile.ZipFile(path) as z:
+        z.extractall(tmp_path)
+    binary = tmp_path / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so"
+    resources = tmp_path.as_uri()
+    run = subprocess.run([valgrind, "--error-exitcode=99", "--leak-check=full", "--show-leak-kinds=all",
+                          "--errors-for-leak-kinds=all", cycles, str(binary), md.guid, resources, str(CYCLES)],
+                         capture_output=True, text=True, timeout=600)
+    report = run.stderr
+    assert run.returncode == 0, report[-4000:]
+    assert f"{CYCLES} cycles" in run.stdout
+    assert "ERROR SUMMARY: 0 errors" in report, report[-4000:]
+    assert "in use at exit: 0 bytes in 0 blocks" in report, report[-4000:]
+    allocs, frees = map(lambda s: int(s.replace(",", "")),
+                        re.search(r"total heap usage: ([\d,]+) allocs, ([\d,]+) frees", report).groups())
+    assert allocs == frees and allocs > 10 * CYCLES
+    print(f"{md.modelName}: {allocs} allocations, all freed")
