@@ -362,3 +362,34 @@ fn variable_steps_use_the_elapsed_time() {
     let g = tracked_pseudo_inverse(0.0, 0.0, 0.3);
     assert!(g[(0, 0)] == 0.0);
 }
+
+#[test]
+fn instances_stepped_in_parallel_threads_equal_a_sequential_run() {
+    // Each thread runs its own scenario with noise (the generator is per instance), all at once.
+    let names = [
+        "line",
+        "circle",
+        "line-noise",
+        "circle-noise",
+        "line",
+        "circle",
+        "line-noise",
+        "circle-noise",
+    ];
+    let run = |name: &str| {
+        let s = scenario(name).unwrap();
+        let c = C::new(name);
+        configure(&c, &s);
+        assert_eq!(c.initialize(0.0), fmi2OK);
+        let mut plant = CompensatedConfig::new(s.initial);
+        closed_loop(&s, &c, 0, 3000, &mut plant)
+    };
+    let parallel: Vec<_> = std::thread::scope(|scope| {
+        let handles: Vec<_> = names.iter().map(|n| scope.spawn(move || run(n))).collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for (name, result) in names.iter().zip(&parallel) {
+        assert_eq!(*result, run(name), "{name}");
+    }
+    assert_ne!(parallel[0], parallel[2], "noise changes the run");
+}

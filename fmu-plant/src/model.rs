@@ -150,19 +150,18 @@ impl Model for SpherePlant {
             slip_vx: values.r(vr::SLIP_VX),
             slip_vy: values.r(vr::SLIP_VY),
         };
-        advance(
-            &mut self.configuration,
-            &hold,
-            values.r(vr::R),
-            values.r(vr::BETA_MAX),
-            h,
-        );
-        self.publish(values);
-        if self.configuration.value().iter().all(|v| v.is_finite()) {
-            Ok(())
-        } else {
-            Err("the configuration became non-finite".into())
+        let mut next = self.configuration;
+        advance(&mut next, &hold, values.r(vr::R), values.r(vr::BETA_MAX), h);
+        // Refused before anything is published: the outputs keep the last finite configuration.
+        if !next.value().iter().all(|v| v.is_finite()) {
+            return Err(format!(
+                "the configuration would become non-finite with motor speeds ({}, {}) over h = {h}",
+                hold.u1, hold.u2
+            ));
         }
+        self.configuration = next;
+        self.publish(values);
+        Ok(())
     }
 
     fn encode(&self, out: &mut Encoder) {

@@ -164,19 +164,25 @@ fn state_save_restore_and_serialize_continue_bit_identically() {
 }
 
 #[test]
-fn two_instances_in_two_threads() {
-    let run = || {
+fn instances_stepped_in_parallel_threads_equal_a_sequential_run() {
+    let run = |beta0: f64| {
         let s = S::new("t");
+        s.set("beta0", beta0);
         s.initialize(0.0);
         drive(&s, 0, 2000)
     };
-    let (a, b) = std::thread::scope(|sc| {
-        let a = sc.spawn(run);
-        let b = sc.spawn(run);
-        (a.join().unwrap(), b.join().unwrap())
+    let starts: Vec<f64> = (0..8).map(|i| 0.1 * i as f64).collect();
+    let parallel: Vec<_> = std::thread::scope(|scope| {
+        let handles: Vec<_> = starts
+            .iter()
+            .map(|&b| scope.spawn(move || run(b)))
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
     });
-    assert_eq!(a, b);
-    assert_eq!(a, run());
+    for (&beta0, result) in starts.iter().zip(&parallel) {
+        assert_eq!(*result, run(beta0), "beta0 = {beta0}");
+    }
+    assert_ne!(parallel[0], parallel[1]);
 }
 
 /// The exported C symbols themselves, as an importer calls them.

@@ -118,6 +118,30 @@ const MAX_PANELS: f64 = 1000.0;
 /// The centre velocity is `R e^{i psi} (u2 - i u1 cos beta)` (as x + i y), so with psi = psi0 + dpsi(s):
 /// dx + i dy = R e^{i psi0} * integral of e^{i dpsi(s)} (u2 - i u1 cos(beta0 + u2 s)) ds.
 fn segment(psi0: f64, beta0: f64, u1: f64, u2: f64, radius: f64, tau: f64) -> (f64, f64, f64) {
+    let (re, im) = if u2 == 0.0 {
+        constant_lean(beta0, u1, tau)
+    } else {
+        quadrature(beta0, u1, u2, tau)
+    };
+    let (sp, cp) = psi0.sin_cos();
+    let dx = radius * (cp * re - sp * im);
+    let dy = radius * (sp * re + cp * im);
+    (dx, dy, psi_increment(beta0, u1, u2, tau))
+}
+
+/// With beta constant psi turns at w = u1 sin beta and the centre runs on a circle:
+/// the integral of -i u1 cos(beta) e^{i w s} over [0, tau] in closed form, exact for any tau
+/// (this is also the stretch held at the stop).
+fn constant_lean(beta: f64, u1: f64, tau: f64) -> (f64, f64) {
+    let (sb, cb) = beta.sin_cos();
+    let half = 0.5 * u1 * sb * tau;
+    let amplitude = u1 * cb * tau * sinc(half);
+    let (sh, ch) = half.sin_cos();
+    (amplitude * sh, -amplitude * ch)
+}
+
+/// The same integral while beta moves, by Gauss-Legendre quadrature.
+fn quadrature(beta0: f64, u1: f64, u2: f64, tau: f64) -> (f64, f64) {
     // Rule and panel count from the largest phase change over the stretch; each tier keeps the
     // Gauss-Legendre error bound below 1e-19 of the displacement.
     let theta = (u1.abs() + u2.abs()) * tau;
@@ -149,10 +173,7 @@ fn segment(psi0: f64, beta0: f64, u1: f64, u2: f64, radius: f64, tau: f64) -> (f
             }
         }
     }
-    let (sp, cp) = psi0.sin_cos();
-    let dx = radius * (cp * re - sp * im);
-    let dy = radius * (sp * re + cp * im);
-    (dx, dy, psi_increment(beta0, u1, u2, tau))
+    (re, im)
 }
 
 /// The exact change of the configuration over a step of length `h` with the inputs held.
