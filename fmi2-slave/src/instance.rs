@@ -118,13 +118,16 @@ impl<M: Model> Instance<M> {
     }
 
     /// The allowed-state check every function starts with.
+    #[inline]
     pub fn allowed(&self, function: Function, name: &str) -> bool {
-        if function.allows(self.machine) {
-            true
-        } else {
-            self.error(&format!("{name}: illegal call in state {}", self.machine));
-            false
-        }
+        function.allows(self.machine) || self.illegal_call(name)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn illegal_call(&self, name: &str) -> bool {
+        self.error(&format!("{name}: illegal call in state {}", self.machine));
+        false
     }
 
     fn live_state(&self) -> State {
@@ -188,8 +191,11 @@ impl<M: Model> Instance<M> {
 
     /// Bring the outputs up to date with the inputs (direct feedthrough), unless they are held.
     fn refresh_outputs(&mut self, force: bool) -> Result<(), String> {
-        if self.live_state() == State::InitializationMode {
-            self.ensure_initialized()?;
+        match self.live_state() {
+            State::InitializationMode => self.ensure_initialized()?,
+            // After a failure the values stay as they were, for the importer to inspect.
+            State::Error => return Ok(()),
+            _ => {}
         }
         let due = match self.core.outputs {
             Outputs::Fresh => false,
@@ -229,6 +235,7 @@ impl<M: Model> Instance<M> {
         fmi2OK
     }
 
+    #[inline]
     fn lookup<'a>(
         &self,
         table: &'a [&'static Variable],
@@ -238,23 +245,29 @@ impl<M: Model> Instance<M> {
     ) -> Result<&'a Variable, fmi2Status> {
         match table.get(vr as usize) {
             Some(v) => Ok(v),
-            None => Err(self.error(&format!(
-                "{function}: unknown {type_name} value reference {vr} (this FMU has {} {type_name} variables, value references 0..{})",
-                table.len(),
-                table.len().saturating_sub(1)
-            ))),
+            None => Err(self.unknown_reference(table.len(), vr, function, type_name)),
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn unknown_reference(&self, n: usize, vr: u32, function: &str, type_name: &str) -> fmi2Status {
+        self.error(&format!(
+            "{function}: unknown {type_name} value reference {vr} (this FMU has {n} {type_name} variables, value references 0..{})",
+            n.saturating_sub(1)
+        ))
     }
 
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> fmi2Status {
         if let Err(e) = self.refresh_outputs(false) {
             return self.error(&format!("fmi2GetReal: {e}"));
         }
+        let real = &self.core.values.real;
         for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
-            if let Err(s) = self.lookup(&self.layout.real, *vr, "fmi2GetReal", "Real") {
-                return s;
+            match real.get(*vr as usize) {
+                Some(v) => *slot = *v,
+                None => return self.unknown_reference(real.len(), *vr, "fmi2GetReal", "Real"),
             }
-            *slot = self.core.values.real[*vr as usize];
         }
         fmi2OK
     }
@@ -284,11 +297,18 @@ impl<M: Model> Instance<M> {
     }
 
     /// Checks the whole batch before writing any of it, so that a rejected call changes nothing.
+    #[inline]
     fn check_settable(&self, v: &Variable, function: &str) -> Result<(), fmi2Status> {
-        let state = self.live_state();
-        if v.settable_in(state) {
-            return Ok(());
+        if v.settable_in(self.live_state()) {
+            Ok(())
+        } else {
+            Err(self.not_settable(v, function))
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn not_settable(&self, v: &Variable, function: &str) -> fmi2Status {
         let what = match v.causality {
             Causality::Parameter => format!("fixed parameter `{}`", v.name),
             Causality::Input => format!("input `{}`", v.name),
@@ -299,7 +319,25 @@ impl<M: Model> Instance<M> {
             Causality::Output | Causality::Local => "it is computed by the FMU".to_string(),
             _ => format!("not allowed in state {}", self.machine),
         };
-        Err(self.error(&format!("{function}: {what} cannot be set: {reason}")))
+        self.error(&format!("{function}: {what} cannot be set: {reason}"))
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn not_finite(&self, v: &Variable, value: f64) -> fmi2Status {
+        self.error(&format!(
+            "fmi2SetReal: `{}` = {value} rejected: the value must be finite; `{}` keeps {}",
+            v.name, v.name, self.core.values.real[v.value_reference as usize]
+        ))
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn rejected(&self, function: &str, v: &Variable, value: &str, reason: &str) -> fmi2Status {
+        self.error(&format!(
+            "{function}: `{}` = {value} rejected: {reason}",
+            v.name
+        ))
     }
 
     fn mark_changed(&mut self, any_parameter: bool) {
@@ -320,16 +358,10 @@ impl<M: Model> Instance<M> {
                 return s;
             }
             if !value.is_finite() {
-                return self.error(&format!(
-                    "fmi2SetReal: `{}` = {value} rejected: the value must be finite; `{}` keeps {}",
-                    v.name, v.name, self.core.values.real[*vr as usize]
-                ));
+                return self.not_finite(v, *value);
             }
             if let Err(e) = M::check_real(*vr, *value, &self.core.values) {
-                return self.error(&format!(
-                    "fmi2SetReal: `{}` = {value} rejected: {e}",
-                    v.name
-                ));
+                return self.rejected("fmi2SetReal", v, &value.to_string(), &e);
             }
             any_parameter |= v.causality == Causality::Parameter;
         }
@@ -353,10 +385,7 @@ impl<M: Model> Instance<M> {
                 return s;
             }
             if let Err(e) = M::check_integer(*vr, *value, &self.core.values) {
-                return self.error(&format!(
-                    "fmi2SetInteger: `{}` = {value} rejected: {e}",
-                    v.name
-                ));
+                return self.rejected("fmi2SetInteger", v, &value.to_string(), &e);
             }
             any_parameter |= v.causality == Causality::Parameter;
         }

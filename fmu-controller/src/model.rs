@@ -115,20 +115,21 @@ impl Model for SphereController {
     }
 
     fn check_real(vr: u32, value: f64, _values: &Values) -> Result<(), String> {
-        let non_negative = [
-            vr::A,
-            vr::B,
-            vr::D,
-            vr::MOTOR1_MAX_SPEED,
-            vr::MOTOR1_MAX_ACCEL,
-            vr::MOTOR2_MAX_SPEED,
-            vr::MOTOR2_MAX_ACCEL,
-            vr::NOISE_SIGMA,
-        ];
         match vr {
             vr::R if value <= 0.0 => Err("R must be > 0".into()),
             vr::CIRCLE_RADIUS if value <= 0.0 => Err("circle_radius must be > 0".into()),
-            v if non_negative.contains(&v) && value < 0.0 => Err("the value must be >= 0".into()),
+            vr::A
+            | vr::B
+            | vr::D
+            | vr::MOTOR1_MAX_SPEED
+            | vr::MOTOR1_MAX_ACCEL
+            | vr::MOTOR2_MAX_SPEED
+            | vr::MOTOR2_MAX_ACCEL
+            | vr::NOISE_SIGMA
+                if value < 0.0 =>
+            {
+                Err("the value must be >= 0".into())
+            }
             _ => Ok(()),
         }
     }
@@ -168,6 +169,20 @@ impl Model for SphereController {
             &self.desired(values, time),
             time,
         );
+        // Finite inputs can still overflow (errors, the control law): nothing non-finite is
+        // published, and the step that would commit it fails.
+        let published = sample.desired.q.iter().chain(sample.error.iter());
+        let finite = published
+            .chain(sample.command.iter())
+            .chain(sample.motor_speed.iter())
+            .all(|v| v.is_finite())
+            && sample.error[0].hypot(sample.error[1]).is_finite();
+        if !finite {
+            self.pending = None;
+            return Err(format!(
+                "the control law gave non-finite values at t = {time} (inputs too large)"
+            ));
+        }
         Self::publish(&sample, values);
         self.pending = Some(sample);
         Ok(())
@@ -178,16 +193,6 @@ impl Model for SphereController {
             self.compute_outputs(values, time)?;
         }
         let sample = self.pending.take().ok_or("no sample to commit")?;
-        if !(sample
-            .command
-            .iter()
-            .chain(sample.motor_speed.iter())
-            .all(|v| v.is_finite()))
-        {
-            return Err(format!(
-                "the control law gave non-finite commands at t = {time}"
-            ));
-        }
         self.state.commit(&sample);
         // The outputs keep showing sample k until the inputs of t_{k+1} arrive.
         self.pending = None;

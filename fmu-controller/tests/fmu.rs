@@ -1,6 +1,8 @@
 //! SphereController through its FMI functions.
+use fmi2_slave::State;
 use fmi2_slave::ffi::fmi2Status::*;
-use fmi2_slave::testkit::{Slave, check_state_machine};
+use fmi2_slave::state::Machine;
+use fmi2_slave::testkit::{Slave, check_all_calls, check_state_machine};
 use fmu_controller::SphereController;
 use sphere_math::kinematics::{CompensatedConfig, Hold, advance, tracked_pseudo_inverse};
 use sphere_math::reference::Trajectory;
@@ -30,10 +32,32 @@ fn model_description_is_generated_from_the_variable_table() {
     );
 }
 
+/// An external reference rate near f64::MAX makes the control law overflow: fmi2DoStep fails
+/// and the instance is in the Error state.
+fn failed_step() -> C {
+    let c = C::new("c");
+    c.set_int("trajectory", 0);
+    c.initialize(0.0);
+    assert_eq!(c.set("dpsi_ref_in", f64::MAX), fmi2OK);
+    measure(&c, [0.0, 0.0, 0.0, 1.0]);
+    assert_eq!(c.do_step(0.0, 0.01), fmi2Error);
+    assert!(
+        c.last_message().contains("non-finite"),
+        "{}",
+        c.last_message()
+    );
+    c
+}
+
 #[test]
 fn every_function_in_every_state_follows_the_masks() {
-    let failures = check_state_machine::<SphereController>();
+    let mut failures = check_state_machine::<SphereController>();
+    failures.extend(check_all_calls::<SphereController>("error", &failed_step));
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+    let c = failed_step();
+    assert_eq!(c.machine(), Machine::Live(State::Error));
+    assert_eq!(c.reset(), fmi2OK, "reset leaves the Error state");
+    assert_eq!(c.initialize(0.0), fmi2OK);
 }
 
 #[test]

@@ -1,6 +1,8 @@
 //! SpherePlant through its FMI functions.
+use fmi2_slave::State;
 use fmi2_slave::ffi::fmi2Status::*;
-use fmi2_slave::testkit::{LogSink, Slave, callbacks, check_state_machine};
+use fmi2_slave::state::Machine;
+use fmi2_slave::testkit::{LogSink, Slave, callbacks, check_all_calls, check_state_machine};
 use fmu_plant::SpherePlant;
 use sphere_math::kinematics::{CompensatedConfig, Config, Hold, advance};
 
@@ -24,10 +26,24 @@ fn model_description_is_generated_from_the_variable_table() {
     );
 }
 
+/// Motor speeds that would overflow the configuration make fmi2DoStep fail: the Error state.
+fn failed_step() -> S {
+    let s = S::new("p");
+    s.initialize(0.0);
+    assert_eq!(s.set("motor1_speed", f64::MAX), fmi2OK);
+    assert_eq!(s.do_step(0.0, 1e10), fmi2Error);
+    s
+}
+
 #[test]
 fn every_function_in_every_state_follows_the_masks() {
-    let failures = check_state_machine::<SpherePlant>();
+    let mut failures = check_state_machine::<SpherePlant>();
+    failures.extend(check_all_calls::<SpherePlant>("error", &failed_step));
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+    let s = failed_step();
+    assert_eq!(s.machine(), Machine::Live(State::Error));
+    assert_eq!(s.reset(), fmi2OK, "reset leaves the Error state");
+    assert_eq!(s.initialize(0.0), fmi2OK);
 }
 
 #[test]

@@ -89,8 +89,8 @@ struct Slave {
     /// Real variables read each step (connected outputs and recorded variables).
     read_vrs: Vec<u32>,
     read_values: Vec<f64>,
-    early: Inputs,
-    late: Inputs,
+    /// [set before the FMU's outputs are read (feedthrough), set after all are read].
+    inputs: [Inputs; 2],
     start_values: Vec<(u32, VarType, Value)>,
 }
 
@@ -238,8 +238,7 @@ impl Slave {
             _import: import,
             read_vrs: Vec::new(),
             read_values: Vec::new(),
-            early: Inputs::default(),
-            late: Inputs::default(),
+            inputs: [Inputs::default(), Inputs::default()],
             start_values: Vec::new(),
         })
     }
@@ -293,7 +292,7 @@ impl Slave {
     }
 
     fn set_inputs(&mut self, late: bool, time: f64) -> Result<()> {
-        let inputs = if late { &self.late } else { &self.early };
+        let inputs = &self.inputs[usize::from(late)];
         if inputs.vrs.is_empty() {
             return Ok(());
         }
@@ -480,11 +479,7 @@ impl Execution {
         for (src, svr, dst, dvr) in resolved {
             let slot = slaves[src].read_slot(svr);
             let early = options.scheme == Scheme::GaussSeidel && position(src) < position(dst);
-            let inputs = if early {
-                &mut slaves[dst].early
-            } else {
-                &mut slaves[dst].late
-            };
+            let inputs = &mut slaves[dst].inputs[usize::from(!early)];
             inputs.vrs.push(dvr);
             inputs.values.push(0.0);
             inputs.sources.push((src, slot));
@@ -583,24 +578,11 @@ impl Execution {
 
     /// Copy the values read from the sources into one FMU's input buffer.
     fn gather_one(&mut self, i: usize, late: bool) {
-        let n = if late {
-            self.slaves[i].late.sources.len()
-        } else {
-            self.slaves[i].early.sources.len()
-        };
-        for j in 0..n {
-            let (src, slot) = if late {
-                self.slaves[i].late.sources[j]
-            } else {
-                self.slaves[i].early.sources[j]
-            };
+        let group = usize::from(late);
+        for j in 0..self.slaves[i].inputs[group].sources.len() {
+            let (src, slot) = self.slaves[i].inputs[group].sources[j];
             let v = self.slaves[src].read_values[slot];
-            let inputs = if late {
-                &mut self.slaves[i].late
-            } else {
-                &mut self.slaves[i].early
-            };
-            inputs.values[j] = v;
+            self.slaves[i].inputs[group].values[j] = v;
         }
     }
 

@@ -111,9 +111,14 @@ impl ControllerParams {
         let mut error = desired.q - q;
         error[2] = wrap_angle(error[2]);
         let mut noise = state.noise;
-        let (n0, n1) = noise.normal_pair();
-        let (n2, n3) = noise.normal_pair();
-        let fed_back = error + Tracked::new(n0, n1, n2, n3) * self.noise_sigma;
+        // Without noise the generator is left alone: the draws would be multiplied by zero.
+        let fed_back = if self.noise_sigma == 0.0 {
+            error
+        } else {
+            let (n0, n1) = noise.normal_pair();
+            let (n2, n3) = noise.normal_pair();
+            error + Tracked::new(n0, n1, n2, n3) * self.noise_sigma
+        };
         let magnified = self.magnification.component_mul(&fed_back);
         let vs = Tracked::from_fn(|i, _| self.shunting.step(state.vs[i], magnified[i], dt));
         let command = tracked_pseudo_inverse(q[2], q[3], self.sphere_radius) * (desired.q_dot + vs);

@@ -90,11 +90,55 @@ fn sinc(x: f64) -> f64 {
     }
 }
 
+/// sin and cos by their Taylor series, for |x| <= 0.25 (truncation below 3e-18 there): the
+/// quadrature's angles are this small at ordinary step sizes, and libm costs ~5x more.
+#[inline]
+fn small_sin_cos(x: f64) -> (f64, f64) {
+    let x2 = x * x;
+    let sin = x
+        * (1.0
+            - x2 / 6.0
+                * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0 * (1.0 - x2 / 72.0 * (1.0 - x2 / 110.0)))));
+    let cos = 1.0
+        - x2 / 2.0
+            * (1.0
+                - x2 / 12.0
+                    * (1.0
+                        - x2 / 30.0 * (1.0 - x2 / 56.0 * (1.0 - x2 / 90.0 * (1.0 - x2 / 132.0)))));
+    (sin, cos)
+}
+
+#[inline]
+fn sin_cos(x: f64) -> (f64, f64) {
+    if x.abs() <= 0.25 {
+        small_sin_cos(x)
+    } else {
+        x.sin_cos()
+    }
+}
+
+/// sin and cos of the lean at the start of a stretch; later leans by angle addition.
+#[derive(Clone, Copy)]
+struct Lean {
+    sin: f64,
+    cos: f64,
+}
+
 /// psi's change after time `s` with u held: u1 * (cos beta0 - cos(beta0 + u2 s)) / u2, written as
 /// `u1 s sin(beta0 + u2 s / 2) sinc(u2 s / 2)` so it has no cancellation and no special case at u2 = 0.
-fn psi_increment(beta0: f64, u1: f64, u2: f64, s: f64) -> f64 {
+/// Also returns sin and cos of `u2 s / 2`, from which the caller gets beta(s).
+#[inline]
+fn psi_increment(lean: Lean, u1: f64, u2: f64, s: f64) -> (f64, (f64, f64)) {
     let half = 0.5 * u2 * s;
-    u1 * s * (beta0 + half).sin() * sinc(half)
+    let (sh, ch) = sin_cos(half);
+    let sinc = if half.abs() < 1e-4 {
+        let x2 = half * half;
+        1.0 - x2 / 6.0 * (1.0 - x2 / 20.0)
+    } else {
+        sh / half
+    };
+    let sin_mid = lean.sin * ch + lean.cos * sh;
+    (u1 * s * sin_mid * sinc, (sh, ch))
 }
 
 /// Gauss-Legendre nodes and weights on [-1, 1] (positive half; symmetric).
@@ -118,30 +162,31 @@ const MAX_PANELS: f64 = 1000.0;
 /// The centre velocity is `R e^{i psi} (u2 - i u1 cos beta)` (as x + i y), so with psi = psi0 + dpsi(s):
 /// dx + i dy = R e^{i psi0} * integral of e^{i dpsi(s)} (u2 - i u1 cos(beta0 + u2 s)) ds.
 fn segment(psi0: f64, beta0: f64, u1: f64, u2: f64, radius: f64, tau: f64) -> (f64, f64, f64) {
+    let (sin, cos) = beta0.sin_cos();
+    let lean = Lean { sin, cos };
     let (re, im) = if u2 == 0.0 {
-        constant_lean(beta0, u1, tau)
+        constant_lean(lean, u1, tau)
     } else {
-        quadrature(beta0, u1, u2, tau)
+        quadrature(lean, u1, u2, tau)
     };
     let (sp, cp) = psi0.sin_cos();
     let dx = radius * (cp * re - sp * im);
     let dy = radius * (sp * re + cp * im);
-    (dx, dy, psi_increment(beta0, u1, u2, tau))
+    (dx, dy, psi_increment(lean, u1, u2, tau).0)
 }
 
 /// With beta constant psi turns at w = u1 sin beta and the centre runs on a circle:
 /// the integral of -i u1 cos(beta) e^{i w s} over [0, tau] in closed form, exact for any tau
 /// (this is also the stretch held at the stop).
-fn constant_lean(beta: f64, u1: f64, tau: f64) -> (f64, f64) {
-    let (sb, cb) = beta.sin_cos();
-    let half = 0.5 * u1 * sb * tau;
-    let amplitude = u1 * cb * tau * sinc(half);
-    let (sh, ch) = half.sin_cos();
+fn constant_lean(lean: Lean, u1: f64, tau: f64) -> (f64, f64) {
+    let half = 0.5 * u1 * lean.sin * tau;
+    let amplitude = u1 * lean.cos * tau * sinc(half);
+    let (sh, ch) = sin_cos(half);
     (amplitude * sh, -amplitude * ch)
 }
 
 /// The same integral while beta moves, by Gauss-Legendre quadrature.
-fn quadrature(beta0: f64, u1: f64, u2: f64, tau: f64) -> (f64, f64) {
+fn quadrature(lean: Lean, u1: f64, u2: f64, tau: f64) -> (f64, f64) {
     // Rule and panel count from the largest phase change over the stretch; each tier keeps the
     // Gauss-Legendre error bound below 1e-19 of the displacement.
     let theta = (u1.abs() + u2.abs()) * tau;
@@ -156,8 +201,10 @@ fn quadrature(beta0: f64, u1: f64, u2: f64, tau: f64) -> (f64, f64) {
     let width = tau / panels as f64;
     let (mut re, mut im) = (0.0, 0.0);
     let mut integrand = |s: f64, w: f64| {
-        let (sd, cd) = psi_increment(beta0, u1, u2, s).sin_cos();
-        let cb = (beta0 + u2 * s).cos();
+        let (d, (sh, ch)) = psi_increment(lean, u1, u2, s);
+        let (sd, cd) = sin_cos(d);
+        // cos(beta0 + u2 s) by angle addition, with the double angle of u2 s / 2.
+        let cb = lean.cos * (1.0 - 2.0 * sh * sh) - lean.sin * (2.0 * sh * ch);
         re += w * (u2 * cd + u1 * cb * sd);
         im += w * (u2 * sd - u1 * cb * cd);
     };
@@ -262,4 +309,20 @@ pub fn advance(state: &mut CompensatedConfig, hold: &Hold, radius: f64, beta_max
     let d = step_increment(&state.value(), hold, radius, beta_max, h);
     state.add(&d);
     state.clamp_beta(beta_max);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn small_angle_series_matches_libm() {
+        for k in -2500..=2500 {
+            let x = k as f64 * 1e-4;
+            let (s, c) = small_sin_cos(x);
+            // Within one unit in the last place of libm's results.
+            assert!((s - x.sin()).abs() <= f64::EPSILON * x.abs(), "sin {x}");
+            assert!((c - x.cos()).abs() <= f64::EPSILON, "cos {x}");
+        }
+    }
 }
