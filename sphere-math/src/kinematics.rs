@@ -92,19 +92,27 @@ fn sinc(x: f64) -> f64 {
 
 /// sin and cos by their Taylor series, for |x| <= 0.25 (truncation below 3e-18 there): the
 /// quadrature's angles are this small at ordinary step sizes, and libm costs ~5x more.
+/// Horner form with the inverse factorials as constants: multiplications only, no division.
 #[inline]
 fn small_sin_cos(x: f64) -> (f64, f64) {
+    const S: [f64; 5] = [
+        -1.0 / 6.0,
+        1.0 / 120.0,
+        -1.0 / 5040.0,
+        1.0 / 362_880.0,
+        -1.0 / 39_916_800.0,
+    ];
+    const C: [f64; 6] = [
+        -1.0 / 2.0,
+        1.0 / 24.0,
+        -1.0 / 720.0,
+        1.0 / 40_320.0,
+        -1.0 / 3_628_800.0,
+        1.0 / 479_001_600.0,
+    ];
     let x2 = x * x;
-    let sin = x
-        * (1.0
-            - x2 / 6.0
-                * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0 * (1.0 - x2 / 72.0 * (1.0 - x2 / 110.0)))));
-    let cos = 1.0
-        - x2 / 2.0
-            * (1.0
-                - x2 / 12.0
-                    * (1.0
-                        - x2 / 30.0 * (1.0 - x2 / 56.0 * (1.0 - x2 / 90.0 * (1.0 - x2 / 132.0)))));
+    let sin = x + x * x2 * (S[0] + x2 * (S[1] + x2 * (S[2] + x2 * (S[3] + x2 * S[4]))));
+    let cos = 1.0 + x2 * (C[0] + x2 * (C[1] + x2 * (C[2] + x2 * (C[3] + x2 * (C[4] + x2 * C[5])))));
     (sin, cos)
 }
 
@@ -133,7 +141,7 @@ fn psi_increment(lean: Lean, u1: f64, u2: f64, s: f64) -> (f64, (f64, f64)) {
     let (sh, ch) = sin_cos(half);
     let sinc = if half.abs() < 1e-4 {
         let x2 = half * half;
-        1.0 - x2 / 6.0 * (1.0 - x2 / 20.0)
+        1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0))
     } else {
         sh / half
     };
