@@ -109,6 +109,7 @@ const READABLE: u8 = mask(&[
 ]);
 
 impl Function {
+    #[inline]
     pub const fn allowed(self) -> u8 {
         match self {
             Function::SetDebugLogging => ANY_BUT_IN_PROGRESS | StepInProgress as u8,
@@ -132,6 +133,7 @@ impl Function {
         }
     }
 
+    #[inline]
     pub fn allows(self, machine: Machine) -> bool {
         match machine {
             Machine::Live(s) => self.allowed() & s as u8 != 0,

@@ -139,6 +139,7 @@ impl Variable {
     }
 
     /// May fmi2SetReal/fmi2SetInteger write this variable in the given state?
+    #[inline]
     pub fn settable_in(&self, state: crate::State) -> bool {
         use crate::State::*;
         match (self.causality, self.variability) {

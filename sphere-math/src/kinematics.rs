@@ -1,6 +1,7 @@
 //! The rolling kinematics of the pendulum-driven sphere (SPEC section 2):
 //! `p_dot = J(p) u`, `p = [x, y, psi, beta, phi]`, `u = [phi_dot, beta_dot]`.
 
+use crate::trig;
 use nalgebra::{Matrix2x4, Matrix4x2, Matrix5x2, Vector2, Vector4, Vector5};
 
 /// Configuration `[x, y, psi, beta, phi]`.
@@ -36,8 +37,8 @@ pub fn tracked_jacobian(psi: f64, beta: f64, radius: f64) -> Matrix4x2<f64> {
 /// Moore-Penrose pseudo-inverse of `G`. Its columns are orthogonal, so
 /// `G^+ = diag(1 / (R^2 cos^2 beta + sin^2 beta), 1 / (1 + R^2)) G^T`.
 pub fn tracked_pseudo_inverse(psi: f64, beta: f64, radius: f64) -> Matrix2x4<f64> {
-    let (sp, cp) = psi.sin_cos();
-    let (sb, cb) = beta.sin_cos();
+    let (sp, cp) = trig::sin_cos(psi);
+    let (sb, cb) = trig::sin_cos(beta);
     let r2 = radius * radius;
     let n1 = 1.0 / (r2 * cb * cb + sb * sb);
     let n2 = 1.0 / (1.0 + r2);
@@ -121,7 +122,7 @@ fn sin_cos(x: f64) -> (f64, f64) {
     if x.abs() <= 0.25 {
         small_sin_cos(x)
     } else {
-        x.sin_cos()
+        trig::sin_cos(x)
     }
 }
 
@@ -170,14 +171,14 @@ const MAX_PANELS: f64 = 1000.0;
 /// The centre velocity is `R e^{i psi} (u2 - i u1 cos beta)` (as x + i y), so with psi = psi0 + dpsi(s):
 /// dx + i dy = R e^{i psi0} * integral of e^{i dpsi(s)} (u2 - i u1 cos(beta0 + u2 s)) ds.
 fn segment(psi0: f64, beta0: f64, u1: f64, u2: f64, radius: f64, tau: f64) -> (f64, f64, f64) {
-    let (sin, cos) = beta0.sin_cos();
+    let (sin, cos) = trig::sin_cos(beta0);
     let lean = Lean { sin, cos };
     let (re, im) = if u2 == 0.0 {
         constant_lean(lean, u1, tau)
     } else {
         quadrature(lean, u1, u2, tau)
     };
-    let (sp, cp) = psi0.sin_cos();
+    let (sp, cp) = trig::sin_cos(psi0);
     let dx = radius * (cp * re - sp * im);
     let dy = radius * (sp * re + cp * im);
     (dx, dy, psi_increment(lean, u1, u2, tau).0)

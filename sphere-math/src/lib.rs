@@ -7,3 +7,4 @@ pub mod noise;
 pub mod ode;
 pub mod reference;
 pub mod scenario;
+pub mod trig;

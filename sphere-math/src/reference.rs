@@ -69,7 +69,7 @@ impl Trajectory {
                 phase,
             } => {
                 let th = phase + rate * t;
-                let (s, c) = th.sin_cos();
+                let (s, c) = crate::trig::sin_cos(th);
                 let sg = sign(rate);
                 Desired {
                     q: Tracked::new(

@@ -2,12 +2,15 @@
 
 use crate::execution::Observer;
 use anyhow::{Context, Result};
+use std::io::{BufWriter, Write};
 use std::path::Path;
 
 /// `time,<instance>.<variable>,...`, one row per communication point, shortest round-trip floats.
+/// The header goes through the csv crate (names may need quoting); rows are numbers only, so
+/// they are written straight into the buffer.
 pub struct CsvObserver {
-    writer: csv::Writer<std::io::BufWriter<std::fs::File>>,
-    buffers: Vec<ryu::Buffer>,
+    writer: BufWriter<std::fs::File>,
+    number: ryu::Buffer,
 }
 
 impl CsvObserver {
@@ -17,15 +20,17 @@ impl CsvObserver {
         }
         let file =
             std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
-        let mut writer = csv::Writer::from_writer(std::io::BufWriter::with_capacity(1 << 16, file));
-        writer.write_field("time")?;
+        let mut header = csv::Writer::from_writer(Vec::new());
+        header.write_field("time")?;
         for c in columns {
-            writer.write_field(c)?;
+            header.write_field(c)?;
         }
-        writer.write_record(None::<&[u8]>)?;
+        header.write_record(None::<&[u8]>)?;
+        let mut writer = BufWriter::with_capacity(1 << 16, file);
+        writer.write_all(&header.into_inner().context("CSV header")?)?;
         Ok(CsvObserver {
             writer,
-            buffers: (0..=columns.len()).map(|_| ryu::Buffer::new()).collect(),
+            number: ryu::Buffer::new(),
         })
     }
 
@@ -38,12 +43,12 @@ impl CsvObserver {
 
 impl Observer for CsvObserver {
     fn record(&mut self, time: f64, values: &[f64]) -> Result<()> {
-        let (first, rest) = self.buffers.split_first_mut().expect("time column");
-        self.writer.write_field(first.format(time))?;
-        for (b, v) in rest.iter_mut().zip(values) {
-            self.writer.write_field(b.format(*v))?;
+        self.writer.write_all(self.number.format(time).as_bytes())?;
+        for v in values {
+            self.writer.write_all(b",")?;
+            self.writer.write_all(self.number.format(*v).as_bytes())?;
         }
-        self.writer.write_record(None::<&[u8]>)?;
+        self.writer.write_all(b"\n")?;
         Ok(())
     }
 }
