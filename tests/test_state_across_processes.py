@@ -54,23 +54,54 @@ def test_serialized_state_restores_in_another_process(controller_fmu, tmp_path):
     assert restored == saved, "bit-identical continuation, noise included"
 
 
-def test_corrupted_state_is_refused_in_another_process(controller_fmu, tmp_path):
+def fnv1a(data: bytes) -> int:
+    """The blobs' checksum (FNV-1a, 64 bit), to forge blobs that pass it."""
+    h = 0xCBF29CE484222325
+    for b in data:
+        h = ((h ^ b) * 0x100000001B3) & 0xFFFFFFFFFFFFFFFF
+    return h
+
+
+def resealed(body: bytes) -> bytes:
+    return body + fnv1a(body).to_bytes(8, "little")
+
+
+def test_bad_state_blobs_are_refused_in_another_process(plant_fmu, controller_fmu, tmp_path):
+    """Blobs from another dlopen: corrupted, truncated, another format version and another FMU's
+    state (both with a valid checksum) are each refused with fmi2Error and a message naming why."""
     from fmpy.fmi1 import FMICallException
     import pytest
+
+    def started(path, identifier, name, messages):
+        fmu, _ = open_slave(path, tmp_path, identifier, name, messages)
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        return fmu
+
     messages = []
-    fmu, vr = open_slave(controller_fmu, tmp_path, "SphereController", "victim", messages)
-    fmu.setupExperiment(startTime=0.0)
-    fmu.enterInitializationMode()
-    fmu.exitInitializationMode()
-    blob = bytearray(fmu.serializeFMUstate(fmu.getFMUstate()))
-    blob[len(blob) // 2] ^= 0xFF
-    with pytest.raises(FMICallException):
-        fmu.deSerializeFMUstate(bytes(blob))
-    assert any("checksum mismatch" in m for _, _, m in messages), messages
-    with pytest.raises(FMICallException):
-        fmu.deSerializeFMUstate(bytes(blob[:10]))
-    fmu.terminate()
-    fmu.freeInstance()
+    fmu = started(controller_fmu, "SphereController", "victim", messages)
+    plant = started(plant_fmu, "SpherePlant", "donor", None)
+    good = bytes(fmu.serializeFMUstate(fmu.getFMUstate()))
+    corrupted = bytearray(good)
+    corrupted[len(good) // 2] ^= 0xFF
+    version = int.from_bytes(good[8:12], "little")
+    other_version = resealed(good[:8] + (version + 1).to_bytes(4, "little") + good[12:-8])
+    other_fmu = bytes(plant.serializeFMUstate(plant.getFMUstate()))
+    cases = [(bytes(corrupted), "checksum mismatch"), (good[:10], "bad tag"),
+             (good[:-3], "checksum mismatch"), (other_version, f"state format version {version + 1}"),
+             (other_fmu, "belongs to another FMU")]
+    for blob, reason in cases:
+        messages.clear()
+        with pytest.raises(FMICallException):
+            fmu.deSerializeFMUstate(blob)
+        assert any(reason in m for _, _, m in messages), (reason, messages)
+    # The instance is still usable: the good blob restores.
+    fmu.setFMUstate(fmu.deSerializeFMUstate(good))
+    fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+    for f in (fmu, plant):
+        f.terminate()
+        f.freeInstance()
 
 
 def test_reset_reuses_instances_for_several_runs(plant_fmu, controller_fmu, tmp_path):

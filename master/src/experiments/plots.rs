@@ -268,3 +268,75 @@ pub fn scenario_figures(dir: &Path, name: &str, table: &Table) -> Result<Vec<Pat
     written.push(p);
     Ok(written)
 }
+
+/// Accuracy against cost on log-log axes: error (left axis) and time per step (right axis) over h.
+pub fn accuracy_cost(path: &Path, rows: &[(f64, f64, f64)]) -> Result<()> {
+    ensure_font()?;
+    let root = BitMapBackend::new(path, (900, 560)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let span = |v: &mut dyn Iterator<Item = f64>| {
+        let (lo, hi) = v.fold((f64::INFINITY, 0.0f64), |(l, h), x| (l.min(x), h.max(x)));
+        (lo / 2.0)..(hi * 2.0)
+    };
+    let hs = span(&mut rows.iter().map(|r| r.0));
+    let errors = span(&mut rows.iter().map(|r| r.1.max(1e-16)));
+    let times = span(&mut rows.iter().map(|r| r.2));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "SpherePlant: position error vs DP5(4) reference (tol 1e-12) and time per step",
+            ("sans-serif", 20),
+        )
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(80)
+        .right_y_label_area_size(80)
+        .build_cartesian_2d(hs.clone().log_scale(), errors.log_scale())
+        .map_err(err)?
+        .set_secondary_coord(hs.log_scale(), times.log_scale());
+    chart
+        .configure_mesh()
+        .x_desc("communication step h [s]")
+        .y_desc("max position error over 60 s [m]")
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .x_label_formatter(&|v| format!("{v:.0e}"))
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(err)?;
+    chart
+        .configure_secondary_axes()
+        .y_desc("time per step [ns]")
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(err)?;
+    chart
+        .draw_series(LineSeries::new(
+            rows.iter().map(|r| (r.0, r.1.max(1e-16))),
+            BLUE.stroke_width(2),
+        ))
+        .map_err(err)?
+        .label("position error")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE));
+    chart
+        .draw_series(
+            rows.iter()
+                .map(|r| Circle::new((r.0, r.1.max(1e-16)), 4, BLUE.filled())),
+        )
+        .map_err(err)?;
+    chart
+        .draw_secondary_series(LineSeries::new(
+            rows.iter().map(|r| (r.0, r.2)),
+            RED.stroke_width(2),
+        ))
+        .map_err(err)?
+        .label("time per step (pure Rust)")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED));
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
