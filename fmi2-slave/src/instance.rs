@@ -6,6 +6,7 @@ use crate::ffi::fmi2Status::{self, *};
 use crate::logging::{Category, Logger};
 use crate::state::{Function, Machine, State};
 use crate::variables::Causality;
+use crate::variables::Settable;
 use crate::{Layout, Model, Notes, Values, Variable};
 use std::any::TypeId;
 use std::path::PathBuf;
@@ -297,15 +298,6 @@ impl<M: Model> Instance<M> {
     }
 
     /// Checks the whole batch before writing any of it, so that a rejected call changes nothing.
-    #[inline]
-    fn check_settable(&self, v: &Variable, function: &str) -> Result<(), fmi2Status> {
-        if v.settable_in(self.live_state()) {
-            Ok(())
-        } else {
-            Err(self.not_settable(v, function))
-        }
-    }
-
     #[cold]
     #[inline(never)]
     fn not_settable(&self, v: &Variable, function: &str) -> fmi2Status {
@@ -347,23 +339,40 @@ impl<M: Model> Instance<M> {
         self.core.outputs = Outputs::Stale;
     }
 
+    /// The checks every set makes before a value is written: known, settable now. Returns
+    /// whether it is a parameter.
+    #[inline]
+    fn check_set(
+        &self,
+        (table, variables): (&[Settable], &[&'static Variable]),
+        vr: u32,
+        function: &str,
+        type_name: &str,
+    ) -> Result<bool, fmi2Status> {
+        let Some(slot) = table.get(vr as usize) else {
+            return Err(self.unknown_reference(table.len(), vr, function, type_name));
+        };
+        if slot.states & self.live_state() as u8 == 0 {
+            return Err(self.not_settable(variables[vr as usize], function));
+        }
+        Ok(slot.parameter)
+    }
+
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> fmi2Status {
         let mut any_parameter = false;
         for (vr, value) in vrs.iter().zip(values) {
-            let v = match self.lookup(&self.layout.real, *vr, "fmi2SetReal", "Real") {
-                Ok(v) => v,
+            let table = (&self.layout.real_settable[..], &self.layout.real[..]);
+            match self.check_set(table, *vr, "fmi2SetReal", "Real") {
+                Ok(parameter) => any_parameter |= parameter,
                 Err(s) => return s,
-            };
-            if let Err(s) = self.check_settable(v, "fmi2SetReal") {
-                return s;
             }
             if !value.is_finite() {
-                return self.not_finite(v, *value);
+                return self.not_finite(self.layout.real[*vr as usize], *value);
             }
             if let Err(e) = M::check_real(*vr, *value, &self.core.values) {
+                let v = self.layout.real[*vr as usize];
                 return self.rejected("fmi2SetReal", v, &value.to_string(), &e);
             }
-            any_parameter |= v.causality == Causality::Parameter;
         }
         for (vr, value) in vrs.iter().zip(values) {
             self.core.values.real[*vr as usize] = *value;
@@ -377,17 +386,15 @@ impl<M: Model> Instance<M> {
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> fmi2Status {
         let mut any_parameter = false;
         for (vr, value) in vrs.iter().zip(values) {
-            let v = match self.lookup(&self.layout.integer, *vr, "fmi2SetInteger", "Integer") {
-                Ok(v) => v,
+            let table = (&self.layout.integer_settable[..], &self.layout.integer[..]);
+            match self.check_set(table, *vr, "fmi2SetInteger", "Integer") {
+                Ok(parameter) => any_parameter |= parameter,
                 Err(s) => return s,
-            };
-            if let Err(s) = self.check_settable(v, "fmi2SetInteger") {
-                return s;
             }
             if let Err(e) = M::check_integer(*vr, *value, &self.core.values) {
+                let v = self.layout.integer[*vr as usize];
                 return self.rejected("fmi2SetInteger", v, &value.to_string(), &e);
             }
-            any_parameter |= v.causality == Causality::Parameter;
         }
         for (vr, value) in vrs.iter().zip(values) {
             self.core.values.integer[*vr as usize] = *value;

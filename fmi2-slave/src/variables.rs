@@ -160,6 +160,28 @@ impl Variable {
 pub struct Layout {
     pub real: Vec<&'static Variable>,
     pub integer: Vec<&'static Variable>,
+    /// Per value reference, what fmi2SetReal / fmi2SetInteger check, without reading the table.
+    pub real_settable: Vec<Settable>,
+    pub integer_settable: Vec<Settable>,
+}
+
+/// The states (as `State` bits) a variable may be set in, and whether it is a parameter.
+#[derive(Debug, Clone, Copy)]
+pub struct Settable {
+    pub states: u8,
+    pub parameter: bool,
+}
+
+impl Settable {
+    fn of(v: &Variable) -> Settable {
+        Settable {
+            states: crate::State::ALL
+                .iter()
+                .filter(|s| v.settable_in(**s))
+                .fold(0, |bits, s| bits | *s as u8),
+            parameter: v.causality == Causality::Parameter,
+        }
+    }
 }
 
 impl Layout {
@@ -168,6 +190,8 @@ impl Layout {
         let mut layout = Layout {
             real: Vec::new(),
             integer: Vec::new(),
+            real_settable: Vec::new(),
+            integer_settable: Vec::new(),
         };
         for t in [Type::Real, Type::Integer] {
             let mut of_type: Vec<&'static Variable> =
@@ -183,9 +207,10 @@ impl Layout {
                     ));
                 }
             }
+            let settable = of_type.iter().map(|v| Settable::of(v)).collect();
             match t {
-                Type::Real => layout.real = of_type,
-                Type::Integer => layout.integer = of_type,
+                Type::Real => (layout.real, layout.real_settable) = (of_type, settable),
+                Type::Integer => (layout.integer, layout.integer_settable) = (of_type, settable),
             }
         }
         let mut names: Vec<&str> = table.iter().map(|v| v.name).collect();

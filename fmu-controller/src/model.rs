@@ -96,7 +96,7 @@ impl SphereController {
         }
     }
 
-    fn publish(sample: &Sample, values: &mut Values) {
+    fn publish(sample: &Sample, position_error: f64, values: &mut Values) {
         values.set_r(vr::MOTOR1_SPEED, sample.motor_speed[0]);
         values.set_r(vr::MOTOR2_SPEED, sample.motor_speed[1]);
         values.set_r(vr::MOTOR1_SPEED_CMD, sample.command[0]);
@@ -105,7 +105,7 @@ impl SphereController {
             values.set_r(vr::REFERENCE_OUT + i as u32, sample.desired.q[i]);
             values.set_r(vr::ERROR + i as u32, sample.error[i]);
         }
-        values.set_r(vr::POSITION_ERROR, sample.error[0].hypot(sample.error[1]));
+        values.set_r(vr::POSITION_ERROR, position_error);
     }
 }
 
@@ -171,19 +171,20 @@ impl Model for SphereController {
         );
         // Finite inputs can still overflow (errors, the control law): nothing non-finite is
         // published, and the step that would commit it fails.
+        let position_error = sample.error[0].hypot(sample.error[1]);
         let published = sample.desired.q.iter().chain(sample.error.iter());
         let finite = published
             .chain(sample.command.iter())
             .chain(sample.motor_speed.iter())
             .all(|v| v.is_finite())
-            && sample.error[0].hypot(sample.error[1]).is_finite();
+            && position_error.is_finite();
         if !finite {
             self.pending = None;
             return Err(format!(
                 "the control law gave non-finite values at t = {time} (inputs too large)"
             ));
         }
-        Self::publish(&sample, values);
+        Self::publish(&sample, position_error, values);
         self.pending = Some(sample);
         Ok(())
     }
@@ -192,8 +193,8 @@ impl Model for SphereController {
         if self.pending.is_none_or(|s| s.time != time) {
             self.compute_outputs(values, time)?;
         }
-        let sample = self.pending.take().ok_or("no sample to commit")?;
-        self.state.commit(&sample);
+        let sample = self.pending.as_ref().ok_or("no sample to commit")?;
+        self.state.commit(sample);
         // The outputs keep showing sample k until the inputs of t_{k+1} arrive.
         self.pending = None;
         Ok(())
