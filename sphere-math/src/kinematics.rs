@@ -1,7 +1,7 @@
 //! The rolling kinematics of the pendulum-driven sphere (SPEC section 2):
 //! `p_dot = J(p) u`, `p = [x, y, psi, beta, phi]`, `u = [phi_dot, beta_dot]`.
 
-use crate::trig;
+use crate::trig::sin_cos;
 use nalgebra::{Matrix2x4, Matrix4x2, Matrix5x2, Vector2, Vector4, Vector5};
 
 /// Configuration `[x, y, psi, beta, phi]`.
@@ -37,8 +37,8 @@ pub fn tracked_jacobian(psi: f64, beta: f64, radius: f64) -> Matrix4x2<f64> {
 /// Moore-Penrose pseudo-inverse of `G`. Its columns are orthogonal, so
 /// `G^+ = diag(1 / (R^2 cos^2 beta + sin^2 beta), 1 / (1 + R^2)) G^T`.
 pub fn tracked_pseudo_inverse(psi: f64, beta: f64, radius: f64) -> Matrix2x4<f64> {
-    let (sp, cp) = trig::sin_cos(psi);
-    let (sb, cb) = trig::sin_cos(beta);
+    let (sp, cp) = sin_cos(psi);
+    let (sb, cb) = sin_cos(beta);
     let r2 = radius * radius;
     let n1 = 1.0 / (r2 * cb * cb + sb * sb);
     let n2 = 1.0 / (1.0 + r2);
@@ -81,48 +81,14 @@ pub fn rate(p: &Config, hold: &Hold, radius: f64, beta_max: f64) -> Config {
     v
 }
 
-/// sin(x)/x, accurate down to x = 0.
-fn sinc(x: f64) -> f64 {
+/// sin(x)/x given sin(x), accurate down to x = 0.
+#[inline]
+fn sinc(x: f64, sin_x: f64) -> f64 {
     if x.abs() < 1e-4 {
         let x2 = x * x;
-        1.0 - x2 / 6.0 * (1.0 - x2 / 20.0)
+        1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0))
     } else {
-        x.sin() / x
-    }
-}
-
-/// sin and cos by their Taylor series, for |x| <= 0.25 (truncation below 3e-18 there): the
-/// quadrature's angles are this small at ordinary step sizes, and libm costs ~5x more.
-/// Horner form with the inverse factorials as constants: multiplications only, no division.
-#[inline]
-fn small_sin_cos(x: f64) -> (f64, f64) {
-    const S: [f64; 5] = [
-        -1.0 / 6.0,
-        1.0 / 120.0,
-        -1.0 / 5040.0,
-        1.0 / 362_880.0,
-        -1.0 / 39_916_800.0,
-    ];
-    const C: [f64; 6] = [
-        -1.0 / 2.0,
-        1.0 / 24.0,
-        -1.0 / 720.0,
-        1.0 / 40_320.0,
-        -1.0 / 3_628_800.0,
-        1.0 / 479_001_600.0,
-    ];
-    let x2 = x * x;
-    let sin = x + x * x2 * (S[0] + x2 * (S[1] + x2 * (S[2] + x2 * (S[3] + x2 * S[4]))));
-    let cos = 1.0 + x2 * (C[0] + x2 * (C[1] + x2 * (C[2] + x2 * (C[3] + x2 * (C[4] + x2 * C[5])))));
-    (sin, cos)
-}
-
-#[inline]
-fn sin_cos(x: f64) -> (f64, f64) {
-    if x.abs() <= 0.25 {
-        small_sin_cos(x)
-    } else {
-        trig::sin_cos(x)
+        sin_x / x
     }
 }
 
@@ -140,14 +106,8 @@ struct Lean {
 fn psi_increment(lean: Lean, u1: f64, u2: f64, s: f64) -> (f64, (f64, f64)) {
     let half = 0.5 * u2 * s;
     let (sh, ch) = sin_cos(half);
-    let sinc = if half.abs() < 1e-4 {
-        let x2 = half * half;
-        1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0))
-    } else {
-        sh / half
-    };
     let sin_mid = lean.sin * ch + lean.cos * sh;
-    (u1 * s * sin_mid * sinc, (sh, ch))
+    (u1 * s * sin_mid * sinc(half, sh), (sh, ch))
 }
 
 /// Gauss-Legendre nodes and weights on [-1, 1] (positive half; symmetric).
@@ -171,14 +131,14 @@ const MAX_PANELS: f64 = 1000.0;
 /// The centre velocity is `R e^{i psi} (u2 - i u1 cos beta)` (as x + i y), so with psi = psi0 + dpsi(s):
 /// dx + i dy = R e^{i psi0} * integral of e^{i dpsi(s)} (u2 - i u1 cos(beta0 + u2 s)) ds.
 fn segment(psi0: f64, beta0: f64, u1: f64, u2: f64, radius: f64, tau: f64) -> (f64, f64, f64) {
-    let (sin, cos) = trig::sin_cos(beta0);
+    let (sin, cos) = sin_cos(beta0);
     let lean = Lean { sin, cos };
     let (re, im) = if u2 == 0.0 {
         constant_lean(lean, u1, tau)
     } else {
         quadrature(lean, u1, u2, tau)
     };
-    let (sp, cp) = trig::sin_cos(psi0);
+    let (sp, cp) = sin_cos(psi0);
     let dx = radius * (cp * re - sp * im);
     let dy = radius * (sp * re + cp * im);
     (dx, dy, psi_increment(lean, u1, u2, tau).0)
@@ -189,8 +149,8 @@ fn segment(psi0: f64, beta0: f64, u1: f64, u2: f64, radius: f64, tau: f64) -> (f
 /// (this is also the stretch held at the stop).
 fn constant_lean(lean: Lean, u1: f64, tau: f64) -> (f64, f64) {
     let half = 0.5 * u1 * lean.sin * tau;
-    let amplitude = u1 * lean.cos * tau * sinc(half);
     let (sh, ch) = sin_cos(half);
+    let amplitude = u1 * lean.cos * tau * sinc(half, sh);
     (amplitude * sh, -amplitude * ch)
 }
 
@@ -318,20 +278,4 @@ pub fn advance(state: &mut CompensatedConfig, hold: &Hold, radius: f64, beta_max
     let d = step_increment(&state.value(), hold, radius, beta_max, h);
     state.add(&d);
     state.clamp_beta(beta_max);
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn small_angle_series_matches_libm() {
-        for k in -2500..=2500 {
-            let x = k as f64 * 1e-4;
-            let (s, c) = small_sin_cos(x);
-            // Within one unit in the last place of libm's results.
-            assert!((s - x.sin()).abs() <= f64::EPSILON * x.abs(), "sin {x}");
-            assert!((c - x.cos()).abs() <= f64::EPSILON, "cos {x}");
-        }
-    }
 }

@@ -15,53 +15,66 @@ const REDUCTION_LIMIT: f64 = 1e8;
 /// 1.5 * 2^52: adding and subtracting it rounds to the nearest integer.
 const ROUNDER: f64 = 6_755_399_441_055_744.0;
 
-/// sin and cos by their Taylor series, exact to below 1e-19 for |x| <= pi/4 (the next terms are
-/// x^19/19! and x^20/20!). Inverse factorials as constants: multiplications only.
+/// Inverse factorials: the Taylor coefficients of sin (after x) and cos (after 1), as constants
+/// so the series need multiplications only.
+const SIN: [f64; 8] = [
+    -1.0 / 6.0,
+    1.0 / 120.0,
+    -1.0 / 5_040.0,
+    1.0 / 362_880.0,
+    -1.0 / 39_916_800.0,
+    1.0 / 6_227_020_800.0,
+    -1.0 / 1_307_674_368_000.0,
+    1.0 / 355_687_428_096_000.0,
+];
+const COS: [f64; 9] = [
+    -1.0 / 2.0,
+    1.0 / 24.0,
+    -1.0 / 720.0,
+    1.0 / 40_320.0,
+    -1.0 / 3_628_800.0,
+    1.0 / 479_001_600.0,
+    -1.0 / 87_178_291_200.0,
+    1.0 / 20_922_789_888_000.0,
+    -1.0 / 6_402_373_705_728_000.0,
+];
+
+/// The series with the given leading coefficients, in Horner form.
+#[inline]
+fn series(x: f64, sin: &[f64], cos: &[f64]) -> (f64, f64) {
+    let z = x * x;
+    let horner = |c: &[f64]| {
+        let (last, rest) = c.split_last().expect("coefficients");
+        rest.iter().rev().fold(*last, |acc, k| acc * z + k)
+    };
+    (x + x * z * horner(sin), 1.0 + z * horner(cos))
+}
+
+/// For |x| <= 0.25, up to x^11 and x^12 (truncation below 3e-18): the plant's quadrature angles
+/// are this small at ordinary step sizes.
+#[inline]
+pub fn small_sin_cos(x: f64) -> (f64, f64) {
+    series(x, &SIN[..5], &COS[..6])
+}
+
+/// For |x| <= pi/4, up to x^17 and x^18 (the next terms are x^19/19! and x^20/20!, below 1e-19).
 #[inline]
 pub fn taylor_sin_cos(x: f64) -> (f64, f64) {
-    const S: [f64; 8] = [
-        -1.0 / 6.0,
-        1.0 / 120.0,
-        -1.0 / 5_040.0,
-        1.0 / 362_880.0,
-        -1.0 / 39_916_800.0,
-        1.0 / 6_227_020_800.0,
-        -1.0 / 1_307_674_368_000.0,
-        1.0 / 355_687_428_096_000.0,
-    ];
-    const C: [f64; 9] = [
-        -1.0 / 2.0,
-        1.0 / 24.0,
-        -1.0 / 720.0,
-        1.0 / 40_320.0,
-        -1.0 / 3_628_800.0,
-        1.0 / 479_001_600.0,
-        -1.0 / 87_178_291_200.0,
-        1.0 / 20_922_789_888_000.0,
-        -1.0 / 6_402_373_705_728_000.0,
-    ];
-    let z = x * x;
-    let mut s = S[7];
-    for c in S[..7].iter().rev() {
-        s = s * z + c;
-    }
-    let mut co = C[8];
-    for c in C[..8].iter().rev() {
-        co = co * z + c;
-    }
-    (x + x * z * s, 1.0 + z * co)
+    series(x, &SIN, &COS)
 }
 
 /// (sin x, cos x).
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
+    if x == 0.0 {
+        // The polynomials would turn -0.0 into +0.0.
+        return (x, 1.0);
+    }
+    if x.abs() <= 0.25 {
+        return small_sin_cos(x);
+    }
     if x.abs() <= std::f64::consts::FRAC_PI_4 {
-        // The polynomial would turn -0.0 into +0.0.
-        return if x == 0.0 {
-            (x, 1.0)
-        } else {
-            taylor_sin_cos(x)
-        };
+        return taylor_sin_cos(x);
     }
     if x.is_nan() || x.abs() >= REDUCTION_LIMIT {
         return x.sin_cos();
@@ -105,6 +118,17 @@ mod tests {
             worst <= 2.0 * f64::EPSILON,
             "worst absolute difference {worst:e}"
         );
+    }
+
+    #[test]
+    fn small_angle_series_matches_libm() {
+        for k in -2500..=2500 {
+            let x = k as f64 * 1e-4;
+            let (s, c) = small_sin_cos(x);
+            // Within one unit in the last place of libm's results.
+            assert!((s - x.sin()).abs() <= f64::EPSILON * x.abs(), "sin {x}");
+            assert!((c - x.cos()).abs() <= f64::EPSILON, "cos {x}");
+        }
     }
 
     #[test]
