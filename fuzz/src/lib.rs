@@ -79,6 +79,38 @@ fn texts(list: &[Text]) -> (Vec<Option<CString>>, Vec<fmi2String>) {
     (owned, pointers)
 }
 
+/// The `vr` argument: its count, and a pointer that may be NULL whatever the count.
+struct VrArray {
+    vrs: Vec<u32>,
+    null: bool,
+}
+
+impl VrArray {
+    fn len(&self) -> usize {
+        self.vrs.len()
+    }
+    fn ptr(&self) -> *const u32 {
+        if self.null { null() } else { self.vrs.as_ptr() }
+    }
+}
+
+/// `n` values taken from `values` in turn (`default` when it is empty).
+fn cycled<T: Copy>(values: &[T], n: usize, default: T) -> Vec<T> {
+    (0..n)
+        .map(|k| {
+            values
+                .get(k % values.len().max(1))
+                .copied()
+                .unwrap_or(default)
+        })
+        .collect()
+}
+
+/// An output array's pointer, or NULL.
+fn out_ptr<T>(out: &mut [T], null: bool) -> *mut T {
+    if null { null_mut() } else { out.as_mut_ptr() }
+}
+
 fn pick<T: Copy>(list: &[T], i: u8) -> Option<T> {
     (!list.is_empty()).then(|| list[usize::from(i) % list.len()])
 }
@@ -173,8 +205,8 @@ impl<'a> Harness<'a> {
         }
     }
 
-    fn refs(&self, refs: &Refs) -> (Vec<u32>, bool) {
-        match refs {
+    fn refs(&self, refs: &Refs) -> VrArray {
+        let (vrs, null) = match refs {
             Refs::Known(idx) => (
                 idx.iter()
                     .filter_map(|&i| pick(&self.api.value_references, i))
@@ -183,7 +215,8 @@ impl<'a> Harness<'a> {
             ),
             Refs::Raw(vrs) => (vrs.clone(), false),
             Refs::Null(n) => (vec![0; usize::from(*n)], true),
-        }
+        };
+        VrArray { vrs, null }
     }
 
     fn time(&self, slot: Slot) -> f64 {
@@ -351,16 +384,11 @@ impl<'a> Harness<'a> {
                 refs,
                 null_values,
             } => {
-                let (vrs, null_refs) = self.refs(&refs);
-                let mut out = vec![f64::NAN; vrs.len()];
-                let vr = if null_refs { null() } else { vrs.as_ptr() };
-                let values = if null_values {
-                    null_mut()
-                } else {
-                    out.as_mut_ptr()
-                };
+                let vr = self.refs(&refs);
+                let mut out = vec![f64::NAN; vr.len()];
+                let values = out_ptr(&mut out, null_values);
                 let status = self.call(slot, "fmi2GetReal", |c| unsafe {
-                    (api.get_real)(c, vr, vrs.len(), values)
+                    (api.get_real)(c, vr.ptr(), vr.len(), values)
                 });
                 if status == fmi2OK {
                     assert!(
@@ -374,32 +402,25 @@ impl<'a> Harness<'a> {
                 refs,
                 null_values,
             } => {
-                let (vrs, null_refs) = self.refs(&refs);
-                let mut out = vec![0; vrs.len()];
-                let vr = if null_refs { null() } else { vrs.as_ptr() };
-                let values = if null_values {
-                    null_mut()
-                } else {
-                    out.as_mut_ptr()
-                };
+                let vr = self.refs(&refs);
+                let mut out = vec![0; vr.len()];
+                let values = out_ptr(&mut out, null_values);
                 self.call(slot, "fmi2GetInteger", |c| unsafe {
-                    (api.get_integer)(c, vr, vrs.len(), values)
+                    (api.get_integer)(c, vr.ptr(), vr.len(), values)
                 });
             }
             Op::GetBoolean(slot, refs) => {
-                let (vrs, null_refs) = self.refs(&refs);
-                let mut out = vec![0; vrs.len()];
-                let vr = if null_refs { null() } else { vrs.as_ptr() };
+                let vr = self.refs(&refs);
+                let mut out = vec![0; vr.len()];
                 self.call(slot, "fmi2GetBoolean", |c| unsafe {
-                    (api.get_boolean)(c, vr, vrs.len(), out.as_mut_ptr())
+                    (api.get_boolean)(c, vr.ptr(), vr.len(), out.as_mut_ptr())
                 });
             }
             Op::GetString(slot, refs) => {
-                let (vrs, null_refs) = self.refs(&refs);
-                let mut out: Vec<fmi2String> = vec![null(); vrs.len()];
-                let vr = if null_refs { null() } else { vrs.as_ptr() };
+                let vr = self.refs(&refs);
+                let mut out: Vec<fmi2String> = vec![null(); vr.len()];
                 self.call(slot, "fmi2GetString", |c| unsafe {
-                    (api.get_string)(c, vr, vrs.len(), out.as_mut_ptr())
+                    (api.get_string)(c, vr.ptr(), vr.len(), out.as_mut_ptr())
                 });
             }
             Op::SetReal {
@@ -408,47 +429,34 @@ impl<'a> Harness<'a> {
                 values,
                 null_values,
             } => {
-                let (vrs, null_refs) = self.refs(&refs);
-                let vals: Vec<f64> = (0..vrs.len())
-                    .map(|k| {
-                        values
-                            .get(k % values.len().max(1))
-                            .map_or(0.0, |v| v.value())
-                    })
-                    .collect();
-                let vr = if null_refs { null() } else { vrs.as_ptr() };
+                let vr = self.refs(&refs);
+                let values: Vec<f64> = values.iter().map(|v| v.value()).collect();
+                let vals = cycled(&values, vr.len(), 0.0);
                 let v = if null_values { null() } else { vals.as_ptr() };
                 self.call(slot, "fmi2SetReal", |c| unsafe {
-                    (api.set_real)(c, vr, vrs.len(), v)
+                    (api.set_real)(c, vr.ptr(), vr.len(), v)
                 });
             }
             Op::SetInteger { slot, refs, values } => {
-                let (vrs, null_refs) = self.refs(&refs);
-                let vals: Vec<i32> = (0..vrs.len())
-                    .map(|k| values.get(k % values.len().max(1)).copied().unwrap_or(0))
-                    .collect();
-                let vr = if null_refs { null() } else { vrs.as_ptr() };
+                let vr = self.refs(&refs);
+                let vals = cycled(&values, vr.len(), 0);
                 self.call(slot, "fmi2SetInteger", |c| unsafe {
-                    (api.set_integer)(c, vr, vrs.len(), vals.as_ptr())
+                    (api.set_integer)(c, vr.ptr(), vr.len(), vals.as_ptr())
                 });
             }
             Op::SetBoolean(slot, refs, values) => {
-                let (vrs, null_refs) = self.refs(&refs);
-                let vals: Vec<i32> = (0..vrs.len())
-                    .map(|k| values.get(k % values.len().max(1)).copied().unwrap_or(0))
-                    .collect();
-                let vr = if null_refs { null() } else { vrs.as_ptr() };
+                let vr = self.refs(&refs);
+                let vals = cycled(&values, vr.len(), 0);
                 self.call(slot, "fmi2SetBoolean", |c| unsafe {
-                    (api.set_boolean)(c, vr, vrs.len(), vals.as_ptr())
+                    (api.set_boolean)(c, vr.ptr(), vr.len(), vals.as_ptr())
                 });
             }
             Op::SetString(slot, refs, values) => {
-                let (vrs, null_refs) = self.refs(&refs);
+                let vr = self.refs(&refs);
                 let (_owned, mut pointers) = texts(&values);
-                pointers.resize(vrs.len(), null());
-                let vr = if null_refs { null() } else { vrs.as_ptr() };
+                pointers.resize(vr.len(), null());
                 self.call(slot, "fmi2SetString", |c| unsafe {
-                    (api.set_string)(c, vr, vrs.len(), pointers.as_ptr())
+                    (api.set_string)(c, vr.ptr(), vr.len(), pointers.as_ptr())
                 });
             }
             Op::GetFmuState {
@@ -726,4 +734,23 @@ pub fn replay(api: &Api, dir: &std::path::Path) -> (Reached, usize) {
         inputs += 1;
     }
     (total, inputs)
+}
+
+/// `corpus_test!(exports_module, ModelType, "dir")`: a test that replays `corpus/dir` (one test
+/// binary per FMU: two FMU libraries cannot link into one) and checks the corpus goes deep.
+#[macro_export]
+macro_rules! corpus_test {
+    ($e:ident, $model:ty, $dir:literal) => {
+        #[test]
+        fn corpus_replays_cleanly_and_reaches_deep_states() {
+            let api = $crate::api!($e, $model);
+            let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(concat!("corpus/", $dir));
+            let (reached, inputs) = $crate::replay(&api, &dir);
+            println!("{inputs} inputs: {reached:?}");
+            assert!(inputs >= 100, "corpus has only {inputs} inputs");
+            assert!(reached.instances > 0 && reached.steps > 0, "{reached:?}");
+            assert!(reached.restores > 0 && reached.deserialized > 0, "{reached:?}");
+            assert!(reached.refused_blobs > 0, "{reached:?}");
+        }
+    };
 }
