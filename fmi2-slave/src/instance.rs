@@ -236,20 +236,6 @@ impl<M: Model> Instance<M> {
         fmi2OK
     }
 
-    #[inline]
-    fn lookup<'a>(
-        &self,
-        table: &'a [&'static Variable],
-        vr: u32,
-        function: &str,
-        type_name: &str,
-    ) -> Result<&'a Variable, fmi2Status> {
-        match table.get(vr as usize) {
-            Some(v) => Ok(v),
-            None => Err(self.unknown_reference(table.len(), vr, function, type_name)),
-        }
-    }
-
     #[cold]
     #[inline(never)]
     fn unknown_reference(&self, n: usize, vr: u32, function: &str, type_name: &str) -> fmi2Status {
@@ -259,41 +245,40 @@ impl<M: Model> Instance<M> {
         ))
     }
 
-    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> fmi2Status {
+    /// Copy the values at `vrs` into `out`, once the outputs are up to date.
+    fn read<T: Copy>(
+        &mut self,
+        of_type: fn(&Values) -> &[T],
+        (vrs, out): (&[u32], &mut [T]),
+        function: &str,
+        type_name: &str,
+    ) -> fmi2Status {
         if let Err(e) = self.refresh_outputs(false) {
-            return self.error(&format!("fmi2GetReal: {e}"));
+            return self.error(&format!("{function}: {e}"));
         }
-        let real = &self.core.values.real;
+        let values = of_type(&self.core.values);
         for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
-            match real.get(*vr as usize) {
+            match values.get(*vr as usize) {
                 Some(v) => *slot = *v,
-                None => return self.unknown_reference(real.len(), *vr, "fmi2GetReal", "Real"),
+                None => return self.unknown_reference(values.len(), *vr, function, type_name),
             }
         }
         fmi2OK
     }
 
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> fmi2Status {
+        self.read(|v| &v.real, (vrs, out), "fmi2GetReal", "Real")
+    }
+
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> fmi2Status {
-        if let Err(e) = self.refresh_outputs(false) {
-            return self.error(&format!("fmi2GetInteger: {e}"));
-        }
-        for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
-            if let Err(s) = self.lookup(&self.layout.integer, *vr, "fmi2GetInteger", "Integer") {
-                return s;
-            }
-            *slot = self.core.values.integer[*vr as usize];
-        }
-        fmi2OK
+        self.read(|v| &v.integer, (vrs, out), "fmi2GetInteger", "Integer")
     }
 
     /// This FMU has no Boolean or String variables: any value reference is unknown.
     pub fn no_variables_of_type(&self, vrs: &[u32], function: &str, type_name: &str) -> fmi2Status {
         match vrs.first() {
             None => fmi2OK,
-            Some(vr) => self
-                .lookup(&[], *vr, function, type_name)
-                .err()
-                .unwrap_or(fmi2Error),
+            Some(vr) => self.unknown_reference(0, *vr, function, type_name),
         }
     }
 
@@ -468,16 +453,14 @@ impl<M: Model> Instance<M> {
         self.states.contains(&state)
     }
 
-    /// Free a state this instance owns; false when it does not own it.
-    pub fn release(&mut self, state: &mut Snapshot<M>) -> bool {
+    /// Free a state this instance owns (callers have checked with `owns`).
+    pub fn release(&mut self, state: &mut Snapshot<M>) {
         let state: *mut Snapshot<M> = state;
-        let Some(i) = self.states.iter().position(|&p| p == state) else {
-            return false;
-        };
-        self.states.swap_remove(i);
-        // SAFETY: from Box::into_raw, removed from `states` so freed exactly once.
-        drop(unsafe { Box::from_raw(state) });
-        true
+        if let Some(i) = self.states.iter().position(|&p| p == state) {
+            self.states.swap_remove(i);
+            // SAFETY: from Box::into_raw, removed from `states` so freed exactly once.
+            drop(unsafe { Box::from_raw(state) });
+        }
     }
 
     pub fn overwrite_snapshot(&self, target: &mut Snapshot<M>) {
