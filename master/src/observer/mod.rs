@@ -10,7 +10,7 @@ use std::path::Path;
 /// they are written straight into the buffer.
 pub struct CsvObserver {
     writer: BufWriter<std::fs::File>,
-    number: ryu::Buffer,
+    number: zmij::Buffer,
 }
 
 impl CsvObserver {
@@ -30,7 +30,7 @@ impl CsvObserver {
         writer.write_all(&header.into_inner().context("CSV header")?)?;
         Ok(CsvObserver {
             writer,
-            number: ryu::Buffer::new(),
+            number: zmij::Buffer::new(),
         })
     }
 
