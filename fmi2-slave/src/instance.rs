@@ -57,8 +57,11 @@ pub struct Instance<M: Model> {
 }
 
 /// Relative tolerance on communication points: masters compute t_k = t0 + k h in floating point.
+#[inline]
 fn time_tolerance(t: f64, h: f64) -> f64 {
-    1e-9 * t.abs().max(h.abs()).max(1.0)
+    let (t, h) = (t.abs(), h.abs());
+    let larger = if t > h { t } else { h };
+    1e-9 * if larger > 1.0 { larger } else { 1.0 }
 }
 
 impl<M: Model> Core<M> {
@@ -191,24 +194,29 @@ impl<M: Model> Instance<M> {
     }
 
     /// Bring the outputs up to date with the inputs (direct feedthrough), unless they are held.
+    #[inline]
     fn refresh_outputs(&mut self, force: bool) -> Result<(), String> {
+        // Fresh or held outputs imply a built model (both are set only after a computation).
+        match self.core.outputs {
+            Outputs::Fresh => return Ok(()),
+            Outputs::Held if !force => return Ok(()),
+            _ => {}
+        }
+        self.recompute_outputs()
+    }
+
+    #[inline(never)]
+    fn recompute_outputs(&mut self) -> Result<(), String> {
         match self.live_state() {
             State::InitializationMode => self.ensure_initialized()?,
             // After a failure the values stay as they were, for the importer to inspect.
             State::Error => return Ok(()),
             _ => {}
         }
-        let due = match self.core.outputs {
-            Outputs::Fresh => false,
-            Outputs::Stale => true,
-            Outputs::Held => force,
-        };
-        if due {
-            let core = &mut self.core;
-            if let Some(model) = core.model.as_mut() {
-                model.compute_outputs(&mut core.values, core.time)?;
-                core.outputs = Outputs::Fresh;
-            }
+        let core = &mut self.core;
+        if let Some(model) = core.model.as_mut() {
+            model.compute_outputs(&mut core.values, core.time)?;
+            core.outputs = Outputs::Fresh;
         }
         Ok(())
     }
@@ -347,14 +355,15 @@ impl<M: Model> Instance<M> {
         let mut any_parameter = false;
         for (vr, value) in vrs.iter().zip(values) {
             let table = (&self.layout.real_settable[..], &self.layout.real[..]);
-            match self.check_set(table, *vr, "fmi2SetReal", "Real") {
-                Ok(parameter) => any_parameter |= parameter,
+            let parameter = match self.check_set(table, *vr, "fmi2SetReal", "Real") {
+                Ok(parameter) => parameter,
                 Err(s) => return s,
-            }
+            };
+            any_parameter |= parameter;
             if !value.is_finite() {
                 return self.not_finite(self.layout.real[*vr as usize], *value);
             }
-            if let Err(e) = M::check_real(*vr, *value, &self.core.values) {
+            if parameter && let Err(e) = M::check_real(*vr, *value, &self.core.values) {
                 let v = self.layout.real[*vr as usize];
                 return self.rejected("fmi2SetReal", v, &value.to_string(), &e);
             }
@@ -372,11 +381,12 @@ impl<M: Model> Instance<M> {
         let mut any_parameter = false;
         for (vr, value) in vrs.iter().zip(values) {
             let table = (&self.layout.integer_settable[..], &self.layout.integer[..]);
-            match self.check_set(table, *vr, "fmi2SetInteger", "Integer") {
-                Ok(parameter) => any_parameter |= parameter,
+            let parameter = match self.check_set(table, *vr, "fmi2SetInteger", "Integer") {
+                Ok(parameter) => parameter,
                 Err(s) => return s,
-            }
-            if let Err(e) = M::check_integer(*vr, *value, &self.core.values) {
+            };
+            any_parameter |= parameter;
+            if parameter && let Err(e) = M::check_integer(*vr, *value, &self.core.values) {
                 let v = self.layout.integer[*vr as usize];
                 return self.rejected("fmi2SetInteger", v, &value.to_string(), &e);
             }
@@ -392,12 +402,14 @@ impl<M: Model> Instance<M> {
 
     pub fn do_step(&mut self, point: f64, h: f64) -> fmi2Status {
         let time = self.core.time;
-        if h.is_nan() || h <= 0.0 || h.is_infinite() {
+        // Plain comparisons (NaN fails them): this runs at every step.
+        if !(h > 0.0 && h < f64::INFINITY) {
             return self.error(&format!(
                 "fmi2DoStep: communicationStepSize must be positive and finite, got {h}"
             ));
         }
-        if !point.is_finite() || (point - time).abs() > time_tolerance(time, h) {
+        let off = (point - time).abs();
+        if off.is_nan() || off > time_tolerance(time, h) {
             return self.error(&format!(
                 "fmi2DoStep: currentCommunicationPoint {point} does not match the instance's time {time}"
             ));

@@ -81,12 +81,13 @@ impl Notes {
 pub trait Model: Clone + Sized + 'static {
     fn info() -> &'static ModelInfo;
 
-    /// Check one value at `fmi2SetReal` time (range, sign); `values` holds the other current values.
+    /// Check one parameter value at `fmi2SetReal` time (range, sign); `values` holds the other
+    /// current values. Inputs are only checked to be finite: they change at every step.
     fn check_real(_vr: u32, _value: f64, _values: &Values) -> Result<(), String> {
         Ok(())
     }
 
-    /// Check one value at `fmi2SetInteger` time.
+    /// Check one parameter value at `fmi2SetInteger` time.
     fn check_integer(_vr: u32, _value: i32, _values: &Values) -> Result<(), String> {
         Ok(())
     }

@@ -16,6 +16,13 @@ impl Values {
         self.real[vr as usize] = value;
     }
 
+    /// Consecutive values from `first` on.
+    #[inline]
+    pub fn set_block(&mut self, first: u32, values: &[f64]) {
+        let first = first as usize;
+        self.real[first..first + values.len()].copy_from_slice(values);
+    }
+
     #[inline]
     pub fn i(&self, vr: u32) -> i32 {
         self.integer[vr as usize]

@@ -5,19 +5,22 @@
 use crate::variables::{INFO, TRAJECTORY_CIRCLE, TRAJECTORY_EXTERNAL, TRAJECTORY_LINE, vi, vr};
 use fmi2_slave::codec::{DecodeError, Decoder, Encoder};
 use fmi2_slave::{Model, ModelInfo, Notes, Values, decode_finite_array};
-use sphere_math::controller::{ControllerParams, ControllerState, MotorLimit, Sample, Shunting};
+use sphere_math::controller::{
+    ControllerParams, ControllerState, MotorLimit, Sample, Shunting, position_error,
+};
 use sphere_math::kinematics::{Actuation, Tracked};
 use sphere_math::noise::Noise;
-use sphere_math::reference::{Desired, Trajectory};
+use sphere_math::reference::{Desired, Reference, Trajectory};
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct SphereController {
     params: ControllerParams,
     /// `None`: the reference comes from the inputs `*_ref_in` (trajectory = 0).
-    trajectory: Option<Trajectory>,
+    trajectory: Option<Reference>,
     state: ControllerState,
-    /// The sample computed from the current inputs, committed by the next `fmi2DoStep`.
-    pending: Option<Sample>,
+    /// The state after the sample computed from the current inputs (at the given time), made
+    /// current by the next `fmi2DoStep`.
+    pending: Option<(f64, ControllerState)>,
 }
 
 fn four(values: &Values, first: u32) -> Tracked {
@@ -48,7 +51,7 @@ fn trajectory_of(values: &Values) -> Result<Option<Trajectory>, String> {
 }
 
 /// The control law's parameters from the variable values, with the checks that involve two of them.
-fn configure(values: &Values) -> Result<(ControllerParams, Option<Trajectory>), String> {
+fn configure(values: &Values) -> Result<(ControllerParams, Option<Reference>), String> {
     let r = |v| values.r(v);
     let motors = [
         MotorLimit {
@@ -82,13 +85,23 @@ fn configure(values: &Values) -> Result<(ControllerParams, Option<Trajectory>), 
         motors,
         noise_sigma: r(vr::NOISE_SIGMA),
     };
-    Ok((params, trajectory_of(values)?))
+    let reference = trajectory_of(values)?.map(|t| Reference::new(t, params.sphere_radius));
+    Ok((params, reference))
 }
+
+const _: () = assert!(
+    vr::MOTOR2_SPEED == vr::MOTOR1_SPEED + 1
+        && vr::MOTOR1_SPEED_CMD == vr::MOTOR1_SPEED + 2
+        && vr::MOTOR2_SPEED_CMD == vr::MOTOR1_SPEED + 3
+        && vr::REFERENCE_OUT == vr::MOTOR1_SPEED + 4
+        && vr::ERROR == vr::MOTOR1_SPEED + 8
+        && vr::POSITION_ERROR == vr::MOTOR1_SPEED + 12
+);
 
 impl SphereController {
     fn desired(&self, values: &Values, time: f64) -> Desired {
         match &self.trajectory {
-            Some(t) => t.at(time, self.params.sphere_radius),
+            Some(reference) => reference.at(time),
             None => Desired {
                 q: four(values, vr::REFERENCE_IN),
                 q_dot: four(values, vr::REFERENCE_IN + 4),
@@ -96,16 +109,28 @@ impl SphereController {
         }
     }
 
+    /// The outputs, in value-reference order from motor1_speed to position_error (the layout
+    /// is asserted below).
     fn publish(sample: &Sample, position_error: f64, values: &mut Values) {
-        values.set_r(vr::MOTOR1_SPEED, sample.motor_speed[0]);
-        values.set_r(vr::MOTOR2_SPEED, sample.motor_speed[1]);
-        values.set_r(vr::MOTOR1_SPEED_CMD, sample.command[0]);
-        values.set_r(vr::MOTOR2_SPEED_CMD, sample.command[1]);
-        for i in 0..4 {
-            values.set_r(vr::REFERENCE_OUT + i as u32, sample.desired.q[i]);
-            values.set_r(vr::ERROR + i as u32, sample.error[i]);
-        }
-        values.set_r(vr::POSITION_ERROR, position_error);
+        let (q, e) = (&sample.desired.q, &sample.error);
+        values.set_block(
+            vr::MOTOR1_SPEED,
+            &[
+                sample.motor_speed[0],
+                sample.motor_speed[1],
+                sample.command[0],
+                sample.command[1],
+                q[0],
+                q[1],
+                q[2],
+                q[3],
+                e[0],
+                e[1],
+                e[2],
+                e[3],
+                position_error,
+            ],
+        );
     }
 }
 
@@ -171,7 +196,7 @@ impl Model for SphereController {
         );
         // Finite inputs can still overflow (errors, the control law): nothing non-finite is
         // published, and the step that would commit it fails.
-        let position_error = sample.error[0].hypot(sample.error[1]);
+        let position_error = position_error(&sample.error);
         let published = sample.desired.q.iter().chain(sample.error.iter());
         let finite = published
             .chain(sample.command.iter())
@@ -185,16 +210,18 @@ impl Model for SphereController {
             ));
         }
         Self::publish(&sample, position_error, values);
-        self.pending = Some(sample);
+        let mut next = self.state;
+        next.commit(&sample);
+        self.pending = Some((time, next));
         Ok(())
     }
 
     fn do_step(&mut self, values: &mut Values, time: f64, _h: f64) -> Result<(), String> {
-        if self.pending.is_none_or(|s| s.time != time) {
+        if self.pending.as_ref().is_none_or(|(t, _)| *t != time) {
             self.compute_outputs(values, time)?;
         }
-        let sample = self.pending.as_ref().ok_or("no sample to commit")?;
-        self.state.commit(sample);
+        let (_, next) = self.pending.as_ref().ok_or("no sample to commit")?;
+        self.state = *next;
         // The outputs keep showing sample k until the inputs of t_{k+1} arrive.
         self.pending = None;
         Ok(())

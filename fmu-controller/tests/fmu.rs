@@ -4,6 +4,7 @@ use fmi2_slave::ffi::fmi2Status::*;
 use fmi2_slave::state::Machine;
 use fmi2_slave::testkit::{Slave, check_all_calls, check_state_machine};
 use fmu_controller::SphereController;
+use sphere_math::controller::position_error;
 use sphere_math::kinematics::{CompensatedConfig, Hold, advance, tracked_pseudo_inverse};
 use sphere_math::reference::Trajectory;
 use sphere_math::scenario::{Scenario, StartValue, scenario, settings, simulate};
@@ -251,11 +252,7 @@ fn closed_loop_through_the_fmu_equals_the_math_bit_for_bit() {
         let fmu = closed_loop(&s, &c, 0, n, &mut plant);
         let math = simulate(&s, 0.01);
         for (k, (a, b)) in fmu.iter().zip(&math).enumerate() {
-            let expected = [
-                b.error[0].hypot(b.error[1]),
-                b.motor_speed[0],
-                b.motor_speed[1],
-            ];
+            let expected = [position_error(&b.error), b.motor_speed[0], b.motor_speed[1]];
             assert_eq!(*a, expected, "{name} at step {k}");
         }
         let steady = fmu[n / 2..].iter().map(|r| r[0]).fold(0.0, f64::max);

@@ -1,40 +1,58 @@
 //! One coupled SphereRobot communication step in the master (target/fmu/SphereRobot.ssp, built by
-//! build-tools), without recording and with every output recorded to CSV.
+//! build-tools): without recording, and with every output recorded as CSV, once into a file and
+//! once with the text discarded (formatting without the disk).
 use criterion::{Criterion, criterion_group, criterion_main};
 use master::execution::{Execution, Observer, Options};
 use master::observer::CsvObserver;
 use master::system::ssp;
 use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+const H: f64 = 0.01;
 
 fn coupled(c: &mut Criterion) {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target/fmu/SphereRobot.ssp");
     let system = ssp::load(&path).expect("target/fmu/SphereRobot.ssp: run the packager first");
-    let h = 0.01;
+    let dir = tempfile::tempdir().unwrap();
+    let mut execution = Execution::new(&system, &Options::default()).unwrap();
+    // A very long run: the bench never reaches its stop time.
+    execution.initialize(1e9).unwrap();
+    let mut k = 0usize;
     let mut group = c.benchmark_group("coupled step h=0.01");
-    for record in [false, true] {
-        let mut execution = Execution::new(&system, &Options::default()).unwrap();
-        let dir = tempfile::tempdir().unwrap();
-        let mut csv =
-            CsvObserver::create(&dir.path().join("bench.csv"), execution.columns()).unwrap();
-        // A very long run: the bench never reaches its stop time.
-        execution.initialize(1e9).unwrap();
-        let mut k = 0usize;
-        let name = if record {
-            "all 18 outputs to CSV"
-        } else {
-            "no recording"
-        };
-        group.bench_function(name, |b| {
-            b.iter(|| {
-                let observer: Option<&mut dyn Observer> =
-                    if record { Some(&mut csv) } else { None };
-                execution
-                    .communication_point(k, h, observer, false)
-                    .unwrap();
-                k += 1;
-            })
-        });
-    }
+    group.bench_function("no recording", |b| {
+        b.iter(|| {
+            execution.communication_point(k, H, None, false).unwrap();
+            k += 1;
+        })
+    });
+    let columns = execution.columns().to_vec();
+    // Each timed batch gets a fresh observer, finished (written, flushed) inside the timing.
+    let mut recorded = |iters: u64, observer: &mut CsvObserver| -> Duration {
+        let started = Instant::now();
+        for _ in 0..iters {
+            execution
+                .communication_point(k, H, Some(observer), false)
+                .unwrap();
+            k += 1;
+        }
+        observer.finish().unwrap();
+        started.elapsed()
+    };
+    group.bench_function("all 18 outputs to a CSV file", |b| {
+        b.iter_custom(|iters| {
+            let file = dir.path().join("bench.csv");
+            let mut csv = CsvObserver::create(&file, &columns).unwrap();
+            let elapsed = recorded(iters, &mut csv);
+            std::fs::remove_file(file).unwrap();
+            elapsed
+        })
+    });
+    group.bench_function("all 18 outputs as CSV text, discarded", |b| {
+        b.iter_custom(|iters| {
+            let mut csv = CsvObserver::to_writer(std::io::sink(), &columns).unwrap();
+            recorded(iters, &mut csv)
+        })
+    });
     group.finish();
 }
 

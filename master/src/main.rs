@@ -4,7 +4,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use master::algorithm::Scheme;
-use master::execution::{Execution, Options, Override};
+use master::execution::{Execution, Observer, Options, Override};
 use master::experiments::{self, plots};
 use master::observer::CsvObserver;
 use master::system::ssp;

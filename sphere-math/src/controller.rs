@@ -48,6 +48,18 @@ impl MotorLimit {
     }
 }
 
+/// The distance of the position errors, sqrt(e_x^2 + e_y^2): hypot without its scaling (about
+/// 50 instructions), which is needed only where the squares overflow or underflow.
+pub fn position_error(error: &Tracked) -> f64 {
+    let (x, y) = (error[0], error[1]);
+    let d = (x * x + y * y).sqrt();
+    if d.is_finite() && d > 1e-150 {
+        d
+    } else {
+        x.hypot(y)
+    }
+}
+
 /// Wrap an angle to (-pi, pi].
 pub fn wrap_angle(a: f64) -> f64 {
     let w = a - TAU * ((a + PI) / TAU).floor();

@@ -1,7 +1,7 @@
 //! The rolling kinematics of the pendulum-driven sphere (SPEC section 2):
 //! `p_dot = J(p) u`, `p = [x, y, psi, beta, phi]`, `u = [phi_dot, beta_dot]`.
 
-use crate::trig::sin_cos;
+use crate::trig::{sin_cos, small_sin_cos, tiny_sin_cos};
 use nalgebra::{Matrix2x4, Matrix4x2, Matrix5x2, Vector2, Vector4, Vector5};
 
 /// Configuration `[x, y, psi, beta, phi]`.
@@ -101,11 +101,18 @@ struct Lean {
 
 /// psi's change after time `s` with u held: u1 * (cos beta0 - cos(beta0 + u2 s)) / u2, written as
 /// `u1 s sin(beta0 + u2 s / 2) sinc(u2 s / 2)` so it has no cancellation and no special case at u2 = 0.
-/// Also returns sin and cos of `u2 s / 2`, from which the caller gets beta(s).
-#[inline]
-fn psi_increment(lean: Lean, u1: f64, u2: f64, s: f64) -> (f64, (f64, f64)) {
+/// Also returns sin and cos of `u2 s / 2`, from which the caller gets beta(s). `sc` is the
+/// sin/cos routine valid for the angles at hand.
+#[inline(always)]
+fn psi_increment(
+    lean: Lean,
+    u1: f64,
+    u2: f64,
+    s: f64,
+    sc: impl Fn(f64) -> (f64, f64),
+) -> (f64, (f64, f64)) {
     let half = 0.5 * u2 * s;
-    let (sh, ch) = sin_cos(half);
+    let (sh, ch) = sc(half);
     let sin_mid = lean.sin * ch + lean.cos * sh;
     (u1 * s * sin_mid * sinc(half, sh), (sh, ch))
 }
@@ -141,7 +148,7 @@ fn segment(psi0: f64, beta0: f64, u1: f64, u2: f64, radius: f64, tau: f64) -> (f
     let (sp, cp) = sin_cos(psi0);
     let dx = radius * (cp * re - sp * im);
     let dy = radius * (sp * re + cp * im);
-    (dx, dy, psi_increment(lean, u1, u2, tau).0)
+    (dx, dy, psi_increment(lean, u1, u2, tau, sin_cos).0)
 }
 
 /// With beta constant psi turns at w = u1 sin beta and the centre runs on a circle:
@@ -157,27 +164,42 @@ fn constant_lean(lean: Lean, u1: f64, tau: f64) -> (f64, f64) {
 /// The same integral while beta moves, by Gauss-Legendre quadrature.
 fn quadrature(lean: Lean, u1: f64, u2: f64, tau: f64) -> (f64, f64) {
     // Rule and panel count from the largest phase change over the stretch; each tier keeps the
-    // Gauss-Legendre error bound below 1e-19 of the displacement.
+    // Gauss-Legendre error bound below 1e-19 of the displacement. The node angles (u2 s / 2 and
+    // psi's change) are at most theta, so the first two tiers use short sin/cos series.
     let theta = (u1.abs() + u2.abs()) * tau;
-    let (rule, panels): (&[(f64, f64)], usize) = if theta <= 0.02 {
-        (&GL3, 1)
+    if theta <= 0.02 {
+        panels(lean, u1, u2, tau, &GL3, 1, tiny_sin_cos)
     } else if theta <= 0.2 {
-        (&GL5, 1)
+        panels(lean, u1, u2, tau, &GL5, 1, small_sin_cos)
     } else {
         // Capped so that absurd inputs cost bounded time instead of hanging the importer.
-        (&GL8, theta.ceil().min(MAX_PANELS) as usize)
-    };
-    let width = tau / panels as f64;
+        let count = theta.ceil().min(MAX_PANELS) as usize;
+        panels(lean, u1, u2, tau, &GL8, count, sin_cos)
+    }
+}
+
+/// `count` equal panels of one Gauss-Legendre rule over [0, tau].
+#[inline(always)]
+fn panels(
+    lean: Lean,
+    u1: f64,
+    u2: f64,
+    tau: f64,
+    rule: &[(f64, f64)],
+    count: usize,
+    sc: impl Fn(f64) -> (f64, f64) + Copy,
+) -> (f64, f64) {
+    let width = tau / count as f64;
     let (mut re, mut im) = (0.0, 0.0);
     let mut integrand = |s: f64, w: f64| {
-        let (d, (sh, ch)) = psi_increment(lean, u1, u2, s);
-        let (sd, cd) = sin_cos(d);
+        let (d, (sh, ch)) = psi_increment(lean, u1, u2, s, sc);
+        let (sd, cd) = sc(d);
         // cos(beta0 + u2 s) by angle addition, with the double angle of u2 s / 2.
         let cb = lean.cos * (1.0 - 2.0 * sh * sh) - lean.sin * (2.0 * sh * ch);
         re += w * (u2 * cd + u1 * cb * sd);
         im += w * (u2 * sd - u1 * cb * cd);
     };
-    for k in 0..panels {
+    for k in 0..count {
         let mid = (k as f64 + 0.5) * width;
         let half = 0.5 * width;
         for &(x, w) in rule {

@@ -43,14 +43,73 @@ fn sign(x: f64) -> f64 {
 
 impl Trajectory {
     pub fn at(&self, t: f64, sphere_radius: f64) -> Desired {
+        Reference::new(*self, sphere_radius).at(t)
+    }
+
+    /// The actuation that realises the trajectory exactly.
+    pub fn feed_forward(&self, sphere_radius: f64) -> Actuation {
         match *self {
+            Trajectory::Line { speed, .. } => Actuation::new(speed / sphere_radius, 0.0),
+            Trajectory::Circle { radius, rate, .. } => {
+                let beta = (sphere_radius / radius).atan();
+                Actuation::new(radius * rate.abs() / (sphere_radius * beta.cos()), 0.0)
+            }
+        }
+    }
+
+    /// Distance from (x, y) to the path curve.
+    pub fn path_distance(&self, x: f64, y: f64) -> f64 {
+        match *self {
+            Trajectory::Line {
+                x0, y0, heading, ..
+            } => {
+                let (s, c) = heading.sin_cos();
+                ((x - x0) * s - (y - y0) * c).abs()
+            }
+            Trajectory::Circle { cx, cy, radius, .. } => ((x - cx).hypot(y - cy) - radius).abs(),
+        }
+    }
+}
+
+/// A trajectory for one sphere radius, with what does not change in time (the line's heading
+/// sin/cos, the circle's lean) worked out once: `at` runs at every controller sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reference {
+    trajectory: Trajectory,
+    /// (sin, cos) of the line's heading.
+    heading: (f64, f64),
+    /// The circle's constant lean, atan(R / radius) with the sign of the rate.
+    lean: f64,
+}
+
+impl Reference {
+    pub fn new(trajectory: Trajectory, sphere_radius: f64) -> Reference {
+        let (heading, lean) = match trajectory {
+            Trajectory::Line { heading, .. } => (heading.sin_cos(), 0.0),
+            Trajectory::Circle { radius, rate, .. } => {
+                ((0.0, 1.0), sign(rate) * (sphere_radius / radius).atan())
+            }
+        };
+        Reference {
+            trajectory,
+            heading,
+            lean,
+        }
+    }
+
+    pub fn trajectory(&self) -> &Trajectory {
+        &self.trajectory
+    }
+
+    pub fn at(&self, t: f64) -> Desired {
+        match self.trajectory {
             Trajectory::Line {
                 x0,
                 y0,
                 heading,
                 speed,
             } => {
-                let (s, c) = heading.sin_cos();
+                let (s, c) = self.heading;
                 Desired {
                     q: Tracked::new(
                         x0 + speed * t * c,
@@ -76,35 +135,11 @@ impl Trajectory {
                         cx + radius * c,
                         cy + radius * s,
                         th + FRAC_PI_2 + sg * FRAC_PI_2,
-                        sg * (sphere_radius / radius).atan(),
+                        self.lean,
                     ),
                     q_dot: Tracked::new(-radius * rate * s, radius * rate * c, rate, 0.0),
                 }
             }
-        }
-    }
-
-    /// The actuation that realises the trajectory exactly.
-    pub fn feed_forward(&self, sphere_radius: f64) -> Actuation {
-        match *self {
-            Trajectory::Line { speed, .. } => Actuation::new(speed / sphere_radius, 0.0),
-            Trajectory::Circle { radius, rate, .. } => {
-                let beta = (sphere_radius / radius).atan();
-                Actuation::new(radius * rate.abs() / (sphere_radius * beta.cos()), 0.0)
-            }
-        }
-    }
-
-    /// Distance from (x, y) to the path curve.
-    pub fn path_distance(&self, x: f64, y: f64) -> f64 {
-        match *self {
-            Trajectory::Line {
-                x0, y0, heading, ..
-            } => {
-                let (s, c) = heading.sin_cos();
-                ((x - x0) * s - (y - y0) * c).abs()
-            }
-            Trajectory::Circle { cx, cy, radius, .. } => ((x - cx).hypot(y - cy) - radius).abs(),
         }
     }
 }

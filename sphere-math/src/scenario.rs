@@ -205,7 +205,7 @@ impl Metrics {
     pub fn of(records: &[Record], path: &Trajectory) -> Metrics {
         let stop = records.last().map_or(0.0, |r| r.time);
         let steady: Vec<&Record> = records.iter().filter(|r| r.time >= stop / 2.0).collect();
-        let pos = |r: &Record| r.error[0].hypot(r.error[1]);
+        let pos = |r: &Record| crate::controller::position_error(&r.error);
         let max_of = |it: &mut dyn Iterator<Item = f64>| it.fold(0.0, f64::max);
         let accel = |i: usize| {
             records

@@ -73,6 +73,11 @@ pub struct Execution {
 /// An observer gets every communication point, t_0 included.
 pub trait Observer {
     fn record(&mut self, time: f64, values: &[f64]) -> Result<()>;
+
+    /// Everything recorded is stored (written, flushed); called before the run's clock stops.
+    fn finish(&mut self) -> Result<()> {
+        Ok(())
+    }
 }
 
 impl Execution {
@@ -361,6 +366,7 @@ impl Execution {
                 progress(k, n);
             }
         }
+        observer.finish()?;
         let elapsed = started.elapsed();
         progress(n, n);
         self.terminate(stop)?;
