@@ -155,3 +155,86 @@ impl Drop for CsvObserver {
         let _ = self.finish();
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::{Arc, Mutex};
+
+    /// A writer whose bytes the test can read back; fails once `limit` bytes are written.
+    #[derive(Clone)]
+    struct Shared {
+        bytes: Arc<Mutex<Vec<u8>>>,
+        limit: usize,
+    }
+
+    impl Write for Shared {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            let mut bytes = self.bytes.lock().unwrap();
+            if bytes.len() + buf.len() > self.limit {
+                return Err(std::io::Error::other("disk full"));
+            }
+            bytes.extend_from_slice(buf);
+            Ok(buf.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    fn shared(limit: usize) -> Shared {
+        Shared {
+            bytes: Arc::default(),
+            limit,
+        }
+    }
+
+    #[test]
+    fn rows_over_several_chunks_read_back_exactly() {
+        let out = shared(usize::MAX);
+        let columns = ["a.x".to_string(), "b,y".to_string()];
+        let mut csv = CsvObserver::to_writer(out.clone(), &columns).unwrap();
+        let rows = 3 * CHUNK_ROWS + 17;
+        let value = |k: usize| [(k as f64).sqrt() * 1e-7, -1.0 / (k as f64 + 3.0)];
+        for k in 0..rows {
+            csv.record(k as f64 * 0.01, &value(k)).unwrap();
+        }
+        csv.finish().unwrap();
+        csv.finish().unwrap();
+        let text = String::from_utf8(out.bytes.lock().unwrap().clone()).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(lines.next(), Some("time,a.x,\"b,y\""));
+        for k in 0..rows {
+            let fields: Vec<f64> = lines
+                .next()
+                .unwrap()
+                .split(',')
+                .map(|f| f.parse().unwrap())
+                .collect();
+            let [x, y] = value(k);
+            assert_eq!(fields, [k as f64 * 0.01, x, y], "row {k}");
+        }
+        assert_eq!(lines.next(), None);
+    }
+
+    #[test]
+    fn a_failing_writer_is_reported_by_record_or_finish() {
+        let mut csv = CsvObserver::to_writer(shared(100_000), &["v".to_string()]).unwrap();
+        let mut failure = None;
+        for k in 0..100 * CHUNK_ROWS {
+            if let Err(e) = csv.record(k as f64, &[1.0 / 3.0]) {
+                failure = Some(e);
+                break;
+            }
+        }
+        let failure = failure.or_else(|| csv.finish().err()).expect("an error");
+        assert!(format!("{failure:#}").contains("disk full"), "{failure:#}");
+    }
+
+    #[test]
+    fn a_row_of_the_wrong_width_is_refused() {
+        let mut csv = CsvObserver::to_writer(std::io::sink(), &["v".to_string()]).unwrap();
+        let e = csv.record(0.0, &[1.0, 2.0]).unwrap_err();
+        assert!(e.to_string().contains("2 values for 1 columns"), "{e}");
+    }
+}
