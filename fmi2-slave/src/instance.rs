@@ -351,22 +351,50 @@ impl<M: Model> Instance<M> {
         Ok(slot.parameter)
     }
 
+    #[cold]
+    #[inline(never)]
+    fn check_real_parameters(&self, vrs: &[u32], values: &[f64]) -> Result<(), fmi2Status> {
+        for (vr, value) in vrs.iter().zip(values) {
+            if self.layout.real_settable[*vr as usize].parameter
+                && let Err(e) = M::check_real(*vr, *value, &self.core.values)
+            {
+                let v = self.layout.real[*vr as usize];
+                return Err(self.rejected("fmi2SetReal", v, &value.to_string(), &e));
+            }
+        }
+        Ok(())
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn check_integer_parameters(&self, vrs: &[u32], values: &[i32]) -> Result<(), fmi2Status> {
+        for (vr, value) in vrs.iter().zip(values) {
+            if self.layout.integer_settable[*vr as usize].parameter
+                && let Err(e) = M::check_integer(*vr, *value, &self.core.values)
+            {
+                let v = self.layout.integer[*vr as usize];
+                return Err(self.rejected("fmi2SetInteger", v, &value.to_string(), &e));
+            }
+        }
+        Ok(())
+    }
+
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> fmi2Status {
         let mut any_parameter = false;
         for (vr, value) in vrs.iter().zip(values) {
             let table = (&self.layout.real_settable[..], &self.layout.real[..]);
-            let parameter = match self.check_set(table, *vr, "fmi2SetReal", "Real") {
-                Ok(parameter) => parameter,
+            match self.check_set(table, *vr, "fmi2SetReal", "Real") {
+                Ok(parameter) => any_parameter |= parameter,
                 Err(s) => return s,
-            };
-            any_parameter |= parameter;
+            }
             if !value.is_finite() {
                 return self.not_finite(self.layout.real[*vr as usize], *value);
             }
-            if parameter && let Err(e) = M::check_real(*vr, *value, &self.core.values) {
-                let v = self.layout.real[*vr as usize];
-                return self.rejected("fmi2SetReal", v, &value.to_string(), &e);
-            }
+        }
+        // The model's own checks apply to parameters only, so the per-step input loop above
+        // stays free of calls.
+        if any_parameter && let Err(s) = self.check_real_parameters(vrs, values) {
+            return s;
         }
         for (vr, value) in vrs.iter().zip(values) {
             self.core.values.real[*vr as usize] = *value;
@@ -379,17 +407,15 @@ impl<M: Model> Instance<M> {
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> fmi2Status {
         let mut any_parameter = false;
-        for (vr, value) in vrs.iter().zip(values) {
+        for vr in vrs {
             let table = (&self.layout.integer_settable[..], &self.layout.integer[..]);
-            let parameter = match self.check_set(table, *vr, "fmi2SetInteger", "Integer") {
-                Ok(parameter) => parameter,
+            match self.check_set(table, *vr, "fmi2SetInteger", "Integer") {
+                Ok(parameter) => any_parameter |= parameter,
                 Err(s) => return s,
-            };
-            any_parameter |= parameter;
-            if parameter && let Err(e) = M::check_integer(*vr, *value, &self.core.values) {
-                let v = self.layout.integer[*vr as usize];
-                return self.rejected("fmi2SetInteger", v, &value.to_string(), &e);
             }
+        }
+        if any_parameter && let Err(s) = self.check_integer_parameters(vrs, values) {
+            return s;
         }
         for (vr, value) in vrs.iter().zip(values) {
             self.core.values.integer[*vr as usize] = *value;

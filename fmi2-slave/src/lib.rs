@@ -18,6 +18,6 @@ pub mod xml;
 pub use instance::{Instance, Snapshot, decode_finite_array};
 pub use model::{Model, ModelInfo, Notes};
 pub use state::State;
-pub use values::Values;
+pub use values::{Values, all_finite};
 pub use variables::{Causality, Depends, Layout, Start, Type, Variability, Variable};
 pub mod testkit;

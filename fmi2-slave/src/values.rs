@@ -28,3 +28,31 @@ impl Values {
         self.integer[vr as usize]
     }
 }
+
+/// True when no value is infinite or NaN, without a branch per value: `v * 0` is zero exactly
+/// for finite `v`.
+#[inline]
+pub fn all_finite(values: &[f64]) -> bool {
+    values.iter().fold(0.0, |sum, v| sum + v * 0.0) == 0.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::all_finite;
+
+    #[test]
+    fn all_finite_spots_each_kind_of_non_finite_value() {
+        assert!(all_finite(&[]));
+        assert!(all_finite(&[
+            0.0,
+            -0.0,
+            f64::MAX,
+            -f64::MAX,
+            f64::MIN_POSITIVE,
+            1e-320
+        ]));
+        for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+            assert!(!all_finite(&[1.0, bad, 2.0]), "{bad}");
+        }
+    }
+}

@@ -4,7 +4,7 @@
 
 use crate::variables::{INFO, TRAJECTORY_CIRCLE, TRAJECTORY_EXTERNAL, TRAJECTORY_LINE, vi, vr};
 use fmi2_slave::codec::{DecodeError, Decoder, Encoder};
-use fmi2_slave::{Model, ModelInfo, Notes, Values, decode_finite_array};
+use fmi2_slave::{Model, ModelInfo, Notes, Values, all_finite, decode_finite_array};
 use sphere_math::controller::{
     ControllerParams, ControllerState, MotorLimit, Sample, Shunting, position_error,
 };
@@ -110,27 +110,24 @@ impl SphereController {
     }
 
     /// The outputs, in value-reference order from motor1_speed to position_error (the layout
-    /// is asserted below).
-    fn publish(sample: &Sample, position_error: f64, values: &mut Values) {
+    /// is asserted above).
+    fn outputs(sample: &Sample) -> [f64; 13] {
         let (q, e) = (&sample.desired.q, &sample.error);
-        values.set_block(
-            vr::MOTOR1_SPEED,
-            &[
-                sample.motor_speed[0],
-                sample.motor_speed[1],
-                sample.command[0],
-                sample.command[1],
-                q[0],
-                q[1],
-                q[2],
-                q[3],
-                e[0],
-                e[1],
-                e[2],
-                e[3],
-                position_error,
-            ],
-        );
+        [
+            sample.motor_speed[0],
+            sample.motor_speed[1],
+            sample.command[0],
+            sample.command[1],
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+            e[0],
+            e[1],
+            e[2],
+            e[3],
+            position_error(e),
+        ]
     }
 }
 
@@ -196,20 +193,14 @@ impl Model for SphereController {
         );
         // Finite inputs can still overflow (errors, the control law): nothing non-finite is
         // published, and the step that would commit it fails.
-        let position_error = position_error(&sample.error);
-        let published = sample.desired.q.iter().chain(sample.error.iter());
-        let finite = published
-            .chain(sample.command.iter())
-            .chain(sample.motor_speed.iter())
-            .all(|v| v.is_finite())
-            && position_error.is_finite();
-        if !finite {
+        let outputs = Self::outputs(&sample);
+        if !all_finite(&outputs) {
             self.pending = None;
             return Err(format!(
                 "the control law gave non-finite values at t = {time} (inputs too large)"
             ));
         }
-        Self::publish(&sample, position_error, values);
+        values.set_block(vr::MOTOR1_SPEED, &outputs);
         let mut next = self.state;
         next.commit(&sample);
         self.pending = Some((time, next));

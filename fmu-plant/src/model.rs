@@ -3,7 +3,9 @@
 #![forbid(unsafe_code)]
 
 use fmi2_slave::codec::{DecodeError, Decoder, Encoder};
-use fmi2_slave::{Depends, Model, ModelInfo, Notes, Values, Variable, decode_finite_array};
+use fmi2_slave::{
+    Depends, Model, ModelInfo, Notes, Values, Variable, all_finite, decode_finite_array,
+};
 use sphere_math::kinematics::{CompensatedConfig, Config, Hold, advance};
 use std::f64::consts::FRAC_PI_2;
 
@@ -95,15 +97,14 @@ pub struct SpherePlant {
     configuration: CompensatedConfig,
 }
 
+const _: () = assert!(
+    vr::Y == vr::X + 1 && vr::PSI == vr::X + 2 && vr::BETA == vr::X + 3 && vr::PHI == vr::X + 4
+);
+
 impl SpherePlant {
-    fn publish(&self, values: &mut Values) {
-        let p = self.configuration.value();
-        for (i, vr) in [vr::X, vr::Y, vr::PSI, vr::BETA, vr::PHI]
-            .into_iter()
-            .enumerate()
-        {
-            values.set_r(vr, p[i]);
-        }
+    /// x, y, psi, beta, phi are consecutive value references.
+    fn publish(p: &Config, values: &mut Values) {
+        values.set_block(vr::X, p.as_slice());
     }
 }
 
@@ -139,7 +140,7 @@ impl Model for SpherePlant {
         let plant = SpherePlant {
             configuration: CompensatedConfig::new(p),
         };
-        plant.publish(values);
+        SpherePlant::publish(&p, values);
         Ok(plant)
     }
 
@@ -152,15 +153,16 @@ impl Model for SpherePlant {
         };
         let mut next = self.configuration;
         advance(&mut next, &hold, values.r(vr::R), values.r(vr::BETA_MAX), h);
+        let p = next.value();
         // Refused before anything is published: the outputs keep the last finite configuration.
-        if !next.value().iter().all(|v| v.is_finite()) {
+        if !all_finite(p.as_slice()) {
             return Err(format!(
                 "the configuration would become non-finite with motor speeds ({}, {}) over h = {h}",
                 hold.u1, hold.u2
             ));
         }
         self.configuration = next;
-        self.publish(values);
+        SpherePlant::publish(&p, values);
         Ok(())
     }
 
