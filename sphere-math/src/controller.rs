@@ -62,6 +62,10 @@ pub fn position_error(error: &Tracked) -> f64 {
 
 /// Wrap an angle to (-pi, pi].
 pub fn wrap_angle(a: f64) -> f64 {
+    if a > -PI && a <= PI {
+        // The common case (a tracking error), and exactly what the formula below gives.
+        return a;
+    }
     let w = a - TAU * ((a + PI) / TAU).floor();
     // floor maps a = pi to -pi; the interval is closed at +pi.
     if w <= -PI { w + TAU } else { w }

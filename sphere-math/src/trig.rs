@@ -39,15 +39,32 @@ const COS: [f64; 9] = [
     -1.0 / 6_402_373_705_728_000.0,
 ];
 
-/// The series with the given leading coefficients, in Horner form.
-#[inline]
+/// c[0] + c[1] z + c[2] z^2 + ... by Estrin's scheme: pairs, then pairs of pairs with z^2, and
+/// so on. The levels are independent multiply-adds, so the latency grows with log2 of the
+/// length instead of the length (Horner's chain is what limited these calls).
+#[inline(always)]
+fn polynomial(z: f64, c: &[f64]) -> f64 {
+    let mut level = [0.0; 16];
+    let mut n = c.len();
+    level[..n].copy_from_slice(c);
+    let mut power = z;
+    while n > 1 {
+        let half = n.div_ceil(2);
+        for j in 0..half {
+            let high = if 2 * j + 1 < n { level[2 * j + 1] } else { 0.0 };
+            level[j] = level[2 * j] + high * power;
+        }
+        n = half;
+        power *= power;
+    }
+    level[0]
+}
+
+/// The series with the given leading coefficients.
+#[inline(always)]
 fn series(x: f64, sin: &[f64], cos: &[f64]) -> (f64, f64) {
     let z = x * x;
-    let horner = |c: &[f64]| {
-        let (last, rest) = c.split_last().expect("coefficients");
-        rest.iter().rev().fold(*last, |acc, k| acc * z + k)
-    };
-    (x + x * z * horner(sin), 1.0 + z * horner(cos))
+    (x + x * z * polynomial(z, sin), 1.0 + z * polynomial(z, cos))
 }
 
 /// For |x| <= 0.25, up to x^11 and x^12 (truncation below 3e-18): the plant's quadrature angles
