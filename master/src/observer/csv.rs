@@ -1,28 +1,39 @@
 //! CSV recording off the stepping thread: rows are copied into chunks of plain numbers, and a
-//! writer thread turns them into text (shortest round-trip floats) and writes the file. Formatting
-//! 19 numbers costs more than a coupled step, so on a machine with a second core this keeps it
-//! out of the loop; the loop only waits when the writer falls more than a few chunks behind.
+//! writer thread turns them into text (shortest round-trip floats) and writes the file.
+//! Formatting 19 numbers costs more than a coupled step, so the writer can fall behind; then the
+//! stepping thread formats the chunk itself instead of waiting, and the two share the work.
 
 use crate::execution::Observer;
 use anyhow::{Context, Result, anyhow};
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::Path;
-use std::sync::mpsc::{Receiver, SyncSender, channel, sync_channel};
+use std::sync::mpsc::{Receiver, Sender, SyncSender, TrySendError, channel, sync_channel};
 use std::thread::JoinHandle;
 
 /// Rows per chunk handed to the writer.
 const CHUNK_ROWS: usize = 1024;
-/// Full chunks that may wait for the writer before `record` blocks.
-const QUEUED_CHUNKS: usize = 4;
+/// Blocks that may wait for the writer before the stepping thread formats one itself.
+const QUEUED_BLOCKS: usize = 2;
+
+/// What the writer receives, in file order.
+enum Block {
+    /// Rows of numbers, for the writer to format.
+    Numbers(Vec<f64>),
+    /// Rows the stepping thread formatted while the writer was behind.
+    Text(Vec<u8>),
+}
 
 /// `time,<instance>.<variable>,...`, one row per communication point.
 pub struct CsvObserver {
     /// Values of `time` + the columns, row after row.
     chunk: Vec<f64>,
     width: usize,
-    full: Option<SyncSender<Vec<f64>>>,
-    /// Chunks the writer is done with, to be filled again (no allocation per chunk).
-    empty: Receiver<Vec<f64>>,
+    full: Option<SyncSender<Block>>,
+    /// Blocks the writer is done with, to be filled again (no allocation per chunk).
+    returned: Receiver<Block>,
+    spare_numbers: Vec<Vec<f64>>,
+    spare_text: Vec<Vec<u8>>,
+    number: zmij::Buffer,
     writer: Option<JoinHandle<Result<()>>>,
 }
 
@@ -39,7 +50,7 @@ impl CsvObserver {
 
     /// The same text into any writer (the benchmarks use `std::io::sink()`).
     pub fn to_writer(
-        writer: impl Write + Send + 'static,
+        mut out: impl Write + Send + 'static,
         columns: &[String],
     ) -> Result<CsvObserver> {
         // The header goes through the csv crate: names may need quoting. Rows are numbers only.
@@ -49,40 +60,66 @@ impl CsvObserver {
             header.write_field(c)?;
         }
         header.write_record(None::<&[u8]>)?;
-        let mut out = BufWriter::with_capacity(1 << 16, writer);
         out.write_all(&header.into_inner().context("CSV header")?)?;
         let width = columns.len() + 1;
-        let (full, chunks) = sync_channel::<Vec<f64>>(QUEUED_CHUNKS);
-        let (give_back, empty) = channel();
+        let (full, blocks) = sync_channel(QUEUED_BLOCKS);
+        let (give_back, returned) = channel();
         let writer = std::thread::Builder::new()
             .name("csv writer".into())
-            .spawn(move || write_rows(out, width, chunks, give_back))
+            .spawn(move || write_blocks(out, width, blocks, give_back))
             .context("starting the CSV writer thread")?;
         Ok(CsvObserver {
             chunk: Vec::with_capacity(CHUNK_ROWS * width),
             width,
             full: Some(full),
-            empty,
+            returned,
+            spare_numbers: Vec::new(),
+            spare_text: Vec::new(),
+            number: zmij::Buffer::new(),
             writer: Some(writer),
         })
     }
 
     fn hand_over(&mut self) -> Result<()> {
-        let next = self
-            .empty
-            .try_recv()
-            .unwrap_or_else(|_| Vec::with_capacity(CHUNK_ROWS * self.width));
-        let chunk = std::mem::replace(&mut self.chunk, next);
-        let sent = self.full.as_ref().map(|full| full.send(chunk).is_ok());
-        if sent == Some(true) {
-            return Ok(());
+        while let Ok(block) = self.returned.try_recv() {
+            match block {
+                Block::Numbers(numbers) => self.spare_numbers.push(numbers),
+                Block::Text(text) => self.spare_text.push(text),
+            }
         }
-        // The writer stopped: its error says why.
+        let next = self
+            .spare_numbers
+            .pop()
+            .unwrap_or_else(|| Vec::with_capacity(CHUNK_ROWS * self.width));
+        let chunk = std::mem::replace(&mut self.chunk, next);
+        let Some(full) = self.full.take() else {
+            return Err(self.stopped());
+        };
+        let sent = match full.try_send(Block::Numbers(chunk)) {
+            Ok(()) => Ok(()),
+            Err(TrySendError::Full(Block::Numbers(mut chunk))) => {
+                // The writer is behind: format here rather than wait for it.
+                let mut text = self.spare_text.pop().unwrap_or_default();
+                format_rows(&mut self.number, self.width, &chunk, &mut text);
+                chunk.clear();
+                self.spare_numbers.push(chunk);
+                full.send(Block::Text(text)).map_err(|_| ())
+            }
+            Err(_) => Err(()),
+        };
+        if sent.is_err() {
+            return Err(self.stopped());
+        }
+        self.full = Some(full);
+        Ok(())
+    }
+
+    /// The writer has stopped: its error says why.
+    fn stopped(&mut self) -> anyhow::Error {
         self.full = None;
-        Err(self
-            .join()
+        self.join()
             .err()
-            .unwrap_or_else(|| anyhow!("the CSV writer has stopped")))
+            .unwrap_or_else(|| anyhow!("the CSV writer has stopped"))
     }
 
     fn join(&mut self) -> Result<()> {
@@ -95,29 +132,45 @@ impl CsvObserver {
     }
 }
 
-fn write_rows(
-    mut out: BufWriter<impl Write>,
+/// Append the rows of `chunk` as CSV text.
+fn format_rows(number: &mut zmij::Buffer, width: usize, chunk: &[f64], text: &mut Vec<u8>) {
+    text.reserve(chunk.len() * 24);
+    for row in chunk.chunks_exact(width) {
+        for v in row {
+            text.extend_from_slice(number.format(*v).as_bytes());
+            text.push(b',');
+        }
+        // The row's last comma becomes its end of line.
+        *text.last_mut().expect("a row has the time at least") = b'\n';
+    }
+}
+
+/// Each block is written in one call (no per-row copies).
+fn write_blocks(
+    mut out: impl Write,
     width: usize,
-    chunks: Receiver<Vec<f64>>,
-    give_back: std::sync::mpsc::Sender<Vec<f64>>,
+    blocks: Receiver<Block>,
+    give_back: Sender<Block>,
 ) -> Result<()> {
     let mut number = zmij::Buffer::new();
-    let mut line = Vec::with_capacity(32 * width);
-    for mut chunk in chunks {
-        for row in chunk.chunks_exact(width) {
-            line.clear();
-            for (i, v) in row.iter().enumerate() {
-                if i > 0 {
-                    line.push(b',');
-                }
-                line.extend_from_slice(number.format(*v).as_bytes());
+    let mut text = Vec::new();
+    for block in blocks {
+        let done = match block {
+            Block::Numbers(mut chunk) => {
+                format_rows(&mut number, width, &chunk, &mut text);
+                out.write_all(&text)?;
+                text.clear();
+                chunk.clear();
+                Block::Numbers(chunk)
             }
-            line.push(b'\n');
-            out.write_all(&line)?;
-        }
-        chunk.clear();
-        // The observer may be gone already; then the chunk is simply dropped.
-        let _ = give_back.send(chunk);
+            Block::Text(mut formatted) => {
+                out.write_all(&formatted)?;
+                formatted.clear();
+                Block::Text(formatted)
+            }
+        };
+        // The observer may be gone already; then the block is simply dropped.
+        let _ = give_back.send(done);
     }
     out.flush()?;
     Ok(())
@@ -161,15 +214,18 @@ mod tests {
     use super::*;
     use std::sync::{Arc, Mutex};
 
-    /// A writer whose bytes the test can read back; fails once `limit` bytes are written.
+    /// A writer whose bytes the test can read back; fails once `limit` bytes are written;
+    /// takes `delay` per write (a slow disk, so that the stepping thread formats some chunks).
     #[derive(Clone)]
     struct Shared {
         bytes: Arc<Mutex<Vec<u8>>>,
         limit: usize,
+        delay: std::time::Duration,
     }
 
     impl Write for Shared {
         fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            std::thread::sleep(self.delay);
             let mut bytes = self.bytes.lock().unwrap();
             if bytes.len() + buf.len() > self.limit {
                 return Err(std::io::Error::other("disk full"));
@@ -186,15 +242,25 @@ mod tests {
         Shared {
             bytes: Arc::default(),
             limit,
+            delay: std::time::Duration::ZERO,
         }
     }
 
     #[test]
     fn rows_over_several_chunks_read_back_exactly() {
-        let out = shared(usize::MAX);
+        let slow = Shared {
+            delay: std::time::Duration::from_millis(20),
+            ..shared(usize::MAX)
+        };
+        for out in [shared(usize::MAX), slow] {
+            rows_read_back(out);
+        }
+    }
+
+    fn rows_read_back(out: Shared) {
         let columns = ["a.x".to_string(), "b,y".to_string()];
         let mut csv = CsvObserver::to_writer(out.clone(), &columns).unwrap();
-        let rows = 3 * CHUNK_ROWS + 17;
+        let rows = 9 * CHUNK_ROWS + 17;
         let value = |k: usize| [(k as f64).sqrt() * 1e-7, -1.0 / (k as f64 + 3.0)];
         for k in 0..rows {
             csv.record(k as f64 * 0.01, &value(k)).unwrap();
