@@ -24,7 +24,8 @@ COSIM = ROOT / "target" / "release" / "cosim"
 
 
 def ours(stop, h):
-    out = subprocess.run([str(COSIM), "-q", "run", str(FMU / "SphereRobot.ssp"), "--stop", str(stop), "--step", str(h),
+    # Pinned like libcosim (the CSV writer thread shares the CPU; with one column it has little to do).
+    out = subprocess.run(["taskset", "-c", "0", str(COSIM), "-q", "run", str(FMU / "SphereRobot.ssp"), "--stop", str(stop), "--step", str(h),
                           "--out", "/tmp/compare-ours.csv", "--record", "plant.x"], capture_output=True, text=True,
                          check=True).stdout
     return float(re.search(r"in (\d+) ns per step", out).group(1))
@@ -89,18 +90,22 @@ def criterion_medians():
 
 def main():
     p = argparse.ArgumentParser()
-    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--repeats", type=int, default=7)
     args = p.parse_args()
     table = []
     for h in (0.01, 0.001):
         # The Python loop at h = 0.001 runs 30 s of the scenario: ns per step is what is compared.
         stops = {"ours": 300.0, "fmpy": 300.0 if h == 0.01 else 30.0, "libcosim": 300.0}
-        results = {}
-        for name, fn in (("ours", ours), ("fmpy", fmpy_loop), ("libcosim", libcosim)):
-            repeats = args.repeats if name != "fmpy" else max(3, args.repeats // 2)
-            samples = [fn(stops[name], h) for _ in range(repeats)]
-            results[name] = statistics.median(samples)
-            print(f"h={h} {name}: median {results[name]:.0f} ns/step over {repeats} runs", flush=True)
+        tools = (("ours", ours), ("fmpy", fmpy_loop), ("libcosim", libcosim))
+        samples = {name: [] for name, _ in tools}
+        # Round robin: this VM's speed drifts over minutes, and drift then affects all tools alike.
+        for _ in range(args.repeats):
+            for name, fn in tools:
+                samples[name].append(fn(stops[name], h))
+        results = {name: statistics.median(v) for name, v in samples.items()}
+        for name, v in samples.items():
+            print(f"h={h} {name}: median {results[name]:.0f} ns/step over {len(v)} runs "
+                  f"(min {min(v):.0f}, max {max(v):.0f})", flush=True)
         table.append((h, results))
     import fmpy
     import libcosimpy
@@ -114,8 +119,10 @@ def main():
         f"Machine: {os.cpu_count()} CPUs, {cpu}; {platform.platform()}. {rustc}; Python {platform.python_version()}, "
         f"FMPy {fmpy.__version__}, libcosimpy {getattr(libcosimpy, '__version__', '0.0.6')}.",
         "",
-        "Method: the `circle` system of `target/fmu/SphereRobot.ssp` (plant + controller), median of several runs of",
-        "the stepping loop alone (loading excluded). Ours: `cosim run`'s own loop timing, recording one column.",
+        "Method: the `circle` system of `target/fmu/SphereRobot.ssp` (plant + controller), median of 7 runs (taken",
+        "round robin across the tools, since this VM's speed drifts over minutes) of",
+        "the stepping loop alone (loading excluded). Ours: `cosim run`'s own loop timing, recording one column,",
+        "pinned to one CPU with `taskset -c 0` (its CSV writer thread shares it).",
         "FMPy: a Python loop over `FMU2Slave` in the same order (Gauss-Seidel). libcosim: `simulate_until` on the",
         "SSP through libcosimpy, pinned to one CPU with `taskset -c 0` (it steps FMUs in parallel).",
         "",
