@@ -351,29 +351,22 @@ impl<M: Model> Instance<M> {
         Ok(slot.parameter)
     }
 
+    /// The model's checks of the parameters among `vrs` (`table` and `variables` of one type).
     #[cold]
     #[inline(never)]
-    fn check_real_parameters(&self, vrs: &[u32], values: &[f64]) -> Result<(), fmi2Status> {
+    fn check_parameters<T: Copy + std::fmt::Display>(
+        &self,
+        (table, variables): (&[Settable], &[&'static Variable]),
+        (vrs, values): (&[u32], &[T]),
+        check: fn(u32, T, &Values) -> Result<(), String>,
+        function: &str,
+    ) -> Result<(), fmi2Status> {
         for (vr, value) in vrs.iter().zip(values) {
-            if self.layout.real_settable[*vr as usize].parameter
-                && let Err(e) = M::check_real(*vr, *value, &self.core.values)
+            if table[*vr as usize].parameter
+                && let Err(e) = check(*vr, *value, &self.core.values)
             {
-                let v = self.layout.real[*vr as usize];
-                return Err(self.rejected("fmi2SetReal", v, &value.to_string(), &e));
-            }
-        }
-        Ok(())
-    }
-
-    #[cold]
-    #[inline(never)]
-    fn check_integer_parameters(&self, vrs: &[u32], values: &[i32]) -> Result<(), fmi2Status> {
-        for (vr, value) in vrs.iter().zip(values) {
-            if self.layout.integer_settable[*vr as usize].parameter
-                && let Err(e) = M::check_integer(*vr, *value, &self.core.values)
-            {
-                let v = self.layout.integer[*vr as usize];
-                return Err(self.rejected("fmi2SetInteger", v, &value.to_string(), &e));
+                let v = variables[*vr as usize];
+                return Err(self.rejected(function, v, &value.to_string(), &e));
             }
         }
         Ok(())
@@ -393,7 +386,11 @@ impl<M: Model> Instance<M> {
         }
         // The model's own checks apply to parameters only, so the per-step input loop above
         // stays free of calls.
-        if any_parameter && let Err(s) = self.check_real_parameters(vrs, values) {
+        let table = (&self.layout.real_settable[..], &self.layout.real[..]);
+        if any_parameter
+            && let Err(s) =
+                self.check_parameters(table, (vrs, values), M::check_real, "fmi2SetReal")
+        {
             return s;
         }
         for (vr, value) in vrs.iter().zip(values) {
@@ -414,7 +411,11 @@ impl<M: Model> Instance<M> {
                 Err(s) => return s,
             }
         }
-        if any_parameter && let Err(s) = self.check_integer_parameters(vrs, values) {
+        let table = (&self.layout.integer_settable[..], &self.layout.integer[..]);
+        if any_parameter
+            && let Err(s) =
+                self.check_parameters(table, (vrs, values), M::check_integer, "fmi2SetInteger")
+        {
             return s;
         }
         for (vr, value) in vrs.iter().zip(values) {
