@@ -24,10 +24,9 @@ COSIM = ROOT / "target" / "release" / "cosim"
 
 
 def ours(stop, h):
-    # Pinned like libcosim (the CSV writer thread shares the CPU; with one column it has little to do).
-    out = subprocess.run(["taskset", "-c", "0", str(COSIM), "-q", "run", str(FMU / "SphereRobot.ssp"), "--stop", str(stop), "--step", str(h),
-                          "--out", "/tmp/compare-ours.csv", "--record", "plant.x"], capture_output=True, text=True,
-                         check=True).stdout
+    # Pinned like libcosim; nothing recorded (no --out), as the FMPy loop and libcosim record nothing.
+    out = subprocess.run(["taskset", "-c", "0", str(COSIM), "-q", "run", str(FMU / "SphereRobot.ssp"), "--stop",
+                          str(stop), "--step", str(h)], capture_output=True, text=True, check=True).stdout
     return float(re.search(r"in (\d+) ns per step", out).group(1))
 
 
@@ -121,8 +120,8 @@ def main():
         "",
         "Method: the `circle` system of `target/fmu/SphereRobot.ssp` (plant + controller), median of 7 runs (taken",
         "round robin across the tools, since this VM's speed drifts over minutes) of",
-        "the stepping loop alone (loading excluded). Ours: `cosim run`'s own loop timing, recording one column,",
-        "pinned to one CPU with `taskset -c 0` (its CSV writer thread shares it).",
+        "the stepping loop alone (loading excluded), nothing recorded by any tool. Ours: `cosim run` without `--out`",
+        "(its own loop timing), pinned to one CPU with `taskset -c 0` like libcosim.",
         "FMPy: a Python loop over `FMU2Slave` in the same order (Gauss-Seidel). libcosim: `simulate_until` on the",
         "SSP through libcosimpy, pinned to one CPU with `taskset -c 0` (it steps FMUs in parallel).",
         "",

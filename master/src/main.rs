@@ -59,9 +59,9 @@ enum Command {
         /// Communication step in s.
         #[arg(long, default_value_t = STEP)]
         step: f64,
-        /// The CSV file to write.
+        /// The CSV file to write; without it nothing is recorded (a timing run).
         #[arg(long)]
-        out: PathBuf,
+        out: Option<PathBuf>,
         /// Record only these variables (comma-separated INSTANCE.VAR) [default: every Real output].
         #[arg(long, value_delimiter = ',')]
         record: Vec<String>,
@@ -169,7 +169,7 @@ fn run(
     system: &Path,
     stop: Option<f64>,
     step: f64,
-    out: &Path,
+    out: Option<&Path>,
     record: &[String],
     opts: Options,
 ) -> Result<()> {
@@ -186,19 +186,26 @@ fn run(
         ..opts
     };
     let mut execution = Execution::new(&structure, &opts)?;
-    let mut csv = CsvObserver::create(out, execution.columns())?;
+    let mut csv = match out {
+        Some(out) => Some(CsvObserver::create(out, execution.columns())?),
+        None => None,
+    };
     let bar = progress_bar("simulating");
-    let result = execution.run(stop, step, &mut csv, &|k, n| {
+    let observer = csv.as_mut().map(|c| c as &mut dyn Observer);
+    let result = execution.run(stop, step, observer, &|k, n| {
         bar.set_length(n as u64);
         bar.set_position(k as u64);
     });
     bar.finish_and_clear();
-    csv.finish()?;
-    let elapsed = result.with_context(|| {
-        format!(
+    if let Some(csv) = csv.as_mut() {
+        csv.finish()?;
+    }
+    let elapsed = result.with_context(|| match out {
+        Some(out) => format!(
             "the run stopped; the rows computed so far are in {}",
             out.display()
-        )
+        ),
+        None => "the run stopped".to_string(),
     })?;
     let steps = execution.steps(stop, step)?;
     println!(
@@ -213,7 +220,9 @@ fn run(
         },
         execution.order().join(", "),
         execution.columns().len(),
-        out.display()
+        out.map_or("not recorded (no --out)".to_string(), |o| o
+            .display()
+            .to_string())
     );
     Ok(())
 }
@@ -405,7 +414,7 @@ fn main() -> ExitCode {
             system,
             *stop,
             *step,
-            out,
+            out.as_deref(),
             record,
             options(coupling, cli.quiet),
         ),

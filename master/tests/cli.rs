@@ -103,6 +103,33 @@ fn run_writes_every_communication_point() {
 }
 
 #[test]
+fn run_without_out_records_nothing_and_reports_the_timing() {
+    let dir = tempfile::tempdir().unwrap();
+    let ssp = fmu_dir().join("SphereRobot.ssp");
+    let out = Command::new(env!("CARGO_BIN_EXE_cosim"))
+        .args(["run", ssp.to_str().unwrap(), "--stop", "3"])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("300 steps of 0.01 s") && stdout.contains("ns per step"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("not recorded (no --out)"), "{stdout}");
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        0,
+        "no file written"
+    );
+}
+
+#[test]
 fn set_and_record_and_jacobi() {
     let dir = tempfile::tempdir().unwrap();
     let ssp = fmu_dir().join("SphereRobot.ssp");

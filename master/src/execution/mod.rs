@@ -348,25 +348,32 @@ impl Execution {
         Ok(())
     }
 
-    /// Initialize, then step to `stop`, recording every communication point t_k = t0 + k h.
+    /// Initialize, then step to `stop`, recording every communication point t_k = t0 + k h (if
+    /// observed).
     /// Returns the wall time of the stepping loop alone.
     pub fn run(
         &mut self,
         stop: f64,
         h: f64,
-        observer: &mut dyn Observer,
+        mut observer: Option<&mut dyn Observer>,
         progress: &dyn Fn(usize, usize),
     ) -> Result<std::time::Duration> {
         let n = self.steps(stop, h)?;
         self.initialize(stop)?;
         let started = std::time::Instant::now();
         for k in 0..=n {
-            self.communication_point(k, h, Some(&mut *observer), k == n)?;
+            let this_point: Option<&mut dyn Observer> = match observer {
+                Some(ref mut o) => Some(&mut **o),
+                None => None,
+            };
+            self.communication_point(k, h, this_point, k == n)?;
             if k % 1024 == 0 {
                 progress(k, n);
             }
         }
-        observer.finish()?;
+        if let Some(observer) = observer {
+            observer.finish()?;
+        }
         let elapsed = started.elapsed();
         progress(n, n);
         self.terminate(stop)?;

@@ -83,7 +83,7 @@ pub fn run_scenario(
     let result = execution.run(
         scenario.stop,
         step,
-        &mut Tee(&mut file as &mut dyn Observer, &mut table),
+        Some(&mut Tee(&mut file as &mut dyn Observer, &mut table)),
         progress,
     );
     file.finish()?;

@@ -198,7 +198,7 @@ fn run_case(system_file: &Path, case: &Case) -> Outcome {
             let mut collector = Collector::default();
             loaded
                 .execution
-                .run(case.stop, case.step, &mut collector, &|_, _| {})?;
+                .run(case.stop, case.step, Some(&mut collector), &|_, _| {})?;
             Ok(Metrics::of(&collector.records, &case.scenario.trajectory))
         };
         match attempt() {
