@@ -94,12 +94,16 @@ def main():
     table = []
     for h in (0.01, 0.001):
         # The Python loop at h = 0.001 runs 30 s of the scenario: ns per step is what is compared.
-        stops = {"ours": 300.0, "fmpy": 300.0 if h == 0.01 else 30.0, "libcosim": 300.0}
+        # Ours runs 3x10^5 steps at both h: a 7 ms run is dominated by its warm-up (cold caches and
+        # branch predictors after the previous tool's process).
+        stops = {"ours": 3000.0 if h == 0.01 else 300.0, "fmpy": 300.0 if h == 0.01 else 30.0, "libcosim": 300.0}
         tools = (("ours", ours), ("fmpy", fmpy_loop), ("libcosim", libcosim))
         samples = {name: [] for name, _ in tools}
         # Round robin: this VM's speed drifts over minutes, and drift then affects all tools alike.
         for _ in range(args.repeats):
             for name, fn in tools:
+                # Let the kernel finish cleaning up after the previous process (it works on CPU 0 too).
+                time.sleep(1.0)
                 samples[name].append(fn(stops[name], h))
         results = {name: statistics.median(v) for name, v in samples.items()}
         for name, v in samples.items():

@@ -181,8 +181,16 @@ fn run(
             system.display()
         ),
     };
+    if out.is_none() && !record.is_empty() {
+        bail!("--record needs --out (the file to record into)");
+    }
     let opts = Options {
-        record: parse_record(record)?,
+        // Without a file only the connected outputs are read.
+        record: if out.is_none() {
+            Some(Vec::new())
+        } else {
+            parse_record(record)?
+        },
         ..opts
     };
     let mut execution = Execution::new(&structure, &opts)?;

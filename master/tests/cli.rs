@@ -127,6 +127,17 @@ fn run_without_out_records_nothing_and_reports_the_timing() {
         0,
         "no file written"
     );
+    refused(
+        &[
+            "run",
+            ssp.to_str().unwrap(),
+            "--stop",
+            "3",
+            "--record",
+            "plant.x",
+        ],
+        &["--record needs --out"],
+    );
 }
 
 #[test]
