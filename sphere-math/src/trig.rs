@@ -144,25 +144,20 @@ mod tests {
         );
     }
 
-    #[test]
-    fn small_angle_series_matches_libm() {
-        for k in -2500..=2500 {
-            let x = k as f64 * 1e-4;
-            let (s, c) = small_sin_cos(x);
-            // Within one unit in the last place of libm's results.
+    /// Within one unit in the last place of libm's results on [-limit, limit].
+    fn series_matches_libm(series: fn(f64) -> (f64, f64), limit: f64) {
+        for k in -2000..=2000 {
+            let x = f64::from(k) * limit / 2000.0;
+            let (s, c) = series(x);
             assert!((s - x.sin()).abs() <= f64::EPSILON * x.abs(), "sin {x}");
             assert!((c - x.cos()).abs() <= f64::EPSILON, "cos {x}");
         }
     }
 
     #[test]
-    fn tiny_angle_series_matches_libm() {
-        for k in -2000..=2000 {
-            let x = k as f64 * 1e-5;
-            let (s, c) = tiny_sin_cos(x);
-            assert!((s - x.sin()).abs() <= f64::EPSILON * x.abs(), "sin {x}");
-            assert!((c - x.cos()).abs() <= f64::EPSILON, "cos {x}");
-        }
+    fn short_series_match_libm_on_their_ranges() {
+        series_matches_libm(small_sin_cos, 0.25);
+        series_matches_libm(tiny_sin_cos, 0.02);
     }
 
     #[test]
