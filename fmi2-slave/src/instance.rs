@@ -328,8 +328,10 @@ impl<M: Model> Instance<M> {
     fn mark_changed(&mut self, any_parameter: bool) {
         if any_parameter || self.live_state() == State::InitializationMode {
             self.core.model = None;
+            self.core.outputs = Outputs::Stale;
+        } else if self.layout.feedthrough {
+            self.core.outputs = Outputs::Stale;
         }
-        self.core.outputs = Outputs::Stale;
     }
 
     /// The checks every set makes before a value is written: known, settable now. Returns
@@ -450,7 +452,8 @@ impl<M: Model> Instance<M> {
         }
         // The model steps from the instance's own time: outputs were sampled at it, and the
         // caller's point may differ from it by rounding.
-        let result = self.refresh_outputs(true).and_then(|()| {
+        // Without feedthrough the outputs do not depend on the inputs: nothing to recompute.
+        let result = self.refresh_outputs(self.layout.feedthrough).and_then(|()| {
             let core = &mut self.core;
             match core.model.as_mut() {
                 Some(model) => model.do_step(&mut core.values, core.time, h),

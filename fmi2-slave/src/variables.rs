@@ -163,6 +163,9 @@ pub struct Layout {
     /// Per value reference, what fmi2SetReal / fmi2SetInteger check, without reading the table.
     pub real_settable: Vec<Settable>,
     pub integer_settable: Vec<Settable>,
+    /// Some output depends on an input while stepping: only then do new inputs make the
+    /// outputs stale.
+    pub feedthrough: bool,
 }
 
 /// The states (as `State` bits) a variable may be set in, and whether it is a parameter.
@@ -192,6 +195,9 @@ impl Layout {
             integer: Vec::new(),
             real_settable: Vec::new(),
             integer_settable: Vec::new(),
+            feedthrough: table
+                .iter()
+                .any(|v| matches!(v.output_depends, Depends::On(list) if !list.is_empty())),
         };
         for t in [Type::Real, Type::Integer] {
             let mut of_type: Vec<&'static Variable> =
