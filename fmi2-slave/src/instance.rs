@@ -453,13 +453,15 @@ impl<M: Model> Instance<M> {
         // The model steps from the instance's own time: outputs were sampled at it, and the
         // caller's point may differ from it by rounding.
         // Without feedthrough the outputs do not depend on the inputs: nothing to recompute.
-        let result = self.refresh_outputs(self.layout.feedthrough).and_then(|()| {
-            let core = &mut self.core;
-            match core.model.as_mut() {
-                Some(model) => model.do_step(&mut core.values, core.time, h),
-                None => Err("model not initialized".to_string()),
-            }
-        });
+        let result = self
+            .refresh_outputs(self.layout.feedthrough)
+            .and_then(|()| {
+                let core = &mut self.core;
+                match core.model.as_mut() {
+                    Some(model) => model.do_step(&mut core.values, core.time, h),
+                    None => Err("model not initialized".to_string()),
+                }
+            });
         match result {
             Ok(()) => {
                 self.core.time = point + h;
