@@ -6,6 +6,7 @@ use fmu_controller::fmi2_exports::*;
 use fmu_controller::variables::vr;
 use sphere_math::controller::ControllerState;
 use sphere_math::kinematics::{Actuation, Tracked};
+use sphere_math::reference::Reference;
 use sphere_math::scenario::{SPHERE_RADIUS, circle_trajectory, controller_params, scenario};
 use std::ffi::CString;
 use std::hint::black_box;
@@ -15,7 +16,8 @@ fn sample(c: &mut Criterion) {
     group.bench_function("pure Rust sample+commit", |b| {
         let circle = scenario("circle").expect("the circle scenario");
         let params = controller_params(&circle);
-        let path = circle_trajectory();
+        // As the FMU holds it: the trajectory's constants worked out once.
+        let path = Reference::new(circle_trajectory(), SPHERE_RADIUS);
         let mut state = ControllerState::new(Actuation::zeros(), 1);
         let mut k = 0u64;
         b.iter(|| {
@@ -23,7 +25,7 @@ fn sample(c: &mut Criterion) {
             let s = params.sample(
                 &state,
                 black_box(&Tracked::new(2.0, 0.1, 3.2, 0.1)),
-                &path.at(t, SPHERE_RADIUS),
+                &path.at(t),
                 t,
             );
             state.commit(&s);

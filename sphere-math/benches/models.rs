@@ -2,6 +2,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use sphere_math::controller::ControllerState;
 use sphere_math::kinematics::{Actuation, CompensatedConfig, Config, Hold, Tracked, advance};
+use sphere_math::reference::Reference;
 use sphere_math::scenario::{SPHERE_RADIUS, circle_trajectory, controller_params, scenario};
 use std::hint::black_box;
 
@@ -22,13 +23,13 @@ fn plant(c: &mut Criterion) {
 fn controller(c: &mut Criterion) {
     let circle = scenario("circle").expect("the circle scenario");
     let params = controller_params(&circle);
-    let path = circle_trajectory();
+    let path = Reference::new(circle_trajectory(), SPHERE_RADIUS);
     c.bench_function("controller sample+commit", |b| {
         let mut state = ControllerState::new(Actuation::zeros(), 1);
         let mut t = 0.0;
         b.iter(|| {
             t += 0.01;
-            let d = path.at(t, SPHERE_RADIUS);
+            let d = path.at(t);
             let s = params.sample(&state, black_box(&Tracked::new(2.0, 0.1, 3.2, 0.1)), &d, t);
             state.commit(&s);
         });

@@ -97,10 +97,6 @@ impl Reference {
         }
     }
 
-    pub fn trajectory(&self) -> &Trajectory {
-        &self.trajectory
-    }
-
     pub fn at(&self, t: f64) -> Desired {
         match self.trajectory {
             Trajectory::Line {

@@ -2,7 +2,7 @@
 
 use crate::controller::{ControllerParams, ControllerState, MotorLimit, Shunting};
 use crate::kinematics::{Actuation, CompensatedConfig, Config, Hold, Tracked, advance};
-use crate::reference::Trajectory;
+use crate::reference::{Reference, Trajectory};
 use std::f64::consts::FRAC_PI_4;
 
 pub const SPHERE_RADIUS: f64 = 0.3;
@@ -120,6 +120,7 @@ pub fn simulate(s: &Scenario, step: f64) -> Vec<Record> {
     let params = controller_params(s);
     let mut controller = ControllerState::new(Actuation::zeros(), s.noise_seed);
     let mut plant = CompensatedConfig::new(s.initial);
+    let reference = Reference::new(s.trajectory, SPHERE_RADIUS);
     let n = (s.stop / step).round() as usize;
     let mut out = Vec::with_capacity(n + 1);
     for k in 0..=n {
@@ -132,7 +133,7 @@ pub fn simulate(s: &Scenario, step: f64) -> Vec<Record> {
         };
         let p = plant.value();
         let q = Tracked::new(p[0], p[1], p[2], p[3]);
-        let sample = params.sample(&controller, &q, &s.trajectory.at(t, SPHERE_RADIUS), t);
+        let sample = params.sample(&controller, &q, &reference.at(t), t);
         // Recorded at the master's communication point k h; sampled at the FMU's own time t.
         out.push(Record {
             time: k as f64 * step,

@@ -10,7 +10,7 @@ use crate::system::{SystemStructure, Value};
 use anyhow::{Context, Result, anyhow, bail};
 use exchange::{Exchange, Link};
 use fmi::fmi2::instance::{CoSimulation, Common};
-use slave::{Slave, check, resolve_start_values};
+use slave::{Slave, check, find_instance, resolve_start_values};
 
 /// A start value override `instance.variable=value`.
 #[derive(Debug, Clone)]
@@ -89,15 +89,6 @@ impl Execution {
             }
             slaves.push(Slave::load(&c.name, &c.fmu, options.fmu_logging)?);
         }
-        let find = |name: &str, slaves: &[Slave]| {
-            slaves.iter().position(|s| s.name == name).ok_or_else(|| {
-                let names: Vec<&str> = slaves.iter().map(|s| s.name.as_str()).collect();
-                anyhow!(
-                    "unknown instance `{name}` (the system has: {})",
-                    names.join(", ")
-                )
-            })
-        };
         let system_starts: Vec<(usize, String, Value)> = system
             .components
             .iter()
@@ -110,8 +101,10 @@ impl Execution {
         let mut dependencies = Vec::new();
         for k in &system.connections {
             let label = format!("{}.{} -> {}.{}", k.from.0, k.from.1, k.to.0, k.to.1);
-            let src = find(&k.from.0, &slaves).with_context(|| format!("connection {label}"))?;
-            let dst = find(&k.to.0, &slaves).with_context(|| format!("connection {label}"))?;
+            let src =
+                find_instance(&k.from.0, &slaves).with_context(|| format!("connection {label}"))?;
+            let dst =
+                find_instance(&k.to.0, &slaves).with_context(|| format!("connection {label}"))?;
             let sv = slaves[src]
                 .variable(&k.from.1)
                 .with_context(|| format!("connection {label}"))?;
@@ -205,7 +198,7 @@ impl Execution {
             }
             Some(list) => {
                 for (instance, variable) in list {
-                    let ci = find(instance, &slaves)
+                    let ci = find_instance(instance, &slaves)
                         .with_context(|| format!("--record {instance}.{variable}"))?;
                     let vi = slaves[ci].variable(variable)?;
                     let v = &slaves[ci].md.variables[vi];
