@@ -4,6 +4,8 @@
 
 pub mod algorithm;
 pub mod execution;
+pub mod fmi2;
+pub mod inspect;
 pub mod experiments;
 pub mod logging;
 pub mod observer;

@@ -45,6 +45,16 @@ struct Coupling {
     /// Step all FMUs in parallel from the previous values (Jacobi) instead of in feedthrough order.
     #[arg(long)]
     jacobi: bool,
+    /// Start values the FMU does not hold after initialization, and parameter values that match
+    /// no variable, are errors (default: warnings).
+    #[arg(long)]
+    strict: bool,
+    /// Algebraic loops: converged when no value changes by more than TOL * max(1, |value|).
+    #[arg(long, value_name = "TOL", default_value_t = 1e-10)]
+    loop_tolerance: f64,
+    /// Algebraic loops: passes allowed per communication point before the run stops.
+    #[arg(long, value_name = "N", default_value_t = 100)]
+    loop_max_iterations: usize,
 }
 
 #[derive(Subcommand)]
@@ -67,6 +77,12 @@ enum Command {
         record: Vec<String>,
         #[command(flatten)]
         coupling: Coupling,
+    },
+    /// Show an FMU's variables and capabilities, or a system's components, connections (with
+    /// their transformations), step order and algebraic loops.
+    Inspect {
+        /// An .fmu, or a .ssp/.ssd system.
+        path: PathBuf,
     },
     /// Run a table of cases (CSV: case, scenario, [stop], [step], plant.VAR..., controller.VAR...) to
     /// metrics, in parallel; one row per case, in the table's order.
@@ -137,6 +153,11 @@ fn options(c: &Coupling, quiet: bool) -> Options {
         overrides: c.set.clone(),
         record: None,
         fmu_logging: !quiet,
+        strict: c.strict,
+        loops: master::execution::LoopSettings {
+            tolerance: c.loop_tolerance,
+            max_iterations: c.loop_max_iterations.max(2),
+        },
     }
 }
 
@@ -195,7 +216,11 @@ fn run(
     };
     let mut execution = Execution::new(&structure, &opts)?;
     let mut csv = match out {
-        Some(out) => Some(CsvObserver::create(out, execution.columns())?),
+        Some(out) => Some(CsvObserver::create_typed(
+            out,
+            execution.columns(),
+            execution.column_kinds(),
+        )?),
         None => None,
     };
     let bar = progress_bar("simulating");
@@ -216,6 +241,15 @@ fn run(
         None => "the run stopped".to_string(),
     })?;
     let steps = execution.steps(stop, step)?;
+    if execution.has_loops() {
+        let l = execution.loop_stats();
+        println!(
+            "algebraic loops: {} solves, {:.2} iterations on average, {} at most",
+            l.solves,
+            l.iterations as f64 / l.solves.max(1) as f64,
+            l.max_iterations
+        );
+    }
     println!(
         "{}: {} steps of {step} s to t = {stop} in {:.0} ns per step ({} order: {}), {} columns -> {}",
         system.display(),
@@ -426,6 +460,7 @@ fn main() -> ExitCode {
             record,
             options(coupling, cli.quiet),
         ),
+        Command::Inspect { path } => master::inspect::inspect(path).map(|text| print!("{text}")),
         Command::Sweep {
             cases,
             out,

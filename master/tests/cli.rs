@@ -348,7 +348,7 @@ fn refusals_say_what_is_wrong() {
     );
     check(
         run(&types, &[]),
-        &["type mismatch", "x is Real but trajectory is Integer"],
+        &["plant.x -> controller.trajectory", "an output feeding a parameter"],
     );
     let looped = ssd(
         d,

@@ -122,21 +122,28 @@ pub fn simulate(s: &Scenario, step: f64) -> Vec<Record> {
     let mut plant = CompensatedConfig::new(s.initial);
     let reference = Reference::new(s.trajectory, SPHERE_RADIUS);
     let n = (s.stop / step).round() as usize;
+    // The master's last step ends exactly at the stop time (never past it).
+    let last_start = (n - 1) as f64 * step;
+    let last_step = if last_start + step == s.stop {
+        step
+    } else {
+        s.stop - last_start
+    };
     let mut out = Vec::with_capacity(n + 1);
     for k in 0..=n {
         // As an FMU sees it: t_k = (currentCommunicationPoint + h) of the last step, with the
         // master's points t_j = j h computed from the step count.
-        let t = if k == 0 {
-            0.0
-        } else {
-            (k - 1) as f64 * step + step
+        let t = match k {
+            0 => 0.0,
+            _ if k == n => last_start + last_step,
+            _ => (k - 1) as f64 * step + step,
         };
         let p = plant.value();
         let q = Tracked::new(p[0], p[1], p[2], p[3]);
         let sample = params.sample(&controller, &q, &reference.at(t), t);
         // Recorded at the master's communication point k h; sampled at the FMU's own time t.
         out.push(Record {
-            time: k as f64 * step,
+            time: if k == n { s.stop } else { k as f64 * step },
             x: p[0],
             y: p[1],
             error: sample.error,
@@ -151,7 +158,8 @@ pub fn simulate(s: &Scenario, step: f64) -> Vec<Record> {
             u2: sample.motor_speed[1],
             ..Hold::default()
         };
-        advance(&mut plant, &hold, SPHERE_RADIUS, 1.2, step);
+        let h = if k + 1 == n { last_step } else { step };
+        advance(&mut plant, &hold, SPHERE_RADIUS, 1.2, h);
     }
     out
 }

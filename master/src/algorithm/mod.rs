@@ -1,8 +1,10 @@
 //! The order in which components exchange values within one communication step.
 //!
 //! Gauss-Seidel: a component whose outputs depend directly on a connected input (feedthrough) reads
-//! its outputs only after that input's source has been read in the same step. Jacobi: all outputs
-//! are read first, then all inputs set (one step of delay through every connection).
+//! its outputs only after that input's source has been read in the same step. Components whose
+//! feedthrough forms a cycle (an algebraic loop, declared or assumed because `dependencies` is
+//! missing) are one stage, solved by fixed-point iteration. Jacobi: all outputs are read first,
+//! then all inputs set (one step of delay through every connection).
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Scheme {
@@ -18,54 +20,66 @@ pub struct Dependency {
     pub label: String,
 }
 
-/// Topological order (stable: the system's own order among independent components), or the
-/// variables of an algebraic loop.
-pub fn order(count: usize, dependencies: &[Dependency]) -> Result<Vec<usize>, String> {
-    let mut indegree = vec![0usize; count];
-    for d in dependencies {
-        indegree[d.to] += 1;
-    }
-    let mut done = vec![false; count];
-    let mut result = Vec::with_capacity(count);
-    while result.len() < count {
-        let Some(next) = (0..count).find(|&i| !done[i] && indegree[i] == 0) else {
-            return Err(describe_loop(count, dependencies, &done));
-        };
-        done[next] = true;
-        result.push(next);
-        for d in dependencies.iter().filter(|d| d.from == next) {
-            indegree[d.to] -= 1;
+/// The strongly connected components of the dependency graph in a topological order, each a
+/// list of components; a stage with more than one member, or one that feeds itself, is a loop.
+/// Stable: among independent stages the system's own order is kept, and members are listed in it.
+pub fn stages(count: usize, dependencies: &[Dependency]) -> Vec<Vec<usize>> {
+    // Reachability by repeated search: systems have a handful of FMUs.
+    let mut reach = vec![vec![false; count]; count];
+    for (start, row) in reach.iter_mut().enumerate() {
+        let mut stack = vec![start];
+        while let Some(at) = stack.pop() {
+            for d in dependencies.iter().filter(|d| d.from == at) {
+                if !row[d.to] {
+                    row[d.to] = true;
+                    stack.push(d.to);
+                }
+            }
         }
     }
-    Ok(result)
+    let mut group = vec![usize::MAX; count];
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for i in 0..count {
+        if group[i] != usize::MAX {
+            continue;
+        }
+        let members: Vec<usize> = (0..count)
+            .filter(|&j| j == i || (reach[i][j] && reach[j][i]))
+            .collect();
+        for &m in &members {
+            group[m] = groups.len();
+        }
+        groups.push(members);
+    }
+    // Kahn's algorithm over the groups, always taking the first ready one.
+    let n = groups.len();
+    let mut indegree = vec![0usize; n];
+    let mut edges = vec![Vec::new(); n];
+    for d in dependencies {
+        let (a, b) = (group[d.from], group[d.to]);
+        if a != b && !edges[a].contains(&b) {
+            edges[a].push(b);
+            indegree[b] += 1;
+        }
+    }
+    let mut done = vec![false; n];
+    let mut order = Vec::with_capacity(n);
+    while let Some(next) = (0..n).find(|&g| !done[g] && indegree[g] == 0) {
+        done[next] = true;
+        for &b in &edges[next] {
+            indegree[b] -= 1;
+        }
+        order.push(groups[next].clone());
+    }
+    order
 }
 
-/// Walk back along dependencies among the unordered components until one repeats.
-fn describe_loop(count: usize, dependencies: &[Dependency], done: &[bool]) -> String {
-    let start = (0..count).find(|&i| !done[i]).unwrap_or(0);
-    let mut path: Vec<&Dependency> = Vec::new();
-    let mut seen = vec![usize::MAX; count];
-    let mut at = start;
-    loop {
-        seen[at] = path.len();
-        let Some(d) = dependencies.iter().find(|d| d.to == at && !done[d.from]) else {
-            break;
-        };
-        path.push(d);
-        at = d.from;
-        if seen[at] != usize::MAX {
-            let cycle: Vec<String> = path[seen[at]..]
-                .iter()
-                .rev()
-                .map(|d| d.label.clone())
-                .collect();
-            return format!(
-                "algebraic loop through direct feedthrough: {} (break it with --jacobi, or remove a connection)",
-                cycle.join(", ")
-            );
-        }
-    }
-    "algebraic loop".to_string()
+/// Is this stage an algebraic loop (several members, or one feeding itself)?
+pub fn is_loop(stage: &[usize], dependencies: &[Dependency]) -> bool {
+    stage.len() > 1
+        || dependencies
+            .iter()
+            .any(|d| d.from == stage[0] && d.to == stage[0])
 }
 
 #[cfg(test)]
@@ -82,29 +96,28 @@ mod tests {
 
     #[test]
     fn orders_feedthrough_after_its_sources() {
-        assert_eq!(order(2, &[dep(0, 1, "a.y -> b.u")]).unwrap(), vec![0, 1]);
-        assert_eq!(order(2, &[dep(1, 0, "b.y -> a.u")]).unwrap(), vec![1, 0]);
-        assert_eq!(order(3, &[]).unwrap(), vec![0, 1, 2]);
+        let one = |v: Vec<usize>| v.into_iter().map(|i| vec![i]).collect::<Vec<_>>();
+        assert_eq!(stages(2, &[dep(0, 1, "a.y -> b.u")]), one(vec![0, 1]));
+        assert_eq!(stages(2, &[dep(1, 0, "b.y -> a.u")]), one(vec![1, 0]));
+        assert_eq!(stages(3, &[]), one(vec![0, 1, 2]));
         assert_eq!(
-            order(3, &[dep(2, 0, "c->a"), dep(0, 1, "a->b")]).unwrap(),
-            vec![2, 0, 1]
+            stages(3, &[dep(2, 0, "c->a"), dep(0, 1, "a->b")]),
+            one(vec![2, 0, 1])
         );
     }
 
     #[test]
-    fn refuses_a_loop_naming_its_connections() {
-        let e = order(
-            3,
-            &[
-                dep(0, 1, "a.y -> b.u"),
-                dep(1, 2, "b.y -> c.u"),
-                dep(2, 1, "c.y -> b.v"),
-            ],
-        )
-        .unwrap_err();
-        assert!(
-            e.contains("b.y -> c.u") && e.contains("c.y -> b.v") && !e.contains("a.y"),
-            "{e}"
-        );
+    fn groups_a_loop_into_one_stage_in_order() {
+        let deps = [
+            dep(0, 1, "a.y -> b.u"),
+            dep(1, 2, "b.y -> c.u"),
+            dep(2, 1, "c.y -> b.v"),
+            dep(2, 3, "c.z -> d.u"),
+        ];
+        let s = stages(4, &deps);
+        assert_eq!(s, vec![vec![0], vec![1, 2], vec![3]]);
+        assert!(is_loop(&s[1], &deps) && !is_loop(&s[0], &deps));
+        let own = [dep(0, 0, "a.y -> a.u")];
+        assert!(is_loop(&stages(1, &own)[0], &own));
     }
 }

@@ -1,124 +1,484 @@
-//! The values exchanged at each communication point: one flat buffer holding every value read
-//! (the bus), and the list of fmi2GetReal/fmi2SetReal calls in the scheme's order, worked out
-//! once so that a step is a walk over preallocated buffers.
+//! The values exchanged at each communication point: one flat buffer per FMI type holding every
+//! value read (the bus), and the list of get/set calls in the scheme's order, worked out once so
+//! that a step is a walk over preallocated buffers. Plain Real connections (the common case) are
+//! one copy per value; conversions and SSP transformations take a separate, general path. An
+//! algebraic loop is a group of calls repeated until the values read stop changing.
 
 use super::slave::{Slave, check};
-use crate::algorithm::Scheme;
-use anyhow::Result;
-use fmi::fmi2::instance::Common;
+use crate::system::Transform;
+use crate::system::model_description::VarType;
+use crate::system::units::Linear;
+use anyhow::{Result, bail};
 
-/// One connection, resolved: `slaves[src].read_vrs[slot]` feeds input `vr` of `dst`.
+/// A position on the bus: the buffer of one type and an index into it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct BusRef {
+    pub ty: VarType,
+    pub index: usize,
+}
+
+/// One connection, resolved: bus position `from` feeds input `vr` (of type `to_type`) of `dst`.
+#[derive(Debug, Clone)]
 pub(super) struct Link {
     pub src: usize,
-    pub slot: usize,
+    pub from: BusRef,
     pub dst: usize,
     pub vr: u32,
+    pub to_type: VarType,
+    pub transform: Transform,
+    pub unit: Option<Linear>,
+    pub label: String,
+}
+
+impl Link {
+    fn plain_real(&self) -> bool {
+        self.from.ty == VarType::Real
+            && self.to_type == VarType::Real
+            && self.transform == Transform::None
+            && self.unit.is_none()
+    }
+}
+
+#[derive(Debug, Default)]
+pub(super) struct Bus {
+    pub real: Vec<f64>,
+    pub integer: Vec<i32>,
+    pub boolean: Vec<i32>,
+    pub string: Vec<String>,
+}
+
+impl Bus {
+    /// A value as f64 (Integer, Enumeration and Boolean exactly; String has none).
+    pub(super) fn number(&self, r: BusRef) -> f64 {
+        match r.ty {
+            VarType::Real => self.real[r.index],
+            VarType::Integer | VarType::Enumeration => f64::from(self.integer[r.index]),
+            VarType::Boolean => f64::from(self.boolean[r.index]),
+            VarType::String => f64::NAN,
+        }
+    }
 }
 
 enum Call {
-    /// fmi2GetReal of `slave`'s read variables into `bus[start..start + vrs.len()]`.
+    /// fmi2Get* of `slave`'s read variables of one type into the bus from `start`.
     Read {
         slave: usize,
+        ty: VarType,
         vrs: Vec<u32>,
         start: usize,
     },
-    /// fmi2SetReal of inputs of `slave`, `values[j]` copied from `bus[sources[j]]` first.
-    Set {
+    /// fmi2SetReal of inputs of `slave`, `values[j]` copied from `bus.real[sources[j]]` first.
+    SetReal {
         slave: usize,
         vrs: Vec<u32>,
         values: Vec<f64>,
         sources: Vec<usize>,
     },
+    /// One input set through conversions or a transformation.
+    SetConverted { slave: usize, link: Link },
+    /// Repeat `calls` until the values they read settle (an algebraic loop).
+    Loop(Box<LoopGroup>),
+}
+
+struct LoopGroup {
+    calls: Vec<Call>,
+    /// The bus positions the loop's calls read, compared between passes.
+    watched: Vec<BusRef>,
+    labels: Vec<String>,
+    previous: Vec<f64>,
+    previous_text: Vec<String>,
+}
+
+/// Fixed-point iteration settings and what it took.
+#[derive(Debug, Clone, Copy)]
+pub struct LoopSettings {
+    /// A pass has converged when every value changed by at most `tolerance * max(1, |value|)`.
+    pub tolerance: f64,
+    pub max_iterations: usize,
+}
+
+impl Default for LoopSettings {
+    fn default() -> Self {
+        LoopSettings {
+            tolerance: 1e-10,
+            max_iterations: 100,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+pub struct LoopStats {
+    pub solves: u64,
+    pub iterations: u64,
+    pub max_iterations: usize,
 }
 
 pub(super) struct Exchange {
-    bus: Vec<f64>,
-    /// Where each slave's read variables start in the bus.
-    offsets: Vec<usize>,
+    pub(super) bus: Bus,
+    /// Where each slave's read variables of each type start in the bus: [real, int, bool, string].
+    offsets: Vec<[usize; 4]>,
     calls: Vec<Call>,
+    settings: LoopSettings,
+    pub(super) stats: LoopStats,
+}
+
+fn type_slot(ty: VarType) -> usize {
+    match ty {
+        VarType::Real => 0,
+        VarType::Integer | VarType::Enumeration => 1,
+        VarType::Boolean => 2,
+        VarType::String => 3,
+    }
+}
+
+/// A stage of the exchange: one FMU, or the FMUs of one algebraic loop.
+pub(super) enum Stage {
+    Single(usize),
+    Loop(Vec<usize>),
 }
 
 impl Exchange {
-    /// Gauss-Seidel: in `order`, each FMU gets the inputs whose sources were read before it, then
-    /// is read; the remaining inputs are set after all reads. Jacobi: all reads, then all sets.
-    pub(super) fn new(slaves: &[Slave], links: &[Link], order: &[usize], scheme: Scheme) -> Self {
+    /// `offsets_of` places each slave's reads on the bus. Stages run in order: each FMU gets the
+    /// inputs whose sources were read in an earlier stage, then is read; inside a loop the
+    /// members' mutual inputs are set and read again until they settle; the remaining inputs
+    /// (sources later in the order, without feedthrough) are set after all reads. Jacobi: one
+    /// stage per FMU with every input set after all reads.
+    pub(super) fn new(
+        slaves: &[Slave],
+        links: &[Link],
+        stages: &[Stage],
+        jacobi: bool,
+        settings: LoopSettings,
+    ) -> Self {
         let mut offsets = Vec::with_capacity(slaves.len());
-        let mut total = 0;
+        let mut totals = [0usize; 4];
         for s in slaves {
-            offsets.push(total);
-            total += s.read_vrs.len();
+            offsets.push(totals);
+            totals[0] += s.reads.real.len();
+            totals[1] += s.reads.integer.len();
+            totals[2] += s.reads.boolean.len();
+            totals[3] += s.reads.string.len();
         }
-        let position = |c: usize| order.iter().position(|&o| o == c).expect("ordered");
-        let early = |l: &Link| scheme == Scheme::GaussSeidel && position(l.src) < position(l.dst);
-        let set = |slave: usize, early_ones: bool| {
+        let stage_of = |c: usize| {
+            stages
+                .iter()
+                .position(|s| match s {
+                    Stage::Single(i) => *i == c,
+                    Stage::Loop(m) => m.contains(&c),
+                })
+                .expect("every slave is in a stage")
+        };
+        #[derive(PartialEq)]
+        enum When {
+            Early,
+            InLoop,
+            Late,
+        }
+        let when = |l: &Link| {
+            if jacobi {
+                return When::Late;
+            }
+            let (a, b) = (stage_of(l.src), stage_of(l.dst));
+            if a < b {
+                When::Early
+            } else if a == b && matches!(stages[a], Stage::Loop(_)) {
+                When::InLoop
+            } else {
+                When::Late
+            }
+        };
+        let sets = |slave: usize, which: When| -> Vec<Call> {
             let chosen: Vec<&Link> = links
                 .iter()
-                .filter(|l| l.dst == slave && early(l) == early_ones)
+                .filter(|l| l.dst == slave && when(l) == which)
                 .collect();
-            (!chosen.is_empty()).then(|| Call::Set {
+            let (plain, converted): (Vec<&Link>, Vec<&Link>) =
+                chosen.into_iter().partition(|l| l.plain_real());
+            let mut calls = Vec::new();
+            if !plain.is_empty() {
+                calls.push(Call::SetReal {
+                    slave,
+                    vrs: plain.iter().map(|l| l.vr).collect(),
+                    values: vec![0.0; plain.len()],
+                    sources: plain.iter().map(|l| l.from.index).collect(),
+                });
+            }
+            calls.extend(converted.into_iter().map(|l| Call::SetConverted {
                 slave,
-                vrs: chosen.iter().map(|l| l.vr).collect(),
-                values: vec![0.0; chosen.len()],
-                sources: chosen.iter().map(|l| offsets[l.src] + l.slot).collect(),
-            })
+                link: l.clone(),
+            }));
+            calls
         };
-        let read = |slave: usize| {
-            let vrs = slaves[slave].read_vrs.clone();
-            (!vrs.is_empty()).then(|| Call::Read {
+        let reads = |slave: usize| -> Vec<Call> {
+            let r = &slaves[slave].reads;
+            [
+                (VarType::Real, &r.real),
+                (VarType::Integer, &r.integer),
+                (VarType::Boolean, &r.boolean),
+                (VarType::String, &r.string),
+            ]
+            .into_iter()
+            .filter(|(_, vrs)| !vrs.is_empty())
+            .map(|(ty, vrs)| Call::Read {
                 slave,
-                vrs,
-                start: offsets[slave],
+                ty,
+                vrs: vrs.clone(),
+                start: offsets[slave][type_slot(ty)],
             })
+            .collect()
         };
         let mut calls = Vec::new();
-        for &i in order {
-            calls.extend(set(i, true));
-            calls.extend(read(i));
-        }
-        for i in 0..slaves.len() {
-            calls.extend(set(i, false));
-        }
-        Exchange {
-            bus: vec![0.0; total],
-            offsets,
-            calls,
-        }
-    }
-
-    /// The bus position of `slaves[slave].read_vrs[slot]`.
-    pub(super) fn index(&self, slave: usize, slot: usize) -> usize {
-        self.offsets[slave] + slot
-    }
-
-    pub(super) fn value(&self, index: usize) -> f64 {
-        self.bus[index]
-    }
-
-    pub(super) fn run(&mut self, slaves: &mut [Slave], time: f64) -> Result<()> {
-        let bus = &mut self.bus;
-        for call in &mut self.calls {
-            match call {
-                Call::Read { slave, vrs, start } => {
-                    let s = &mut slaves[*slave];
-                    let out = &mut bus[*start..*start + vrs.len()];
-                    let result = s.instance.get_real(vrs, out);
-                    check(s, "fmi2GetReal", time, result)?;
+        for stage in stages {
+            match stage {
+                Stage::Single(i) => {
+                    calls.extend(sets(*i, When::Early));
+                    calls.extend(reads(*i));
                 }
-                Call::Set {
-                    slave,
-                    vrs,
-                    values,
-                    sources,
-                } => {
-                    for (v, &i) in values.iter_mut().zip(sources.iter()) {
-                        *v = bus[i];
+                Stage::Loop(members) => {
+                    for &m in members {
+                        calls.extend(sets(m, When::Early));
                     }
-                    let s = &mut slaves[*slave];
-                    let result = s.instance.set_real(vrs, values);
-                    check(s, "fmi2SetReal", time, result)?;
+                    let mut inner = Vec::new();
+                    let mut watched = Vec::new();
+                    for &m in members {
+                        inner.extend(sets(m, When::InLoop));
+                        inner.extend(reads(m));
+                        let r = &slaves[m].reads;
+                        for (ty, n) in [
+                            (VarType::Real, r.real.len()),
+                            (VarType::Integer, r.integer.len()),
+                            (VarType::Boolean, r.boolean.len()),
+                            (VarType::String, r.string.len()),
+                        ] {
+                            let start = offsets[m][type_slot(ty)];
+                            watched.extend((start..start + n).map(|index| BusRef { ty, index }));
+                        }
+                    }
+                    let labels = links
+                        .iter()
+                        .filter(|l| when(l) == When::InLoop && members.contains(&l.dst))
+                        .map(|l| l.label.clone())
+                        .collect();
+                    calls.push(Call::Loop(Box::new(LoopGroup {
+                        calls: inner,
+                        previous: vec![0.0; watched.len()],
+                        previous_text: Vec::new(),
+                        watched,
+                        labels,
+                    })));
                 }
             }
         }
-        Ok(())
+        for i in 0..slaves.len() {
+            calls.extend(sets(i, When::Late));
+        }
+        Exchange {
+            bus: Bus {
+                real: vec![0.0; totals[0]],
+                integer: vec![0; totals[1]],
+                boolean: vec![0; totals[2]],
+                string: vec![String::new(); totals[3]],
+            },
+            offsets,
+            calls,
+            settings,
+            stats: LoopStats::default(),
+        }
     }
+
+    /// The bus position of a slave's read slot.
+    pub(super) fn position(&self, slave: usize, ty: VarType, slot: usize) -> BusRef {
+        BusRef {
+            ty,
+            index: self.offsets[slave][type_slot(ty)] + slot,
+        }
+    }
+
+    pub(super) fn run(&mut self, slaves: &mut [Slave], time: f64) -> Result<()> {
+        let Exchange {
+            bus,
+            calls,
+            settings,
+            stats,
+            ..
+        } = self;
+        run_calls(calls, bus, slaves, time, *settings, stats)
+    }
+}
+
+fn run_calls(
+    calls: &mut [Call],
+    bus: &mut Bus,
+    slaves: &mut [Slave],
+    time: f64,
+    settings: LoopSettings,
+    stats: &mut LoopStats,
+) -> Result<()> {
+    for call in calls {
+        match call {
+            Call::Read {
+                slave,
+                ty,
+                vrs,
+                start,
+            } => read(&mut slaves[*slave], *ty, vrs, *start, bus, time)?,
+            Call::SetReal {
+                slave,
+                vrs,
+                values,
+                sources,
+            } => {
+                for (v, &i) in values.iter_mut().zip(sources.iter()) {
+                    *v = bus.real[i];
+                }
+                let s = &mut slaves[*slave];
+                let status = s.instance.set_real(vrs, values);
+                check(s, "fmi2SetReal", time, status)?;
+            }
+            Call::SetConverted { slave, link } => set_converted(&mut slaves[*slave], link, bus, time)?,
+            Call::Loop(group) => solve_loop(group, bus, slaves, time, settings, stats)?,
+        }
+    }
+    Ok(())
+}
+
+#[inline]
+fn read(s: &mut Slave, ty: VarType, vrs: &[u32], start: usize, bus: &mut Bus, time: f64) -> Result<()> {
+    let end = start + vrs.len();
+    let (status, function) = match ty {
+        VarType::Real => (s.instance.get_real(vrs, &mut bus.real[start..end]), "fmi2GetReal"),
+        VarType::Integer | VarType::Enumeration => (
+            s.instance.get_integer(vrs, &mut bus.integer[start..end]),
+            "fmi2GetInteger",
+        ),
+        VarType::Boolean => (
+            s.instance.get_boolean(vrs, &mut bus.boolean[start..end]),
+            "fmi2GetBoolean",
+        ),
+        VarType::String => (
+            s.instance.get_string(vrs, &mut bus.string[start..end]),
+            "fmi2GetString",
+        ),
+    };
+    check(s, function, time, status)
+}
+
+#[cold]
+fn set_converted(s: &mut Slave, l: &Link, bus: &Bus, time: f64) -> Result<()> {
+    let vr = [l.vr];
+    let status = match l.to_type {
+        VarType::Real => {
+            let mut v = bus.number(l.from);
+            if let Some(u) = l.unit {
+                v = u.apply(v);
+            }
+            if let Transform::Linear(t) = &l.transform {
+                v = t.apply(v);
+            }
+            s.instance.set_real(&vr, &[v])
+        }
+        VarType::Integer | VarType::Enumeration => {
+            let mut v = match l.from.ty {
+                VarType::Integer | VarType::Enumeration => bus.integer[l.from.index],
+                VarType::Boolean => bus.boolean[l.from.index],
+                _ => bail!("{}: internal: no integer conversion", l.label),
+            };
+            if let Transform::IntegerMap(m) = &l.transform {
+                v = m.iter().find(|(a, _)| *a == v).map_or(v, |(_, b)| *b);
+            }
+            s.instance.set_integer(&vr, &[v])
+        }
+        VarType::Boolean => {
+            let mut v = bus.boolean[l.from.index] != 0;
+            if let Transform::BooleanMap(m) = &l.transform {
+                v = m.iter().find(|(a, _)| *a == v).map_or(v, |(_, b)| *b);
+            }
+            s.instance.set_boolean(&vr, &[i32::from(v)])
+        }
+        VarType::String => {
+            s.instance
+                .set_string(&vr, std::slice::from_ref(&bus.string[l.from.index]))?
+        }
+    };
+    let function = match l.to_type {
+        VarType::Real => "fmi2SetReal",
+        VarType::Integer | VarType::Enumeration => "fmi2SetInteger",
+        VarType::Boolean => "fmi2SetBoolean",
+        VarType::String => "fmi2SetString",
+    };
+    check(s, function, time, status)
+}
+
+fn snapshot(group: &mut LoopGroup, bus: &Bus) {
+    group.previous.clear();
+    group.previous_text.clear();
+    for r in &group.watched {
+        if r.ty == VarType::String {
+            group.previous_text.push(bus.string[r.index].clone());
+        } else {
+            group.previous.push(bus.number(*r));
+        }
+    }
+}
+
+/// The largest scaled change since the snapshot, with the bus position where it is.
+fn residual(group: &LoopGroup, bus: &Bus) -> (f64, usize) {
+    let (mut worst, mut at, mut n, mut t) = (0.0f64, 0, 0, 0);
+    for (k, r) in group.watched.iter().enumerate() {
+        let change = if r.ty == VarType::String {
+            t += 1;
+            if bus.string[r.index] == group.previous_text[t - 1] {
+                0.0
+            } else {
+                f64::INFINITY
+            }
+        } else {
+            n += 1;
+            let (old, new) = (group.previous[n - 1], bus.number(*r));
+            if old == new {
+                0.0
+            } else {
+                (new - old).abs() / new.abs().max(1.0)
+            }
+        };
+        if !(change <= worst) {
+            worst = change;
+            at = k;
+        }
+    }
+    (worst, at)
+}
+
+#[cold]
+fn solve_loop(
+    group: &mut LoopGroup,
+    bus: &mut Bus,
+    slaves: &mut [Slave],
+    time: f64,
+    settings: LoopSettings,
+    stats: &mut LoopStats,
+) -> Result<()> {
+    let mut iterations = 0;
+    loop {
+        snapshot(group, bus);
+        run_calls(&mut group.calls, bus, slaves, time, settings, stats)?;
+        iterations += 1;
+        let (change, at) = residual(group, bus);
+        // A second pass is needed to see that the inputs set from the first one change nothing.
+        if iterations >= 2 && change <= settings.tolerance {
+            break;
+        }
+        if iterations >= settings.max_iterations {
+            bail!(
+                "the algebraic loop {} did not converge at t = {time}: {} iterations, last relative change {change:e} (tolerance {:e}) in bus value {at}",
+                group.labels.join(", "),
+                iterations,
+                settings.tolerance
+            );
+        }
+    }
+    stats.solves += 1;
+    stats.iterations += iterations as u64;
+    stats.max_iterations = stats.max_iterations.max(iterations);
+    Ok(())
 }

@@ -1,18 +1,21 @@
-//! Loading FMUs and running the coupled system: communication points from the step count,
-//! preallocated value buffers, one get/set call per FMU and direction per step.
+//! Loading FMUs and running the coupled system: initialization in the order every exporter
+//! survives, communication points from the step count ending exactly at the stop time,
+//! preallocated value buffers, one get/set call per FMU, type and direction per step.
 
 mod exchange;
 mod slave;
 
-use crate::algorithm::{self, Dependency, Scheme};
-use crate::system::model_description::VarType;
-use crate::system::{SystemStructure, Value};
-use anyhow::{Context, Result, anyhow, bail};
-use exchange::{Exchange, Link};
-use fmi::fmi2::instance::{CoSimulation, Common};
-use slave::{Slave, check, find_instance, resolve_start_values};
+pub use exchange::{LoopSettings, LoopStats};
 
-/// A start value override `instance.variable=value`.
+use crate::algorithm::{self, Scheme};
+use crate::system::model_description::{Causality, VarType};
+use crate::system::resolve::{self, Resolved};
+use crate::system::{SystemStructure, Transform, Value};
+use anyhow::{Context, Result, anyhow, bail};
+use exchange::{BusRef, Exchange, Link, Stage};
+use slave::{Slave, check, find_instance};
+
+/// A start value override `instance.variable=value` (the instance may be `subsystem.instance`).
 #[derive(Debug, Clone)]
 pub struct Override {
     pub instance: String,
@@ -41,10 +44,14 @@ impl std::str::FromStr for Override {
 pub struct Options {
     pub scheme: Scheme,
     pub overrides: Vec<Override>,
-    /// Variables to record as (instance, variable); `None`: every Real output.
+    /// Variables to record as (instance, variable); `None`: every output.
     pub record: Option<Vec<(String, String)>>,
     /// Ask the FMUs for their info messages too.
     pub fmu_logging: bool,
+    /// Start values the FMU does not hold after initialization, and parameter names that match
+    /// nothing, are errors instead of warnings.
+    pub strict: bool,
+    pub loops: LoopSettings,
 }
 
 impl Default for Options {
@@ -54,25 +61,33 @@ impl Default for Options {
             overrides: Vec::new(),
             record: None,
             fmu_logging: false,
+            strict: false,
+            loops: LoopSettings::default(),
         }
     }
 }
 
-pub struct Execution {
-    slaves: Vec<Slave>,
-    system_starts: Vec<(usize, String, Value)>,
-    order: Vec<usize>,
-    exchange: Exchange,
-    /// Bus positions of the recorded variables.
-    recorded: Vec<usize>,
-    columns: Vec<String>,
-    row: Vec<f64>,
-    pub start_time: f64,
+/// How a recorded column is written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ColumnKind {
+    Real,
+    /// Integer and Enumeration: whole numbers.
+    Integer,
+    /// 0 or 1.
+    Boolean,
+    /// Quoted text (RFC 4180 where needed).
+    String,
 }
 
 /// An observer gets every communication point, t_0 included.
 pub trait Observer {
+    /// Numbers of every column (a String column's number is NaN).
     fn record(&mut self, time: f64, values: &[f64]) -> Result<()>;
+
+    /// A row with String columns: `texts` holds the text of each String column, in column order.
+    fn record_with_text(&mut self, time: f64, values: &[f64], _texts: &[String]) -> Result<()> {
+        self.record(time, values)
+    }
 
     /// Everything recorded is stored (written, flushed); called before the run's clock stops.
     fn finish(&mut self) -> Result<()> {
@@ -80,156 +95,294 @@ pub trait Observer {
     }
 }
 
+/// The communication grid: t_k = t0 + k h, the last point the stop time itself.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Grid {
+    pub start: f64,
+    pub stop: f64,
+    pub h: f64,
+    pub steps: usize,
+    /// The interval is not a whole number of steps: the last one is shorter.
+    pub shortened: bool,
+}
+
+impl Grid {
+    pub fn new(start: f64, stop: f64, h: f64) -> Result<Grid> {
+        if !(h > 0.0 && h.is_finite()) {
+            bail!("the step size must be positive, got {h}");
+        }
+        if !(start.is_finite() && stop.is_finite()) {
+            bail!("start and stop time must be finite, got {start} and {stop}");
+        }
+        let span = stop - start;
+        if !(span > 0.0) {
+            bail!("the stop time {stop} must be after the start time {start}");
+        }
+        let ratio = span / h;
+        if ratio > 1e15 {
+            bail!("{ratio:e} steps of {h} s from {start} to {stop} are too many");
+        }
+        let whole = ratio.round();
+        let (steps, shortened) = if whole >= 1.0 && (whole * h - span).abs() <= 1e-9 * span.abs().max(h) {
+            (whole as usize, false)
+        } else {
+            (ratio.floor() as usize + 1, true)
+        };
+        Ok(Grid {
+            start,
+            stop,
+            h,
+            steps,
+            shortened,
+        })
+    }
+
+    /// Communication point k; the last is the stop time exactly.
+    #[inline]
+    pub fn time(&self, k: usize) -> f64 {
+        if k >= self.steps {
+            self.stop
+        } else {
+            self.start + k as f64 * self.h
+        }
+    }
+
+    /// The step from point k: h, except that the last one ends exactly at the stop time.
+    #[inline]
+    pub fn step(&self, k: usize) -> f64 {
+        let t = self.time(k);
+        if k + 1 >= self.steps && t + self.h != self.stop {
+            self.stop - t
+        } else {
+            self.h
+        }
+    }
+}
+
+pub struct Execution {
+    slaves: Vec<Slave>,
+    resolved: Resolved,
+    /// Start values from the system, per slave: (variable index, value).
+    system_starts: Vec<Vec<(usize, Value)>>,
+    stages: Vec<Vec<usize>>,
+    loops: Vec<bool>,
+    exchange: Exchange,
+    /// Bus positions of the recorded variables.
+    recorded: Vec<BusRef>,
+    columns: Vec<String>,
+    kinds: Vec<ColumnKind>,
+    row: Vec<f64>,
+    texts: Vec<String>,
+    connections: Vec<String>,
+    strict: bool,
+    pub start_time: f64,
+}
+
+/// `name` split into an instance of `slaves` and the rest (instances may contain dots).
+fn split_name(slaves: &[Slave], instance: &str, variable: &str) -> Result<(usize, String)> {
+    let full = format!("{instance}.{variable}");
+    slaves
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| full.starts_with(&format!("{}.", s.name)))
+        .max_by_key(|(_, s)| s.name.len())
+        .map(|(i, s)| (i, full[s.name.len() + 1..].to_string()))
+        .ok_or_else(|| find_instance(instance, slaves).unwrap_err())
+}
+
 impl Execution {
     pub fn new(system: &SystemStructure, options: &Options) -> Result<Execution> {
-        let mut slaves = Vec::new();
+        let mut slaves: Vec<Slave> = Vec::new();
         for c in &system.components {
-            if slaves.iter().any(|s: &Slave| s.name == c.name) {
+            if slaves.iter().any(|s| s.name == c.name) {
                 bail!("two components are named {}", c.name);
             }
-            slaves.push(Slave::load(&c.name, &c.fmu, options.fmu_logging)?);
+            if c.implementation == "ModelExchange" {
+                bail!(
+                    "component {}: implementation=\"ModelExchange\" asks for Model Exchange, which cosim does not run; use CoSimulation or any",
+                    c.name
+                );
+            }
+            let slave = Slave::load(&c.name, &c.fmu, options.fmu_logging)?;
+            if let Some(other) = slaves.iter().find(|s| s.md.guid == slave.md.guid)
+                && slave.md.capabilities.can_be_instantiated_only_once_per_process
+            {
+                bail!(
+                    "components {} and {} are both {} ({}), which says canBeInstantiatedOnlyOncePerProcess=\"true\": it cannot be instantiated twice in one process",
+                    other.name,
+                    c.name,
+                    slave.md.model_identifier,
+                    c.fmu.display()
+                );
+            }
+            slaves.push(slave);
         }
-        let system_starts: Vec<(usize, String, Value)> = system
-            .components
-            .iter()
-            .enumerate()
-            .flat_map(|(ci, c)| c.parameters.iter().map(move |(n, v)| (ci, n.clone(), *v)))
-            .collect();
-        resolve_start_values(&mut slaves, &system_starts, &options.overrides)?;
+        let mds: Vec<&_> = slaves.iter().map(|s| &s.md).collect();
+        let resolved = resolve::resolve(system, &mds)?;
+        for w in &resolved.warnings {
+            if options.strict {
+                bail!("{w} (--strict)");
+            }
+            log::warn!("{w}");
+        }
+        let mut system_starts = vec![Vec::new(); slaves.len()];
+        for s in &resolved.starts {
+            let ci = find_instance(&s.component, &slaves)?;
+            let vi = slaves[ci].variable(&s.variable)?;
+            system_starts[ci].push((vi, s.value.clone()));
+        }
         // Connections.
-        let mut resolved = Vec::new();
-        let mut dependencies = Vec::new();
-        for k in &system.connections {
-            let label = format!("{}.{} -> {}.{}", k.from.0, k.from.1, k.to.0, k.to.1);
-            let src =
-                find_instance(&k.from.0, &slaves).with_context(|| format!("connection {label}"))?;
-            let dst =
-                find_instance(&k.to.0, &slaves).with_context(|| format!("connection {label}"))?;
-            let sv = slaves[src]
-                .variable(&k.from.1)
-                .with_context(|| format!("connection {label}"))?;
-            let dv = slaves[dst]
-                .variable(&k.to.1)
-                .with_context(|| format!("connection {label}"))?;
+        let mut links: Vec<Link> = Vec::new();
+        let mut connections = Vec::new();
+        for k in &resolved.connections {
+            let label = k.label();
+            let src = find_instance(&k.from.0, &slaves).with_context(|| format!("connection {label}"))?;
+            let dst = find_instance(&k.to.0, &slaves).with_context(|| format!("connection {label}"))?;
+            let sv = slaves[src].variable(&k.from.1).with_context(|| format!("connection {label}"))?;
+            let dv = slaves[dst].variable(&k.to.1).with_context(|| format!("connection {label}"))?;
             let (a, b) = (&slaves[src].md.variables[sv], &slaves[dst].md.variables[dv]);
-            if a.var_type != b.var_type {
-                bail!(
-                    "connection {label}: type mismatch, {} is {} but {} is {}",
-                    k.from.1,
-                    a.var_type.name(),
-                    k.to.1,
-                    b.var_type.name()
-                );
-            }
-            if a.var_type != VarType::Real {
-                bail!(
-                    "connection {label}: only Real connections are supported, this one is {}",
-                    a.var_type.name()
-                );
-            }
-            if a.causality != "output" {
-                bail!(
-                    "connection {label}: {}.{} is {}, a connection must start at an output",
-                    k.from.0,
-                    k.from.1,
-                    a.causality
-                );
-            }
-            if b.causality != "input" {
+            if b.causality != Causality::Input {
                 bail!(
                     "connection {label}: {}.{} is {}, a connection must end at an input",
                     k.to.0,
                     k.to.1,
-                    b.causality
+                    b.causality.name()
                 );
             }
-            if resolved
-                .iter()
-                .any(|(_, _, d, dvr)| *d == dst && *dvr == b.value_reference)
-            {
-                bail!(
-                    "connection {label}: {}.{} already has a source",
-                    k.to.0,
-                    k.to.1
-                );
+            let (to_type, vr) = (b.var_type, b.value_reference);
+            if links.iter().any(|l| l.dst == dst && l.vr == vr && l.to_type == to_type) {
+                bail!("connection {label}: {}.{} already has a source", k.to.0, k.to.1);
             }
-            if slaves[dst].md.has_feedthrough_from(dv) {
-                dependencies.push(Dependency {
-                    from: src,
-                    to: dst,
-                    label: label.clone(),
-                });
+            let transform = match &k.transform {
+                // Item names become numbers once, from both FMUs' enumeration types.
+                Transform::EnumerationMap(m) => {
+                    let md_a = &slaves[src].md;
+                    let md_b = &slaves[dst].md;
+                    let mut pairs = Vec::new();
+                    for (x, y) in m {
+                        let vx = resolve::coerce(md_a, a, &Value::Enumeration(x.clone()))
+                            .with_context(|| format!("connection {label}: mapping source {x}"))?;
+                        let vy = resolve::coerce(md_b, b, &Value::Enumeration(y.clone()))
+                            .with_context(|| format!("connection {label}: mapping target {y}"))?;
+                        if let (Value::Integer(vx), Value::Integer(vy)) = (vx, vy) {
+                            pairs.push((vx, vy));
+                        }
+                    }
+                    Transform::IntegerMap(pairs)
+                }
+                other => other.clone(),
+            };
+            let mut text = label.clone();
+            if let Some(u) = k.unit_conversion {
+                text.push_str(&format!(" [unit: {} * x + {}]", u.factor, u.offset));
             }
-            resolved.push((src, a.value_reference, dst, b.value_reference));
-        }
-        let order = match options.scheme {
-            Scheme::GaussSeidel => {
-                algorithm::order(slaves.len(), &dependencies).map_err(|e| anyhow!(e))?
+            if k.transform != Transform::None {
+                text.push_str(&format!(" [{}]", k.transform.describe()));
             }
-            Scheme::Jacobi => (0..slaves.len()).collect(),
-        };
-        let links: Vec<Link> = resolved
-            .into_iter()
-            .map(|(src, svr, dst, vr)| Link {
+            connections.push(text);
+            links.push(Link {
                 src,
-                slot: slaves[src].read_slot(svr),
+                from: BusRef {
+                    ty: VarType::Real,
+                    index: sv,
+                },
                 dst,
                 vr,
-            })
-            .collect();
-        // Recorded variables.
-        let mut recorded = Vec::new();
-        let mut columns = Vec::new();
-        match &options.record {
-            None => {
-                for (ci, slave) in slaves.iter_mut().enumerate() {
-                    let outputs: Vec<(u32, String)> = slave
-                        .md
-                        .variables
-                        .iter()
-                        .filter(|v| v.causality == "output" && v.var_type == VarType::Real)
-                        .map(|v| (v.value_reference, v.name.clone()))
-                        .collect();
-                    for (vr, name) in outputs {
-                        recorded.push((ci, slave.read_slot(vr)));
-                        columns.push(format!("{}.{name}", slave.name));
-                    }
-                }
-            }
-            Some(list) => {
-                for (instance, variable) in list {
-                    let ci = find_instance(instance, &slaves)
-                        .with_context(|| format!("--record {instance}.{variable}"))?;
-                    let vi = slaves[ci].variable(variable)?;
-                    let v = &slaves[ci].md.variables[vi];
-                    if v.var_type != VarType::Real {
-                        bail!(
-                            "--record {instance}.{variable}: only Real variables can be recorded, it is {}",
-                            v.var_type.name()
-                        );
-                    }
-                    let vr = v.value_reference;
-                    recorded.push((ci, slaves[ci].read_slot(vr)));
-                    columns.push(format!("{instance}.{variable}"));
-                }
-            }
+                to_type,
+                transform,
+                unit: k.unit_conversion,
+                label,
+            });
         }
-        let exchange = Exchange::new(&slaves, &links, &order, options.scheme);
-        let recorded: Vec<usize> = recorded
+        let names: Vec<String> = slaves.iter().map(|s| s.name.clone()).collect();
+        let mds: Vec<&_> = slaves.iter().map(|s| &s.md).collect();
+        let dependencies = resolve::feedthrough_dependencies(&names, &mds, &resolved.connections);
+        let stage_lists: Vec<Vec<usize>> = match options.scheme {
+            Scheme::GaussSeidel => algorithm::stages(slaves.len(), &dependencies),
+            Scheme::Jacobi => (0..slaves.len()).map(|i| vec![i]).collect(),
+        };
+        let loops: Vec<bool> = stage_lists
+            .iter()
+            .map(|s| options.scheme == Scheme::GaussSeidel && algorithm::is_loop(s, &dependencies))
+            .collect();
+        // Read slots: the connected outputs first, then the recorded variables.
+        for l in &mut links {
+            let (ty, slot) = slaves[l.src].read_slot(l.from.index);
+            l.from = BusRef { ty, index: slot };
+        }
+        let mut recorded_slots = Vec::new();
+        let mut columns = Vec::new();
+        let mut kinds = Vec::new();
+        let wanted: Vec<(usize, usize)> = match &options.record {
+            None => slaves
+                .iter()
+                .enumerate()
+                .flat_map(|(ci, s)| {
+                    s.md.variables
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, v)| v.causality == Causality::Output)
+                        .map(move |(vi, _)| (ci, vi))
+                })
+                .collect(),
+            Some(list) => list
+                .iter()
+                .map(|(instance, variable)| {
+                    let (ci, var) = split_name(&slaves, instance, variable)
+                        .with_context(|| format!("--record {instance}.{variable}"))?;
+                    let vi = slaves[ci]
+                        .variable(&var)
+                        .with_context(|| format!("--record {instance}.{variable}"))?;
+                    Ok((ci, vi))
+                })
+                .collect::<Result<Vec<_>>>()?,
+        };
+        for (ci, vi) in wanted {
+            let v = &slaves[ci].md.variables[vi];
+            kinds.push(match v.var_type {
+                VarType::Real => ColumnKind::Real,
+                VarType::Integer | VarType::Enumeration => ColumnKind::Integer,
+                VarType::Boolean => ColumnKind::Boolean,
+                VarType::String => ColumnKind::String,
+            });
+            columns.push(format!("{}.{}", slaves[ci].name, v.name));
+            recorded_slots.push((ci, slaves[ci].read_slot(vi)));
+        }
+        let stages: Vec<Stage> = stage_lists
+            .iter()
+            .zip(&loops)
+            .map(|(s, &is_loop)| if is_loop { Stage::Loop(s.clone()) } else { Stage::Single(s[0]) })
+            .collect();
+        // Links' sources as bus positions.
+        let offsets_probe = Exchange::new(&slaves, &[], &[], true, options.loops);
+        for l in &mut links {
+            l.from = offsets_probe.position(l.src, l.from.ty, l.from.index);
+        }
+        let exchange = Exchange::new(&slaves, &links, &stages, options.scheme == Scheme::Jacobi, options.loops);
+        let recorded: Vec<BusRef> = recorded_slots
             .into_iter()
-            .map(|(ci, slot)| exchange.index(ci, slot))
+            .map(|(ci, (ty, slot))| exchange.position(ci, ty, slot))
             .collect();
         let row = vec![0.0; recorded.len()];
-        Ok(Execution {
+        let texts = vec![String::new(); kinds.iter().filter(|k| **k == ColumnKind::String).count()];
+        let mut execution = Execution {
             slaves,
+            resolved,
             system_starts,
-            order,
+            stages: stage_lists,
+            loops,
             exchange,
             recorded,
             columns,
+            kinds,
             row,
+            texts,
+            connections,
+            strict: options.strict,
             start_time: system.start_time,
-        })
+        };
+        execution.set_overrides(&options.overrides)?;
+        Ok(execution)
     }
 
     /// `time,<instance>.<variable>,...` without the time.
@@ -237,11 +390,41 @@ impl Execution {
         &self.columns
     }
 
-    pub fn order(&self) -> Vec<&str> {
-        self.order
+    pub fn column_kinds(&self) -> &[ColumnKind] {
+        &self.kinds
+    }
+
+    /// The stages in order, a loop as `{a, b}`.
+    pub fn order(&self) -> Vec<String> {
+        self.stages
             .iter()
-            .map(|&i| self.slaves[i].name.as_str())
+            .zip(&self.loops)
+            .map(|(s, &is_loop)| {
+                let names: Vec<&str> = s.iter().map(|&i| self.slaves[i].name.as_str()).collect();
+                if is_loop {
+                    format!("{{{}}}", names.join(", "))
+                } else {
+                    names.join(", ")
+                }
+            })
             .collect()
+    }
+
+    /// The FMU-to-FMU connections with their conversions, as text.
+    pub fn connections(&self) -> &[String] {
+        &self.connections
+    }
+
+    pub fn warnings(&self) -> &[String] {
+        &self.resolved.warnings
+    }
+
+    pub fn loop_stats(&self) -> LoopStats {
+        self.exchange.stats
+    }
+
+    pub fn has_loops(&self) -> bool {
+        self.loops.iter().any(|l| *l)
     }
 
     /// Exchange values at one communication point in the scheme's order.
@@ -249,13 +432,33 @@ impl Execution {
         self.exchange.run(&mut self.slaves, time)
     }
 
-    /// Start values, setup, initialization mode with one exchange, exit.
+    /// Check the grid against the FMUs' capabilities.
+    pub fn grid(&self, stop: f64, h: f64) -> Result<Grid> {
+        let grid = Grid::new(self.start_time, stop, h)?;
+        if grid.shortened
+            && let Some(s) = self
+                .slaves
+                .iter()
+                .find(|s| !s.md.capabilities.can_handle_variable_step)
+        {
+            bail!(
+                "{stop} - {} is not a whole number of steps of {h}, so the last step would be shorter, but {} ({}) says canHandleVariableCommunicationStepSize=\"false\"; choose a step that divides the interval",
+                self.start_time,
+                s.name,
+                s.md.model_identifier
+            );
+        }
+        Ok(grid)
+    }
+
+    /// Instantiated -> setup experiment -> start values -> initialization mode with the connected
+    /// values exchanged (loops iterated) -> exit; then every start value is read back.
     pub fn initialize(&mut self, stop: f64) -> Result<()> {
         let t0 = self.start_time;
         for s in &mut self.slaves {
-            s.apply_start_values()?;
-            let r = s.instance.setup_experiment(None, t0, Some(stop));
+            let r = s.instance.setup_experiment(None, t0, stop);
             check(s, "fmi2SetupExperiment", t0, r)?;
+            s.apply_start_values(t0)?;
             let r = s.instance.enter_initialization_mode();
             check(s, "fmi2EnterInitializationMode", t0, r)?;
         }
@@ -264,12 +467,36 @@ impl Execution {
             let r = s.instance.exit_initialization_mode();
             check(s, "fmi2ExitInitializationMode", t0, r)?;
         }
+        for s in &mut self.slaves {
+            for d in s.start_values_not_held()? {
+                let text = format!("start value not held: {d} (the FMU ignored or changed it)");
+                if self.strict {
+                    bail!("{text} (--strict)");
+                }
+                log::warn!("{text}");
+            }
+        }
         Ok(())
     }
 
     /// Replace the command-line start values (the system's stay) for the next `initialize`.
     pub fn set_overrides(&mut self, overrides: &[Override]) -> Result<()> {
-        resolve_start_values(&mut self.slaves, &self.system_starts, overrides)
+        let mut starts = self.system_starts.clone();
+        for o in overrides {
+            let what = format!("--set {}.{}", o.instance, o.variable);
+            let (ci, var) = split_name(&self.slaves, &o.instance, &o.variable).context(what.clone())?;
+            let s = &self.slaves[ci];
+            let vi = s.variable(&var).context(what.clone())?;
+            let v = &s.md.variables[vi];
+            resolve::check_settable(v).map_err(|e| anyhow!("{what}: `{}.{}`: {e}", s.name, var))?;
+            let value = resolve::parse_text(&s.md, v, &o.value).with_context(|| format!("{what}: {} is {}", var, v.var_type.name()))?;
+            starts[ci].retain(|(i, _)| *i != vi);
+            starts[ci].push((vi, value));
+        }
+        for (s, values) in self.slaves.iter_mut().zip(starts) {
+            s.set_start_values(values);
+        }
+        Ok(())
     }
 
     /// Every FMU back to its start values, ready for `initialize` (sweeps reuse loaded FMUs).
@@ -282,39 +509,40 @@ impl Execution {
         Ok(())
     }
 
+    #[inline]
     fn step(&mut self, time: f64, h: f64) -> Result<()> {
         for s in &mut self.slaves {
-            let r = s.instance.do_step(time, h, true);
+            let r = s.instance.do_step(time, h);
             check(s, "fmi2DoStep", time, r)?;
         }
         Ok(())
     }
 
     fn record(&mut self, time: f64, observer: &mut dyn Observer) -> Result<()> {
-        for (slot, &i) in self.row.iter_mut().zip(self.recorded.iter()) {
-            *slot = self.exchange.value(i);
+        let bus = &self.exchange.bus;
+        for (slot, &r) in self.row.iter_mut().zip(self.recorded.iter()) {
+            *slot = bus.number(r);
         }
-        observer.record(time, &self.row)
+        if self.texts.is_empty() {
+            return observer.record(time, &self.row);
+        }
+        let mut t = 0;
+        for (&r, &k) in self.recorded.iter().zip(&self.kinds) {
+            if k == ColumnKind::String {
+                self.texts[t].clone_from(&bus.string[r.index]);
+                t += 1;
+            }
+        }
+        observer.record_with_text(time, &self.row, &self.texts)
     }
 
     /// Number of communication steps from the start time to `stop`.
     pub fn steps(&self, stop: f64, h: f64) -> Result<usize> {
-        if !(h > 0.0 && h.is_finite()) {
-            bail!("the step size must be positive, got {h}");
-        }
-        let span = stop - self.start_time;
-        let n = (span / h).round();
-        if n.is_nan() || n < 1.0 || ((n * h - span).abs() > 1e-9 * span.abs().max(1.0)) {
-            bail!(
-                "the stop time {stop} is not a whole number of steps of {h} after the start time {}",
-                self.start_time
-            );
-        }
-        Ok(n as usize)
+        Ok(self.grid(stop, h)?.steps)
     }
 
-    /// One communication point t_k = t0 + k h: exchange, record (if observed), then step to t_{k+1}
-    /// unless `last`.
+    /// One communication point t_k = t0 + k h on an unbounded grid: exchange, record (if
+    /// observed), then step to t_{k+1} unless `last` (the benchmarks' endless run).
     pub fn communication_point(
         &mut self,
         k: usize,
@@ -323,11 +551,16 @@ impl Execution {
         last: bool,
     ) -> Result<()> {
         let t = self.start_time + k as f64 * h;
+        self.point(t, if last { None } else { Some(h) }, observer)
+    }
+
+    #[inline]
+    fn point(&mut self, t: f64, step: Option<f64>, observer: Option<&mut dyn Observer>) -> Result<()> {
         self.exchange(t)?;
         if let Some(o) = observer {
             self.record(t, o)?;
         }
-        if !last {
+        if let Some(h) = step {
             self.step(t, h)?;
         }
         Ok(())
@@ -341,9 +574,8 @@ impl Execution {
         Ok(())
     }
 
-    /// Initialize, then step to `stop`, recording every communication point t_k = t0 + k h (if
-    /// observed).
-    /// Returns the wall time of the stepping loop alone.
+    /// Initialize, then step to `stop`, recording every communication point (if observed); the
+    /// last point is `stop` exactly. Returns the wall time of the stepping loop alone.
     pub fn run(
         &mut self,
         stop: f64,
@@ -351,7 +583,8 @@ impl Execution {
         mut observer: Option<&mut dyn Observer>,
         progress: &dyn Fn(usize, usize),
     ) -> Result<std::time::Duration> {
-        let n = self.steps(stop, h)?;
+        let grid = self.grid(stop, h)?;
+        let n = grid.steps;
         self.initialize(stop)?;
         let started = std::time::Instant::now();
         for k in 0..=n {
@@ -359,7 +592,8 @@ impl Execution {
                 Some(ref mut o) => Some(&mut **o),
                 None => None,
             };
-            self.communication_point(k, h, this_point, k == n)?;
+            let step = (k < n).then(|| grid.step(k));
+            self.point(grid.time(k), step, this_point)?;
             if k % 1024 == 0 {
                 progress(k, n);
             }
@@ -373,3 +607,6 @@ impl Execution {
         Ok(elapsed)
     }
 }
+
+#[cfg(test)]
+mod tests;

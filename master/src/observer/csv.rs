@@ -3,7 +3,7 @@
 //! Formatting 19 numbers costs more than a coupled step, so the writer can fall behind; then the
 //! stepping thread formats the chunk itself instead of waiting, and the two share the work.
 
-use crate::execution::Observer;
+use crate::execution::{ColumnKind, Observer};
 use anyhow::{Context, Result, anyhow};
 use std::io::Write;
 use std::path::Path;
@@ -35,17 +35,47 @@ pub struct CsvObserver {
     spare_text: Vec<Vec<u8>>,
     number: zmij::Buffer,
     writer: Option<JoinHandle<Result<()>>>,
+    /// Column kinds when not all are Real (time excluded).
+    kinds: Option<Vec<ColumnKind>>,
+    /// Rows with String columns, formatted on the stepping thread.
+    text: Vec<u8>,
+    text_rows: usize,
 }
 
 impl CsvObserver {
     pub fn create(path: &Path, columns: &[String]) -> Result<CsvObserver> {
+        Self::create_typed(path, columns, &[])
+    }
+
+    /// Integer and Boolean columns as whole numbers, String columns as quoted text; `kinds`
+    /// empty means every column is Real.
+    pub fn create_typed(
+        path: &Path,
+        columns: &[String],
+        kinds: &[ColumnKind],
+    ) -> Result<CsvObserver> {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         }
         let file =
             std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
         let what = path.display().to_string();
-        Self::to_writer(file, columns).map_err(|e| e.context(format!("writing {what}")))
+        let mut csv =
+            Self::to_writer(file, columns).map_err(|e| e.context(format!("writing {what}")))?;
+        csv.set_kinds(kinds)?;
+        Ok(csv)
+    }
+
+    pub fn set_kinds(&mut self, kinds: &[ColumnKind]) -> Result<()> {
+        if kinds.is_empty() || kinds.iter().all(|k| *k == ColumnKind::Real) {
+            self.kinds = None;
+            return Ok(());
+        }
+        if kinds.len() + 1 != self.width {
+            anyhow::bail!("{} column kinds for {} columns", kinds.len(), self.width - 1);
+        }
+        self.kinds = Some(kinds.to_vec());
+        Ok(())
     }
 
     /// The same text into any writer (the benchmarks use `std::io::sink()`).
@@ -77,6 +107,9 @@ impl CsvObserver {
             spare_text: Vec::new(),
             number: zmij::Buffer::new(),
             writer: Some(writer),
+            kinds: None,
+            text: Vec::new(),
+            text_rows: 0,
         })
     }
 
@@ -145,6 +178,26 @@ fn format_rows(number: &mut zmij::Buffer, width: usize, chunk: &[f64], text: &mu
     }
 }
 
+/// One value of a typed column (never a String one).
+fn format_typed(number: &mut zmij::Buffer, kind: ColumnKind, v: f64, text: &mut Vec<u8>) {
+    match kind {
+        ColumnKind::Real => text.extend_from_slice(number.format(v).as_bytes()),
+        // Integers and Booleans are exact in f64.
+        _ => text.extend_from_slice((v as i64).to_string().as_bytes()),
+    }
+}
+
+/// A String field as RFC 4180 says: quoted when it holds a comma, quote or line break.
+fn format_text(s: &str, text: &mut Vec<u8>) {
+    if s.contains([',', '"', '\n', '\r']) {
+        text.push(b'"');
+        text.extend_from_slice(s.replace('"', "\"\"").as_bytes());
+        text.push(b'"');
+    } else {
+        text.extend_from_slice(s.as_bytes());
+    }
+}
+
 /// Each block is written in one call (no per-row copies).
 fn write_blocks(
     mut out: impl Write,
@@ -176,8 +229,56 @@ fn write_blocks(
     Ok(())
 }
 
+impl CsvObserver {
+    /// A typed row, formatted here (rows with text cannot go to the writer as numbers).
+    fn record_typed(&mut self, time: f64, values: &[f64], texts: &[String]) -> Result<()> {
+        let kinds = self.kinds.as_ref().expect("typed");
+        if values.len() != kinds.len() {
+            anyhow::bail!("a row of {} values for {} columns", values.len(), kinds.len());
+        }
+        self.text
+            .extend_from_slice(self.number.format(time).as_bytes());
+        let mut t = texts.iter();
+        for (v, k) in values.iter().zip(kinds) {
+            self.text.push(b',');
+            match k {
+                ColumnKind::String => format_text(t.next().map_or("", |s| s.as_str()), &mut self.text),
+                k => format_typed(&mut self.number, *k, *v, &mut self.text),
+            }
+        }
+        self.text.push(b'\n');
+        self.text_rows += 1;
+        if self.text_rows >= CHUNK_ROWS {
+            self.send_text()?;
+        }
+        Ok(())
+    }
+
+    fn send_text(&mut self) -> Result<()> {
+        self.text_rows = 0;
+        let block = std::mem::take(&mut self.text);
+        let Some(full) = self.full.as_ref() else {
+            return Err(self.stopped());
+        };
+        if full.send(Block::Text(block)).is_err() {
+            return Err(self.stopped());
+        }
+        Ok(())
+    }
+}
+
 impl Observer for CsvObserver {
+    fn record_with_text(&mut self, time: f64, values: &[f64], texts: &[String]) -> Result<()> {
+        if self.kinds.is_some() {
+            return self.record_typed(time, values, texts);
+        }
+        self.record(time, values)
+    }
+
     fn record(&mut self, time: f64, values: &[f64]) -> Result<()> {
+        if self.kinds.is_some() {
+            return self.record_typed(time, values, &[]);
+        }
         if values.len() + 1 != self.width {
             anyhow::bail!(
                 "a row of {} values for {} columns",
@@ -197,6 +298,9 @@ impl Observer for CsvObserver {
     fn finish(&mut self) -> Result<()> {
         if self.full.is_some() && !self.chunk.is_empty() {
             self.hand_over()?;
+        }
+        if self.full.is_some() && !self.text.is_empty() {
+            self.send_text()?;
         }
         self.full = None;
         self.join()
@@ -295,6 +399,32 @@ mod tests {
         }
         let failure = failure.or_else(|| csv.finish().err()).expect("an error");
         assert!(format!("{failure:#}").contains("disk full"), "{failure:#}");
+    }
+
+    #[test]
+    fn typed_columns_are_whole_numbers_and_quoted_text() {
+        let out = shared(usize::MAX);
+        let columns = ["r", "i", "b", "s"].map(::std::string::String::from);
+        let mut csv = CsvObserver::to_writer(out.clone(), &columns).unwrap();
+        use ColumnKind::*;
+        csv.set_kinds(&[Real, Integer, Boolean, String]).unwrap();
+        let texts = ["plain", "a,b", "say \"hi\"", "two\nlines"];
+        for (k, t) in texts.iter().enumerate() {
+            csv.record_with_text(k as f64 * 0.5, &[0.1, -3.0, 1.0, f64::NAN], &[t.to_string()])
+                .unwrap();
+        }
+        csv.finish().unwrap();
+        let text = ::std::string::String::from_utf8(out.bytes.lock().unwrap().clone()).unwrap();
+        assert_eq!(
+            text,
+            "time,r,i,b,s\n0.0,0.1,-3,1,plain\n0.5,0.1,-3,1,\"a,b\"\n1.0,0.1,-3,1,\"say \"\"hi\"\"\"\n1.5,0.1,-3,1,\"two\nlines\"\n"
+        );
+        let mut reader = ::csv::Reader::from_reader(text.as_bytes());
+        let read: Vec<::std::string::String> = reader
+            .records()
+            .map(|r| r.unwrap()[4].to_string())
+            .collect();
+        assert_eq!(read, texts);
     }
 
     #[test]

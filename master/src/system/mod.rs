@@ -1,15 +1,25 @@
-//! The system structure: components (FMUs with start values), connections, default experiment.
+//! The system structure: FMU components, the wires between their connectors and the connectors of
+//! the (nested) systems around them, the parameter values bound at each level, the default
+//! experiment. `ssp` reads it from SSP 1.0; `resolve` turns it into FMU-to-FMU connections and start
+//! values once the FMUs' model descriptions are known.
 
 pub mod model_description;
+pub mod resolve;
 pub mod ssp;
+mod ssv;
+pub mod units;
 
 use std::path::PathBuf;
+use units::{Linear, Unit};
 
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Value {
     Real(f64),
     Integer(i32),
     Boolean(bool),
+    String(String),
+    /// An enumeration item by name (SSV) or by its number as text (command line).
+    Enumeration(String),
 }
 
 impl std::fmt::Display for Value {
@@ -18,30 +28,148 @@ impl std::fmt::Display for Value {
             Value::Real(v) => write!(f, "{v}"),
             Value::Integer(v) => write!(f, "{v}"),
             Value::Boolean(v) => write!(f, "{v}"),
+            Value::String(v) => write!(f, "\"{v}\""),
+            Value::Enumeration(v) => write!(f, "{v}"),
         }
     }
 }
 
-#[derive(Debug, Clone)]
-pub struct Component {
-    pub name: String,
-    pub fmu: PathBuf,
-    /// Start values from the system description, applied before initialization.
-    pub parameters: Vec<(String, Value)>,
+/// A transformation on a connection or a parameter mapping entry (SSP 1.0 ssc:*Transformation).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum Transform {
+    #[default]
+    None,
+    Linear(Linear),
+    BooleanMap(Vec<(bool, bool)>),
+    IntegerMap(Vec<(i32, i32)>),
+    EnumerationMap(Vec<(String, String)>),
 }
 
-/// `from` output feeds `to` input, each as (component, variable).
-#[derive(Debug, Clone, PartialEq, Eq)]
+impl Transform {
+    pub fn describe(&self) -> String {
+        match self {
+            Transform::None => String::new(),
+            Transform::Linear(l) => format!("linear: {} * x + {}", l.factor, l.offset),
+            Transform::BooleanMap(m) => format!("boolean map {m:?}"),
+            Transform::IntegerMap(m) => format!("integer map {m:?}"),
+            Transform::EnumerationMap(m) => format!("enumeration map {m:?}"),
+        }
+    }
+}
+
+/// An `ssd:Connector` as declared: its kind and, when given, its type and unit.
+#[derive(Debug, Clone)]
+pub struct Connector {
+    pub name: String,
+    pub kind: String,
+    pub var_type: Option<model_description::VarType>,
+    pub unit: Option<Unit>,
+}
+
+#[derive(Debug, Clone)]
+pub struct Component {
+    /// The name in the flattened system: `subsystem.instance` for nested systems.
+    pub name: String,
+    pub fmu: PathBuf,
+    /// SSP `implementation`: `any`, `CoSimulation` or `ModelExchange`.
+    pub implementation: String,
+    pub connectors: Vec<Connector>,
+}
+
+/// One end of a wire: a component's connector, or a connector of a system (flattened name).
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub enum Endpoint {
+    Component { component: String, connector: String },
+    System { connector: String },
+}
+
+impl std::fmt::Display for Endpoint {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Endpoint::Component {
+                component,
+                connector,
+            } => write!(f, "{component}.{connector}"),
+            Endpoint::System { connector } if connector.contains('.') => {
+                write!(f, "system connector {connector}")
+            }
+            Endpoint::System { connector } => write!(f, "root system connector {connector}"),
+        }
+    }
+}
+
+/// An `ssd:Connection`: start and end as written (they say nothing about the direction of flow).
+#[derive(Debug, Clone)]
+pub struct Wire {
+    pub start: Endpoint,
+    pub end: Endpoint,
+    pub transform: Transform,
+    pub suppress_unit_conversion: bool,
+}
+
+/// A system connector, flattened: `sub.connector` for a subsystem's.
+#[derive(Debug, Clone)]
+pub struct SystemConnector {
+    pub name: String,
+    pub connector: Connector,
+}
+
+/// A parameter value bound to a component variable or a system connector.
+#[derive(Debug, Clone)]
+pub struct Assignment {
+    pub target: Endpoint,
+    pub value: Value,
+    /// The unit the value is given in (an `ssv:Real unit`), to convert into the variable's.
+    pub unit: Option<Unit>,
+    /// 0 for the root system's bindings, larger below: lower numbers take precedence.
+    pub level: usize,
+    /// Where it came from, for messages.
+    pub origin: String,
+}
+
+/// A binding name that matched no component and no system connector when read (kept to report).
+#[derive(Debug, Clone)]
+pub struct Unmatched {
+    pub name: String,
+    pub origin: String,
+}
+
+/// A `(component, variable)` pair: one FMU-to-FMU data flow after resolution.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Connection {
     pub from: (String, String),
     pub to: (String, String),
+    pub transform: Transform,
+    /// Unit conversion, then the SSP transformation (the standard's order).
+    pub unit_conversion: Option<Linear>,
 }
 
-#[derive(Debug)]
+impl Connection {
+    pub fn plain(from: (&str, &str), to: (&str, &str)) -> Connection {
+        Connection {
+            from: (from.0.into(), from.1.into()),
+            to: (to.0.into(), to.1.into()),
+            transform: Transform::None,
+            unit_conversion: None,
+        }
+    }
+
+    pub fn label(&self) -> String {
+        format!(
+            "{}.{} -> {}.{}",
+            self.from.0, self.from.1, self.to.0, self.to.1
+        )
+    }
+}
+
+#[derive(Debug, Default)]
 pub struct SystemStructure {
     pub name: String,
     pub components: Vec<Component>,
-    pub connections: Vec<Connection>,
+    pub system_connectors: Vec<SystemConnector>,
+    pub wires: Vec<Wire>,
+    pub assignments: Vec<Assignment>,
+    pub unmatched: Vec<Unmatched>,
     pub start_time: f64,
     pub stop_time: Option<f64>,
     /// Keeps an unpacked .ssp archive alive as long as the structure.

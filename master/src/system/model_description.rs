@@ -1,8 +1,15 @@
-//! What the master needs from modelDescription.xml, read directly: variables and the
-//! ModelStructure's output dependencies, where a missing `dependencies` attribute means "depends on
-//! every input" and an empty one means "depends on none" (the standard's rule).
+//! What the master needs from modelDescription.xml, read directly and leniently: unknown
+//! attributes, namespaces, vendor annotations and missing optional parts are accepted (as FMPy
+//! accepts them), while what would make the numbers wrong is refused with the element and the
+//! attribute named: a variable without a valid valueReference, an unknown type element, a
+//! ModelStructure index that names no output, dependencies that name no variable.
+//!
+//! A missing `dependencies` attribute means "depends on every input", an empty one "depends on
+//! none" (the standard's rule).
 
+use super::units::{BaseUnit, Unit};
 use anyhow::{Context, Result, bail};
+use roxmltree::Node;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum VarType {
@@ -23,6 +30,61 @@ impl VarType {
             VarType::Enumeration => "Enumeration",
         }
     }
+
+    pub fn parse(tag: &str) -> Option<VarType> {
+        Some(match tag {
+            "Real" => VarType::Real,
+            "Integer" => VarType::Integer,
+            "Boolean" => VarType::Boolean,
+            "String" => VarType::String,
+            "Enumeration" => VarType::Enumeration,
+            _ => return None,
+        })
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+    Independent,
+}
+
+impl Causality {
+    pub fn name(self) -> &'static str {
+        match self {
+            Causality::Parameter => "parameter",
+            Causality::CalculatedParameter => "calculatedParameter",
+            Causality::Input => "input",
+            Causality::Output => "output",
+            Causality::Local => "local",
+            Causality::Independent => "independent",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+impl Variability {
+    pub fn name(self) -> &'static str {
+        match self {
+            Variability::Constant => "constant",
+            Variability::Fixed => "fixed",
+            Variability::Tunable => "tunable",
+            Variability::Discrete => "discrete",
+            Variability::Continuous => "continuous",
+        }
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -30,8 +92,32 @@ pub struct ScalarVariable {
     pub name: String,
     pub value_reference: u32,
     pub var_type: VarType,
-    pub causality: String,
-    pub variability: String,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub initial: Option<String>,
+    /// The start attribute as written.
+    pub start: Option<String>,
+    pub unit: Option<String>,
+    pub declared_type: Option<String>,
+    pub description: Option<String>,
+}
+
+/// An enumeration type of TypeDefinitions.
+#[derive(Debug, Clone)]
+pub struct EnumerationType {
+    pub name: String,
+    pub items: Vec<(String, i32)>,
+}
+
+/// The CoSimulation element's capability flags that change how the master must drive the FMU.
+#[derive(Debug, Clone, Default)]
+pub struct Capabilities {
+    pub can_handle_variable_step: bool,
+    pub can_be_instantiated_only_once_per_process: bool,
+    pub needs_execution_tool: bool,
+    pub can_get_and_set_state: bool,
+    pub can_interpolate_inputs: bool,
+    pub max_output_derivative_order: u32,
 }
 
 #[derive(Debug, Clone)]
@@ -39,9 +125,99 @@ pub struct ModelDescription {
     pub model_name: String,
     pub model_identifier: String,
     pub guid: String,
+    pub generation_tool: String,
+    pub description: String,
+    pub has_model_exchange: bool,
+    pub capabilities: Capabilities,
     pub variables: Vec<ScalarVariable>,
+    pub enumerations: Vec<EnumerationType>,
+    pub units: Vec<Unit>,
     /// (output variable index, the input variable indices it depends on).
     pub outputs: Vec<(usize, Vec<usize>)>,
+    pub default_stop_time: Option<f64>,
+}
+
+fn elements<'a, 'i>(node: Node<'a, 'i>, name: &'static str) -> impl Iterator<Item = Node<'a, 'i>> {
+    node.children()
+        .filter(move |n| n.is_element() && n.tag_name().name() == name)
+}
+
+fn element<'a, 'i>(node: Node<'a, 'i>, name: &'static str) -> Option<Node<'a, 'i>> {
+    elements(node, name).next()
+}
+
+fn flag(node: Node, name: &str) -> Result<bool> {
+    match node.attribute(name) {
+        None | Some("false") | Some("0") => Ok(false),
+        Some("true") | Some("1") => Ok(true),
+        Some(other) => bail!(
+            "<{}> attribute {name}=\"{other}\" is not a Boolean",
+            node.tag_name().name()
+        ),
+    }
+}
+
+fn number<T: std::str::FromStr>(node: Node, name: &str, what: &str) -> Result<Option<T>> {
+    node.attribute(name)
+        .map(|v| {
+            v.trim()
+                .parse::<T>()
+                .ok()
+                .with_context(|| format!("{what}: attribute {name}=\"{v}\" is not a valid number"))
+        })
+        .transpose()
+}
+
+fn parse_unit(u: Node) -> Result<Unit> {
+    let name = u
+        .attribute("name")
+        .context("UnitDefinitions: a <Unit> has no name")?
+        .to_string();
+    let what = format!("unit {name}");
+    let base = element(u, "BaseUnit")
+        .map(|b| -> Result<BaseUnit> {
+            let e = |n| -> Result<i32> { Ok(number(b, n, &what)?.unwrap_or(0)) };
+            Ok(BaseUnit {
+                exponents: [
+                    e("kg")?,
+                    e("m")?,
+                    e("s")?,
+                    e("A")?,
+                    e("K")?,
+                    e("mol")?,
+                    e("cd")?,
+                    e("rad")?,
+                ],
+                factor: number(b, "factor", &what)?.unwrap_or(1.0),
+                offset: number(b, "offset", &what)?.unwrap_or(0.0),
+            })
+        })
+        .transpose()?;
+    Ok(Unit { name, base })
+}
+
+/// `Unit` elements with a BaseUnit (FMI 2.0 UnitDefinitions and SSP ssd:Units look alike).
+pub fn parse_units(list: Option<Node>) -> Result<Vec<Unit>> {
+    list.into_iter()
+        .flat_map(|l| elements(l, "Unit"))
+        .map(parse_unit)
+        .collect()
+}
+
+fn parse_enumeration(t: Node, name: &str) -> Result<EnumerationType> {
+    let mut items = Vec::new();
+    for item in elements(t, "Item") {
+        let n = item
+            .attribute("name")
+            .with_context(|| format!("enumeration type {name}: an <Item> has no name"))?;
+        let v = number(item, "value", &format!("enumeration type {name}, item {n}"))?
+            .with_context(|| format!("enumeration type {name}: item {n} has no value"))?;
+        items.push((n.to_string(), v));
+    }
+    Ok(EnumerationType {
+        name: name.to_string(),
+        items,
+    })
 }
 
 impl ModelDescription {
@@ -55,102 +231,78 @@ impl ModelDescription {
                 root.tag_name().name()
             );
         }
-        if root.attribute("fmiVersion") != Some("2.0") {
+        if root.attribute("fmiVersion").map(str::trim) != Some("2.0") {
             bail!(
                 "only FMI 2.0 is supported; this FMU says fmiVersion=\"{}\"",
                 root.attribute("fmiVersion").unwrap_or("")
             );
         }
-        let child = |name: &str| root.children().find(|n| n.has_tag_name(name));
-        let cs = child("CoSimulation")
-            .context("the FMU has no <CoSimulation> element: it is not a Co-Simulation FMU")?;
-        let mut variables = Vec::new();
-        if let Some(list) = child("ModelVariables") {
-            for sv in list.children().filter(|n| n.has_tag_name("ScalarVariable")) {
-                let name = sv
-                    .attribute("name")
-                    .context("ScalarVariable without a name")?
-                    .to_string();
-                let vr = sv
-                    .attribute("valueReference")
-                    .and_then(|v| v.parse().ok())
-                    .with_context(|| format!("variable {name} has no valid valueReference"))?;
-                let typed = sv
-                    .children()
-                    .find(|n| n.is_element())
-                    .with_context(|| format!("variable {name} has no type element"))?;
-                let var_type = match typed.tag_name().name() {
-                    "Real" => VarType::Real,
-                    "Integer" => VarType::Integer,
-                    "Boolean" => VarType::Boolean,
-                    "String" => VarType::String,
-                    "Enumeration" => VarType::Enumeration,
-                    other => bail!("variable {name} has unknown type <{other}>"),
-                };
-                variables.push(ScalarVariable {
-                    name,
-                    value_reference: vr,
-                    var_type,
-                    causality: sv.attribute("causality").unwrap_or("local").to_string(),
-                    variability: sv
-                        .attribute("variability")
-                        .unwrap_or("continuous")
-                        .to_string(),
-                });
+        let me = element(root, "ModelExchange");
+        let Some(cs) = element(root, "CoSimulation") else {
+            if me.is_some() {
+                bail!(
+                    "the FMU is Model Exchange only (no <CoSimulation> element); cosim runs Co-Simulation FMUs"
+                );
             }
-        }
-        let inputs: Vec<usize> = (0..variables.len())
-            .filter(|&i| variables[i].causality == "input")
-            .collect();
-        let mut outputs = Vec::new();
-        let structure = child("ModelStructure");
-        if let Some(list) = structure.and_then(|s| s.children().find(|n| n.has_tag_name("Outputs")))
+            bail!("the FMU has no <CoSimulation> element: it is not a Co-Simulation FMU");
+        };
+        let capabilities = Capabilities {
+            can_handle_variable_step: flag(cs, "canHandleVariableCommunicationStepSize")?,
+            can_be_instantiated_only_once_per_process: flag(
+                cs,
+                "canBeInstantiatedOnlyOncePerProcess",
+            )?,
+            needs_execution_tool: flag(cs, "needsExecutionTool")?,
+            can_get_and_set_state: flag(cs, "canGetAndSetFMUstate")?,
+            can_interpolate_inputs: flag(cs, "canInterpolateInputs")?,
+            max_output_derivative_order: number(cs, "maxOutputDerivativeOrder", "<CoSimulation>")?
+                .unwrap_or(0),
+        };
+        let model_identifier = cs
+            .attribute("modelIdentifier")
+            .filter(|m| !m.is_empty())
+            .context("<CoSimulation> has no modelIdentifier attribute")?
+            .to_string();
+        let guid = root
+            .attribute("guid")
+            .context("<fmiModelDescription> has no guid attribute")?
+            .to_string();
+        let units = parse_units(element(root, "UnitDefinitions"))?;
+        let mut enumerations = Vec::new();
+        let mut type_units: Vec<(String, String)> = Vec::new();
+        for t in element(root, "TypeDefinitions")
+            .into_iter()
+            .flat_map(|d| elements(d, "SimpleType"))
         {
-            for u in list.children().filter(|n| n.has_tag_name("Unknown")) {
-                let index: usize = u
-                    .attribute("index")
-                    .and_then(|i| i.parse().ok())
-                    .context("Outputs/Unknown without a valid index")?;
-                let deps = match u.attribute("dependencies") {
-                    None => inputs.clone(),
-                    Some(list) => list
-                        .split_whitespace()
-                        .map(|d| {
-                            d.parse::<usize>()
-                                .ok()
-                                .filter(|&d| d >= 1 && d <= variables.len())
-                                .map(|d| d - 1)
-                        })
-                        .collect::<Option<Vec<_>>>()
-                        .with_context(|| {
-                            format!("Outputs/Unknown index {index}: bad dependencies \"{list}\"")
-                        })?
-                        .into_iter()
-                        .filter(|d| inputs.contains(d))
-                        .collect(),
-                };
-                if index == 0 || index > variables.len() {
-                    bail!("Outputs/Unknown index {index} is out of range");
-                }
-                outputs.push((index - 1, deps));
+            let name = t
+                .attribute("name")
+                .context("TypeDefinitions: a <SimpleType> has no name")?;
+            if let Some(e) = element(t, "Enumeration") {
+                enumerations.push(parse_enumeration(e, name)?);
             }
-        } else {
-            // No ModelStructure outputs: every output may depend on every input.
-            for (i, v) in variables.iter().enumerate() {
-                if v.causality == "output" {
-                    outputs.push((i, inputs.clone()));
-                }
+            if let Some(unit) = element(t, "Real").and_then(|r| r.attribute("unit")) {
+                type_units.push((name.to_string(), unit.to_string()));
             }
         }
+        let variables = parse_variables(root, &enumerations, &type_units)?;
+        let outputs = parse_outputs(root, &variables)?;
+        let default_stop_time = match element(root, "DefaultExperiment") {
+            Some(d) => number(d, "stopTime", "<DefaultExperiment>")?,
+            None => None,
+        };
         Ok(ModelDescription {
             model_name: root.attribute("modelName").unwrap_or("").to_string(),
-            model_identifier: cs
-                .attribute("modelIdentifier")
-                .context("CoSimulation without modelIdentifier")?
-                .to_string(),
-            guid: root.attribute("guid").unwrap_or("").to_string(),
+            model_identifier,
+            guid,
+            generation_tool: root.attribute("generationTool").unwrap_or("").to_string(),
+            description: root.attribute("description").unwrap_or("").to_string(),
+            has_model_exchange: me.is_some(),
+            capabilities,
             variables,
+            enumerations,
+            units,
             outputs,
+            default_stop_time,
         })
     }
 
@@ -162,44 +314,190 @@ impl ModelDescription {
     pub fn has_feedthrough_from(&self, input: usize) -> bool {
         self.outputs.iter().any(|(_, deps)| deps.contains(&input))
     }
+
+    /// The inputs output `output` (a variable index) depends on; none when it is not an output.
+    pub fn dependencies_of(&self, output: usize) -> &[usize] {
+        self.outputs
+            .iter()
+            .find(|(o, _)| *o == output)
+            .map_or(&[], |(_, d)| d.as_slice())
+    }
+
+    pub fn enumeration(&self, name: &str) -> Option<&EnumerationType> {
+        self.enumerations.iter().find(|e| e.name == name)
+    }
+
+    pub fn unit(&self, name: &str) -> Option<&Unit> {
+        self.units.iter().find(|u| u.name == name)
+    }
+}
+
+fn parse_variables(
+    root: Node,
+    enumerations: &[EnumerationType],
+    type_units: &[(String, String)],
+) -> Result<Vec<ScalarVariable>> {
+    let mut variables: Vec<ScalarVariable> = Vec::new();
+    let mut names = std::collections::HashSet::new();
+    let list = element(root, "ModelVariables");
+    for (i, sv) in list
+        .into_iter()
+        .flat_map(|l| elements(l, "ScalarVariable"))
+        .enumerate()
+    {
+        let name = sv
+            .attribute("name")
+            .with_context(|| format!("ScalarVariable number {} has no name", i + 1))?
+            .to_string();
+        let what = format!("variable {name}");
+        let value_reference = number::<u32>(sv, "valueReference", &what)?
+            .with_context(|| format!("{what} has no valueReference attribute"))?;
+        let typed = sv
+            .children()
+            .find(|n| n.is_element() && VarType::parse(n.tag_name().name()).is_some())
+            .with_context(|| {
+                let found: Vec<String> = sv
+                    .children()
+                    .filter(|n| n.is_element())
+                    .map(|n| format!("<{}>", n.tag_name().name()))
+                    .collect();
+                format!(
+                    "{what} has no type element (Real, Integer, Boolean, String, Enumeration){}",
+                    if found.is_empty() {
+                        String::new()
+                    } else {
+                        format!("; found {}", found.join(", "))
+                    }
+                )
+            })?;
+        let var_type = VarType::parse(typed.tag_name().name()).expect("filtered above");
+        let causality = match sv.attribute("causality").unwrap_or("local") {
+            "parameter" => Causality::Parameter,
+            "calculatedParameter" => Causality::CalculatedParameter,
+            "input" => Causality::Input,
+            "output" => Causality::Output,
+            "local" => Causality::Local,
+            "independent" => Causality::Independent,
+            other => bail!("{what}: causality=\"{other}\" is not an FMI 2.0 causality"),
+        };
+        let variability = match sv.attribute("variability") {
+            Some("constant") => Variability::Constant,
+            Some("fixed") => Variability::Fixed,
+            Some("tunable") => Variability::Tunable,
+            Some("discrete") => Variability::Discrete,
+            Some("continuous") => Variability::Continuous,
+            // The standard's default is continuous, which only Real may be.
+            None if var_type == VarType::Real => Variability::Continuous,
+            None => Variability::Discrete,
+            Some(other) => bail!("{what}: variability=\"{other}\" is not an FMI 2.0 variability"),
+        };
+        let declared_type = typed.attribute("declaredType").map(str::to_string);
+        if var_type == VarType::Enumeration {
+            let t = declared_type
+                .as_deref()
+                .with_context(|| format!("{what}: <Enumeration> has no declaredType"))?;
+            if !enumerations.iter().any(|e| e.name == t) {
+                bail!("{what}: declaredType=\"{t}\" is not an enumeration in TypeDefinitions");
+            }
+        }
+        let unit = typed.attribute("unit").map(str::to_string).or_else(|| {
+            declared_type.as_ref().and_then(|t| {
+                type_units
+                    .iter()
+                    .find(|(n, _)| n == t)
+                    .map(|(_, u)| u.clone())
+            })
+        });
+        if !names.insert(name.clone()) {
+            bail!("two variables are named {name}");
+        }
+        variables.push(ScalarVariable {
+            name,
+            value_reference,
+            var_type,
+            causality,
+            variability,
+            initial: sv.attribute("initial").map(str::to_string),
+            start: typed.attribute("start").map(str::to_string),
+            unit,
+            declared_type,
+            description: sv.attribute("description").map(str::to_string),
+        });
+    }
+    Ok(variables)
+}
+
+fn parse_outputs(root: Node, variables: &[ScalarVariable]) -> Result<Vec<(usize, Vec<usize>)>> {
+    let inputs: Vec<usize> = (0..variables.len())
+        .filter(|&i| variables[i].causality == Causality::Input)
+        .collect();
+    let structure = element(root, "ModelStructure");
+    let Some(list) = structure.and_then(|s| element(s, "Outputs")) else {
+        // No ModelStructure outputs: every output may depend on every input.
+        return Ok(variables
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| v.causality == Causality::Output)
+            .map(|(i, _)| (i, inputs.clone()))
+            .collect());
+    };
+    let mut outputs = Vec::new();
+    for u in elements(list, "Unknown") {
+        let raw = u.attribute("index").unwrap_or("");
+        let index = raw
+            .trim()
+            .parse::<usize>()
+            .ok()
+            .filter(|&i| i >= 1 && i <= variables.len())
+            .with_context(|| {
+                format!(
+                    "ModelStructure/Outputs: <Unknown index=\"{raw}\"> names no variable (there are {})",
+                    variables.len()
+                )
+            })?
+            - 1;
+        let v = &variables[index];
+        if v.causality != Causality::Output {
+            bail!(
+                "ModelStructure/Outputs: <Unknown index=\"{raw}\"> names {}, which is {}, not an output",
+                v.name,
+                v.causality.name()
+            );
+        }
+        let deps = match u.attribute("dependencies") {
+            None => inputs.clone(),
+            Some(list) => {
+                let mut deps = Vec::new();
+                for d in list.split_whitespace() {
+                    let i = d
+                        .parse::<usize>()
+                        .ok()
+                        .filter(|&d| d >= 1 && d <= variables.len())
+                        .with_context(|| {
+                            format!(
+                                "ModelStructure/Outputs: output {} has dependencies=\"{list}\", and `{d}` names no variable",
+                                v.name
+                            )
+                        })?
+                        - 1;
+                    // States and other unknowns are not inputs: they do not order the exchange.
+                    if variables[i].causality == Causality::Input {
+                        deps.push(i);
+                    }
+                }
+                deps
+            }
+        };
+        outputs.push((index, deps));
+    }
+    // Outputs the list forgot still exist; they may depend on anything.
+    for (i, v) in variables.iter().enumerate() {
+        if v.causality == Causality::Output && !outputs.iter().any(|(o, _)| *o == i) {
+            outputs.push((i, inputs.clone()));
+        }
+    }
+    Ok(outputs)
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    const XML: &str = r#"<fmiModelDescription fmiVersion="2.0" modelName="m" guid="g">
-      <CoSimulation modelIdentifier="m"/>
-      <ModelVariables>
-        <ScalarVariable name="u" valueReference="0" causality="input"><Real start="0"/></ScalarVariable>
-        <ScalarVariable name="v" valueReference="1" causality="input"><Real start="0"/></ScalarVariable>
-        <ScalarVariable name="a" valueReference="2" causality="output"><Real/></ScalarVariable>
-        <ScalarVariable name="b" valueReference="3" causality="output"><Real/></ScalarVariable>
-        <ScalarVariable name="c" valueReference="4" causality="output"><Real/></ScalarVariable>
-      </ModelVariables>
-      <ModelStructure><Outputs>
-        <Unknown index="3" dependencies=""/>
-        <Unknown index="4" dependencies="2"/>
-        <Unknown index="5"/>
-      </Outputs></ModelStructure>
-    </fmiModelDescription>"#;
-
-    #[test]
-    fn empty_and_missing_dependencies_differ() {
-        let md = ModelDescription::parse(XML).unwrap();
-        assert_eq!(md.outputs, vec![(2, vec![]), (3, vec![1]), (4, vec![0, 1])]);
-        assert!(md.has_feedthrough_from(0) && md.has_feedthrough_from(1));
-    }
-
-    #[test]
-    fn refuses_what_it_cannot_run() {
-        assert!(ModelDescription::parse("<x/>").is_err());
-        let me = XML.replace("<CoSimulation modelIdentifier=\"m\"/>", "");
-        assert!(
-            ModelDescription::parse(&me)
-                .unwrap_err()
-                .to_string()
-                .contains("not a Co-Simulation FMU")
-        );
-    }
-}
+mod tests;

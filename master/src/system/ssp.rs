@@ -1,24 +1,22 @@
 //! Loading a system from SSP 1.0: a `.ssp` archive (SystemStructure.ssd at its root) or a bare `.ssd`
-//! with the FMUs beside it. Elements are matched by local name, so any namespace prefix works.
+//! with the FMUs and parameter files beside it. Nested `ssd:System` elements are flattened: a
+//! component of subsystem `sub` is named `sub.instance`, a connector of `sub` is the system
+//! connector `sub.connector`, and parameter names at each level follow SSP's hierarchical naming.
+//! Everything that could change the numbers is either implemented or refused by name.
 
-use super::{Component, Connection, SystemStructure, Value};
+use super::ssv::{
+    MappingEntry, apply, boolean, element, elements, only_attributes, only_children,
+    parameter_mapping, parameter_set, required, transform,
+};
+use super::units::Unit;
+use super::{
+    Assignment, Component, Connector, Endpoint, SystemConnector, SystemStructure, Unmatched, Wire,
+};
+use crate::fmi2::archive;
+use crate::system::model_description::{VarType, parse_units};
 use anyhow::{Context, Result, bail};
 use roxmltree::Node;
 use std::path::{Path, PathBuf};
-
-fn children<'a, 'i>(node: Node<'a, 'i>, name: &'static str) -> impl Iterator<Item = Node<'a, 'i>> {
-    node.children()
-        .filter(move |n| n.is_element() && n.tag_name().name() == name)
-}
-
-fn child<'a, 'i>(node: Node<'a, 'i>, name: &'static str) -> Option<Node<'a, 'i>> {
-    children(node, name).next()
-}
-
-fn required<'a>(node: Node<'a, '_>, attribute: &str, what: &str) -> Result<&'a str> {
-    node.attribute(attribute)
-        .with_context(|| format!("{what} has no `{attribute}` attribute"))
-}
 
 pub fn load(path: &Path) -> Result<SystemStructure> {
     if !path.exists() {
@@ -31,14 +29,18 @@ pub fn load(path: &Path) -> Result<SystemStructure> {
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("ssp"));
     if is_archive {
-        let dir = tempfile::Builder::new().prefix("cosim-ssp").tempdir()?;
-        let file = std::fs::File::open(path)?;
-        zip::ZipArchive::new(file)
-            .with_context(|| format!("{} is not a zip archive", path.display()))?
-            .extract(dir.path())
-            .with_context(|| format!("unpacking {}", path.display()))?;
+        let dir = archive::unpack(path, "cosim-ssp")?;
         let ssd = dir.path().join("SystemStructure.ssd");
-        let mut system = load_ssd(&ssd).with_context(|| format!("in {}", path.display()))?;
+        if !ssd.exists() {
+            bail!(
+                "{} has no SystemStructure.ssd at its root",
+                path.display()
+            );
+        }
+        let text = std::fs::read_to_string(&ssd)
+            .with_context(|| format!("{}: reading SystemStructure.ssd", path.display()))?;
+        let mut system = parse(&text, dir.path(), Some(dir.path()))
+            .with_context(|| format!("in {}", path.display()))?;
         system._unpacked = Some(dir);
         Ok(system)
     } else {
@@ -50,44 +52,11 @@ pub fn load_ssd(path: &Path) -> Result<SystemStructure> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    parse(&text, &base).with_context(|| format!("in {}", path.display()))
+    parse(&text, &base, None).with_context(|| format!("in {}", path.display()))
 }
 
-fn parse_value(node: Node, what: &str) -> Result<Value> {
-    let typed = node
-        .children()
-        .find(|n| n.is_element())
-        .with_context(|| format!("{what} has no value"))?;
-    let text = required(typed, "value", what)?;
-    Ok(match typed.tag_name().name() {
-        "Real" => Value::Real(
-            text.parse()
-                .with_context(|| format!("{what}: `{text}` is not a number"))?,
-        ),
-        "Integer" => Value::Integer(
-            text.parse()
-                .with_context(|| format!("{what}: `{text}` is not an integer"))?,
-        ),
-        "Boolean" => Value::Boolean(matches!(text, "true" | "1")),
-        other => bail!("{what}: parameter type {other} is not supported (Real, Integer, Boolean)"),
-    })
-}
-
-fn parameter_set(set: Node, into: &mut Vec<(String, Value)>, what: &str) -> Result<()> {
-    for p in child(set, "Parameters")
-        .into_iter()
-        .flat_map(|ps| children(ps, "Parameter"))
-    {
-        let name = required(p, "name", what)?;
-        into.push((
-            name.to_string(),
-            parse_value(p, &format!("{what}: parameter {name}"))?,
-        ));
-    }
-    Ok(())
-}
-
-fn parse(text: &str, base: &Path) -> Result<SystemStructure> {
+/// Parse SSD text; `source` URIs resolve against `base`, and must stay inside `jail` (an archive).
+pub fn parse(text: &str, base: &Path, jail: Option<&Path>) -> Result<SystemStructure> {
     let doc = roxmltree::Document::parse(text).context("not well-formed XML")?;
     let root = doc.root_element();
     if root.tag_name().name() != "SystemStructureDescription" {
@@ -96,118 +65,482 @@ fn parse(text: &str, base: &Path) -> Result<SystemStructure> {
             root.tag_name().name()
         );
     }
-    let system = child(root, "System").context("no <ssd:System> element")?;
-    let mut components = Vec::new();
-    for c in child(system, "Elements")
-        .into_iter()
-        .flat_map(|e| children(e, "Component"))
-    {
-        let name = required(c, "name", "a Component")?.to_string();
-        let source = required(c, "source", &format!("component {name}"))?;
-        let mut parameters = Vec::new();
-        for binding in child(c, "ParameterBindings")
-            .into_iter()
-            .flat_map(|b| children(b, "ParameterBinding"))
-        {
-            let what = format!("component {name}");
-            if let Some(values) = child(binding, "ParameterValues") {
-                for set in children(values, "ParameterSet") {
-                    parameter_set(set, &mut parameters, &what)?;
-                }
-            } else if let Some(src) = binding.attribute("source") {
-                let ssv_path = base.join(src);
-                let ssv = std::fs::read_to_string(&ssv_path)
-                    .with_context(|| format!("{what}: reading {}", ssv_path.display()))?;
-                let ssv_doc = roxmltree::Document::parse(&ssv)
-                    .with_context(|| format!("{what}: {} is not XML", ssv_path.display()))?;
-                parameter_set(ssv_doc.root_element(), &mut parameters, &what)?;
-            }
-        }
-        components.push(Component {
-            name,
-            fmu: resolve(base, source),
-            parameters,
-        });
+    only_attributes(root, &["name"], "<ssd:SystemStructureDescription>")?;
+    match root.attribute("version") {
+        Some("1.0") | None => {}
+        Some(v) => bail!("SSP version {v} is not supported (1.0 is)"),
     }
-    if components.is_empty() {
+    only_children(
+        root,
+        &["System", "Enumerations", "Units", "DefaultExperiment"],
+        "<ssd:SystemStructureDescription>",
+    )?;
+    let system = element(root, "System").context("no <ssd:System> element")?;
+    let mut reader = Reader {
+        base,
+        jail,
+        units: parse_units(element(root, "Units"))?,
+        out: SystemStructure::default(),
+        order: 0,
+    };
+    reader.system(system, "", 0)?;
+    if reader.out.components.is_empty() {
         bail!("the system has no components");
     }
-    let mut connections = Vec::new();
-    for k in child(system, "Connections")
-        .into_iter()
-        .flat_map(|c| children(c, "Connection"))
-    {
-        let end = |element: &str, connector: &str| -> Result<(String, String)> {
-            let e = required(k, element, "a Connection")?;
-            let c = required(k, connector, "a Connection")?;
-            Ok((e.to_string(), c.to_string()))
+    let mut out = reader.out;
+    out.name = system.attribute("name").unwrap_or("system").to_string();
+    if let Some(e) = element(root, "DefaultExperiment") {
+        only_attributes(e, &["startTime", "stopTime"], "<ssd:DefaultExperiment>")?;
+        only_children(e, &[], "<ssd:DefaultExperiment>")?;
+        let attr = |name: &str| -> Result<Option<f64>> {
+            e.attribute(name)
+                .map(|v| {
+                    v.trim().parse::<f64>().ok().with_context(|| {
+                        format!("<ssd:DefaultExperiment {name}=\"{v}\">: not a number")
+                    })
+                })
+                .transpose()
         };
-        connections.push(Connection {
-            from: end("startElement", "startConnector")?,
-            to: end("endElement", "endConnector")?,
-        });
+        out.start_time = attr("startTime")?.unwrap_or(0.0);
+        out.stop_time = attr("stopTime")?;
     }
-    let experiment = child(root, "DefaultExperiment");
-    let attr = |name| {
-        experiment
-            .and_then(|e| e.attribute(name))
-            .and_then(|v: &str| v.parse::<f64>().ok())
-    };
-    Ok(SystemStructure {
-        name: system.attribute("name").unwrap_or("system").to_string(),
-        components,
-        connections,
-        start_time: attr("startTime").unwrap_or(0.0),
-        stop_time: attr("stopTime"),
-        _unpacked: None,
-    })
+    Ok(out)
 }
 
-/// `source` is a URI relative to the SSD; plain relative paths and `file:` URIs are accepted.
-fn resolve(base: &Path, source: &str) -> PathBuf {
-    let s = source
-        .strip_prefix("file://")
-        .or_else(|| source.strip_prefix("file:"))
-        .unwrap_or(source);
-    let p = Path::new(s);
-    if p.is_absolute() {
-        p.to_path_buf()
-    } else {
-        base.join(p)
+struct Reader<'a> {
+    base: &'a Path,
+    jail: Option<&'a Path>,
+    units: Vec<Unit>,
+    out: SystemStructure,
+    /// Bindings in document order (later ones win at the same level).
+    order: usize,
+}
+
+/// A binding's parameter values before their names are matched: (name, value, unit, origin).
+type Bound = Vec<(String, super::Value, Option<Unit>, String)>;
+
+impl Reader<'_> {
+    fn system(&mut self, system: Node, prefix: &str, level: usize) -> Result<()> {
+        let name = required(system, "name", "an <ssd:System>")?;
+        let what = format!("system {}{name}", prefix);
+        only_attributes(system, &["name"], &what)?;
+        only_children(
+            system,
+            &["Connectors", "Elements", "Connections", "ParameterBindings"],
+            &what,
+        )?;
+        for c in self.connectors(system, &what)? {
+            self.out.system_connectors.push(SystemConnector {
+                name: format!("{prefix}{}", c.name),
+                connector: c,
+            });
+        }
+        let mut subsystems = Vec::new();
+        let mut components = Vec::new();
+        if let Some(list) = element(system, "Elements") {
+            only_children(list, &["Component", "System"], &what)?;
+            for e in list.children().filter(|n| n.is_element()) {
+                match e.tag_name().name() {
+                    "Component" => components.push(self.component(e, prefix, level)?),
+                    "System" => {
+                        let sub = required(e, "name", &format!("{what}: a nested <ssd:System>"))?;
+                        subsystems.push(sub.to_string());
+                        self.system(e, &format!("{prefix}{sub}."), level + 1)?;
+                    }
+                    _ => {}
+                }
+            }
+        }
+        let mut seen = std::collections::HashSet::new();
+        for n in components.iter().chain(subsystems.iter()) {
+            if !seen.insert(n.clone()) {
+                bail!("{what}: two elements are named {n}");
+            }
+        }
+        for k in element(system, "Connections")
+            .into_iter()
+            .flat_map(|c| elements(c, "Connection"))
+        {
+            let wire = self.connection(k, prefix, &components, &subsystems, &what)?;
+            self.out.wires.push(wire);
+        }
+        // System-level values, named hierarchically from this system.
+        let bound = self.bindings(system, &what)?;
+        for (pname, value, unit, origin) in bound {
+            let full = format!("{prefix}{pname}");
+            let mut targets = Vec::new();
+            if self.out.system_connectors.iter().any(|c| c.name == full) {
+                targets.push(Endpoint::System {
+                    connector: full.clone(),
+                });
+            }
+            for c in self
+                .out
+                .components
+                .iter()
+                .filter(|c| c.name.starts_with(prefix))
+            {
+                if let Some(var) = full.strip_prefix(&format!("{}.", c.name)) {
+                    targets.push(Endpoint::Component {
+                        component: c.name.clone(),
+                        connector: var.to_string(),
+                    });
+                }
+            }
+            if targets.is_empty() {
+                self.out.unmatched.push(Unmatched {
+                    name: full.clone(),
+                    origin: origin.clone(),
+                });
+            }
+            for target in targets {
+                self.out.assignments.push(Assignment {
+                    target,
+                    value: value.clone(),
+                    unit: unit.clone(),
+                    level,
+                    origin: origin.clone(),
+                });
+            }
+        }
+        Ok(())
     }
+
+    fn component(&mut self, c: Node, prefix: &str, level: usize) -> Result<String> {
+        let local = required(c, "name", "a <ssd:Component>")?;
+        let name = format!("{prefix}{local}");
+        let what = format!("component {name}");
+        only_attributes(c, &["name", "source", "type", "implementation"], &what)?;
+        only_children(c, &["Connectors", "ParameterBindings"], &what)?;
+        match c.attribute("type") {
+            None | Some("application/x-fmu-sharedlibrary") => {}
+            Some(other) => bail!(
+                "{what}: type=\"{other}\" is not supported (only FMUs, application/x-fmu-sharedlibrary)"
+            ),
+        }
+        let implementation = c.attribute("implementation").unwrap_or("any");
+        if !matches!(implementation, "any" | "CoSimulation" | "ModelExchange") {
+            bail!(
+                "{what}: implementation=\"{implementation}\" is not one of any, CoSimulation, ModelExchange"
+            );
+        }
+        let source = required(c, "source", &what)?;
+        let fmu = self.resolve(source, &what)?;
+        let connectors = self.connectors(c, &what)?;
+        if self.out.components.iter().any(|x| x.name == name) {
+            bail!("two components are named {name}");
+        }
+        self.out.components.push(Component {
+            name: name.clone(),
+            fmu,
+            implementation: implementation.to_string(),
+            connectors,
+        });
+        for (var, value, unit, origin) in self.bindings(c, &what)? {
+            self.out.assignments.push(Assignment {
+                target: Endpoint::Component {
+                    component: name.clone(),
+                    connector: var,
+                },
+                value,
+                unit,
+                level: level + 1,
+                origin,
+            });
+        }
+        Ok(local.to_string())
+    }
+
+    fn connectors(&self, node: Node, what: &str) -> Result<Vec<Connector>> {
+        let mut out: Vec<Connector> = Vec::new();
+        let Some(list) = element(node, "Connectors") else {
+            return Ok(out);
+        };
+        only_children(list, &["Connector"], what)?;
+        for c in elements(list, "Connector") {
+            let name = required(c, "name", &format!("{what}: a <ssd:Connector>"))?;
+            let cw = format!("{what}: connector {name}");
+            only_attributes(c, &["name", "kind"], &cw)?;
+            let kind = required(c, "kind", &cw)?;
+            if !matches!(
+                kind,
+                "input" | "output" | "parameter" | "calculatedParameter" | "inout" | "local"
+            ) {
+                bail!("{cw}: kind=\"{kind}\" is not supported");
+            }
+            let mut var_type = None;
+            let mut unit = None;
+            for t in c.children().filter(|n| n.is_element()) {
+                let tag = t.tag_name().name();
+                if matches!(tag, "Annotations" | "ConnectorGeometry") {
+                    continue;
+                }
+                var_type = Some(VarType::parse(tag).with_context(|| {
+                    format!("{cw}: type <{tag}> is not an SSP 1.0 type cosim supports")
+                })?);
+                only_attributes(t, &["unit", "name"], &cw)?;
+                if let Some(u) = t.attribute("unit") {
+                    unit = Some(self.unit(u));
+                }
+            }
+            if out.iter().any(|x| x.name == name) {
+                bail!("{what}: two connectors are named {name}");
+            }
+            out.push(Connector {
+                name: name.to_string(),
+                kind: kind.to_string(),
+                var_type,
+                unit,
+            });
+        }
+        Ok(out)
+    }
+
+    fn unit(&self, name: &str) -> Unit {
+        self.units
+            .iter()
+            .find(|u| u.name == name)
+            .cloned()
+            .unwrap_or(Unit {
+                name: name.to_string(),
+                base: None,
+            })
+    }
+
+    fn connection(
+        &self,
+        k: Node,
+        prefix: &str,
+        components: &[String],
+        subsystems: &[String],
+        what: &str,
+    ) -> Result<Wire> {
+        only_attributes(
+            k,
+            &[
+                "startElement",
+                "startConnector",
+                "endElement",
+                "endConnector",
+                "suppressUnitConversion",
+            ],
+            &format!("{what}: a <ssd:Connection>"),
+        )?;
+        only_children(
+            k,
+            &[
+                "LinearTransformation",
+                "BooleanMappingTransformation",
+                "IntegerMappingTransformation",
+                "EnumerationMappingTransformation",
+            ],
+            &format!("{what}: a <ssd:Connection>"),
+        )?;
+        let end = |element: &str, connector: &str| -> Result<Endpoint> {
+            let c = required(k, connector, &format!("{what}: a <ssd:Connection>"))?;
+            Ok(match k.attribute(element) {
+                None => Endpoint::System {
+                    connector: format!("{prefix}{c}"),
+                },
+                Some(e) if components.iter().any(|x| x == e) => Endpoint::Component {
+                    component: format!("{prefix}{e}"),
+                    connector: c.to_string(),
+                },
+                Some(e) if subsystems.iter().any(|x| x == e) => Endpoint::System {
+                    connector: format!("{prefix}{e}.{c}"),
+                },
+                Some(e) => bail!(
+                    "{what}: a <ssd:Connection> names {element}=\"{e}\", which is no element of this system (it has: {})",
+                    components
+                        .iter()
+                        .chain(subsystems)
+                        .cloned()
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            })
+        };
+        let start = end("startElement", "startConnector")?;
+        let stop = end("endElement", "endConnector")?;
+        let label = format!("{what}: connection {start} -> {stop}");
+        for e in [&start, &stop] {
+            if let Endpoint::System { connector } = e
+                && !self
+                    .out
+                    .system_connectors
+                    .iter()
+                    .any(|c| &c.name == connector)
+            {
+                bail!("{label}: {e} is not declared in <ssd:Connectors>");
+            }
+        }
+        Ok(Wire {
+            start,
+            end: stop,
+            transform: transform(k, &label)?,
+            suppress_unit_conversion: match k.attribute("suppressUnitConversion") {
+                Some(v) => boolean(v, &label)?,
+                None => false,
+            },
+        })
+    }
+
+    /// A `source` URI: relative to the SSD (or a plain path), `file:` URIs too; inside an archive
+    /// it must not climb out.
+    fn resolve(&self, source: &str, what: &str) -> Result<PathBuf> {
+        if let Some((scheme, _)) = source.split_once(':')
+            && scheme.len() > 1
+            && scheme != "file"
+        {
+            bail!("{what}: source \"{source}\": only relative and file: URIs are supported");
+        }
+        let s = source
+            .strip_prefix("file://")
+            .or_else(|| source.strip_prefix("file:"))
+            .unwrap_or(source);
+        let decoded = percent_decode(s);
+        let p = Path::new(&decoded);
+        let full = if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            self.base.join(p)
+        };
+        if let Some(jail) = self.jail {
+            let mut depth = 0i32;
+            for part in p.components() {
+                match part {
+                    std::path::Component::ParentDir => depth -= 1,
+                    std::path::Component::Normal(_) => depth += 1,
+                    std::path::Component::RootDir | std::path::Component::Prefix(_) => {
+                        depth = -100
+                    }
+                    _ => {}
+                }
+                if depth < 0 {
+                    bail!(
+                        "{what}: source \"{source}\" points outside the archive ({})",
+                        jail.display()
+                    );
+                }
+            }
+        }
+        Ok(full)
+    }
+
+    fn read_xml(&self, source: &str, what: &str) -> Result<(PathBuf, String)> {
+        let path = self.resolve(source, what)?;
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("{what}: reading {}", path.display()))?;
+        Ok((path, text))
+    }
+
+    /// Every `ssd:ParameterBinding` of `node`, mapped and prefixed, in document order.
+    fn bindings(&mut self, node: Node, what: &str) -> Result<Bound> {
+        let mut out = Vec::new();
+        let Some(list) = element(node, "ParameterBindings") else {
+            return Ok(out);
+        };
+        only_children(list, &["ParameterBinding"], what)?;
+        for b in elements(list, "ParameterBinding") {
+            self.order += 1;
+            let bw = format!("{what}: a <ssd:ParameterBinding>");
+            only_attributes(b, &["type", "source", "sourceBase", "prefix"], &bw)?;
+            only_children(b, &["ParameterValues", "ParameterMapping"], &bw)?;
+            match b.attribute("type") {
+                None | Some("application/x-ssp-parameter-set") => {}
+                Some(t) => bail!("{bw}: type=\"{t}\" is not supported (SSP parameter sets only)"),
+            }
+            if let Some(base) = b.attribute("sourceBase").filter(|b| *b != "SSD") {
+                bail!("{bw}: sourceBase=\"{base}\" is not supported (only SSD)");
+            }
+            let (origin, values) = match (b.attribute("source"), element(b, "ParameterValues")) {
+                (Some(_), Some(_)) => bail!("{bw}: both a source and inline ParameterValues"),
+                (Some(src), None) => {
+                    let (path, text) = self.read_xml(src, &bw)?;
+                    let doc = roxmltree::Document::parse(&text)
+                        .with_context(|| format!("{bw}: {} is not well-formed XML", path.display()))?;
+                    let origin = format!("{}", path.display());
+                    let v = parameter_set(doc.root_element(), &origin)?;
+                    (origin, v)
+                }
+                (None, Some(inline)) => {
+                    only_children(inline, &["ParameterSet"], &bw)?;
+                    let set = element(inline, "ParameterSet")
+                        .with_context(|| format!("{bw}: ParameterValues without a ParameterSet"))?;
+                    let origin = format!("{what} (inline parameter set)");
+                    (origin.clone(), parameter_set(set, &origin)?)
+                }
+                (None, None) => bail!("{bw}: neither a source nor inline ParameterValues"),
+            };
+            let mapping = match element(b, "ParameterMapping") {
+                None => None,
+                Some(m) => Some(self.mapping(m, &bw)?),
+            };
+            let prefix = b.attribute("prefix").unwrap_or("");
+            for (name, value, unit) in values {
+                let name = format!("{prefix}{name}");
+                let (name, value) = match &mapping {
+                    None => (name, value),
+                    // With a mapping only the mapped values apply (SSP 1.0).
+                    Some(entries) => match entries.iter().find(|e| e.source == name) {
+                        Some(e) => (
+                            e.target.clone(),
+                            apply(&e.transform, value, &format!("{origin}: mapping {name}"))?,
+                        ),
+                        None => continue,
+                    },
+                };
+                out.push((name, value, unit, origin.clone()));
+            }
+        }
+        Ok(out)
+    }
+
+    fn mapping(&self, m: Node, what: &str) -> Result<Vec<MappingEntry>> {
+        only_attributes(m, &["type", "source", "sourceBase"], what)?;
+        match m.attribute("type") {
+            None | Some("application/x-ssp-parameter-mapping") => {}
+            Some(t) => bail!("{what}: ParameterMapping type=\"{t}\" is not supported"),
+        }
+        if let Some(base) = m.attribute("sourceBase").filter(|b| *b != "SSD") {
+            bail!("{what}: ParameterMapping sourceBase=\"{base}\" is not supported (only SSD)");
+        }
+        match m.attribute("source") {
+            Some(src) => {
+                let (path, text) = self.read_xml(src, what)?;
+                let doc = roxmltree::Document::parse(&text)
+                    .with_context(|| format!("{what}: {} is not well-formed XML", path.display()))?;
+                parameter_mapping(doc.root_element(), &path.display().to_string())
+            }
+            None => {
+                only_children(m, &["ParameterMapping"], what)?;
+                let inline = element(m, "ParameterMapping")
+                    .with_context(|| format!("{what}: an empty <ssd:ParameterMapping>"))?;
+                parameter_mapping(inline, &format!("{what} (inline mapping)"))
+            }
+        }
+    }
+}
+
+fn percent_decode(s: &str) -> String {
+    let hex = |b: u8| (b as char).to_digit(16).map(|d| d as u8);
+    let bytes = s.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        match (bytes[i], bytes.get(i + 1).and_then(|&b| hex(b)), bytes.get(i + 2).and_then(|&b| hex(b))) {
+            (b'%', Some(hi), Some(lo)) => {
+                out.push(hi * 16 + lo);
+                i += 3;
+            }
+            (b, _, _) => {
+                out.push(b);
+                i += 1;
+            }
+        }
+    }
+    String::from_utf8_lossy(&out).into_owned()
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn parses_components_parameters_connections() {
-        let ssd = r#"<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
-              xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="S">
-          <ssd:System name="S"><ssd:Elements>
-            <ssd:Component name="a" source="resources/A.fmu"><ssd:ParameterBindings><ssd:ParameterBinding>
-              <ssd:ParameterValues><ssv:ParameterSet version="1.0" name="p"><ssv:Parameters>
-                <ssv:Parameter name="k"><ssv:Real value="2.5"/></ssv:Parameter>
-                <ssv:Parameter name="n"><ssv:Integer value="3"/></ssv:Parameter>
-              </ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues>
-            </ssd:ParameterBinding></ssd:ParameterBindings></ssd:Component>
-            <ssd:Component name="b" source="B.fmu"/>
-          </ssd:Elements><ssd:Connections>
-            <ssd:Connection startElement="a" startConnector="y" endElement="b" endConnector="u"/>
-          </ssd:Connections></ssd:System>
-          <ssd:DefaultExperiment startTime="0" stopTime="10"/>
-        </ssd:SystemStructureDescription>"#;
-        let s = parse(ssd, Path::new("/base")).unwrap();
-        assert_eq!(s.components[0].fmu, PathBuf::from("/base/resources/A.fmu"));
-        assert_eq!(
-            s.components[0].parameters,
-            vec![
-                ("k".into(), Value::Real(2.5)),
-                ("n".into(), Value::Integer(3))
-            ]
-        );
-        assert_eq!(s.connections[0].to, ("b".to_string(), "u".to_string()));
-        assert_eq!(s.stop_time, Some(10.0));
-    }
-}
+mod tests;

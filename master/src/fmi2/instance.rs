@@ -1,0 +1,346 @@
+//! One FMI 2.0 Co-Simulation instance over the `fmi` crate's raw C bindings. The crate's own
+//! import parses modelDescription.xml with a strict schema (it refuses Dymola's `xmlns:xsi`), so it
+//! must not decide what loads: the master reads the XML itself and only borrows the bindings and
+//! the crate's variadic logger callback here. Every function the master calls is looked up before
+//! the first call (a missing symbol would panic in the bindings), and every slice length is checked.
+
+use anyhow::{Result, anyhow, bail};
+use fmi::fmi2::binding;
+use std::ffi::{CStr, CString, c_char};
+use std::path::Path;
+
+/// The status of one call, as FMI 2.0 names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    Ok,
+    Warning,
+    Discard,
+    Error,
+    Fatal,
+    Pending,
+    /// A value outside the standard's enumeration.
+    Unknown(u32),
+}
+
+impl Status {
+    #[inline]
+    fn from_raw(s: binding::fmi2Status) -> Status {
+        match s {
+            binding::fmi2Status_fmi2OK => Status::Ok,
+            binding::fmi2Status_fmi2Warning => Status::Warning,
+            binding::fmi2Status_fmi2Discard => Status::Discard,
+            binding::fmi2Status_fmi2Error => Status::Error,
+            binding::fmi2Status_fmi2Fatal => Status::Fatal,
+            binding::fmi2Status_fmi2Pending => Status::Pending,
+            other => Status::Unknown(other),
+        }
+    }
+
+    pub fn name(self) -> String {
+        match self {
+            Status::Ok => "fmi2OK".into(),
+            Status::Warning => "fmi2Warning".into(),
+            Status::Discard => "fmi2Discard".into(),
+            Status::Error => "fmi2Error".into(),
+            Status::Fatal => "fmi2Fatal".into(),
+            Status::Pending => "fmi2Pending".into(),
+            Status::Unknown(v) => format!("an unknown status {v}"),
+        }
+    }
+}
+
+/// The FMI 2.0 CS functions the master calls.
+const REQUIRED: [&str; 17] = [
+    "fmi2Instantiate",
+    "fmi2FreeInstance",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2Reset",
+    "fmi2GetReal",
+    "fmi2GetInteger",
+    "fmi2GetBoolean",
+    "fmi2GetString",
+    "fmi2SetReal",
+    "fmi2SetInteger",
+    "fmi2SetBoolean",
+    "fmi2SetString",
+    "fmi2DoStep",
+    "fmi2SetDebugLogging",
+];
+
+fn missing_symbols(b: &binding::Fmi2Binding) -> Vec<&'static str> {
+    let present = [
+        b.fmi2Instantiate.is_ok(),
+        b.fmi2FreeInstance.is_ok(),
+        b.fmi2SetupExperiment.is_ok(),
+        b.fmi2EnterInitializationMode.is_ok(),
+        b.fmi2ExitInitializationMode.is_ok(),
+        b.fmi2Terminate.is_ok(),
+        b.fmi2Reset.is_ok(),
+        b.fmi2GetReal.is_ok(),
+        b.fmi2GetInteger.is_ok(),
+        b.fmi2GetBoolean.is_ok(),
+        b.fmi2GetString.is_ok(),
+        b.fmi2SetReal.is_ok(),
+        b.fmi2SetInteger.is_ok(),
+        b.fmi2SetBoolean.is_ok(),
+        b.fmi2SetString.is_ok(),
+        b.fmi2DoStep.is_ok(),
+        b.fmi2SetDebugLogging.is_ok(),
+    ];
+    REQUIRED
+        .iter()
+        .zip(present)
+        .filter(|(_, ok)| !ok)
+        .map(|(n, _)| *n)
+        .collect()
+}
+
+/// A file path as the `file:` URI that fmi2Instantiate expects for the resources folder.
+pub fn file_uri(path: &Path) -> String {
+    let mut uri = String::from("file://");
+    for byte in path.to_string_lossy().bytes() {
+        match byte {
+            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'/' | b'-' | b'_' | b'.' | b'~' => {
+                uri.push(byte as char)
+            }
+            other => uri.push_str(&format!("%{other:02X}")),
+        }
+    }
+    uri
+}
+
+pub struct Instance {
+    binding: binding::Fmi2Binding,
+    component: binding::fmi2Component,
+    /// fmi2Instantiate keeps a pointer to these for the instance's life.
+    _callbacks: Box<binding::fmi2CallbackFunctions>,
+}
+
+// The instance is used by one thread at a time (the sweep workers each own theirs); FMI 2.0 asks
+// no more of an importer.
+unsafe impl Send for Instance {}
+
+impl Instance {
+    /// Load the library and instantiate it for Co-Simulation.
+    pub fn instantiate(
+        library: &Path,
+        name: &str,
+        guid: &str,
+        resources: &Path,
+        logging: bool,
+    ) -> Result<Instance> {
+        // SAFETY: loading a shared library runs its initializers; that is what importing an FMU is.
+        let binding = unsafe { binding::Fmi2Binding::new(library) }
+            .map_err(|e| anyhow!("cannot load {}: {e}", library.display()))?;
+        let missing = missing_symbols(&binding);
+        if !missing.is_empty() {
+            bail!(
+                "{} does not export {}",
+                library.display(),
+                missing.join(", ")
+            );
+        }
+        let callbacks = Box::new(binding::fmi2CallbackFunctions {
+            logger: Some(binding::logger::callback_logger_handler),
+            allocateMemory: Some(libc_calloc),
+            freeMemory: Some(libc_free),
+            stepFinished: None,
+            componentEnvironment: std::ptr::null_mut(),
+        });
+        let c_name = CString::new(name).map_err(|_| anyhow!("instance name contains NUL"))?;
+        let c_guid = CString::new(guid).map_err(|_| anyhow!("the GUID contains NUL"))?;
+        let c_resources = CString::new(file_uri(resources))
+            .map_err(|_| anyhow!("the resource path contains NUL"))?;
+        // SAFETY: all pointers are valid C strings; the callbacks outlive the instance.
+        let component = unsafe {
+            binding.fmi2Instantiate(
+                c_name.as_ptr(),
+                binding::fmi2Type_fmi2CoSimulation,
+                c_guid.as_ptr(),
+                c_resources.as_ptr(),
+                &*callbacks,
+                0,
+                i32::from(logging),
+            )
+        };
+        if component.is_null() {
+            bail!("fmi2Instantiate returned NULL");
+        }
+        Ok(Instance {
+            binding,
+            component,
+            _callbacks: callbacks,
+        })
+    }
+
+    pub fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: f64) -> Status {
+        // SAFETY: a live component of this binding.
+        Status::from_raw(unsafe {
+            self.binding.fmi2SetupExperiment(
+                self.component,
+                i32::from(tolerance.is_some()),
+                tolerance.unwrap_or(0.0),
+                start,
+                1,
+                stop,
+            )
+        })
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> Status {
+        // SAFETY: a live component.
+        Status::from_raw(unsafe { self.binding.fmi2EnterInitializationMode(self.component) })
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> Status {
+        // SAFETY: a live component.
+        Status::from_raw(unsafe { self.binding.fmi2ExitInitializationMode(self.component) })
+    }
+
+    pub fn terminate(&mut self) -> Status {
+        // SAFETY: a live component.
+        Status::from_raw(unsafe { self.binding.fmi2Terminate(self.component) })
+    }
+
+    pub fn reset(&mut self) -> Status {
+        // SAFETY: a live component.
+        Status::from_raw(unsafe { self.binding.fmi2Reset(self.component) })
+    }
+
+    #[inline]
+    pub fn do_step(&mut self, time: f64, h: f64) -> Status {
+        // SAFETY: a live component.
+        Status::from_raw(unsafe { self.binding.fmi2DoStep(self.component, time, h, 1) })
+    }
+
+    #[inline]
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
+        assert_eq!(vrs.len(), out.len(), "fmi2GetReal: lengths differ");
+        // SAFETY: both slices hold vrs.len() elements.
+        Status::from_raw(unsafe {
+            self.binding
+                .fmi2GetReal(self.component, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
+        })
+    }
+
+    #[inline]
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
+        assert_eq!(vrs.len(), values.len(), "fmi2SetReal: lengths differ");
+        // SAFETY: both slices hold vrs.len() elements.
+        Status::from_raw(unsafe {
+            self.binding
+                .fmi2SetReal(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
+        })
+    }
+
+    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
+        assert_eq!(vrs.len(), out.len(), "fmi2GetInteger: lengths differ");
+        // SAFETY: both slices hold vrs.len() elements.
+        Status::from_raw(unsafe {
+            self.binding
+                .fmi2GetInteger(self.component, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
+        })
+    }
+
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
+        assert_eq!(vrs.len(), values.len(), "fmi2SetInteger: lengths differ");
+        // SAFETY: both slices hold vrs.len() elements.
+        Status::from_raw(unsafe {
+            self.binding
+                .fmi2SetInteger(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
+        })
+    }
+
+    /// fmi2Boolean values (0 or 1 as C int).
+    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
+        assert_eq!(vrs.len(), out.len(), "fmi2GetBoolean: lengths differ");
+        // SAFETY: both slices hold vrs.len() elements.
+        Status::from_raw(unsafe {
+            self.binding
+                .fmi2GetBoolean(self.component, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
+        })
+    }
+
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Status {
+        assert_eq!(vrs.len(), values.len(), "fmi2SetBoolean: lengths differ");
+        // SAFETY: both slices hold vrs.len() elements.
+        Status::from_raw(unsafe {
+            self.binding
+                .fmi2SetBoolean(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
+        })
+    }
+
+    /// Strings are copied out at once: the FMU's pointers live only until its next call.
+    pub fn get_string(&mut self, vrs: &[u32], out: &mut [String]) -> Status {
+        assert_eq!(vrs.len(), out.len(), "fmi2GetString: lengths differ");
+        let mut raw: Vec<*const c_char> = vec![std::ptr::null(); vrs.len()];
+        // SAFETY: both arrays hold vrs.len() elements.
+        let status = Status::from_raw(unsafe {
+            self.binding
+                .fmi2GetString(self.component, vrs.as_ptr(), vrs.len(), raw.as_mut_ptr())
+        });
+        if matches!(status, Status::Ok | Status::Warning) {
+            for (o, p) in out.iter_mut().zip(raw) {
+                o.clear();
+                if !p.is_null() {
+                    // SAFETY: the FMU returned a NUL-terminated string, valid until its next call.
+                    o.push_str(&unsafe { CStr::from_ptr(p) }.to_string_lossy());
+                }
+            }
+        }
+        status
+    }
+
+    pub fn set_string(&mut self, vrs: &[u32], values: &[String]) -> Result<Status> {
+        assert_eq!(vrs.len(), values.len(), "fmi2SetString: lengths differ");
+        let owned = values
+            .iter()
+            .map(|v| CString::new(v.as_str()))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|_| anyhow!("a String value contains a NUL character"))?;
+        let ptrs: Vec<*const c_char> = owned.iter().map(|c| c.as_ptr()).collect();
+        // SAFETY: both arrays hold vrs.len() elements; the strings live across the call.
+        Ok(Status::from_raw(unsafe {
+            self.binding
+                .fmi2SetString(self.component, vrs.as_ptr(), vrs.len(), ptrs.as_ptr())
+        }))
+    }
+}
+
+impl Drop for Instance {
+    fn drop(&mut self) {
+        // SAFETY: the component is live and freed once.
+        unsafe { self.binding.fmi2FreeInstance(self.component) }
+    }
+}
+
+unsafe extern "C" fn libc_calloc(count: usize, size: usize) -> *mut std::ffi::c_void {
+    // SAFETY: the C allocator, as FMI 2.0 asks for.
+    unsafe { calloc(count, size) }
+}
+
+unsafe extern "C" fn libc_free(p: *mut std::ffi::c_void) {
+    // SAFETY: frees what libc_calloc gave out.
+    unsafe { free(p) }
+}
+
+unsafe extern "C" {
+    fn calloc(count: usize, size: usize) -> *mut std::ffi::c_void;
+    fn free(p: *mut std::ffi::c_void);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn resource_uris_are_percent_encoded() {
+        assert_eq!(
+            file_uri(Path::new("/tmp/a b/res%")),
+            "file:///tmp/a%20b/res%25"
+        );
+    }
+}

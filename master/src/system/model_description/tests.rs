@@ -1,0 +1,184 @@
+//! The model-description corpus: the third-party FMUs' own files and variants of them with what
+//! other exporters write (extra attributes and elements, other prefixes, parts left out), and the
+//! broken files that must be refused with the element and attribute named.
+
+use super::*;
+use std::path::PathBuf;
+
+const XML: &str = r#"<fmiModelDescription fmiVersion="2.0" modelName="m" guid="g">
+  <CoSimulation modelIdentifier="m"/>
+  <ModelVariables>
+    <ScalarVariable name="u" valueReference="0" causality="input"><Real start="0"/></ScalarVariable>
+    <ScalarVariable name="v" valueReference="1" causality="input"><Real start="0"/></ScalarVariable>
+    <ScalarVariable name="a" valueReference="2" causality="output"><Real/></ScalarVariable>
+    <ScalarVariable name="b" valueReference="3" causality="output"><Real/></ScalarVariable>
+    <ScalarVariable name="c" valueReference="4" causality="output"><Real/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure><Outputs>
+    <Unknown index="3" dependencies=""/>
+    <Unknown index="4" dependencies="2"/>
+    <Unknown index="5"/>
+  </Outputs></ModelStructure>
+</fmiModelDescription>"#;
+
+fn thirdparty() -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/thirdparty");
+    assert!(
+        dir.is_dir(),
+        "{} is missing: the third-party test FMUs are required",
+        dir.display()
+    );
+    dir
+}
+
+/// modelDescription.xml of every third-party FMU.
+fn thirdparty_descriptions() -> Vec<(String, String)> {
+    let mut found = Vec::new();
+    for folder in ["reference-fmus", "osp-quarter-truck"] {
+        let mut files: Vec<_> = std::fs::read_dir(thirdparty().join(folder))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "fmu"))
+            .collect();
+        files.sort();
+        for path in files {
+            let mut zip = zip::ZipArchive::new(std::fs::File::open(&path).unwrap()).unwrap();
+            let mut text = String::new();
+            std::io::Read::read_to_string(
+                &mut zip.by_name("modelDescription.xml").unwrap(),
+                &mut text,
+            )
+            .unwrap();
+            found.push((path.file_name().unwrap().to_string_lossy().into(), text));
+        }
+    }
+    assert_eq!(found.len(), 8, "six Reference FMUs and the two truck FMUs");
+    found
+}
+
+#[test]
+fn empty_and_missing_dependencies_differ() {
+    let md = ModelDescription::parse(XML).unwrap();
+    assert_eq!(md.outputs, vec![(2, vec![]), (3, vec![1]), (4, vec![0, 1])]);
+    assert!(md.has_feedthrough_from(0) && md.has_feedthrough_from(1));
+}
+
+#[test]
+fn reads_every_thirdparty_description() {
+    for (name, xml) in thirdparty_descriptions() {
+        let md = ModelDescription::parse(&xml).unwrap_or_else(|e| panic!("{name}: {e:#}"));
+        assert!(!md.variables.is_empty(), "{name}");
+        let ft = name == "Feedthrough.fmu";
+        if ft {
+            let e = md.index_of("Enumeration_input").unwrap();
+            assert_eq!(md.variables[e].var_type, VarType::Enumeration);
+            assert_eq!(
+                md.enumeration("Option").unwrap().items,
+                vec![("Option 1".to_string(), 1), ("Option 2".to_string(), 2)]
+            );
+            let s = md.index_of("String_input").unwrap();
+            assert_eq!(md.variables[s].start.as_deref(), Some("Set me!"));
+        }
+        if name == "Chassis.fmu" {
+            // Outputs without `dependencies`: they depend on the only input, force.
+            let force = md.index_of("force").unwrap();
+            let velocity = md.index_of("velocity").unwrap();
+            assert_eq!(md.dependencies_of(velocity), &[force]);
+            assert!(md.capabilities.can_handle_variable_step);
+        }
+    }
+}
+
+/// What other exporters add: Dymola's xsi namespace, vendor attributes and annotations, prefixed
+/// elements, comments; and what they leave out.
+#[test]
+fn reads_what_other_exporters_write() {
+    let (_, feedthrough) = thirdparty_descriptions()
+        .into_iter()
+        .find(|(n, _)| n == "Feedthrough.fmu")
+        .unwrap();
+    let variants = [
+        feedthrough.replacen(
+            "<fmiModelDescription",
+            r#"<fmiModelDescription xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="fmiModelDescription.xsd" author="someone" copyright="c" license="l" variableNamingConvention="structured" vendor:extra="1" xmlns:vendor="urn:vendor""#,
+            1,
+        ),
+        feedthrough.replacen(
+            "<ModelVariables>",
+            r#"<VendorAnnotations><Tool name="Dymola"><Settings a="b"><x/></Settings></Tool></VendorAnnotations><!-- a comment --><ModelVariables>"#,
+            1,
+        ),
+        feedthrough.replace(
+            r#"causality="input">"#,
+            r#"causality="input" canHandleMultipleSetPerTimeInstant="true" vendorFlag="x">"#,
+        ),
+        {
+            // No ModelStructure at all: every output depends on every input.
+            let start = feedthrough.find("<ModelStructure>").unwrap();
+            let end = feedthrough.find("</ModelStructure>").unwrap() + "</ModelStructure>".len();
+            format!("{}{}", &feedthrough[..start], &feedthrough[end..])
+        },
+        feedthrough
+            .replace("<LogCategories>", "<LogCategories><!-- -->")
+            .replace("<DefaultExperiment stopTime=\"2\"/>", ""),
+        // A default namespace on the root (some exporters write one).
+        feedthrough.replacen(
+            "<fmiModelDescription",
+            r#"<fmiModelDescription xmlns="urn:some-default""#,
+            1,
+        ),
+    ];
+    for (i, xml) in variants.iter().enumerate() {
+        let md = ModelDescription::parse(xml).unwrap_or_else(|e| panic!("variant {i}: {e:#}"));
+        assert_eq!(md.model_identifier, "Feedthrough", "variant {i}");
+        assert_eq!(md.variables.len(), 15, "variant {i}");
+    }
+    let no_structure = ModelDescription::parse(&variants[3]).unwrap();
+    let out = no_structure.index_of("Int32_output").unwrap();
+    assert_eq!(no_structure.dependencies_of(out).len(), 6, "all six inputs");
+}
+
+#[test]
+fn refuses_what_is_broken_naming_it() {
+    let cases: [(String, &str); 9] = [
+        ("<x/>".into(), "root element is <x>"),
+        (
+            XML.replace(r#"<CoSimulation modelIdentifier="m"/>"#, ""),
+            "not a Co-Simulation FMU",
+        ),
+        (
+            XML.replace(
+                r#"<CoSimulation modelIdentifier="m"/>"#,
+                r#"<ModelExchange modelIdentifier="m"/>"#,
+            ),
+            "Model Exchange only",
+        ),
+        (XML.replace(r#"fmiVersion="2.0""#, r#"fmiVersion="3.0""#), "only FMI 2.0"),
+        (
+            XML.replace(r#"name="u" valueReference="0""#, r#"name="u""#),
+            "variable u has no valueReference",
+        ),
+        (
+            XML.replace(r#"<Unknown index="4" dependencies="2"/>"#, r#"<Unknown index="9"/>"#),
+            "<Unknown index=\"9\"> names no variable",
+        ),
+        (
+            XML.replace(r#"<Unknown index="4" dependencies="2"/>"#, r#"<Unknown index="1"/>"#),
+            "names u, which is input, not an output",
+        ),
+        (
+            XML.replace(r#"dependencies="2""#, r#"dependencies="2 17""#),
+            "`17` names no variable",
+        ),
+        (
+            XML.replace(r#"causality="output"><Real/></ScalarVariable>
+    <ScalarVariable name="b""#, r#"causality="output"><Float/></ScalarVariable>
+    <ScalarVariable name="b""#),
+            "variable a has no type element",
+        ),
+    ];
+    for (xml, expect) in cases {
+        let e = format!("{:#}", ModelDescription::parse(&xml).unwrap_err());
+        assert!(e.contains(expect), "expected `{expect}` in: {e}");
+    }
+}

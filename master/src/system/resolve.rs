@@ -1,0 +1,582 @@
+//! From the SSP structure to what the master runs, once each FMU's model description is known:
+//! the direction of every wire (from the variables' causalities, not from start/end), the
+//! FMU-to-FMU connections through any chain of system connectors with their transformation and unit
+//! conversion, and one start value per variable by SSP's precedence (higher hierarchy levels win,
+//! later bindings win within a level), with values coerced to the variable's type.
+
+use super::model_description::{Causality, ModelDescription, ScalarVariable, VarType, Variability};
+use super::units::{Linear, Unit, conversion};
+use super::{Assignment, Connection, Endpoint, SystemStructure, Transform, Value};
+use anyhow::{Context, Result, bail};
+use std::collections::{HashMap, HashSet, VecDeque};
+
+/// A start value for one FMU variable, coerced to its type.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Start {
+    pub component: String,
+    pub variable: String,
+    pub value: Value,
+    pub origin: String,
+}
+
+#[derive(Debug, Default)]
+pub struct Resolved {
+    pub connections: Vec<Connection>,
+    pub starts: Vec<Start>,
+    /// What SSP lets an importer pass over but a user must hear about (`--strict`: errors).
+    pub warnings: Vec<String>,
+}
+
+fn is_source(v: &ScalarVariable) -> bool {
+    matches!(
+        v.causality,
+        Causality::Output | Causality::Local | Causality::CalculatedParameter
+    ) || v.variability == Variability::Constant
+}
+
+fn is_sink(v: &ScalarVariable) -> bool {
+    matches!(v.causality, Causality::Input | Causality::Parameter)
+        && v.variability != Variability::Constant
+}
+
+/// The unit of a variable with its definition from the FMU, when it has one.
+pub fn variable_unit(md: &ModelDescription, v: &ScalarVariable) -> Option<Unit> {
+    v.unit.as_ref().map(|u| {
+        md.unit(u).cloned().unwrap_or(Unit {
+            name: u.clone(),
+            base: None,
+        })
+    })
+}
+
+/// The value of an enumeration item given by name or number, checked against the FMU's type.
+fn enumeration_value(md: &ModelDescription, v: &ScalarVariable, item: &str) -> Result<i32> {
+    let t = v.declared_type.as_deref().unwrap_or("");
+    let e = md
+        .enumeration(t)
+        .with_context(|| format!("{}: enumeration type {t} is not defined", v.name))?;
+    if let Some((_, value)) = e.items.iter().find(|(n, _)| n == item.trim()) {
+        return Ok(*value);
+    }
+    if let Ok(number) = item.trim().parse::<i32>()
+        && e.items.iter().any(|(_, value)| *value == number)
+    {
+        return Ok(number);
+    }
+    let names: Vec<String> = e
+        .items
+        .iter()
+        .map(|(n, value)| format!("{n} = {value}"))
+        .collect();
+    bail!(
+        "`{item}` is not an item of enumeration {t} ({})",
+        names.join(", ")
+    )
+}
+
+/// A value as the variable's own type: Integer into Real is exact, a whole Real into Integer too;
+/// enumerations by item name or number; nothing else converts.
+pub fn coerce(md: &ModelDescription, v: &ScalarVariable, value: &Value) -> Result<Value> {
+    let mismatch = || {
+        anyhow::anyhow!(
+            "{} is {}, the value {value} does not fit",
+            v.name,
+            v.var_type.name()
+        )
+    };
+    Ok(match (v.var_type, value) {
+        (VarType::Real, Value::Real(r)) => Value::Real(*r),
+        (VarType::Real, Value::Integer(i)) => Value::Real(f64::from(*i)),
+        (VarType::Integer, Value::Integer(i)) => Value::Integer(*i),
+        (VarType::Integer, Value::Real(r))
+            if r.fract() == 0.0 && *r >= f64::from(i32::MIN) && *r <= f64::from(i32::MAX) =>
+        {
+            Value::Integer(*r as i32)
+        }
+        (VarType::Enumeration, Value::Enumeration(item)) => {
+            Value::Integer(enumeration_value(md, v, item)?)
+        }
+        (VarType::Enumeration, Value::Integer(i)) => {
+            Value::Integer(enumeration_value(md, v, &i.to_string())?)
+        }
+        (VarType::Boolean, Value::Boolean(b)) => Value::Boolean(*b),
+        (VarType::String, Value::String(s)) => Value::String(s.clone()),
+        _ => return Err(mismatch()),
+    })
+}
+
+/// A command-line value (`--set`) read as the variable's type.
+pub fn parse_text(md: &ModelDescription, v: &ScalarVariable, text: &str) -> Result<Value> {
+    let t = text.trim();
+    Ok(match v.var_type {
+        VarType::Real => Value::Real(
+            t.parse()
+                .ok()
+                .with_context(|| format!("`{text}` is not a number"))?,
+        ),
+        VarType::Integer => Value::Integer(
+            t.parse()
+                .ok()
+                .with_context(|| format!("`{text}` is not a 32-bit integer"))?,
+        ),
+        VarType::Enumeration => Value::Integer(enumeration_value(md, v, t)?),
+        VarType::Boolean => Value::Boolean(match t {
+            "true" | "1" => true,
+            "false" | "0" => false,
+            _ => bail!("`{text}` is not a Boolean (true, false, 1, 0)"),
+        }),
+        // Strings are taken as written (no trimming).
+        VarType::String => Value::String(text.to_string()),
+    })
+}
+
+/// Can a `from` output feed a `to` input? Same type, or the lossless widenings SSP 1.0 leaves to
+/// the implementation (cosim allows Integer, Enumeration and Boolean into Real, Boolean into
+/// Integer, Integer and Enumeration into each other).
+pub fn convertible(from: VarType, to: VarType) -> bool {
+    use VarType::*;
+    from == to
+        || matches!(
+            (from, to),
+            (Integer | Enumeration | Boolean, Real)
+                | (Boolean, Integer)
+                | (Integer, Enumeration)
+                | (Enumeration, Integer)
+        )
+}
+
+fn check_transform(t: &Transform, from: VarType, to: VarType, label: &str) -> Result<()> {
+    use VarType::*;
+    let ok = match t {
+        Transform::None => true,
+        Transform::Linear(_) => to == Real && matches!(from, Real | Integer),
+        Transform::BooleanMap(_) => from == Boolean && to == Boolean,
+        Transform::IntegerMap(_) => {
+            matches!(from, Integer | Enumeration) && matches!(to, Integer | Enumeration)
+        }
+        Transform::EnumerationMap(_) => from == Enumeration && to == Enumeration,
+    };
+    if !ok {
+        bail!(
+            "{label}: a {} cannot be applied from {} to {}",
+            t.describe(),
+            from.name(),
+            to.name()
+        );
+    }
+    Ok(())
+}
+
+struct Lookup<'a> {
+    names: &'a [String],
+    mds: &'a [&'a ModelDescription],
+}
+
+impl<'a> Lookup<'a> {
+    fn md(&self, component: &str) -> Result<&'a ModelDescription> {
+        self.names
+            .iter()
+            .position(|n| n == component)
+            .map(|i| self.mds[i])
+            .with_context(|| {
+                format!(
+                    "unknown component `{component}` (the system has: {})",
+                    self.names.join(", ")
+                )
+            })
+    }
+
+    fn variable(&self, component: &str, name: &str) -> Result<&'a ScalarVariable> {
+        let md = self.md(component)?;
+        md.index_of(name)
+            .map(|i| &md.variables[i])
+            .with_context(|| {
+                let mut known: Vec<&str> = md.variables.iter().map(|v| v.name.as_str()).collect();
+                known.sort_unstable();
+                format!(
+                    "unknown variable `{component}.{name}` ({} has: {})",
+                    md.model_identifier,
+                    known.join(", ")
+                )
+            })
+    }
+}
+
+/// The SSD's component connectors against the FMUs: existence, kind and type.
+fn check_connectors(system: &SystemStructure, lookup: &Lookup) -> Result<()> {
+    for c in &system.components {
+        for k in &c.connectors {
+            let v = lookup
+                .variable(&c.name, &k.name)
+                .with_context(|| format!("component {} declares connector {}", c.name, k.name))?;
+            if k.kind != v.causality.name() {
+                bail!(
+                    "component {}: connector {} is declared kind=\"{}\" but the FMU's variable is causality=\"{}\"",
+                    c.name,
+                    k.name,
+                    k.kind,
+                    v.causality.name()
+                );
+            }
+            if let Some(t) = k.var_type
+                && t != v.var_type
+            {
+                bail!(
+                    "component {}: connector {} is declared {} but the FMU's variable is {}",
+                    c.name,
+                    k.name,
+                    t.name(),
+                    v.var_type.name()
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The unit at a component end: the SSD connector's if it names one, else the FMU variable's.
+fn endpoint_unit(
+    system: &SystemStructure,
+    lookup: &Lookup,
+    component: &str,
+    variable: &str,
+) -> Result<Option<Unit>> {
+    let declared = system
+        .components
+        .iter()
+        .find(|c| c.name == component)
+        .and_then(|c| c.connectors.iter().find(|k| k.name == variable))
+        .and_then(|k| k.unit.clone());
+    let md = lookup.md(component)?;
+    let v = lookup.variable(component, variable)?;
+    let fmu_unit = variable_unit(md, v);
+    Ok(match declared {
+        Some(mut u) => {
+            if u.base.is_none() {
+                u.base = md.unit(&u.name).and_then(|d| d.base.clone());
+            }
+            Some(u)
+        }
+        None => fmu_unit,
+    })
+}
+
+/// Where a sink's data comes from, walking wires through system connectors.
+enum Source {
+    Variable(String, String),
+    SystemValue(String),
+}
+
+pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Resolved> {
+    let names: Vec<String> = system.components.iter().map(|c| c.name.clone()).collect();
+    let lookup = Lookup {
+        names: &names,
+        mds,
+    };
+    check_connectors(system, &lookup)?;
+    let mut out = Resolved::default();
+    for u in &system.unmatched {
+        out.warnings.push(format!(
+            "parameter {} ({}) matches no variable or system connector; it is not applied",
+            u.name, u.origin
+        ));
+    }
+    // Wires by endpoint, and the role of every component end.
+    let mut at: HashMap<&Endpoint, Vec<usize>> = HashMap::new();
+    for (i, w) in system.wires.iter().enumerate() {
+        for e in [&w.start, &w.end] {
+            at.entry(e).or_default().push(i);
+            if let Endpoint::Component {
+                component,
+                connector,
+            } = e
+            {
+                lookup.variable(component, connector).with_context(|| {
+                    format!("connection {} -> {}", w.start, w.end)
+                })?;
+            }
+        }
+    }
+    let role = |e: &Endpoint| -> Option<(bool, bool)> {
+        match e {
+            Endpoint::Component {
+                component,
+                connector,
+            } => lookup
+                .variable(component, connector)
+                .ok()
+                .map(|v| (is_source(v), is_sink(v))),
+            Endpoint::System { .. } => None,
+        }
+    };
+    for w in &system.wires {
+        if let (Some(a), Some(b)) = (role(&w.start), role(&w.end)) {
+            let label = format!("connection {} -> {}", w.start, w.end);
+            if a.0 && b.0 {
+                bail!("{label}: both ends are outputs");
+            }
+            if !(a.0 || b.0) {
+                bail!("{label}: neither end is an output (both are inputs or parameters)");
+            }
+        }
+    }
+    let system_value = |connector: &str| -> Option<&Assignment> {
+        system
+            .assignments
+            .iter()
+            .enumerate()
+            .filter(|(_, a)| matches!(&a.target, Endpoint::System { connector: c } if c == connector))
+            .min_by_key(|(i, a)| (a.level, usize::MAX - i))
+            .map(|(_, a)| a)
+    };
+    // Propagated values for sinks reached from a system connector's value: (level, order, start).
+    let mut propagated: Vec<(usize, usize, Start)> = Vec::new();
+    let mut sinks: Vec<&Endpoint> = at
+        .keys()
+        .copied()
+        .filter(|e| role(e).is_some_and(|r| r.1))
+        .collect();
+    sinks.sort_by_key(|e| e.to_string());
+    for sink in sinks {
+        let Endpoint::Component {
+            component,
+            connector,
+        } = sink
+        else {
+            continue;
+        };
+        // Breadth-first through system connectors; the path's wires in sink-to-source order.
+        let mut seen: HashSet<&Endpoint> = HashSet::from([sink]);
+        let mut queue: VecDeque<(&Endpoint, Vec<usize>)> = VecDeque::from([(sink, Vec::new())]);
+        let mut found: Vec<(Source, Vec<usize>)> = Vec::new();
+        while let Some((node, path)) = queue.pop_front() {
+            for &wi in at.get(node).map(Vec::as_slice).unwrap_or(&[]) {
+                let w = &system.wires[wi];
+                let other = if &w.start == node { &w.end } else { &w.start };
+                if !seen.insert(other) {
+                    continue;
+                }
+                let mut p = path.clone();
+                p.push(wi);
+                match other {
+                    Endpoint::Component {
+                        component: c,
+                        connector: v,
+                    } => {
+                        if role(other).is_some_and(|r| r.0) {
+                            found.push((Source::Variable(c.clone(), v.clone()), p));
+                        }
+                    }
+                    Endpoint::System { connector: s } => {
+                        if system_value(s).is_some() {
+                            found.push((Source::SystemValue(s.clone()), p.clone()));
+                        }
+                        queue.push_back((other, p));
+                    }
+                }
+            }
+        }
+        let label_of = |s: &Source| match s {
+            Source::Variable(c, v) => format!("{c}.{v}"),
+            Source::SystemValue(s) => format!("the value bound to system connector {s}"),
+        };
+        if found.len() > 1 {
+            let all: Vec<String> = found.iter().map(|(s, _)| label_of(s)).collect();
+            bail!(
+                "{component}.{connector} has more than one source: {}",
+                all.join(", ")
+            );
+        }
+        let Some((source, path)) = found.pop() else {
+            continue;
+        };
+        let label = format!("connection {} -> {component}.{connector}", label_of(&source));
+        let transforms: Vec<&Transform> = path
+            .iter()
+            .rev()
+            .map(|&i| &system.wires[i].transform)
+            .filter(|t| **t != Transform::None)
+            .collect();
+        let transform = match transforms.as_slice() {
+            [] => Transform::None,
+            [one] => (*one).clone(),
+            many => {
+                let mut l = Linear::IDENTITY;
+                for t in many {
+                    let Transform::Linear(x) = t else {
+                        bail!("{label}: more than one transformation on the way, and not all linear");
+                    };
+                    l = x.after(l);
+                }
+                Transform::Linear(l)
+            }
+        };
+        let suppress = path.iter().any(|&i| system.wires[i].suppress_unit_conversion);
+        let sink_var = lookup.variable(component, connector)?;
+        match source {
+            Source::Variable(c, v) => {
+                let src_var = lookup.variable(&c, &v)?;
+                if sink_var.causality == Causality::Parameter {
+                    bail!(
+                        "{label}: an output feeding a parameter (set once, at initialization) is not supported"
+                    );
+                }
+                if !convertible(src_var.var_type, sink_var.var_type)
+                    && transform == Transform::None
+                {
+                    bail!(
+                        "{label}: type mismatch, {c}.{v} is {} but {component}.{connector} is {} (no conversion between them)",
+                        src_var.var_type.name(),
+                        sink_var.var_type.name()
+                    );
+                }
+                check_transform(&transform, src_var.var_type, sink_var.var_type, &label)?;
+                let unit_conversion = if suppress || sink_var.var_type != VarType::Real {
+                    None
+                } else {
+                    match (
+                        endpoint_unit(system, &lookup, &c, &v)?,
+                        endpoint_unit(system, &lookup, component, connector)?,
+                    ) {
+                        (Some(a), Some(b)) => {
+                            conversion(&a, &b).with_context(|| label.clone())?
+                        }
+                        _ => None,
+                    }
+                };
+                out.connections.push(Connection {
+                    from: (c, v),
+                    to: (component.clone(), connector.clone()),
+                    transform,
+                    unit_conversion,
+                });
+            }
+            Source::SystemValue(s) => {
+                let a = system_value(&s).expect("found above");
+                let order = system
+                    .assignments
+                    .iter()
+                    .position(|x| std::ptr::eq(x, a))
+                    .unwrap_or(0);
+                let value = super::ssv::apply(&transform, a.value.clone(), &label)?;
+                propagated.push((
+                    a.level,
+                    order,
+                    Start {
+                        component: component.clone(),
+                        variable: connector.clone(),
+                        value,
+                        origin: format!("{} via system connector {s}", a.origin),
+                    },
+                ));
+            }
+        }
+    }
+    // One start value per variable: the lowest level wins, then the latest binding.
+    let mut chosen: HashMap<(String, String), (usize, usize, Start)> = HashMap::new();
+    let mut consider = |level: usize, order: usize, s: Start| {
+        let key = (s.component.clone(), s.variable.clone());
+        match chosen.get(&key) {
+            Some((l, o, _)) if (*l, usize::MAX - *o) <= (level, usize::MAX - order) => {}
+            _ => {
+                chosen.insert(key, (level, order, s));
+            }
+        }
+    };
+    for (order, a) in system.assignments.iter().enumerate() {
+        if let Endpoint::Component {
+            component,
+            connector,
+        } = &a.target
+        {
+            let md = lookup.md(component)?;
+            let Some(vi) = md.index_of(connector) else {
+                out.warnings.push(format!(
+                    "parameter {connector} ({}) matches no variable of {component} ({}); it is not applied",
+                    a.origin, md.model_identifier
+                ));
+                continue;
+            };
+            let v = &md.variables[vi];
+            let value = match (&a.unit, &a.value) {
+                (Some(u), Value::Real(r)) => match variable_unit(md, v) {
+                    Some(vu) => {
+                        let c = conversion(u, &vu).with_context(|| {
+                            format!("{component}.{connector} ({})", a.origin)
+                        })?;
+                        Value::Real(c.map_or(*r, |c| c.apply(*r)))
+                    }
+                    None => a.value.clone(),
+                },
+                _ => a.value.clone(),
+            };
+            consider(
+                a.level,
+                order,
+                Start {
+                    component: component.clone(),
+                    variable: connector.clone(),
+                    value,
+                    origin: a.origin.clone(),
+                },
+            );
+        }
+    }
+    for (level, order, s) in propagated {
+        consider(level, order, s);
+    }
+    let mut starts: Vec<(usize, Start)> = chosen.into_values().map(|(_, o, s)| (o, s)).collect();
+    starts.sort_by(|a, b| (a.0, &a.1.component, &a.1.variable).cmp(&(b.0, &b.1.component, &b.1.variable)));
+    for (_, s) in starts {
+        let md = lookup.md(&s.component)?;
+        let v = lookup.variable(&s.component, &s.variable)?;
+        check_settable(v).with_context(|| format!("`{}.{}` ({})", s.component, s.variable, s.origin))?;
+        let value = coerce(md, v, &s.value)
+            .with_context(|| format!("`{}.{}` ({})", s.component, s.variable, s.origin))?;
+        out.starts.push(Start { value, ..s });
+    }
+    Ok(out)
+}
+
+/// The ordering constraints of the connections: `to` reads after `from` where the destination
+/// FMU has an output depending directly on the connected input.
+pub fn feedthrough_dependencies(
+    names: &[String],
+    mds: &[&ModelDescription],
+    connections: &[Connection],
+) -> Vec<crate::algorithm::Dependency> {
+    let index = |n: &str| names.iter().position(|x| x == n);
+    connections
+        .iter()
+        .filter_map(|k| {
+            let (from, to) = (index(&k.from.0)?, index(&k.to.0)?);
+            let input = mds[to].index_of(&k.to.1)?;
+            mds[to]
+                .has_feedthrough_from(input)
+                .then(|| crate::algorithm::Dependency {
+                    from,
+                    to,
+                    label: k.label(),
+                })
+        })
+        .collect()
+}
+
+/// FMI 2.0: before initialization an importer may set inputs and non-constant parameters.
+pub fn check_settable(v: &ScalarVariable) -> Result<()> {
+    if v.variability == Variability::Constant
+        || !matches!(v.causality, Causality::Parameter | Causality::Input)
+    {
+        bail!(
+            "{} is {} {} {}: only parameters and inputs take start values",
+            v.name,
+            v.variability.name(),
+            v.causality.name(),
+            v.var_type.name()
+        );
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests;

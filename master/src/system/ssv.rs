@@ -1,0 +1,258 @@
+//! SSP 1.0 parameter sets (`.ssv`), parameter mappings (`.ssm`) and the common transformations
+//! (`ssc:*Transformation`), with the XML helpers the SSD reader shares. Elements are matched by
+//! local name, so any namespace prefix works. An element that would change the numbers and is not
+//! implemented is refused by name; annotations and geometry are the only ones passed over.
+
+use super::model_description::parse_units;
+use super::units::{Linear, Unit};
+use super::{Transform, Value};
+use anyhow::{Context, Result, bail};
+use roxmltree::Node;
+
+pub(super) fn elements<'a, 'i>(
+    node: Node<'a, 'i>,
+    name: &'static str,
+) -> impl Iterator<Item = Node<'a, 'i>> {
+    node.children()
+        .filter(move |n| n.is_element() && n.tag_name().name() == name)
+}
+
+pub(super) fn element<'a, 'i>(node: Node<'a, 'i>, name: &'static str) -> Option<Node<'a, 'i>> {
+    elements(node, name).next()
+}
+
+pub(super) fn required<'a>(node: Node<'a, '_>, attribute: &str, what: &str) -> Result<&'a str> {
+    node.attribute(attribute)
+        .with_context(|| format!("{what} has no `{attribute}` attribute"))
+}
+
+/// Elements that never change the numbers: annotations, geometry, graphics.
+const PASSED_OVER: [&str; 7] = [
+    "Annotations",
+    "ElementGeometry",
+    "ConnectorGeometry",
+    "ConnectionGeometry",
+    "SystemGeometry",
+    "GraphicalElements",
+    "MetaData",
+];
+
+/// Refuse any child element of `node` outside `allowed` (and the passed-over ones), by name.
+pub(super) fn only_children(node: Node, allowed: &[&str], what: &str) -> Result<()> {
+    for c in node.children().filter(|n| n.is_element()) {
+        let name = c.tag_name().name();
+        if !allowed.contains(&name) && !PASSED_OVER.contains(&name) {
+            bail!("{what}: <{name}> is not supported by cosim (refused rather than ignored)");
+        }
+    }
+    Ok(())
+}
+
+/// Refuse attributes (of no or the element's own namespace) outside `allowed`; attributes of
+/// other namespaces (vendor extensions, xsi) are metadata.
+pub(super) fn only_attributes(node: Node, allowed: &[&str], what: &str) -> Result<()> {
+    let own = node.tag_name().namespace();
+    for a in node.attributes() {
+        let foreign = a.namespace().is_some() && a.namespace() != own;
+        if !foreign && !allowed.contains(&a.name()) && !COMMON_ATTRIBUTES.contains(&a.name()) {
+            bail!(
+                "{what}: attribute {}=\"{}\" is not supported by cosim (refused rather than ignored)",
+                a.name(),
+                a.value()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// ABaseElement and top-level metadata attributes, allowed everywhere.
+const COMMON_ATTRIBUTES: [&str; 9] = [
+    "id",
+    "description",
+    "author",
+    "fileversion",
+    "copyright",
+    "license",
+    "generationTool",
+    "generationDateAndTime",
+    "version",
+];
+
+fn real(text: &str, what: &str) -> Result<f64> {
+    text.trim()
+        .parse::<f64>()
+        .ok()
+        .with_context(|| format!("{what}: `{text}` is not a number"))
+}
+
+fn integer(text: &str, what: &str) -> Result<i32> {
+    text.trim()
+        .parse::<i32>()
+        .ok()
+        .with_context(|| format!("{what}: `{text}` is not a 32-bit integer"))
+}
+
+pub(super) fn boolean(text: &str, what: &str) -> Result<bool> {
+    match text.trim() {
+        "true" | "1" => Ok(true),
+        "false" | "0" => Ok(false),
+        other => bail!("{what}: `{other}` is not a Boolean (true, false, 1, 0)"),
+    }
+}
+
+fn map_entries<T>(
+    node: Node,
+    what: &str,
+    parse: impl Fn(&str, &str) -> Result<T>,
+) -> Result<Vec<(T, T)>> {
+    only_children(node, &["MapEntry"], what)?;
+    elements(node, "MapEntry")
+        .map(|e| {
+            Ok((
+                parse(required(e, "source", what)?, what)?,
+                parse(required(e, "target", what)?, what)?,
+            ))
+        })
+        .collect()
+}
+
+/// The transformation element among `node`'s children, if any (at most one).
+pub(super) fn transform(node: Node, what: &str) -> Result<Transform> {
+    let mut found = Transform::None;
+    let mut count = 0;
+    for c in node.children().filter(|n| n.is_element()) {
+        let t = match c.tag_name().name() {
+            "LinearTransformation" => {
+                only_attributes(c, &["factor", "offset"], what)?;
+                let get = |a: &str, d: f64| -> Result<f64> {
+                    c.attribute(a).map_or(Ok(d), |v| real(v, &format!("{what}: {a}")))
+                };
+                Transform::Linear(Linear {
+                    factor: get("factor", 1.0)?,
+                    offset: get("offset", 0.0)?,
+                })
+            }
+            "BooleanMappingTransformation" => Transform::BooleanMap(map_entries(c, what, boolean)?),
+            "IntegerMappingTransformation" => Transform::IntegerMap(map_entries(c, what, integer)?),
+            "EnumerationMappingTransformation" => {
+                Transform::EnumerationMap(map_entries(c, what, |s, _| Ok(s.to_string()))?)
+            }
+            _ => continue,
+        };
+        count += 1;
+        found = t;
+    }
+    if count > 1 {
+        bail!("{what}: more than one transformation");
+    }
+    Ok(found)
+}
+
+/// Apply a transformation to a parameter value (mapping entries act on values once).
+pub(super) fn apply(t: &Transform, value: Value, what: &str) -> Result<Value> {
+    Ok(match (t, value) {
+        (Transform::None, v) => v,
+        (Transform::Linear(l), Value::Real(v)) => Value::Real(l.apply(v)),
+        (Transform::Linear(l), Value::Integer(v)) => Value::Real(l.apply(f64::from(v))),
+        (Transform::BooleanMap(m), Value::Boolean(b)) => {
+            Value::Boolean(m.iter().find(|(s, _)| *s == b).map_or(b, |(_, t)| *t))
+        }
+        (Transform::IntegerMap(m), Value::Integer(i)) => {
+            Value::Integer(m.iter().find(|(s, _)| *s == i).map_or(i, |(_, t)| *t))
+        }
+        (Transform::EnumerationMap(m), Value::Enumeration(e)) => Value::Enumeration(
+            m.iter()
+                .find(|(s, _)| *s == e)
+                .map_or(e.clone(), |(_, t)| t.clone()),
+        ),
+        (t, v) => bail!(
+            "{what}: a {} cannot be applied to the value {v}",
+            t.describe()
+        ),
+    })
+}
+
+/// The typed value element of an `ssv:Parameter`.
+fn parameter_value(p: Node, units: &[Unit], what: &str) -> Result<(Value, Option<Unit>)> {
+    let typed = p
+        .children()
+        .find(|n| n.is_element() && n.tag_name().name() != "Annotations")
+        .with_context(|| format!("{what} has no value element"))?;
+    let tag = typed.tag_name().name();
+    let text = required(typed, "value", &format!("{what}: <{tag}>"))?;
+    let mut unit = None;
+    let value = match tag {
+        "Real" => {
+            only_attributes(typed, &["value", "unit"], what)?;
+            if let Some(u) = typed.attribute("unit") {
+                unit = Some(units.iter().find(|x| x.name == u).cloned().unwrap_or(Unit {
+                    name: u.to_string(),
+                    base: None,
+                }));
+            }
+            Value::Real(real(text, what)?)
+        }
+        "Integer" => Value::Integer(integer(text, what)?),
+        "Boolean" => Value::Boolean(boolean(text, what)?),
+        "String" => Value::String(text.to_string()),
+        // The item name; `name` (the enumeration type) is checked against the FMU later.
+        "Enumeration" => Value::Enumeration(text.to_string()),
+        other => bail!(
+            "{what}: parameter type <{other}> is not supported (Real, Integer, Boolean, String, Enumeration)"
+        ),
+    };
+    Ok((value, unit))
+}
+
+/// An `ssv:ParameterSet` root: (name, value, unit) in file order.
+pub(super) fn parameter_set(set: Node, what: &str) -> Result<Vec<(String, Value, Option<Unit>)>> {
+    if set.tag_name().name() != "ParameterSet" {
+        bail!(
+            "{what}: root element is <{}>, not <ssv:ParameterSet>",
+            set.tag_name().name()
+        );
+    }
+    only_children(set, &["Parameters", "Enumerations", "Units"], what)?;
+    let units = parse_units(element(set, "Units"))?;
+    let mut out = Vec::new();
+    for p in element(set, "Parameters")
+        .into_iter()
+        .flat_map(|ps| elements(ps, "Parameter"))
+    {
+        let name = required(p, "name", &format!("{what}: a <Parameter>"))?;
+        let (value, unit) = parameter_value(p, &units, &format!("{what}: parameter {name}"))?;
+        out.push((name.to_string(), value, unit));
+    }
+    Ok(out)
+}
+
+/// An `ssm:MappingEntry`.
+#[derive(Debug, Clone)]
+pub(super) struct MappingEntry {
+    pub source: String,
+    pub target: String,
+    pub transform: Transform,
+}
+
+/// An `ssm:ParameterMapping` root.
+pub(super) fn parameter_mapping(root: Node, what: &str) -> Result<Vec<MappingEntry>> {
+    if root.tag_name().name() != "ParameterMapping" {
+        bail!(
+            "{what}: root element is <{}>, not <ssm:ParameterMapping>",
+            root.tag_name().name()
+        );
+    }
+    only_children(root, &["MappingEntry"], what)?;
+    elements(root, "MappingEntry")
+        .map(|e| {
+            only_attributes(e, &["source", "target", "suppressUnitConversion"], what)?;
+            let source = required(e, "source", &format!("{what}: a <MappingEntry>"))?;
+            Ok(MappingEntry {
+                source: source.to_string(),
+                target: required(e, "target", &format!("{what}: <MappingEntry {source}>"))?
+                    .to_string(),
+                transform: transform(e, &format!("{what}: mapping {source}"))?,
+            })
+        })
+        .collect()
+}
