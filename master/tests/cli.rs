@@ -363,11 +363,10 @@ fn refusals_say_what_is_wrong() {
     );
     check(
         run(&looped, &[]),
+        // Units are checked before anything runs: rad/s into m is no conversion.
         &[
-            "algebraic loop",
-            "c1.motor1_speed -> c2.x",
             "c2.motor1_speed -> c1.x",
-            "--jacobi",
+            "`rad/s` (s^-1.rad) cannot be converted into `m` (m): different dimensions",
         ],
     );
     let plant = ssd(d, &[("plant", "SpherePlant.fmu")], &[]);
@@ -423,19 +422,22 @@ fn refusals_say_what_is_wrong() {
         "--set",
         "plant.motor1_speed=1e300",
     ]);
-    refused(
-        &[
-            "run",
-            plant.to_str().unwrap(),
-            "--stop",
-            "1",
-            "--step",
-            "0.03",
-            "--out",
-            o,
-        ],
-        &["not a whole number of steps"],
-    );
+    // A step that does not divide the interval: the last one is shortened to end at the stop.
+    ok(&[
+        "run",
+        plant.to_str().unwrap(),
+        "--stop",
+        "1",
+        "--step",
+        "0.03",
+        "--out",
+        o,
+    ]);
+    let (_, rows) = read_csv(&out);
+    let times: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+    assert_eq!(times.len(), 35);
+    assert_eq!(times[33], 33.0 * 0.03);
+    assert_eq!(*times.last().unwrap(), 1.0);
 }
 
 #[test]
