@@ -108,7 +108,12 @@ fn describe_system(path: &Path) -> Result<String> {
     let resolved = resolve::resolve(&system, &refs)?;
     let names: Vec<String> = system.components.iter().map(|c| c.name.clone()).collect();
     let mut out = String::new();
-    let _ = writeln!(out, "system {} ({})\n\ncomponents:", system.name, path.display());
+    let _ = writeln!(
+        out,
+        "system {} ({})\n\ncomponents:",
+        system.name,
+        path.display()
+    );
     for (c, md) in system.components.iter().zip(&mds) {
         let _ = writeln!(
             out,
@@ -141,7 +146,11 @@ fn describe_system(path: &Path) -> Result<String> {
     }
     let _ = writeln!(out, "\nstart values:");
     for s in &resolved.starts {
-        let _ = writeln!(out, "  {}.{} = {} ({})", s.component, s.variable, s.value, s.origin);
+        let _ = writeln!(
+            out,
+            "  {}.{} = {} ({})",
+            s.component, s.variable, s.value, s.origin
+        );
     }
     let deps = resolve::feedthrough_dependencies(&names, &refs, &resolved.connections);
     let stages = algorithm::stages(names.len(), &deps);
@@ -178,9 +187,6 @@ pub fn inspect(path: &Path) -> Result<String> {
     match ext.as_str() {
         "fmu" => Ok(describe_fmu(&read_model_description(path)?)),
         "ssp" | "ssd" => describe_system(path),
-        _ => anyhow::bail!(
-            "{}: expected an .fmu, .ssp or .ssd file",
-            path.display()
-        ),
+        _ => anyhow::bail!("{}: expected an .fmu, .ssp or .ssd file", path.display()),
     }
 }

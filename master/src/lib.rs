@@ -4,9 +4,9 @@
 
 pub mod algorithm;
 pub mod execution;
+pub mod experiments;
 pub mod fmi2;
 pub mod inspect;
-pub mod experiments;
 pub mod logging;
 pub mod observer;
 pub mod system;

@@ -348,7 +348,10 @@ fn refusals_say_what_is_wrong() {
     );
     check(
         run(&types, &[]),
-        &["plant.x -> controller.trajectory", "an output feeding a parameter"],
+        &[
+            "plant.x -> controller.trajectory",
+            "an output feeding a parameter",
+        ],
     );
     let looped = ssd(
         d,

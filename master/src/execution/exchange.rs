@@ -335,7 +335,9 @@ fn run_calls(
                 let status = s.instance.set_real(vrs, values);
                 check(s, "fmi2SetReal", time, status)?;
             }
-            Call::SetConverted { slave, link } => set_converted(&mut slaves[*slave], link, bus, time)?,
+            Call::SetConverted { slave, link } => {
+                set_converted(&mut slaves[*slave], link, bus, time)?
+            }
             Call::Loop(group) => solve_loop(group, bus, slaves, time, settings, stats)?,
         }
     }
@@ -343,10 +345,20 @@ fn run_calls(
 }
 
 #[inline]
-fn read(s: &mut Slave, ty: VarType, vrs: &[u32], start: usize, bus: &mut Bus, time: f64) -> Result<()> {
+fn read(
+    s: &mut Slave,
+    ty: VarType,
+    vrs: &[u32],
+    start: usize,
+    bus: &mut Bus,
+    time: f64,
+) -> Result<()> {
     let end = start + vrs.len();
     let (status, function) = match ty {
-        VarType::Real => (s.instance.get_real(vrs, &mut bus.real[start..end]), "fmi2GetReal"),
+        VarType::Real => (
+            s.instance.get_real(vrs, &mut bus.real[start..end]),
+            "fmi2GetReal",
+        ),
         VarType::Integer | VarType::Enumeration => (
             s.instance.get_integer(vrs, &mut bus.integer[start..end]),
             "fmi2GetInteger",
@@ -395,10 +407,9 @@ fn set_converted(s: &mut Slave, l: &Link, bus: &Bus, time: f64) -> Result<()> {
             }
             s.instance.set_boolean(&vr, &[i32::from(v)])
         }
-        VarType::String => {
-            s.instance
-                .set_string(&vr, std::slice::from_ref(&bus.string[l.from.index]))?
-        }
+        VarType::String => s
+            .instance
+            .set_string(&vr, std::slice::from_ref(&bus.string[l.from.index]))?,
     };
     let function = match l.to_type {
         VarType::Real => "fmi2SetReal",

@@ -123,11 +123,12 @@ impl Grid {
             bail!("{ratio:e} steps of {h} s from {start} to {stop} are too many");
         }
         let whole = ratio.round();
-        let (steps, shortened) = if whole >= 1.0 && (whole * h - span).abs() <= 1e-9 * span.abs().max(h) {
-            (whole as usize, false)
-        } else {
-            (ratio.floor() as usize + 1, true)
-        };
+        let (steps, shortened) =
+            if whole >= 1.0 && (whole * h - span).abs() <= 1e-9 * span.abs().max(h) {
+                (whole as usize, false)
+            } else {
+                (ratio.floor() as usize + 1, true)
+            };
         Ok(Grid {
             start,
             stop,
@@ -159,6 +160,25 @@ impl Grid {
     }
 }
 
+/// An FMU ended the simulation (fmi2Discard, then fmi2Terminated): the run stops there, cleanly.
+#[derive(Debug)]
+pub struct Terminated {
+    pub instance: String,
+    pub time: f64,
+}
+
+impl std::fmt::Display for Terminated {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} asked to terminate the simulation at t = {} (fmi2Discard, then fmi2Terminated)",
+            self.instance, self.time
+        )
+    }
+}
+
+impl std::error::Error for Terminated {}
+
 pub struct Execution {
     slaves: Vec<Slave>,
     resolved: Resolved,
@@ -175,6 +195,8 @@ pub struct Execution {
     texts: Vec<String>,
     connections: Vec<String>,
     strict: bool,
+    /// Where an FMU ended the last run early.
+    pub terminated: Option<f64>,
     pub start_time: f64,
 }
 
@@ -205,7 +227,10 @@ impl Execution {
             }
             let slave = Slave::load(&c.name, &c.fmu, options.fmu_logging)?;
             if let Some(other) = slaves.iter().find(|s| s.md.guid == slave.md.guid)
-                && slave.md.capabilities.can_be_instantiated_only_once_per_process
+                && slave
+                    .md
+                    .capabilities
+                    .can_be_instantiated_only_once_per_process
             {
                 bail!(
                     "components {} and {} are both {} ({}), which says canBeInstantiatedOnlyOncePerProcess=\"true\": it cannot be instantiated twice in one process",
@@ -236,10 +261,16 @@ impl Execution {
         let mut connections = Vec::new();
         for k in &resolved.connections {
             let label = k.label();
-            let src = find_instance(&k.from.0, &slaves).with_context(|| format!("connection {label}"))?;
-            let dst = find_instance(&k.to.0, &slaves).with_context(|| format!("connection {label}"))?;
-            let sv = slaves[src].variable(&k.from.1).with_context(|| format!("connection {label}"))?;
-            let dv = slaves[dst].variable(&k.to.1).with_context(|| format!("connection {label}"))?;
+            let src =
+                find_instance(&k.from.0, &slaves).with_context(|| format!("connection {label}"))?;
+            let dst =
+                find_instance(&k.to.0, &slaves).with_context(|| format!("connection {label}"))?;
+            let sv = slaves[src]
+                .variable(&k.from.1)
+                .with_context(|| format!("connection {label}"))?;
+            let dv = slaves[dst]
+                .variable(&k.to.1)
+                .with_context(|| format!("connection {label}"))?;
             let (a, b) = (&slaves[src].md.variables[sv], &slaves[dst].md.variables[dv]);
             if b.causality != Causality::Input {
                 bail!(
@@ -250,8 +281,15 @@ impl Execution {
                 );
             }
             let (to_type, vr) = (b.var_type, b.value_reference);
-            if links.iter().any(|l| l.dst == dst && l.vr == vr && l.to_type == to_type) {
-                bail!("connection {label}: {}.{} already has a source", k.to.0, k.to.1);
+            if links
+                .iter()
+                .any(|l| l.dst == dst && l.vr == vr && l.to_type == to_type)
+            {
+                bail!(
+                    "connection {label}: {}.{} already has a source",
+                    k.to.0,
+                    k.to.1
+                );
             }
             let transform = match &k.transform {
                 // Item names become numbers once, from both FMUs' enumeration types.
@@ -351,14 +389,26 @@ impl Execution {
         let stages: Vec<Stage> = stage_lists
             .iter()
             .zip(&loops)
-            .map(|(s, &is_loop)| if is_loop { Stage::Loop(s.clone()) } else { Stage::Single(s[0]) })
+            .map(|(s, &is_loop)| {
+                if is_loop {
+                    Stage::Loop(s.clone())
+                } else {
+                    Stage::Single(s[0])
+                }
+            })
             .collect();
         // Links' sources as bus positions.
         let offsets_probe = Exchange::new(&slaves, &[], &[], true, options.loops);
         for l in &mut links {
             l.from = offsets_probe.position(l.src, l.from.ty, l.from.index);
         }
-        let exchange = Exchange::new(&slaves, &links, &stages, options.scheme == Scheme::Jacobi, options.loops);
+        let exchange = Exchange::new(
+            &slaves,
+            &links,
+            &stages,
+            options.scheme == Scheme::Jacobi,
+            options.loops,
+        );
         let recorded: Vec<BusRef> = recorded_slots
             .into_iter()
             .map(|(ci, (ty, slot))| exchange.position(ci, ty, slot))
@@ -379,6 +429,7 @@ impl Execution {
             texts,
             connections,
             strict: options.strict,
+            terminated: None,
             start_time: system.start_time,
         };
         execution.set_overrides(&options.overrides)?;
@@ -455,6 +506,7 @@ impl Execution {
     /// values exchanged (loops iterated) -> exit; then every start value is read back.
     pub fn initialize(&mut self, stop: f64) -> Result<()> {
         let t0 = self.start_time;
+        self.terminated = None;
         for s in &mut self.slaves {
             let r = s.instance.setup_experiment(None, t0, stop);
             check(s, "fmi2SetupExperiment", t0, r)?;
@@ -484,12 +536,14 @@ impl Execution {
         let mut starts = self.system_starts.clone();
         for o in overrides {
             let what = format!("--set {}.{}", o.instance, o.variable);
-            let (ci, var) = split_name(&self.slaves, &o.instance, &o.variable).context(what.clone())?;
+            let (ci, var) =
+                split_name(&self.slaves, &o.instance, &o.variable).context(what.clone())?;
             let s = &self.slaves[ci];
             let vi = s.variable(&var).context(what.clone())?;
             let v = &s.md.variables[vi];
             resolve::check_settable(v).map_err(|e| anyhow!("{what}: `{}.{}`: {e}", s.name, var))?;
-            let value = resolve::parse_text(&s.md, v, &o.value).with_context(|| format!("{what}: {} is {}", var, v.var_type.name()))?;
+            let value = resolve::parse_text(&s.md, v, &o.value)
+                .with_context(|| format!("{what}: {} is {}", var, v.var_type.name()))?;
             starts[ci].retain(|(i, _)| *i != vi);
             starts[ci].push((vi, value));
         }
@@ -513,6 +567,14 @@ impl Execution {
     fn step(&mut self, time: f64, h: f64) -> Result<()> {
         for s in &mut self.slaves {
             let r = s.instance.do_step(time, h);
+            if r == crate::fmi2::Status::Discard
+                && let Some((true, last)) = s.instance.terminated()
+            {
+                return Err(anyhow::Error::new(Terminated {
+                    instance: s.name.clone(),
+                    time: last.unwrap_or(time),
+                }));
+            }
             check(s, "fmi2DoStep", time, r)?;
         }
         Ok(())
@@ -555,7 +617,12 @@ impl Execution {
     }
 
     #[inline]
-    fn point(&mut self, t: f64, step: Option<f64>, observer: Option<&mut dyn Observer>) -> Result<()> {
+    fn point(
+        &mut self,
+        t: f64,
+        step: Option<f64>,
+        observer: Option<&mut dyn Observer>,
+    ) -> Result<()> {
         self.exchange(t)?;
         if let Some(o) = observer {
             self.record(t, o)?;
@@ -593,7 +660,15 @@ impl Execution {
                 None => None,
             };
             let step = (k < n).then(|| grid.step(k));
-            self.point(grid.time(k), step, this_point)?;
+            match self.point(grid.time(k), step, this_point) {
+                Err(e) if e.downcast_ref::<Terminated>().is_some() => {
+                    // The rows up to the last whole communication point stay.
+                    log::warn!("{e}; the run ends at t = {}", grid.time(k));
+                    self.terminated = Some(grid.time(k));
+                    break;
+                }
+                other => other?,
+            }
             if k % 1024 == 0 {
                 progress(k, n);
             }
@@ -603,7 +678,7 @@ impl Execution {
         }
         let elapsed = started.elapsed();
         progress(n, n);
-        self.terminate(stop)?;
+        self.terminate(self.terminated.unwrap_or(stop))?;
         Ok(elapsed)
     }
 }

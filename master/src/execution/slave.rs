@@ -89,13 +89,14 @@ impl Slave {
             );
         }
         let dir = archive::unpack(fmu, "cosim-fmu").with_context(|| format!("component {name}"))?;
-        let xml = std::fs::read_to_string(dir.path().join("modelDescription.xml"))
-            .with_context(|| {
+        let xml = std::fs::read_to_string(dir.path().join("modelDescription.xml")).with_context(
+            || {
                 format!(
                     "component {name}: {} has no modelDescription.xml",
                     fmu.display()
                 )
-            })?;
+            },
+        )?;
         let md = ModelDescription::parse(&xml)
             .with_context(|| format!("component {name} ({})", fmu.display()))?;
         let library = dir
@@ -201,7 +202,10 @@ impl Slave {
             }
             VarType::Integer | VarType::Enumeration => {
                 let mut out = [0];
-                (self.instance.get_integer(&vr, &mut out), Value::Integer(out[0]))
+                (
+                    self.instance.get_integer(&vr, &mut out),
+                    Value::Integer(out[0]),
+                )
             }
             VarType::Boolean => {
                 let mut out = [0];
@@ -224,7 +228,12 @@ impl Slave {
             let (vi, value) = self.start_values[i].clone();
             let status = self.set_value(vi, &value)?;
             let name = self.md.variables[vi].name.clone();
-            check(self, &format!("setting start value {name} = {value}"), t0, status)?;
+            check(
+                self,
+                &format!("setting start value {name} = {value}"),
+                t0,
+                status,
+            )?;
         }
         Ok(())
     }

@@ -216,6 +216,37 @@ impl Instance {
         Status::from_raw(unsafe { self.binding.fmi2DoStep(self.component, time, h, 1) })
     }
 
+    /// After fmi2Discard from fmi2DoStep: does the FMU ask to end the simulation, and when did its
+    /// last step succeed? `None` where the FMU does not export the status functions.
+    pub fn terminated(&mut self) -> Option<(bool, Option<f64>)> {
+        if self.binding.fmi2GetBooleanStatus.is_err() {
+            return None;
+        }
+        let mut flag = 0;
+        // SAFETY: a live component; the status kind is one FMI 2.0 defines.
+        let s = unsafe {
+            self.binding.fmi2GetBooleanStatus(
+                self.component,
+                binding::fmi2StatusKind_fmi2Terminated,
+                &mut flag,
+            )
+        };
+        if Status::from_raw(s) != Status::Ok {
+            return None;
+        }
+        let mut time = f64::NAN;
+        let last = self.binding.fmi2GetRealStatus.is_ok()
+            // SAFETY: as above.
+            && Status::from_raw(unsafe {
+                self.binding.fmi2GetRealStatus(
+                    self.component,
+                    binding::fmi2StatusKind_fmi2LastSuccessfulTime,
+                    &mut time,
+                )
+            }) == Status::Ok;
+        Some((flag != 0, last.then_some(time)))
+    }
+
     #[inline]
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
         assert_eq!(vrs.len(), out.len(), "fmi2GetReal: lengths differ");

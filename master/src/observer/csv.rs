@@ -72,7 +72,11 @@ impl CsvObserver {
             return Ok(());
         }
         if kinds.len() + 1 != self.width {
-            anyhow::bail!("{} column kinds for {} columns", kinds.len(), self.width - 1);
+            anyhow::bail!(
+                "{} column kinds for {} columns",
+                kinds.len(),
+                self.width - 1
+            );
         }
         self.kinds = Some(kinds.to_vec());
         Ok(())
@@ -234,7 +238,11 @@ impl CsvObserver {
     fn record_typed(&mut self, time: f64, values: &[f64], texts: &[String]) -> Result<()> {
         let kinds = self.kinds.as_ref().expect("typed");
         if values.len() != kinds.len() {
-            anyhow::bail!("a row of {} values for {} columns", values.len(), kinds.len());
+            anyhow::bail!(
+                "a row of {} values for {} columns",
+                values.len(),
+                kinds.len()
+            );
         }
         self.text
             .extend_from_slice(self.number.format(time).as_bytes());
@@ -242,7 +250,9 @@ impl CsvObserver {
         for (v, k) in values.iter().zip(kinds) {
             self.text.push(b',');
             match k {
-                ColumnKind::String => format_text(t.next().map_or("", |s| s.as_str()), &mut self.text),
+                ColumnKind::String => {
+                    format_text(t.next().map_or("", |s| s.as_str()), &mut self.text)
+                }
                 k => format_typed(&mut self.number, *k, *v, &mut self.text),
             }
         }
@@ -410,8 +420,12 @@ mod tests {
         csv.set_kinds(&[Real, Integer, Boolean, String]).unwrap();
         let texts = ["plain", "a,b", "say \"hi\"", "two\nlines"];
         for (k, t) in texts.iter().enumerate() {
-            csv.record_with_text(k as f64 * 0.5, &[0.1, -3.0, 1.0, f64::NAN], &[t.to_string()])
-                .unwrap();
+            csv.record_with_text(
+                k as f64 * 0.5,
+                &[0.1, -3.0, 1.0, f64::NAN],
+                &[t.to_string()],
+            )
+            .unwrap();
         }
         csv.finish().unwrap();
         let text = ::std::string::String::from_utf8(out.bytes.lock().unwrap().clone()).unwrap();

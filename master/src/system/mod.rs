@@ -79,8 +79,13 @@ pub struct Component {
 /// One end of a wire: a component's connector, or a connector of a system (flattened name).
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub enum Endpoint {
-    Component { component: String, connector: String },
-    System { connector: String },
+    Component {
+        component: String,
+        connector: String,
+    },
+    System {
+        connector: String,
+    },
 }
 
 impl std::fmt::Display for Endpoint {

@@ -269,10 +269,7 @@ enum Source {
 
 pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Resolved> {
     let names: Vec<String> = system.components.iter().map(|c| c.name.clone()).collect();
-    let lookup = Lookup {
-        names: &names,
-        mds,
-    };
+    let lookup = Lookup { names: &names, mds };
     check_connectors(system, &lookup)?;
     let mut out = Resolved::default();
     for u in &system.unmatched {
@@ -291,9 +288,9 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
                 connector,
             } = e
             {
-                lookup.variable(component, connector).with_context(|| {
-                    format!("connection {} -> {}", w.start, w.end)
-                })?;
+                lookup
+                    .variable(component, connector)
+                    .with_context(|| format!("connection {} -> {}", w.start, w.end))?;
             }
         }
     }
@@ -325,7 +322,9 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
             .assignments
             .iter()
             .enumerate()
-            .filter(|(_, a)| matches!(&a.target, Endpoint::System { connector: c } if c == connector))
+            .filter(
+                |(_, a)| matches!(&a.target, Endpoint::System { connector: c } if c == connector),
+            )
             .min_by_key(|(i, a)| (a.level, usize::MAX - i))
             .map(|(_, a)| a)
     };
@@ -390,7 +389,10 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
         let Some((source, path)) = found.pop() else {
             continue;
         };
-        let label = format!("connection {} -> {component}.{connector}", label_of(&source));
+        let label = format!(
+            "connection {} -> {component}.{connector}",
+            label_of(&source)
+        );
         let transforms: Vec<&Transform> = path
             .iter()
             .rev()
@@ -404,14 +406,18 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
                 let mut l = Linear::IDENTITY;
                 for t in many {
                     let Transform::Linear(x) = t else {
-                        bail!("{label}: more than one transformation on the way, and not all linear");
+                        bail!(
+                            "{label}: more than one transformation on the way, and not all linear"
+                        );
                     };
                     l = x.after(l);
                 }
                 Transform::Linear(l)
             }
         };
-        let suppress = path.iter().any(|&i| system.wires[i].suppress_unit_conversion);
+        let suppress = path
+            .iter()
+            .any(|&i| system.wires[i].suppress_unit_conversion);
         let sink_var = lookup.variable(component, connector)?;
         match source {
             Source::Variable(c, v) => {
@@ -421,8 +427,7 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
                         "{label}: an output feeding a parameter (set once, at initialization) is not supported"
                     );
                 }
-                if !convertible(src_var.var_type, sink_var.var_type)
-                    && transform == Transform::None
+                if !convertible(src_var.var_type, sink_var.var_type) && transform == Transform::None
                 {
                     bail!(
                         "{label}: type mismatch, {c}.{v} is {} but {component}.{connector} is {} (no conversion between them)",
@@ -438,9 +443,7 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
                         endpoint_unit(system, &lookup, &c, &v)?,
                         endpoint_unit(system, &lookup, component, connector)?,
                     ) {
-                        (Some(a), Some(b)) => {
-                            conversion(&a, &b).with_context(|| label.clone())?
-                        }
+                        (Some(a), Some(b)) => conversion(&a, &b).with_context(|| label.clone())?,
                         _ => None,
                     }
                 };
@@ -501,9 +504,8 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
             let value = match (&a.unit, &a.value) {
                 (Some(u), Value::Real(r)) => match variable_unit(md, v) {
                     Some(vu) => {
-                        let c = conversion(u, &vu).with_context(|| {
-                            format!("{component}.{connector} ({})", a.origin)
-                        })?;
+                        let c = conversion(u, &vu)
+                            .with_context(|| format!("{component}.{connector} ({})", a.origin))?;
                         Value::Real(c.map_or(*r, |c| c.apply(*r)))
                     }
                     None => a.value.clone(),
@@ -526,11 +528,14 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
         consider(level, order, s);
     }
     let mut starts: Vec<(usize, Start)> = chosen.into_values().map(|(_, o, s)| (o, s)).collect();
-    starts.sort_by(|a, b| (a.0, &a.1.component, &a.1.variable).cmp(&(b.0, &b.1.component, &b.1.variable)));
+    starts.sort_by(|a, b| {
+        (a.0, &a.1.component, &a.1.variable).cmp(&(b.0, &b.1.component, &b.1.variable))
+    });
     for (_, s) in starts {
         let md = lookup.md(&s.component)?;
         let v = lookup.variable(&s.component, &s.variable)?;
-        check_settable(v).with_context(|| format!("`{}.{}` ({})", s.component, s.variable, s.origin))?;
+        check_settable(v)
+            .with_context(|| format!("`{}.{}` ({})", s.component, s.variable, s.origin))?;
         let value = coerce(md, v, &s.value)
             .with_context(|| format!("`{}.{}` ({})", s.component, s.variable, s.origin))?;
         out.starts.push(Start { value, ..s });

@@ -32,10 +32,7 @@ pub fn load(path: &Path) -> Result<SystemStructure> {
         let dir = archive::unpack(path, "cosim-ssp")?;
         let ssd = dir.path().join("SystemStructure.ssd");
         if !ssd.exists() {
-            bail!(
-                "{} has no SystemStructure.ssd at its root",
-                path.display()
-            );
+            bail!("{} has no SystemStructure.ssd at its root", path.display());
         }
         let text = std::fs::read_to_string(&ssd)
             .with_context(|| format!("{}: reading SystemStructure.ssd", path.display()))?;
@@ -411,9 +408,7 @@ impl Reader<'_> {
                 match part {
                     std::path::Component::ParentDir => depth -= 1,
                     std::path::Component::Normal(_) => depth += 1,
-                    std::path::Component::RootDir | std::path::Component::Prefix(_) => {
-                        depth = -100
-                    }
+                    std::path::Component::RootDir | std::path::Component::Prefix(_) => depth = -100,
                     _ => {}
                 }
                 if depth < 0 {
@@ -457,8 +452,9 @@ impl Reader<'_> {
                 (Some(_), Some(_)) => bail!("{bw}: both a source and inline ParameterValues"),
                 (Some(src), None) => {
                     let (path, text) = self.read_xml(src, &bw)?;
-                    let doc = roxmltree::Document::parse(&text)
-                        .with_context(|| format!("{bw}: {} is not well-formed XML", path.display()))?;
+                    let doc = roxmltree::Document::parse(&text).with_context(|| {
+                        format!("{bw}: {} is not well-formed XML", path.display())
+                    })?;
                     let origin = format!("{}", path.display());
                     let v = parameter_set(doc.root_element(), &origin)?;
                     (origin, v)
@@ -508,8 +504,9 @@ impl Reader<'_> {
         match m.attribute("source") {
             Some(src) => {
                 let (path, text) = self.read_xml(src, what)?;
-                let doc = roxmltree::Document::parse(&text)
-                    .with_context(|| format!("{what}: {} is not well-formed XML", path.display()))?;
+                let doc = roxmltree::Document::parse(&text).with_context(|| {
+                    format!("{what}: {} is not well-formed XML", path.display())
+                })?;
                 parameter_mapping(doc.root_element(), &path.display().to_string())
             }
             None => {
@@ -528,7 +525,11 @@ fn percent_decode(s: &str) -> String {
     let mut out = Vec::with_capacity(bytes.len());
     let mut i = 0;
     while i < bytes.len() {
-        match (bytes[i], bytes.get(i + 1).and_then(|&b| hex(b)), bytes.get(i + 2).and_then(|&b| hex(b))) {
+        match (
+            bytes[i],
+            bytes.get(i + 1).and_then(|&b| hex(b)),
+            bytes.get(i + 2).and_then(|&b| hex(b)),
+        ) {
             (b'%', Some(hi), Some(lo)) => {
                 out.push(hi * 16 + lo);
                 i += 3;

@@ -125,7 +125,8 @@ pub(super) fn transform(node: Node, what: &str) -> Result<Transform> {
             "LinearTransformation" => {
                 only_attributes(c, &["factor", "offset"], what)?;
                 let get = |a: &str, d: f64| -> Result<f64> {
-                    c.attribute(a).map_or(Ok(d), |v| real(v, &format!("{what}: {a}")))
+                    c.attribute(a)
+                        .map_or(Ok(d), |v| real(v, &format!("{what}: {a}")))
                 };
                 Transform::Linear(Linear {
                     factor: get("factor", 1.0)?,

@@ -60,7 +60,13 @@ fn dimension(b: &BaseUnit) -> String {
         .iter()
         .zip(b.exponents)
         .filter(|(_, e)| *e != 0)
-        .map(|(n, e)| if e == 1 { n.to_string() } else { format!("{n}^{e}") })
+        .map(|(n, e)| {
+            if e == 1 {
+                n.to_string()
+            } else {
+                format!("{n}^{e}")
+            }
+        })
         .collect();
     if parts.is_empty() {
         "1".into()
@@ -75,7 +81,11 @@ pub fn conversion(from: &Unit, to: &Unit) -> Result<Option<Linear>> {
         return Ok(None);
     }
     let (Some(a), Some(b)) = (&from.base, &to.base) else {
-        let undefined = if from.base.is_none() { &from.name } else { &to.name };
+        let undefined = if from.base.is_none() {
+            &from.name
+        } else {
+            &to.name
+        };
         bail!(
             "cannot convert unit `{}` into `{}`: `{undefined}` has no BaseUnit definition",
             from.name,
@@ -134,18 +144,32 @@ mod tests {
         let m = unit("m", [0, 1, 0, 0, 0, 0, 0, 0], 1.0, 0.0);
         let s = unit("s", [0, 0, 1, 0, 0, 0, 0, 0], 1.0, 0.0);
         let e = conversion(&m, &s).unwrap_err().to_string();
-        assert!(e.contains("different dimensions") && e.contains("`m` (m)"), "{e}");
+        assert!(
+            e.contains("different dimensions") && e.contains("`m` (m)"),
+            "{e}"
+        );
         let bare = Unit {
             name: "furlong".into(),
             base: None,
         };
-        assert!(conversion(&bare, &m).unwrap_err().to_string().contains("furlong"));
+        assert!(
+            conversion(&bare, &m)
+                .unwrap_err()
+                .to_string()
+                .contains("furlong")
+        );
     }
 
     #[test]
     fn composes_linear_maps() {
-        let unit = Linear { factor: 1000.0, offset: 0.0 };
-        let user = Linear { factor: 2.0, offset: 3.0 };
+        let unit = Linear {
+            factor: 1000.0,
+            offset: 0.0,
+        };
+        let user = Linear {
+            factor: 2.0,
+            offset: 3.0,
+        };
         assert_eq!(user.after(unit).apply(1.5), 3003.0);
     }
 }

@@ -153,17 +153,26 @@ fn refuses_what_is_broken_naming_it() {
             ),
             "Model Exchange only",
         ),
-        (XML.replace(r#"fmiVersion="2.0""#, r#"fmiVersion="3.0""#), "only FMI 2.0"),
+        (
+            XML.replace(r#"fmiVersion="2.0""#, r#"fmiVersion="3.0""#),
+            "only FMI 2.0",
+        ),
         (
             XML.replace(r#"name="u" valueReference="0""#, r#"name="u""#),
             "variable u has no valueReference",
         ),
         (
-            XML.replace(r#"<Unknown index="4" dependencies="2"/>"#, r#"<Unknown index="9"/>"#),
+            XML.replace(
+                r#"<Unknown index="4" dependencies="2"/>"#,
+                r#"<Unknown index="9"/>"#,
+            ),
             "<Unknown index=\"9\"> names no variable",
         ),
         (
-            XML.replace(r#"<Unknown index="4" dependencies="2"/>"#, r#"<Unknown index="1"/>"#),
+            XML.replace(
+                r#"<Unknown index="4" dependencies="2"/>"#,
+                r#"<Unknown index="1"/>"#,
+            ),
             "names u, which is input, not an output",
         ),
         (
@@ -171,9 +180,12 @@ fn refuses_what_is_broken_naming_it() {
             "`17` names no variable",
         ),
         (
-            XML.replace(r#"causality="output"><Real/></ScalarVariable>
-    <ScalarVariable name="b""#, r#"causality="output"><Float/></ScalarVariable>
-    <ScalarVariable name="b""#),
+            XML.replace(
+                r#"causality="output"><Real/></ScalarVariable>
+    <ScalarVariable name="b""#,
+                r#"causality="output"><Float/></ScalarVariable>
+    <ScalarVariable name="b""#,
+            ),
             "variable a has no type element",
         ),
     ];
