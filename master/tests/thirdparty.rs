@@ -643,6 +643,7 @@ fn an_algebraic_loop_is_solved_by_iteration_or_reported() {
             "did not converge at t = 0",
             "30 iterations",
             "last relative change",
+            "in a.Float64_continuous_output",
         ],
     );
     // Jacobi breaks the loop with one step of delay.

@@ -84,6 +84,8 @@ struct LoopGroup {
     calls: Vec<Call>,
     /// The bus positions the loop's calls read, compared between passes.
     watched: Vec<BusRef>,
+    /// `instance.variable` of each watched value.
+    names: Vec<String>,
     labels: Vec<String>,
     previous: Vec<f64>,
     previous_text: Vec<String>,
@@ -240,6 +242,7 @@ impl Exchange {
                     }
                     let mut inner = Vec::new();
                     let mut watched = Vec::new();
+                    let mut names = Vec::new();
                     for &m in members {
                         inner.extend(sets(m, When::InLoop));
                         inner.extend(reads(m));
@@ -252,6 +255,8 @@ impl Exchange {
                         ] {
                             let start = offsets[m][type_slot(ty)];
                             watched.extend((start..start + n).map(|index| BusRef { ty, index }));
+                            let vrs = r.list_of(ty);
+                            names.extend(vrs.iter().map(|&vr| slaves[m].name_of(ty, vr)));
                         }
                     }
                     let labels = links
@@ -264,6 +269,7 @@ impl Exchange {
                         previous: vec![0.0; watched.len()],
                         previous_text: Vec::new(),
                         watched,
+                        names,
                         labels,
                     })));
                 }
@@ -452,7 +458,7 @@ fn residual(group: &LoopGroup, bus: &Bus) -> (f64, usize) {
                 (new - old).abs() / new.abs().max(1.0)
             }
         };
-        if !(change <= worst) {
+        if change > worst || change.is_nan() {
             worst = change;
             at = k;
         }
@@ -481,10 +487,11 @@ fn solve_loop(
         }
         if iterations >= settings.max_iterations {
             bail!(
-                "the algebraic loop {} did not converge at t = {time}: {} iterations, last relative change {change:e} (tolerance {:e}) in bus value {at}",
+                "the algebraic loop {} did not converge at t = {time}: {} iterations, last relative change {change:e} (tolerance {:e}) in {}",
                 group.labels.join(", "),
                 iterations,
-                settings.tolerance
+                settings.tolerance,
+                group.names.get(at).map_or("?", |n| n.as_str())
             );
         }
     }

@@ -115,7 +115,7 @@ impl Grid {
             bail!("start and stop time must be finite, got {start} and {stop}");
         }
         let span = stop - start;
-        if !(span > 0.0) {
+        if span.is_nan() || span <= 0.0 {
             bail!("the stop time {stop} must be after the start time {start}");
         }
         let ratio = span / h;

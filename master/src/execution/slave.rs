@@ -58,6 +58,15 @@ pub(super) struct Reads {
 }
 
 impl Reads {
+    pub(super) fn list_of(&self, ty: VarType) -> &[u32] {
+        match ty {
+            VarType::Real => &self.real,
+            VarType::Integer | VarType::Enumeration => &self.integer,
+            VarType::Boolean => &self.boolean,
+            VarType::String => &self.string,
+        }
+    }
+
     pub(super) fn list(&mut self, ty: VarType) -> &mut Vec<u32> {
         match ty {
             VarType::Real => &mut self.real,
@@ -160,6 +169,24 @@ impl Slave {
                 known.join(", ")
             )
         })
+    }
+
+    /// `instance.variable` of a value reference of a type (several variables may share one).
+    pub(super) fn name_of(&self, ty: VarType, vr: u32) -> String {
+        let same_class = |t: VarType| match ty {
+            VarType::Integer | VarType::Enumeration => {
+                matches!(t, VarType::Integer | VarType::Enumeration)
+            }
+            other => t == other,
+        };
+        let names: Vec<&str> = self
+            .md
+            .variables
+            .iter()
+            .filter(|v| v.value_reference == vr && same_class(v.var_type))
+            .map(|v| v.name.as_str())
+            .collect();
+        format!("{}.{}", self.name, names.join("/"))
     }
 
     /// The position of variable `vi` among the variables of its type read each step, added if new.

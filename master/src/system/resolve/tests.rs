@@ -1,1 +1,146 @@
+//! Resolution on synthetic model descriptions: direction from causality (not from start/end),
+//! chains and fan-out through system connectors, precedence of levels, coercion, refusals.
+
 use super::*;
+use crate::system::ssp::parse;
+use std::path::Path;
+
+fn md(name: &str) -> ModelDescription {
+    ModelDescription::parse(&format!(
+        r#"<fmiModelDescription fmiVersion="2.0" modelName="{name}" guid="g-{name}">
+          <CoSimulation modelIdentifier="{name}"/>
+          <UnitDefinitions><Unit name="m"><BaseUnit m="1"/></Unit><Unit name="mm"><BaseUnit m="1" factor="0.001"/></Unit></UnitDefinitions>
+          <ModelVariables>
+            <ScalarVariable name="u" valueReference="0" causality="input"><Real start="0" unit="mm"/></ScalarVariable>
+            <ScalarVariable name="y" valueReference="1" causality="output"><Real unit="m"/></ScalarVariable>
+            <ScalarVariable name="k" valueReference="2" causality="parameter" variability="fixed"><Real start="1"/></ScalarVariable>
+            <ScalarVariable name="n" valueReference="0" causality="parameter" variability="fixed"><Integer start="1"/></ScalarVariable>
+            <ScalarVariable name="c" valueReference="3" causality="output" variability="constant"><Real start="7"/></ScalarVariable>
+          </ModelVariables>
+          <ModelStructure><Outputs><Unknown index="2" dependencies=""/><Unknown index="5" dependencies=""/></Outputs></ModelStructure>
+        </fmiModelDescription>"#
+    ))
+    .unwrap()
+}
+
+const NS: &str = r#"xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues""#;
+
+fn system(body: &str) -> SystemStructure {
+    parse(
+        &format!(r#"<ssd:SystemStructureDescription {NS} version="1.0" name="S">{body}</ssd:SystemStructureDescription>"#),
+        Path::new("/b"),
+        None,
+    )
+    .unwrap()
+}
+
+fn resolve_two(body: &str) -> Result<Resolved> {
+    let s = system(body);
+    let (a, b) = (md("A"), md("B"));
+    let mds: Vec<&ModelDescription> = s
+        .components
+        .iter()
+        .map(|c| if c.name.ends_with('a') { &a } else { &b })
+        .collect();
+    resolve(&s, &mds)
+}
+
+#[test]
+fn direction_comes_from_causality_and_units_convert() {
+    // Written end-to-start: the output is at the end.
+    let r = resolve_two(
+        r#"<ssd:System name="S"><ssd:Elements><ssd:Component name="a" source="A.fmu"/><ssd:Component name="b" source="B.fmu"/></ssd:Elements>
+        <ssd:Connections><ssd:Connection startElement="b" startConnector="u" endElement="a" endConnector="y"/></ssd:Connections></ssd:System>"#,
+    )
+    .unwrap();
+    assert_eq!(r.connections.len(), 1);
+    assert_eq!(r.connections[0].label(), "a.y -> b.u");
+    // m into mm.
+    assert_eq!(r.connections[0].unit_conversion.unwrap().apply(1.5), 1500.0);
+}
+
+#[test]
+fn chains_through_system_connectors_fan_out() {
+    let r = resolve_two(
+        r#"<ssd:System name="S"><ssd:Elements><ssd:Component name="a" source="A.fmu"/>
+          <ssd:System name="sub"><ssd:Connectors><ssd:Connector name="in" kind="input"/></ssd:Connectors>
+            <ssd:Elements><ssd:Component name="b" source="B.fmu"/><ssd:Component name="bb" source="B.fmu"/></ssd:Elements>
+            <ssd:Connections><ssd:Connection startConnector="in" endElement="b" endConnector="u"/><ssd:Connection startConnector="in" endElement="bb" endConnector="u"/></ssd:Connections>
+          </ssd:System></ssd:Elements>
+        <ssd:Connections><ssd:Connection startElement="a" startConnector="y" endElement="sub" endConnector="in"/></ssd:Connections></ssd:System>"#,
+    )
+    .unwrap();
+    let labels: Vec<String> = r.connections.iter().map(|c| c.label()).collect();
+    assert_eq!(labels, ["a.y -> sub.b.u", "a.y -> sub.bb.u"]);
+}
+
+#[test]
+fn refusals_name_both_ends() {
+    let e = |body: &str| format!("{:#}", resolve_two(body).unwrap_err());
+    let two = r#"<ssd:Elements><ssd:Component name="a" source="A.fmu"/><ssd:Component name="b" source="B.fmu"/></ssd:Elements>"#;
+    let conn = |x: &str| {
+        format!(r#"<ssd:System name="S">{two}<ssd:Connections>{x}</ssd:Connections></ssd:System>"#)
+    };
+    assert!(e(&conn(r#"<ssd:Connection startElement="a" startConnector="y" endElement="b" endConnector="y"/>"#)).contains("both ends are outputs"));
+    assert!(e(&conn(r#"<ssd:Connection startElement="a" startConnector="u" endElement="b" endConnector="u"/>"#)).contains("neither end is an output"));
+    assert!(e(&conn(r#"<ssd:Connection startElement="a" startConnector="y" endElement="b" endConnector="u"/><ssd:Connection startElement="b" startConnector="c" endElement="b" endConnector="u"/>"#)).contains("b.u has more than one source: a.y, b.c"));
+    assert!(e(&conn(r#"<ssd:Connection startElement="a" startConnector="nope" endElement="b" endConnector="u"/>"#)).contains("unknown variable `a.nope` (A has: c, k, n, u, y)"));
+    assert!(e(&conn(r#"<ssd:Connection startElement="a" startConnector="y" endElement="b" endConnector="n"/>"#)).contains("an output feeding a parameter"));
+}
+
+#[test]
+fn start_values_follow_levels_and_types() {
+    let r = resolve_two(
+        r#"<ssd:System name="S">
+          <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="r"><ssv:Parameters>
+            <ssv:Parameter name="a.k"><ssv:Real value="-200"/></ssv:Parameter>
+          </ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+          <ssd:Elements><ssd:Component name="a" source="A.fmu"><ssd:ParameterBindings>
+            <ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="p"><ssv:Parameters>
+              <ssv:Parameter name="k"><ssv:Real value="10"/></ssv:Parameter>
+              <ssv:Parameter name="n"><ssv:Real value="4"/></ssv:Parameter>
+              <ssv:Parameter name="u"><ssv:Integer value="2"/></ssv:Parameter>
+            </ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding>
+            <ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="q"><ssv:Parameters>
+              <ssv:Parameter name="n"><ssv:Integer value="5"/></ssv:Parameter>
+            </ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding>
+          </ssd:ParameterBindings></ssd:Component></ssd:Elements></ssd:System>"#,
+    )
+    .unwrap();
+    let got: Vec<(String, Value)> = r
+        .starts
+        .iter()
+        .map(|s| (s.variable.clone(), s.value.clone()))
+        .collect();
+    assert_eq!(
+        got,
+        [
+            ("u".to_string(), Value::Real(2.0)),
+            ("n".to_string(), Value::Integer(5)),
+            ("k".to_string(), Value::Real(-200.0)),
+        ]
+    );
+    let e = format!(
+        "{:#}",
+        resolve_two(
+            r#"<ssd:System name="S"><ssd:Elements><ssd:Component name="a" source="A.fmu"><ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="p"><ssv:Parameters>
+              <ssv:Parameter name="y"><ssv:Real value="1"/></ssv:Parameter></ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings></ssd:Component></ssd:Elements></ssd:System>"#
+        )
+        .unwrap_err()
+    );
+    assert!(
+        e.contains("only parameters and inputs take start values"),
+        "{e}"
+    );
+}
+
+#[test]
+fn conversions_are_the_lossless_ones() {
+    use VarType::*;
+    assert!(
+        convertible(Integer, Real) && convertible(Boolean, Real) && convertible(Boolean, Integer)
+    );
+    assert!(
+        !convertible(Real, Integer) && !convertible(String, Real) && !convertible(Real, Boolean)
+    );
+}

@@ -1,1 +1,287 @@
+//! The SSD/SSV/SSM reader on its own: what it reads, and every refusal naming what is wrong.
+
 use super::*;
+use std::io::Write;
+
+const NS: &str = r#"xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" xmlns:ssm="http://ssp-standard.org/SSP1/SystemStructureParameterMapping""#;
+
+fn ssd(system: &str) -> String {
+    format!(
+        r#"<ssd:SystemStructureDescription {NS} version="1.0" name="S">{system}</ssd:SystemStructureDescription>"#
+    )
+}
+
+fn parse_err(text: &str) -> String {
+    format!("{:#}", parse(text, Path::new("/base"), None).unwrap_err())
+}
+
+#[test]
+fn parses_components_parameters_connections() {
+    let text = ssd(r#"<ssd:System name="S"><ssd:Elements>
+            <ssd:Component name="a" source="resources/A.fmu"><ssd:ParameterBindings><ssd:ParameterBinding>
+              <ssd:ParameterValues><ssv:ParameterSet version="1.0" name="p"><ssv:Parameters>
+                <ssv:Parameter name="k"><ssv:Real value="2.5"/></ssv:Parameter>
+                <ssv:Parameter name="n"><ssv:Integer value="3"/></ssv:Parameter>
+                <ssv:Parameter name="s"><ssv:String value="Euler"/></ssv:Parameter>
+                <ssv:Parameter name="e"><ssv:Enumeration value="Option 2"/></ssv:Parameter>
+              </ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues>
+            </ssd:ParameterBinding></ssd:ParameterBindings></ssd:Component>
+            <ssd:Component name="b" source="file:B%20x.fmu" implementation="CoSimulation"><ssd:ElementGeometry x1="0" y1="0" x2="1" y2="1"/></ssd:Component>
+          </ssd:Elements><ssd:Connections>
+            <ssd:Connection startElement="a" startConnector="y" endElement="b" endConnector="u"><ssd:ConnectionGeometry pointsX="1" pointsY="2"/></ssd:Connection>
+          </ssd:Connections><ssd:Annotations><ssc:Annotation type="com.vendor"><x/></ssc:Annotation></ssd:Annotations></ssd:System>
+          <ssd:DefaultExperiment startTime="0" stopTime="10"/>"#);
+    let s = parse(&text, Path::new("/base"), None).unwrap();
+    assert_eq!(s.components[0].fmu, PathBuf::from("/base/resources/A.fmu"));
+    assert_eq!(s.components[1].fmu, PathBuf::from("/base/B x.fmu"));
+    assert_eq!(s.components[1].implementation, "CoSimulation");
+    let values: Vec<(std::string::String, super::super::Value)> = s
+        .assignments
+        .iter()
+        .map(|a| (a.target.to_string(), a.value.clone()))
+        .collect();
+    use super::super::Value::*;
+    assert_eq!(
+        values,
+        vec![
+            ("a.k".to_string(), Real(2.5)),
+            ("a.n".to_string(), Integer(3)),
+            ("a.s".to_string(), String("Euler".into())),
+            ("a.e".to_string(), Enumeration("Option 2".into())),
+        ]
+    );
+    assert_eq!(s.wires[0].end.to_string(), "b.u");
+    assert_eq!(s.stop_time, Some(10.0));
+}
+
+#[test]
+fn nested_systems_are_flattened() {
+    let text = ssd(
+        r#"<ssd:System name="root"><ssd:Connectors><ssd:Connector name="p" kind="parameter"/></ssd:Connectors>
+          <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="r"><ssv:Parameters>
+            <ssv:Parameter name="p"><ssv:Real value="1"/></ssv:Parameter>
+            <ssv:Parameter name="sub.c.k"><ssv:Real value="2"/></ssv:Parameter>
+            <ssv:Parameter name="sub.q"><ssv:Real value="3"/></ssv:Parameter>
+          </ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+          <ssd:Elements>
+            <ssd:System name="sub"><ssd:Connectors><ssd:Connector name="q" kind="input"/></ssd:Connectors>
+              <ssd:Elements><ssd:Component name="c" source="C.fmu"/></ssd:Elements>
+              <ssd:Connections><ssd:Connection startConnector="q" endElement="c" endConnector="u"/></ssd:Connections>
+            </ssd:System>
+          </ssd:Elements>
+          <ssd:Connections><ssd:Connection startConnector="p" endElement="sub" endConnector="q"/></ssd:Connections>
+        </ssd:System>"#,
+    );
+    let s = parse(&text, Path::new("/b"), None).unwrap();
+    assert_eq!(s.components[0].name, "sub.c");
+    let wires: Vec<String> = s
+        .wires
+        .iter()
+        .map(|w| format!("{} -> {}", w.start, w.end))
+        .collect();
+    assert_eq!(
+        wires,
+        [
+            "system connector sub.q -> sub.c.u",
+            "root system connector p -> system connector sub.q"
+        ]
+    );
+    let targets: Vec<(String, usize)> = s
+        .assignments
+        .iter()
+        .map(|a| (a.target.to_string(), a.level))
+        .collect();
+    assert_eq!(
+        targets,
+        [
+            ("root system connector p".to_string(), 0),
+            ("sub.c.k".to_string(), 0),
+            ("system connector sub.q".to_string(), 0)
+        ]
+    );
+}
+
+#[test]
+fn refuses_what_it_does_not_implement_by_name() {
+    let sys = |inner: &str| {
+        ssd(&format!(
+            r#"<ssd:System name="S"><ssd:Elements><ssd:Component name="a" source="A.fmu"/></ssd:Elements>{inner}</ssd:System>"#
+        ))
+    };
+    let cases = [
+        (
+            sys("<ssd:SignalDictionaries/>"),
+            "<SignalDictionaries> is not supported",
+        ),
+        (
+            sys(
+                r#"<ssd:Connections><ssd:Connection startElement="a" startConnector="y" endElement="a" endConnector="u" startIndices="1"/></ssd:Connections>"#,
+            ),
+            "attribute startIndices=\"1\" is not supported",
+        ),
+        (
+            sys(
+                r#"<ssd:Connections><ssd:Connection startElement="x" startConnector="y" endElement="a" endConnector="u"/></ssd:Connections>"#,
+            ),
+            "startElement=\"x\", which is no element of this system (it has: a)",
+        ),
+        (
+            sys(
+                r#"<ssd:Connections><ssd:Connection startConnector="nope" endElement="a" endConnector="u"/></ssd:Connections>"#,
+            ),
+            "root system connector nope is not declared",
+        ),
+        (
+            sys(
+                r#"<ssd:Connections><ssd:Connection startElement="a" startConnector="y" endElement="a" endConnector="u"><ssc:FancyTransformation/></ssd:Connection></ssd:Connections>"#,
+            ),
+            "<FancyTransformation> is not supported",
+        ),
+        (
+            sys(
+                r#"<ssd:Connections><ssd:Connection startElement="a" startConnector="y" endElement="a" endConnector="u"><ssc:LinearTransformation factor="x"/></ssd:Connection></ssd:Connections>"#,
+            ),
+            "`x` is not a number",
+        ),
+        (
+            ssd(
+                r#"<ssd:System name="S"><ssd:Elements><ssd:Component name="a" source="A.ssd" type="application/x-ssp-definition"/></ssd:Elements></ssd:System>"#,
+            ),
+            "type=\"application/x-ssp-definition\" is not supported",
+        ),
+        (
+            ssd(
+                r#"<ssd:System name="S"><ssd:Elements><ssd:Component name="a" source="A.fmu" implementation="Both"/></ssd:Elements></ssd:System>"#,
+            ),
+            "implementation=\"Both\"",
+        ),
+        (
+            ssd(
+                r#"<ssd:System name="S"><ssd:Elements><ssd:Component name="a" source="A.fmu"><ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="p"><ssv:Parameters><ssv:Parameter name="k"><ssv:Binary value="00"/></ssv:Parameter></ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings></ssd:Component></ssd:Elements></ssd:System>"#,
+            ),
+            "parameter type <Binary> is not supported",
+        ),
+        (
+            ssd(
+                r#"<ssd:System name="S"><ssd:Elements><ssd:Component name="a" source="A.fmu"><ssd:ParameterBindings><ssd:ParameterBinding source="missing.ssv"/></ssd:ParameterBindings></ssd:Component></ssd:Elements></ssd:System>"#,
+            ),
+            "reading /base/missing.ssv",
+        ),
+        (
+            ssd(
+                r#"<ssd:System name="S"><ssd:Elements><ssd:Component name="a" source="http://example.invalid/A.fmu"/></ssd:Elements></ssd:System>"#,
+            ),
+            "only relative and file: URIs",
+        ),
+        (
+            ssd(
+                r#"<ssd:System name="S"><ssd:Elements><ssd:Component name="a" source="A.fmu"/><ssd:Component name="a" source="B.fmu"/></ssd:Elements></ssd:System>"#,
+            ),
+            "two components are named a",
+        ),
+        (
+            ssd(r#"<ssd:System name="S"/>"#),
+            "the system has no components",
+        ),
+        (
+            "<ssd:SystemStructureDescription".to_string(),
+            "not well-formed XML",
+        ),
+        (
+            ssd(
+                r#"<ssd:System name="S"><ssd:Elements><ssd:Component name="a" source="A.fmu"/></ssd:Elements></ssd:System><ssd:DefaultExperiment stopTime="soon"/>"#,
+            ),
+            "stopTime=\"soon\"",
+        ),
+    ];
+    for (text, expect) in cases {
+        let e = parse_err(&text);
+        assert!(e.contains(expect), "expected `{expect}` in: {e}");
+    }
+}
+
+#[test]
+fn parameter_files_and_mappings_are_read_and_checked() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |name: &str, text: &str| std::fs::write(dir.path().join(name), text).unwrap();
+    p("bad.ssv", "<ssv:ParameterSet");
+    p("wrong.ssv", r#"<x/>"#);
+    p(
+        "ok.ssv",
+        &format!(
+            r#"<ssv:ParameterSet {NS} version="1.0" name="v"><ssv:Parameters><ssv:Parameter name="k"><ssv:Real value="4"/></ssv:Parameter><ssv:Parameter name="j"><ssv:Real value="5"/></ssv:Parameter></ssv:Parameters></ssv:ParameterSet>"#
+        ),
+    );
+    p("bad.ssm", "<ssm:ParameterMapping");
+    p(
+        "ok.ssm",
+        &format!(
+            r#"<ssm:ParameterMapping {NS} version="1.0"><ssm:MappingEntry source="k" target="kk"><ssc:LinearTransformation factor="10"/></ssm:MappingEntry></ssm:ParameterMapping>"#
+        ),
+    );
+    let with = |binding: &str| {
+        ssd(&format!(
+            r#"<ssd:System name="S"><ssd:Elements><ssd:Component name="a" source="A.fmu"><ssd:ParameterBindings>{binding}</ssd:ParameterBindings></ssd:Component></ssd:Elements></ssd:System>"#
+        ))
+    };
+    let run = |text: String| parse(&text, dir.path(), Some(dir.path()));
+    let e = |text: String| format!("{:#}", run(text).unwrap_err());
+    assert!(
+        e(with(r#"<ssd:ParameterBinding source="bad.ssv"/>"#)).contains("is not well-formed XML")
+    );
+    assert!(
+        e(with(r#"<ssd:ParameterBinding source="wrong.ssv"/>"#)).contains("not <ssv:ParameterSet>")
+    );
+    assert!(e(with(r#"<ssd:ParameterBinding source="ok.ssv"><ssd:ParameterMapping source="bad.ssm"/></ssd:ParameterBinding>"#)).contains("is not well-formed XML"));
+    assert!(
+        e(with(r#"<ssd:ParameterBinding source="../outside.ssv"/>"#))
+            .contains("points outside the archive")
+    );
+    assert!(
+        e(with(
+            r#"<ssd:ParameterBinding source="ok.ssv" sourceBase="component"/>"#
+        ))
+        .contains("sourceBase=\"component\" is not supported")
+    );
+    let s = run(with(r#"<ssd:ParameterBinding source="ok.ssv"><ssd:ParameterMapping source="ok.ssm"/></ssd:ParameterBinding>"#)).unwrap();
+    // Only mapped values apply, renamed and transformed.
+    assert_eq!(s.assignments.len(), 1);
+    assert_eq!(s.assignments[0].target.to_string(), "a.kk");
+    assert_eq!(s.assignments[0].value, super::super::Value::Real(40.0));
+    let s = run(with(
+        r#"<ssd:ParameterBinding source="ok.ssv" prefix="x_"/>"#,
+    ))
+    .unwrap();
+    let names: Vec<String> = s.assignments.iter().map(|a| a.target.to_string()).collect();
+    assert_eq!(names, ["a.x_k", "a.x_j"]);
+}
+
+#[test]
+fn archives_that_climb_out_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("evil.ssp");
+    let mut w = zip::ZipWriter::new(std::fs::File::create(&path).unwrap());
+    w.start_file(
+        "SystemStructure.ssd",
+        zip::write::SimpleFileOptions::default(),
+    )
+    .unwrap();
+    w.write_all(b"<x/>").unwrap();
+    w.start_file(
+        "../../escaped.txt",
+        zip::write::SimpleFileOptions::default(),
+    )
+    .unwrap();
+    w.write_all(b"x").unwrap();
+    w.finish().unwrap();
+    let e = format!("{:#}", load(&path).unwrap_err());
+    assert!(
+        e.contains("`../../escaped.txt` climbs out of the archive"),
+        "{e}"
+    );
+    let empty = dir.path().join("empty.ssp");
+    zip::ZipWriter::new(std::fs::File::create(&empty).unwrap())
+        .finish()
+        .unwrap();
+    assert!(format!("{:#}", load(&empty).unwrap_err()).contains("has no SystemStructure.ssd"));
+}
