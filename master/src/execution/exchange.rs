@@ -82,6 +82,9 @@ enum Call {
 
 struct LoopGroup {
     calls: Vec<Call>,
+    /// The members' reads alone: the first guess, read before the first pass of a run.
+    seed: Vec<Call>,
+    seeded: bool,
     /// The bus positions the loop's calls read, compared between passes.
     watched: Vec<BusRef>,
     /// `instance.variable` of each watched value.
@@ -241,11 +244,13 @@ impl Exchange {
                         calls.extend(sets(m, When::Early));
                     }
                     let mut inner = Vec::new();
+                    let mut seed = Vec::new();
                     let mut watched = Vec::new();
                     let mut names = Vec::new();
                     for &m in members {
                         inner.extend(sets(m, When::InLoop));
                         inner.extend(reads(m));
+                        seed.extend(reads(m));
                         let r = &slaves[m].reads;
                         for (ty, n) in [
                             (VarType::Real, r.real.len()),
@@ -266,6 +271,8 @@ impl Exchange {
                         .collect();
                     calls.push(Call::Loop(Box::new(LoopGroup {
                         calls: inner,
+                        seed,
+                        seeded: false,
                         previous: vec![0.0; watched.len()],
                         previous_text: Vec::new(),
                         watched,
@@ -289,6 +296,15 @@ impl Exchange {
             calls,
             settings,
             stats: LoopStats::default(),
+        }
+    }
+
+    /// A new run: loops start again from the FMUs' own outputs.
+    pub(super) fn reseed(&mut self) {
+        for c in &mut self.calls {
+            if let Call::Loop(g) = c {
+                g.seeded = false;
+            }
         }
     }
 
@@ -475,6 +491,11 @@ fn solve_loop(
     settings: LoopSettings,
     stats: &mut LoopStats,
 ) -> Result<()> {
+    if !group.seeded {
+        // Inputs inside the loop start from what the FMUs output now, not from zeros.
+        run_calls(&mut group.seed, bus, slaves, time, settings, stats)?;
+        group.seeded = true;
+    }
     let mut iterations = 0;
     loop {
         snapshot(group, bus);

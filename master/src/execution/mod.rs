@@ -507,6 +507,7 @@ impl Execution {
     pub fn initialize(&mut self, stop: f64) -> Result<()> {
         let t0 = self.start_time;
         self.terminated = None;
+        self.exchange.reseed();
         for s in &mut self.slaves {
             let r = s.instance.setup_experiment(None, t0, stop);
             check(s, "fmi2SetupExperiment", t0, r)?;

@@ -1,0 +1,390 @@
+"""cosim on FMUs other tools exported (../shared/thirdparty), against a hand-written FMPy FMU2Slave
+loop in the same order (bit for bit), and its Jacobi mode against libcosim (an execution built
+through its API). The loop follows cosim's documented initialization order: instantiate,
+fmi2SetupExperiment, start values, fmi2EnterInitializationMode, the connected values exchanged,
+fmi2ExitInitializationMode; then at each communication point exchange, record, step; the last
+point is the stop time exactly."""
+import csv
+import pathlib
+import subprocess
+
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+THIRDPARTY = pathlib.Path(__file__).resolve().parent.parent.parent / "shared" / "thirdparty"
+
+
+def thirdparty(path):
+    p = THIRDPARTY / path
+    assert p.exists(), f"{p} is missing: the third-party test FMUs are required"
+    return str(p)
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    return rows[0], rows[1:]
+
+
+def grid(stop, h):
+    """cosim's communication points: t_k = k h, the last one the stop time, the last step shortened."""
+    n = round(stop / h)
+    if abs(n * h - stop) > 1e-9 * max(stop, h):
+        n = int(stop // h) + 1
+    times = [k * h for k in range(n)] + [stop]
+    steps = [h] * (n - 1) + [h if times[n - 1] + h == stop else stop - times[n - 1]]
+    return times, steps
+
+
+SSD_HEAD = ('<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
+            'xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="T">'
+            '<ssd:System name="T"><ssd:Elements>')
+
+
+def ssd_value(value):
+    if isinstance(value, bool):
+        return "Boolean", "true" if value else "false"
+    if isinstance(value, int):
+        return "Integer", str(value)
+    if isinstance(value, float):
+        return "Real", repr(value)
+    return "String", value
+
+
+def write_ssd(path, components, connections):
+    """components: [(name, fmu, {var: value})]; connections: [(a, out, b, in)]."""
+    s = SSD_HEAD
+    for name, fmu, starts in components:
+        s += f'<ssd:Component name="{name}" source="{fmu}">'
+        if starts:
+            s += ('<ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>'
+                  '<ssv:ParameterSet version="1.0" name="p"><ssv:Parameters>')
+            for var, value in starts.items():
+                ty, text = ssd_value(value)
+                s += f'<ssv:Parameter name="{var}"><ssv:{ty} value="{text}"/></ssv:Parameter>'
+            s += '</ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>'
+        s += '</ssd:Component>'
+    s += '</ssd:Elements><ssd:Connections>'
+    for a, av, b, bv in connections:
+        s += f'<ssd:Connection startElement="{a}" startConnector="{av}" endElement="{b}" endConnector="{bv}"/>'
+    s += '</ssd:Connections></ssd:System></ssd:SystemStructureDescription>'
+    path.write_text(s)
+    return path
+
+
+class Fmu:
+    """One FMU2Slave with typed access by variable name."""
+
+    def __init__(self, path, name, tmp_path):
+        self.md = read_model_description(path)
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=extract(path, unzipdir=str(tmp_path / name)),
+                               modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        self.slave.instantiate()
+
+    def get(self, name):
+        v = self.vars[name]
+        vr = [v.valueReference]
+        if v.type == "Real":
+            return self.slave.getReal(vr)[0]
+        if v.type in ("Integer", "Enumeration"):
+            return self.slave.getInteger(vr)[0]
+        if v.type == "Boolean":
+            return bool(self.slave.getBoolean(vr)[0])
+        return self.slave.getString(vr)[0].decode()
+
+    def set(self, name, value):
+        v = self.vars[name]
+        vr = [v.valueReference]
+        if v.type == "Real":
+            self.slave.setReal(vr, [float(value)])
+        elif v.type in ("Integer", "Enumeration"):
+            self.slave.setInteger(vr, [int(value)])
+        elif v.type == "Boolean":
+            self.slave.setBoolean(vr, [bool(value)])
+        else:
+            self.slave.setString(vr, [value])
+
+
+def fmpy_loop(tmp_path, components, connections, stages, record, stop, h):
+    """stages: lists of instance names in cosim's order; a list of two or more is a loop, whose
+    members are read once at the start (the first guess), then set and read twice at every point
+    (cosim's second pass, which finds nothing changed)."""
+    fmus = {name: Fmu(fmu, name, tmp_path) for name, fmu, _ in components}
+    values = {}
+    seeded = []
+
+    def exchange():
+        done = set()
+        for stage in stages:
+            if len(stage) > 1 and not seeded:
+                # A loop's first guess: the members' own outputs.
+                for a, av, _, _ in connections:
+                    if a in stage:
+                        values[(a, av)] = fmus[a].get(av)
+                seeded.append(True)
+            for _ in range(2 if len(stage) > 1 else 1):
+                for name in stage:
+                    for a, av, b, bv in connections:
+                        if b == name and (a in done or a in stage):
+                            fmus[b].set(bv, values[(a, av)])
+                    for a, av, _, _ in connections:
+                        if a == name:
+                            values[(a, av)] = fmus[a].get(av)
+            done.update(stage)
+        for a, av, b, bv in connections:
+            if a not in done:
+                continue
+            if stages_index(stages, a) > stages_index(stages, b):
+                fmus[b].set(bv, values[(a, av)])
+
+    for name, _, starts in components:
+        fmus[name].slave.setupExperiment(startTime=0.0, stopTime=stop)
+        for var, value in starts.items():
+            fmus[name].set(var, value)
+        fmus[name].slave.enterInitializationMode()
+    exchange()
+    for f in fmus.values():
+        f.slave.exitInitializationMode()
+    times, steps = grid(stop, h)
+    rows = []
+    for k, t in enumerate(times):
+        exchange()
+        rows.append([t] + [fmus[i].get(v) for i, v in (r.split(".", 1) for r in record)])
+        if k < len(steps):
+            for f in fmus.values():
+                f.slave.doStep(currentCommunicationPoint=t, communicationStepSize=steps[k])
+    for f in fmus.values():
+        f.slave.terminate()
+        f.slave.freeInstance()
+    return rows
+
+
+def stages_index(stages, name):
+    return next(i for i, s in enumerate(stages) if name in s)
+
+
+def as_text(v):
+    if isinstance(v, bool):
+        return "1" if v else "0"
+    return v
+
+
+def assert_same(cosim_rows, python_rows):
+    assert len(cosim_rows) == len(python_rows)
+    for k, (c, p) in enumerate(zip(cosim_rows, python_rows)):
+        assert float(c[0]) == p[0], f"time of row {k}"
+        for a, b in zip(c[1:], p[1:]):
+            b = as_text(b)
+            if isinstance(b, str):
+                assert a == b, f"row {k}: {a!r} != {b!r}"
+            else:
+                assert float(a) == b, f"row {k}: {a} != {b}"
+
+
+def run_cosim(cosim, ssd, out, stop, h, record, *extra):
+    subprocess.run([cosim, "-q", "run", str(ssd), "--stop", repr(stop), "--step", repr(h), "--out", str(out),
+                    "--record", ",".join(record), *extra], check=True, stdout=subprocess.DEVNULL)
+    return read_csv(out)
+
+
+FEEDTHROUGH_TYPES = [
+    ("Float64_continuous_output", "Float64_continuous_input"),
+    ("Float64_discrete_output", "Float64_discrete_input"),
+    ("Int32_output", "Int32_input"),
+    ("Boolean_output", "Boolean_input"),
+    ("String_output", "String_input"),
+    ("Enumeration_output", "Enumeration_input"),
+]
+
+
+def test_feedthrough_chain_of_every_type_equals_an_fmpy_loop(cosim, tmp_path):
+    ft = thirdparty("reference-fmus/Feedthrough.fmu")
+    starts = {"Float64_continuous_input": 0.1, "Float64_discrete_input": -3.5, "Int32_input": 12,
+              "Boolean_input": True, "String_input": "via every FMU", "Enumeration_input": 2,
+              "Float64_fixed_parameter": 4.25}
+    components = [("a", ft, starts), ("b", ft, {}), ("c", ft, {})]
+    connections = [(x, o, y, i) for x, y in (("a", "b"), ("b", "c")) for o, i in FEEDTHROUGH_TYPES]
+    record = [f"{n}.{o}" for n in ("b", "c") for o, _ in FEEDTHROUGH_TYPES] + ["a.Float64_fixed_parameter"]
+    ssd = write_ssd(tmp_path / "chain.ssd", components, connections)
+    header, rows = run_cosim(cosim, ssd, tmp_path / "chain.csv", 1.0, 0.1, record)
+    assert header == ["time"] + record
+    python = fmpy_loop(tmp_path, components, connections, [["a"], ["b"], ["c"]], record, 1.0, 0.1)
+    assert_same(rows, python)
+    assert rows[-1][record.index("c.String_output") + 1] == "via every FMU"
+
+
+@pytest.mark.parametrize("name,stop,h,record", [
+    ("Dahlquist", 10.0, 0.1, ["m.x", "m.k"]),
+    ("VanDerPol", 20.0, 0.01, ["m.x0", "m.x1", "m.mu"]),
+    ("BouncingBall", 3.0, 0.01, ["m.h", "m.v"]),
+    ("Stair", 8.8, 0.2, ["m.counter"]),
+    ("Dahlquist", 1.0, 0.3, ["m.x"]),  # a step that does not divide the interval
+])
+def test_reference_fmus_equal_an_fmpy_loop(cosim, tmp_path, name, stop, h, record):
+    components = [("m", thirdparty(f"reference-fmus/{name}.fmu"), {})]
+    ssd = write_ssd(tmp_path / f"{name}.ssd", components, [])
+    _, rows = run_cosim(cosim, ssd, tmp_path / f"{name}.csv", stop, h, record)
+    assert_same(rows, fmpy_loop(tmp_path, components, [], [["m"]], record, stop, h))
+
+
+TRUCK_RECORD = ["chassis.position", "chassis.velocity", "wheel.position", "wheel.out_spring_damper_f",
+                "chassis.solverType", "wheel.mass"]
+
+
+def truck(tmp_path):
+    components = [
+        ("chassis", thirdparty("osp-quarter-truck/Chassis.fmu"), {"mass": 400.0, "solverType": "Euler", "timeStep": 1e-5}),
+        ("wheel", thirdparty("osp-quarter-truck/Wheel.fmu"), {"mass": 40.0, "solverType": "Euler", "timeStep": 1e-5}),
+    ]
+    connections = [("chassis", "velocity", "wheel", "in_vel"), ("wheel", "out_spring_damper_f", "chassis", "force")]
+    return components, connections, write_ssd(tmp_path / "truck.ssd", components, connections)
+
+
+def test_quarter_truck_with_its_osp_configuration_equals_an_fmpy_loop(cosim, tmp_path):
+    components, connections, ssd = truck(tmp_path)
+    _, rows = run_cosim(cosim, ssd, tmp_path / "truck.csv", 0.2, 1e-4, TRUCK_RECORD, "--strict")
+    python = fmpy_loop(tmp_path, components, connections, [["chassis", "wheel"]], TRUCK_RECORD, 0.2, 1e-4)
+    assert_same(rows, python)
+    assert {r[5] for r in rows} == {"Euler"} and {r[6] for r in rows} == {"40.0"}
+    # The wheel pushes the chassis up: the run really couples the two.
+    assert abs(float(rows[-1][1])) > 1e-3
+
+
+# ---- libcosim: Jacobi -------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def quiet_libcosim():
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    log_output_level(CosimLogLevel.WARNING)
+
+
+def connect_integers(execution, a, va, b, vb):
+    """libcosimpy 0.0.6's connect_integer_variables calls a wrapper under another name; call that."""
+    return execution._CosimExecution__connect_int_variables(execution._CosimExecution__ptr, a, va, b, vb)
+
+
+def libcosim_execution(components, connections, h):
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimSlave import CosimLocalSlave
+    execution = CosimExecution.from_step_size(step_size=round(h * 1e9))
+    index, refs = {}, {}
+    for name, path, starts in components:
+        index[name] = execution.add_local_slave(CosimLocalSlave(fmu_path=path, instance_name=name))
+        refs[name] = {v.name: v for v in read_model_description(path).modelVariables}
+        for var, value in starts.items():
+            v = refs[name][var]
+            setter = {"Real": execution.real_initial_value, "Integer": execution.integer_initial_value,
+                      "Enumeration": execution.integer_initial_value, "Boolean": execution.boolean_initial_value,
+                      "String": execution.string_initial_value}[v.type]
+            setter(index[name], v.valueReference, value)
+    for a, av, b, bv in connections:
+        ty = refs[a][av].type
+        if ty in ("Integer", "Enumeration"):
+            connect = lambda *args: connect_integers(execution, *args)  # noqa: E731
+        else:
+            connect = {"Real": execution.connect_real_variables, "Boolean": execution.connect_boolean_variables,
+                       "String": execution.connect_string_variables}[ty]
+        assert connect(index[a], refs[a][av].valueReference, index[b], refs[b][bv].valueReference) == 0
+    return execution, index, refs
+
+
+def libcosim_samples(execution, index, refs, record, times):
+    from libcosimpy.CosimObserver import CosimObserver
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    samples = []
+    for t in times:
+        assert execution.simulate_until(target_time=round(t * 1e9))
+        row = []
+        for r in record:
+            i, v = r.split(".", 1)
+            var = refs[i][v]
+            if var.type == "Real":
+                row.append(observer.last_real_values(index[i], [var.valueReference])[0])
+            elif var.type in ("Integer", "Enumeration"):
+                row.append(observer.last_integer_values(index[i], [var.valueReference])[0])
+            elif var.type == "Boolean":
+                row.append(observer.last_boolean_values(index[i], [var.valueReference])[0])
+            else:
+                row.append(observer.last_string_values(index[i], [var.valueReference])[0])
+        samples.append(row)
+    return samples
+
+
+def assert_close_to_libcosim(rows, samples, record, times, h):
+    worst = 0.0
+    for t, sample in zip(times, samples):
+        row = rows[round(t / h)]
+        assert float(row[0]) == pytest.approx(t)
+        for name, ours, theirs in zip(record, row[1:], sample):
+            if isinstance(theirs, (bytes, str)):
+                assert ours == (theirs.decode() if isinstance(theirs, bytes) else theirs), name
+            elif isinstance(theirs, bool):
+                assert ours == ("1" if theirs else "0"), name
+            else:
+                worst = max(worst, abs(float(ours) - theirs) / max(1.0, abs(theirs)))
+    print("max relative |libcosim - cosim --jacobi|", worst)
+    assert worst <= 1e-12
+
+
+def test_quarter_truck_jacobi_equals_libcosim(cosim, tmp_path, quiet_libcosim):
+    components, connections, ssd = truck(tmp_path)
+    record = TRUCK_RECORD[:4]
+    _, rows = run_cosim(cosim, ssd, tmp_path / "truck-j.csv", 0.2, 1e-4, record, "--jacobi")
+    execution, index, refs = libcosim_execution(components, connections, 1e-4)
+    times = [0.01 * k for k in range(1, 21)]
+    assert_close_to_libcosim(rows, libcosim_samples(execution, index, refs, record, times), record, times, 1e-4)
+
+
+def test_feedthrough_chain_jacobi_equals_libcosim(cosim, tmp_path, quiet_libcosim):
+    ft = thirdparty("reference-fmus/Feedthrough.fmu")
+    components = [("a", ft, {"Float64_continuous_input": 0.75, "Int32_input": 3, "Boolean_input": True,
+                             "String_input": "s"}), ("b", ft, {}), ("c", ft, {})]
+    connections = [(x, o, y, i) for x, y in (("a", "b"), ("b", "c")) for o, i in FEEDTHROUGH_TYPES
+                   if not o.startswith("Enumeration")]
+    record = [f"c.{o}" for o, _ in FEEDTHROUGH_TYPES if not o.startswith("Enumeration")]
+    ssd = write_ssd(tmp_path / "chain-j.ssd", components, connections)
+    _, rows = run_cosim(cosim, ssd, tmp_path / "chain-j.csv", 1.0, 0.1, record, "--jacobi")
+    execution, index, refs = libcosim_execution(components, connections, 0.1)
+    times = [0.1 * k for k in range(1, 11)]
+    assert_close_to_libcosim(rows, libcosim_samples(execution, index, refs, record, times), record, times, 0.1)
+
+
+# ---- start values an FMU does not keep --------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def picky_fmu(tmp_path_factory):
+    import sys
+    out = tmp_path_factory.mktemp("picky")
+    subprocess.run([str(pathlib.Path(sys.executable).parent / "pythonfmu"), "build", "-f",
+                    str(pathlib.Path(__file__).parent / "thirdparty" / "Picky.py"), "-d", str(out)], check=True,
+                   stdout=subprocess.DEVNULL)
+    return str(out / "Picky.fmu")
+
+
+def test_start_values_survive_an_fmu_that_resets_them_in_setup_experiment(cosim, picky_fmu, tmp_path):
+    from test_master import python_host_env
+    ssd = write_ssd(tmp_path / "picky.ssd", [("p", picky_fmu, {"gain": 2.5, "share": 3.0})], [])
+    run = subprocess.run([cosim, "run", str(ssd), "--stop", "0.1", "--step", "0.05", "--out", str(tmp_path / "p.csv"),
+                          "--record", "p.y,p.gain,p.share"], env=python_host_env(), capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    _, rows = read_csv(tmp_path / "p.csv")
+    # Set after fmi2SetupExperiment, the gain holds (set before it, it would read back 1.0).
+    assert [r[1] for r in rows] == ["2.5"] * 3 and rows[0][2] == "2.5"
+    # The clamped share is reported: instance, variable, value set, value read.
+    assert "start value not held: p.share: set 3, reads 1 after initialization" in run.stderr, run.stderr
+    strict = subprocess.run([cosim, "run", str(ssd), "--stop", "0.1", "--step", "0.05", "--strict"],
+                            env=python_host_env(), capture_output=True, text=True)
+    assert strict.returncode == 1
+    assert "p.share: set 3, reads 1" in strict.stderr and "--strict" in strict.stderr, strict.stderr
+    # FMPy sees the 20-sim behaviour: a value set before fmi2SetupExperiment is lost.
+    f = Fmu(picky_fmu, "before", tmp_path)
+    f.set("gain", 2.5)
+    f.slave.setupExperiment(startTime=0.0)
+    f.slave.enterInitializationMode()
+    f.slave.exitInitializationMode()
+    assert f.get("gain") == 1.0
+    f.slave.terminate()
+    f.slave.freeInstance()
