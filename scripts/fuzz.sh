@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Coverage-guided fuzzing of both FMUs with cargo fuzz (libFuzzer) on the stable toolchain.
+# Coverage-guided fuzzing with cargo fuzz (libFuzzer) on the stable toolchain: both FMUs through
+# their exported functions, and the master's loaders (model descriptions, SSD/SSV/SSM, archives).
 #   scripts/fuzz.sh [SECONDS] [--asan] [--runs N]
 # Each target first replays its committed corpus (fuzz/corpus/TARGET), then fuzzes for SECONDS
 # (default 30) or N executions; new inputs go to target/fuzz-corpus/, so the repo stays clean.
@@ -31,7 +32,10 @@ export PATH="$TOOLS/bin:$PATH"
 
 limit="-max_total_time=$seconds"
 [ -n "$runs" ] && limit="-runs=$runs"
-for target in plant controller; do
+# The loaders also start from the third-party FMUs' model descriptions (read, not copied in).
+mkdir -p target/fuzz-corpus/loaders
+"${PYTHON:-python3}" scripts/loader_seeds.py --thirdparty target/fuzz-corpus/loaders
+for target in plant controller loaders; do
     step "fuzzing $target ($sanitizer sanitizer, ${runs:-$seconds s})"
     mkdir -p "target/fuzz-corpus/$target"
     log="target/fuzz-$target.log"

@@ -7,6 +7,7 @@
 //! - nothing crashes, hangs or (under a sanitizer or valgrind) touches memory it should not.
 
 mod api;
+pub mod loaders;
 mod ops;
 
 pub use api::Api;

@@ -49,53 +49,36 @@ impl Status {
     }
 }
 
-/// The FMI 2.0 CS functions the master calls.
-const REQUIRED: [&str; 17] = [
-    "fmi2Instantiate",
-    "fmi2FreeInstance",
-    "fmi2SetupExperiment",
-    "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode",
-    "fmi2Terminate",
-    "fmi2Reset",
-    "fmi2GetReal",
-    "fmi2GetInteger",
-    "fmi2GetBoolean",
-    "fmi2GetString",
-    "fmi2SetReal",
-    "fmi2SetInteger",
-    "fmi2SetBoolean",
-    "fmi2SetString",
-    "fmi2DoStep",
-    "fmi2SetDebugLogging",
-];
-
+/// The FMI 2.0 CS functions the master calls that `binding` lacks.
 fn missing_symbols(b: &binding::Fmi2Binding) -> Vec<&'static str> {
-    let present = [
-        b.fmi2Instantiate.is_ok(),
-        b.fmi2FreeInstance.is_ok(),
-        b.fmi2SetupExperiment.is_ok(),
-        b.fmi2EnterInitializationMode.is_ok(),
-        b.fmi2ExitInitializationMode.is_ok(),
-        b.fmi2Terminate.is_ok(),
-        b.fmi2Reset.is_ok(),
-        b.fmi2GetReal.is_ok(),
-        b.fmi2GetInteger.is_ok(),
-        b.fmi2GetBoolean.is_ok(),
-        b.fmi2GetString.is_ok(),
-        b.fmi2SetReal.is_ok(),
-        b.fmi2SetInteger.is_ok(),
-        b.fmi2SetBoolean.is_ok(),
-        b.fmi2SetString.is_ok(),
-        b.fmi2DoStep.is_ok(),
-        b.fmi2SetDebugLogging.is_ok(),
-    ];
-    REQUIRED
-        .iter()
-        .zip(present)
-        .filter(|(_, ok)| !ok)
-        .map(|(n, _)| *n)
-        .collect()
+    macro_rules! missing {
+        ($($f:ident),*) => {{
+            let mut missing = Vec::new();
+            $(if b.$f.is_err() {
+                missing.push(stringify!($f));
+            })*
+            missing
+        }};
+    }
+    missing!(
+        fmi2Instantiate,
+        fmi2FreeInstance,
+        fmi2SetupExperiment,
+        fmi2EnterInitializationMode,
+        fmi2ExitInitializationMode,
+        fmi2Terminate,
+        fmi2Reset,
+        fmi2GetReal,
+        fmi2GetInteger,
+        fmi2GetBoolean,
+        fmi2GetString,
+        fmi2SetReal,
+        fmi2SetInteger,
+        fmi2SetBoolean,
+        fmi2SetString,
+        fmi2DoStep,
+        fmi2SetDebugLogging
+    )
 }
 
 /// A file path as the `file:` URI that fmi2Instantiate expects for the resources folder.
@@ -110,6 +93,39 @@ pub fn file_uri(path: &Path) -> String {
         }
     }
     uri
+}
+
+/// fmi2GetX / fmi2SetX over slices of one length.
+macro_rules! get_set {
+    ($get:ident, $set:ident, $t:ty, $fget:ident, $fset:ident) => {
+        #[inline]
+        pub fn $get(&mut self, vrs: &[u32], out: &mut [$t]) -> Status {
+            assert_eq!(
+                vrs.len(),
+                out.len(),
+                concat!(stringify!($fget), ": lengths differ")
+            );
+            // SAFETY: both slices hold vrs.len() elements.
+            Status::from_raw(unsafe {
+                self.binding
+                    .$fget(self.component, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
+            })
+        }
+
+        #[inline]
+        pub fn $set(&mut self, vrs: &[u32], values: &[$t]) -> Status {
+            assert_eq!(
+                vrs.len(),
+                values.len(),
+                concat!(stringify!($fset), ": lengths differ")
+            );
+            // SAFETY: both slices hold vrs.len() elements.
+            Status::from_raw(unsafe {
+                self.binding
+                    .$fset(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
+            })
+        }
+    };
 }
 
 pub struct Instance {
@@ -247,62 +263,22 @@ impl Instance {
         Some((flag != 0, last.then_some(time)))
     }
 
-    #[inline]
-    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
-        assert_eq!(vrs.len(), out.len(), "fmi2GetReal: lengths differ");
-        // SAFETY: both slices hold vrs.len() elements.
-        Status::from_raw(unsafe {
-            self.binding
-                .fmi2GetReal(self.component, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
-        })
-    }
-
-    #[inline]
-    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
-        assert_eq!(vrs.len(), values.len(), "fmi2SetReal: lengths differ");
-        // SAFETY: both slices hold vrs.len() elements.
-        Status::from_raw(unsafe {
-            self.binding
-                .fmi2SetReal(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
-        })
-    }
-
-    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
-        assert_eq!(vrs.len(), out.len(), "fmi2GetInteger: lengths differ");
-        // SAFETY: both slices hold vrs.len() elements.
-        Status::from_raw(unsafe {
-            self.binding
-                .fmi2GetInteger(self.component, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
-        })
-    }
-
-    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
-        assert_eq!(vrs.len(), values.len(), "fmi2SetInteger: lengths differ");
-        // SAFETY: both slices hold vrs.len() elements.
-        Status::from_raw(unsafe {
-            self.binding
-                .fmi2SetInteger(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
-        })
-    }
-
-    /// fmi2Boolean values (0 or 1 as C int).
-    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
-        assert_eq!(vrs.len(), out.len(), "fmi2GetBoolean: lengths differ");
-        // SAFETY: both slices hold vrs.len() elements.
-        Status::from_raw(unsafe {
-            self.binding
-                .fmi2GetBoolean(self.component, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
-        })
-    }
-
-    pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Status {
-        assert_eq!(vrs.len(), values.len(), "fmi2SetBoolean: lengths differ");
-        // SAFETY: both slices hold vrs.len() elements.
-        Status::from_raw(unsafe {
-            self.binding
-                .fmi2SetBoolean(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
-        })
-    }
+    get_set!(get_real, set_real, f64, fmi2GetReal, fmi2SetReal);
+    get_set!(
+        get_integer,
+        set_integer,
+        i32,
+        fmi2GetInteger,
+        fmi2SetInteger
+    );
+    // fmi2Boolean values: 0 or 1 as a C int.
+    get_set!(
+        get_boolean,
+        set_boolean,
+        i32,
+        fmi2GetBoolean,
+        fmi2SetBoolean
+    );
 
     /// Strings are copied out at once: the FMU's pointers live only until its next call.
     pub fn get_string(&mut self, vrs: &[u32], out: &mut [String]) -> Status {

@@ -1,0 +1,116 @@
+"""Seeds for the loaders' fuzz target (fuzz/fuzz_targets/loaders.rs), one file per input, the first
+byte naming the loader. `--ours DIR` writes the ones made from this project's own files (the
+committed corpus); `--thirdparty DIR` writes the third-party FMUs' model descriptions, read from
+../shared/thirdparty at run time (they are test data, never copied into the repository)."""
+import argparse
+import hashlib
+import io
+import pathlib
+import zipfile
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+NS = ('xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
+      'xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" '
+      'xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" '
+      'xmlns:ssm="http://ssp-standard.org/SSP1/SystemStructureParameterMapping"')
+
+
+def ssd(body, extra=""):
+    return f'<ssd:SystemStructureDescription {NS} version="1.0" name="S">{body}{extra}</ssd:SystemStructureDescription>'
+
+
+def values(params):
+    inner = "".join(f'<ssv:Parameter name="{n}"><ssv:{t} value="{v}"/></ssv:Parameter>' for n, t, v in params)
+    return ('<ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="p">'
+            f'<ssv:Parameters>{inner}</ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding>'
+            '</ssd:ParameterBindings>')
+
+
+SYSTEMS = [
+    ssd('<ssd:System name="S"><ssd:Elements><ssd:Component name="plant" source="SpherePlant.fmu">'
+        + values([("R", "Real", "0.3"), ("x0", "Real", "2.5")]) + '</ssd:Component>'
+        '<ssd:Component name="controller" source="SphereController.fmu"/></ssd:Elements><ssd:Connections>'
+        '<ssd:Connection startElement="plant" startConnector="x" endElement="controller" endConnector="x"/>'
+        '<ssd:Connection startElement="controller" startConnector="motor1_speed" endElement="plant" endConnector="motor1_speed"/>'
+        '</ssd:Connections></ssd:System>', '<ssd:DefaultExperiment startTime="0" stopTime="10"/>'),
+    ssd('<ssd:System name="root"><ssd:Connectors><ssd:Connector name="p" kind="parameter"><ssc:Real unit="km"/></ssd:Connector></ssd:Connectors>'
+        + values([("p", "Real", "1"), ("sub.c.R", "Real", "0.2"), ("sub.c.trajectory", "Integer", "1")]) +
+        '<ssd:Elements><ssd:System name="sub"><ssd:Connectors><ssd:Connector name="q" kind="input"/></ssd:Connectors>'
+        '<ssd:Elements><ssd:Component name="c" source="A.fmu" implementation="CoSimulation"><ssd:Connectors>'
+        '<ssd:Connector name="x" kind="input"><ssc:Real unit="m"/></ssd:Connector></ssd:Connectors></ssd:Component></ssd:Elements>'
+        '<ssd:Connections><ssd:Connection startConnector="q" endElement="c" endConnector="x"/></ssd:Connections></ssd:System>'
+        '</ssd:Elements><ssd:Connections><ssd:Connection startConnector="p" endElement="sub" endConnector="q" suppressUnitConversion="false">'
+        '<ssc:LinearTransformation factor="2" offset="3"/></ssd:Connection></ssd:Connections></ssd:System>',
+        '<ssd:Units><ssc:Unit name="km"><ssc:BaseUnit m="1" factor="1000"/></ssc:Unit><ssc:Unit name="m"><ssc:BaseUnit m="1"/></ssc:Unit></ssd:Units>'),
+    ssd('<ssd:System name="S"><ssd:Elements><ssd:Component name="a" source="A.fmu"/><ssd:Component name="b" source="B.fmu"/></ssd:Elements>'
+        '<ssd:Connections><ssd:Connection startElement="a" startConnector="x" endElement="b" endConnector="trajectory">'
+        '<ssc:IntegerMappingTransformation><ssc:MapEntry source="1" target="2"/></ssc:IntegerMappingTransformation></ssd:Connection>'
+        '<ssd:Connection startElement="b" startConnector="y" endElement="a" endConnector="x">'
+        '<ssc:BooleanMappingTransformation><ssc:MapEntry source="true" target="false"/></ssc:BooleanMappingTransformation></ssd:Connection>'
+        '<ssd:Connection startElement="b" startConnector="psi" endElement="a" endConnector="beta">'
+        '<ssc:EnumerationMappingTransformation><ssc:MapEntry source="A" target="B"/></ssc:EnumerationMappingTransformation></ssd:Connection>'
+        '</ssd:Connections></ssd:System>'),
+    ssd('<ssd:System name="S"><ssd:ParameterBindings><ssd:ParameterBinding prefix="a."><ssd:ParameterValues>'
+        '<ssv:ParameterSet version="1.0" name="p"><ssv:Parameters><ssv:Parameter name="g"><ssv:Real value="2" unit="km"/></ssv:Parameter>'
+        '<ssv:Parameter name="s"><ssv:String value="Euler"/></ssv:Parameter><ssv:Parameter name="e"><ssv:Enumeration value="Option 1"/></ssv:Parameter>'
+        '<ssv:Parameter name="b"><ssv:Boolean value="true"/></ssv:Parameter></ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues>'
+        '<ssd:ParameterMapping><ssm:ParameterMapping version="1.0"><ssm:MappingEntry source="a.g" target="a.R">'
+        '<ssc:LinearTransformation factor="0.5"/></ssm:MappingEntry></ssm:ParameterMapping></ssd:ParameterMapping>'
+        '</ssd:ParameterBinding></ssd:ParameterBindings><ssd:Elements><ssd:Component name="a" source="A.fmu"/></ssd:Elements></ssd:System>'),
+    ssd('<ssd:System name="S"><ssd:Elements><ssd:Component name="a" source="A.fmu"><ssd:ParameterBindings>'
+        '<ssd:ParameterBinding source="values.ssv"><ssd:ParameterMapping source="map.ssm"/></ssd:ParameterBinding>'
+        '</ssd:ParameterBindings></ssd:Component></ssd:Elements></ssd:System>'),
+]
+SSV = ('<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="v">'
+       '<ssv:Parameters><ssv:Parameter name="R"><ssv:Real value="0.25"/></ssv:Parameter></ssv:Parameters></ssv:ParameterSet>')
+SSM = ('<ssm:ParameterMapping xmlns:ssm="http://ssp-standard.org/SSP1/SystemStructureParameterMapping" version="1.0">'
+       '<ssm:MappingEntry source="R" target="R"/></ssm:ParameterMapping>')
+
+
+def archive(entries):
+    out = io.BytesIO()
+    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
+        for name, data in entries:
+            z.writestr(name, data)
+    return out.getvalue()
+
+
+def write(folder, data):
+    (folder / hashlib.sha1(data).hexdigest()).write_bytes(data)
+
+
+def ours(folder):
+    descriptions = [p.read_bytes() for p in sorted((ROOT / "modelDescription").glob("*.xml"))]
+    for md in descriptions:
+        write(folder, b"\x00" + md)
+        for s in SYSTEMS[:4]:
+            write(folder, b"\x03" + md + b"\x00" + s.encode())
+    for s in SYSTEMS:
+        write(folder, b"\x01" + s.encode())
+    for s in SYSTEMS:
+        write(folder, b"\x02" + archive([("SystemStructure.ssd", s), ("values.ssv", SSV), ("map.ssm", SSM)]))
+    write(folder, b"\x02" + archive([("SystemStructure.ssd", SYSTEMS[0]), ("../escape.txt", "x")]))
+    write(folder, b"\x02not a zip")
+    write(folder, b"\x01<ssd:SystemStructureDescription")
+    write(folder, b"\x00<fmiModelDescription fmiVersion=\"2.0\"/>")
+
+
+def thirdparty(folder):
+    shared = ROOT.parent / "shared" / "thirdparty"
+    for fmu in sorted(shared.glob("*/*.fmu")):
+        with zipfile.ZipFile(fmu) as z:
+            md = z.read("modelDescription.xml")
+        write(folder, b"\x00" + md)
+        write(folder, b"\x03" + md + b"\x00" + SYSTEMS[2].encode())
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--ours")
+    parser.add_argument("--thirdparty")
+    args = parser.parse_args()
+    for path, make in ((args.ours, ours), (args.thirdparty, thirdparty)):
+        if path:
+            folder = pathlib.Path(path)
+            folder.mkdir(parents=True, exist_ok=True)
+            make(folder)
