@@ -785,3 +785,45 @@ fn tune_objective_averages_seeds_and_weights_scenarios() {
     ]);
     assert!((objective(&weighted) - (mpd[2] + 0.5 * mpd[3])).abs() < 1e-15);
 }
+
+#[test]
+fn every_stop_and_step_pair_ends_exactly_at_the_stop_time() {
+    // SpherePlant refuses a step past the stop time given to fmi2SetupExperiment.
+    let dir = tempfile::tempdir().unwrap();
+    let plant = ssd(dir.path(), &[("plant", "SpherePlant.fmu")], &[]);
+    let out = dir.path().join("g.csv");
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut next = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut pairs = vec![(0.01, 0.001), (1.0, 0.3), (0.3, 0.1), (7.7, 0.7)];
+    for _ in 0..12 {
+        let stop = (next() * 10.0 * 1e4).round() / 1e4 + 1e-3;
+        let step = stop / (1.0 + next() * 300.0);
+        pairs.push((stop, step));
+    }
+    for (stop, step) in pairs {
+        let (s, h) = (format!("{stop:?}"), format!("{step:?}"));
+        ok(&[
+            "run",
+            plant.to_str().unwrap(),
+            "--stop",
+            &s,
+            "--step",
+            &h,
+            "--out",
+            out.to_str().unwrap(),
+            "--record",
+            "plant.x",
+        ]);
+        let (_, rows) = read_csv(&out);
+        assert_eq!(rows.last().unwrap()[0], stop, "stop {s}, step {h}");
+        assert!(
+            rows.windows(2).all(|w| w[0][0] < w[1][0]),
+            "stop {s}, step {h}"
+        );
+    }
+}

@@ -901,3 +901,186 @@ fn the_quarter_truck_keeps_its_osp_configuration() {
     assert!(column(&h, &rows, "wheel.mass").iter().all(|s| *s == "40.0"));
     assert_eq!(rows.len(), 1001);
 }
+
+#[test]
+fn a_loop_through_every_type_settles_on_its_fixed_point() {
+    let dir = tempfile::tempdir().unwrap();
+    let ft = feedthrough();
+    // a -> b plain; b -> a through a transformation whose fixed point is known.
+    let back = [
+        r#"<ssc:LinearTransformation factor="0.5" offset="1"/>"#,
+        "",
+        r#"<ssc:IntegerMappingTransformation><ssc:MapEntry source="0" target="5"/></ssc:IntegerMappingTransformation>"#,
+        r#"<ssc:BooleanMappingTransformation><ssc:MapEntry source="false" target="true"/></ssc:BooleanMappingTransformation>"#,
+        "",
+        r#"<ssc:EnumerationMappingTransformation><ssc:MapEntry source="Option 1" target="Option 2"/></ssc:EnumerationMappingTransformation>"#,
+    ];
+    let mut conns = String::new();
+    for ((o, i), t) in TYPES.iter().zip(back) {
+        conns.push_str(&connection("a", o, "b", i, ""));
+        conns.push_str(&connection("b", o, "a", i, t));
+    }
+    let ssd = system(
+        dir.path(),
+        &format!(
+            r#"<ssd:System name="T"><ssd:Elements>{}{}</ssd:Elements><ssd:Connections>{conns}</ssd:Connections></ssd:System>"#,
+            component(
+                "a",
+                &ft,
+                &values(&[("Float64_discrete_input", "Real", "4")])
+            ),
+            component("b", &ft, "")
+        ),
+    );
+    let out = dir.path().join("loop.csv");
+    let record: Vec<String> = TYPES.iter().map(|(o, _)| format!("a.{o}")).collect();
+    let (stdout, _) = run_to_csv(&ssd, &out, &["--record", &record.join(",")]);
+    assert!(stdout.contains("order: {a, b}"), "{stdout}");
+    let (h, rows) = read_csv(&out);
+    let last = |c: &str| column(&h, &rows, c).last().unwrap().to_string();
+    let x: f64 = last("a.Float64_continuous_output").parse().unwrap();
+    assert!((x - 2.0).abs() < 1e-9, "x = 0.5 x + 1: {x}");
+    // Plain Real, String: the first guess (b's outputs, from its start values) is already a fixed point.
+    assert_eq!(last("a.Float64_discrete_output"), "0.0");
+    assert_eq!(last("a.String_output"), "Set me!");
+    assert_eq!(last("a.Int32_output"), "5");
+    assert_eq!(last("a.Boolean_output"), "1");
+    assert_eq!(last("a.Enumeration_output"), "2");
+}
+
+#[test]
+fn bad_systems_exit_with_a_message_never_a_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let ft = feedthrough();
+    let one = |inner: &str, extra: &str| {
+        format!(
+            r#"<ssd:System name="T"><ssd:Elements>{}</ssd:Elements>{extra}</ssd:System>"#,
+            component("a", &ft, inner)
+        )
+    };
+    write(d, "bad.ssv", "<ssv:ParameterSet><oops");
+    write(d, "bad.ssm", "<ssm:ParameterMapping");
+    write(
+        d,
+        "good.ssv",
+        r#"<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="v"><ssv:Parameters/></ssv:ParameterSet>"#,
+    );
+    let cases: Vec<(String, &str)> = vec![
+        (
+            format!("{HEAD}<ssd:System name=\"T\"><ssd:Elements>"),
+            "not well-formed XML",
+        ),
+        (
+            one(
+                r#"<ssd:ParameterBindings><ssd:ParameterBinding source="bad.ssv"/></ssd:ParameterBindings>"#,
+                "",
+            ),
+            "bad.ssv is not well-formed XML",
+        ),
+        (
+            one(
+                r#"<ssd:ParameterBindings><ssd:ParameterBinding source="good.ssv"><ssd:ParameterMapping source="bad.ssm"/></ssd:ParameterBinding></ssd:ParameterBindings>"#,
+                "",
+            ),
+            "bad.ssm is not well-formed XML",
+        ),
+        (
+            one(
+                r#"<ssd:ParameterBindings><ssd:ParameterBinding source="missing.ssv"/></ssd:ParameterBindings>"#,
+                "",
+            ),
+            "missing.ssv",
+        ),
+        (
+            one(
+                "",
+                r#"<ssd:Connections><ssd:Connection startElement="ghost" startConnector="y" endElement="a" endConnector="Int32_input"/></ssd:Connections>"#,
+            ),
+            "startElement=\"ghost\", which is no element",
+        ),
+        (
+            one(
+                "",
+                r#"<ssd:Connections><ssd:Connection startConnector="nope" endElement="a" endConnector="Int32_input"/></ssd:Connections>"#,
+            ),
+            "root system connector nope is not declared",
+        ),
+        (
+            one(
+                "",
+                r#"<ssd:Connections><ssd:Connection startElement="a" startConnector="nope" endElement="a" endConnector="Int32_input"/></ssd:Connections>"#,
+            ),
+            "unknown variable `a.nope`",
+        ),
+        (
+            one(
+                "",
+                r#"<ssd:Connections><ssd:Connection startElement="a" startConnector="Int32_output" endElement="a" endConnector="Int32_input"><ssc:SplineTransformation/></ssd:Connection></ssd:Connections>"#,
+            ),
+            "<SplineTransformation> is not supported",
+        ),
+        (
+            one(
+                r#"<ssd:Connectors><ssd:Connector name="Int32_input" kind="parameter"/></ssd:Connectors>"#,
+                "",
+            ),
+            "declared kind=\"parameter\" but the FMU's variable is causality=\"input\"",
+        ),
+        (
+            format!(
+                r#"<ssd:System name="T"><ssd:Elements>{}</ssd:Elements></ssd:System>"#,
+                component("a", "/nowhere/X.fmu", "")
+            ),
+            "FMU file /nowhere/X.fmu does not exist",
+        ),
+        (
+            one("", "<ssd:SignalDictionaries/>"),
+            "<SignalDictionaries> is not supported",
+        ),
+    ];
+    for (i, (body, expect)) in cases.iter().enumerate() {
+        let text = if body.starts_with("<ssd:SystemStructureDescription") {
+            body.clone()
+        } else {
+            format!("{HEAD}{body}{TAIL}")
+        };
+        let path = write(d, &format!("bad{i}.ssd"), &text);
+        let err = refused(
+            &[
+                "run",
+                path.to_str().unwrap(),
+                "--stop",
+                "1",
+                "--out",
+                d.join("o.csv").to_str().unwrap(),
+            ],
+            &[expect],
+        );
+        assert!(!d.join("o.csv").exists(), "case {i} wrote a CSV: {err}");
+    }
+    // An archive whose entries climb out.
+    let evil = d.join("evil.ssp");
+    let mut w = zip::ZipWriter::new(std::fs::File::create(&evil).unwrap());
+    w.start_file(
+        "SystemStructure.ssd",
+        zip::write::SimpleFileOptions::default(),
+    )
+    .unwrap();
+    w.write_all(one("", "").as_bytes()).unwrap();
+    w.start_file(
+        "../../../tmp/owned",
+        zip::write::SimpleFileOptions::default(),
+    )
+    .unwrap();
+    w.write_all(b"x").unwrap();
+    w.finish().unwrap();
+    refused(
+        &["run", evil.to_str().unwrap(), "--stop", "1"],
+        &["climbs out of the archive", "refusing to unpack it"],
+    );
+    refused(
+        &["inspect", d.join("bad.ssv").to_str().unwrap()],
+        &["expected an .fmu, .ssp or .ssd file"],
+    );
+}
