@@ -136,6 +136,32 @@ fn type_slot(ty: VarType) -> usize {
     }
 }
 
+/// Where each slave's reads of each type start on the bus, and the bus's sizes.
+pub(super) fn bus_layout(slaves: &[Slave]) -> (Vec<[usize; 4]>, [usize; 4]) {
+    let mut offsets = Vec::with_capacity(slaves.len());
+    let mut totals = [0usize; 4];
+    for s in slaves {
+        offsets.push(totals);
+        totals[0] += s.reads.real.len();
+        totals[1] += s.reads.integer.len();
+        totals[2] += s.reads.boolean.len();
+        totals[3] += s.reads.string.len();
+    }
+    (offsets, totals)
+}
+
+pub(super) fn bus_position(
+    offsets: &[[usize; 4]],
+    slave: usize,
+    ty: VarType,
+    slot: usize,
+) -> BusRef {
+    BusRef {
+        ty,
+        index: offsets[slave][type_slot(ty)] + slot,
+    }
+}
+
 /// A stage of the exchange: one FMU, or the FMUs of one algebraic loop.
 pub(super) enum Stage {
     Single(usize),
@@ -155,15 +181,7 @@ impl Exchange {
         jacobi: bool,
         settings: LoopSettings,
     ) -> Self {
-        let mut offsets = Vec::with_capacity(slaves.len());
-        let mut totals = [0usize; 4];
-        for s in slaves {
-            offsets.push(totals);
-            totals[0] += s.reads.real.len();
-            totals[1] += s.reads.integer.len();
-            totals[2] += s.reads.boolean.len();
-            totals[3] += s.reads.string.len();
-        }
+        let (offsets, totals) = bus_layout(slaves);
         let stage_of = |c: usize| {
             stages
                 .iter()
@@ -310,10 +328,7 @@ impl Exchange {
 
     /// The bus position of a slave's read slot.
     pub(super) fn position(&self, slave: usize, ty: VarType, slot: usize) -> BusRef {
-        BusRef {
-            ty,
-            index: self.offsets[slave][type_slot(ty)] + slot,
-        }
+        bus_position(&self.offsets, slave, ty, slot)
     }
 
     pub(super) fn run(&mut self, slaves: &mut [Slave], time: f64) -> Result<()> {

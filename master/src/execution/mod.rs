@@ -398,9 +398,9 @@ impl Execution {
             })
             .collect();
         // Links' sources as bus positions.
-        let offsets_probe = Exchange::new(&slaves, &[], &[], true, options.loops);
+        let (offsets, _) = exchange::bus_layout(&slaves);
         for l in &mut links {
-            l.from = offsets_probe.position(l.src, l.from.ty, l.from.index);
+            l.from = exchange::bus_position(&offsets, l.src, l.from.ty, l.from.index);
         }
         let exchange = Exchange::new(
             &slaves,
