@@ -1,4 +1,4 @@
-//! FMU log messages (the `fmi` crate forwards them to `log` with the instance name as target) go to
+//! FMU log messages (fmi2::instance forwards them to `log` with the instance name as target) go to
 //! the terminal through env_logger, filtered by -v/-q; the last lines of each instance are kept so
 //! that a failure report can quote what the FMU itself said.
 
@@ -14,9 +14,11 @@ struct CapturingLogger {
 
 static LOGGER: OnceLock<&'static CapturingLogger> = OnceLock::new();
 
-/// The fmi crate tags FMU callback messages with this module path.
+/// FMU callback messages carry this module path (fmi2::instance sets it).
+pub const FMU_MESSAGES: &str = "logger";
+
 fn is_fmu_message(record: &log::Record) -> bool {
-    record.module_path() == Some("logger")
+    record.module_path() == Some(FMU_MESSAGES)
 }
 
 impl log::Log for CapturingLogger {

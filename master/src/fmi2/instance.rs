@@ -160,7 +160,7 @@ impl Instance {
             );
         }
         let callbacks = Box::new(binding::fmi2CallbackFunctions {
-            logger: Some(binding::logger::callback_logger_handler),
+            logger: Some(cosim_fmi2_logger),
             allocateMemory: Some(libc_calloc),
             freeMemory: Some(libc_free),
             stepFinished: None,
@@ -322,6 +322,61 @@ impl Drop for Instance {
         // SAFETY: the component is live and freed once.
         unsafe { self.binding.fmi2FreeInstance(self.component) }
     }
+}
+
+unsafe extern "C" {
+    /// src/fmi2/logger.c: formats the printf-style message, then calls `cosim_fmi2_log`.
+    fn cosim_fmi2_logger(
+        environment: binding::fmi2ComponentEnvironment,
+        instance: binding::fmi2String,
+        status: binding::fmi2Status,
+        category: binding::fmi2String,
+        message: binding::fmi2String,
+        ...
+    );
+}
+
+fn lossy(p: *const c_char) -> String {
+    if p.is_null() {
+        return "(NULL)".to_string();
+    }
+    // SAFETY: a NUL-terminated string from the FMU, alive for this call.
+    unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+}
+
+/// An FMU's log message, to the `log` crate with the instance name as target (logging.rs keeps the
+/// last lines for failure reports). NULL strings and unknown statuses are tolerated; no panic may
+/// unwind into the FMU.
+#[unsafe(no_mangle)]
+extern "C" fn cosim_fmi2_log(
+    _environment: binding::fmi2ComponentEnvironment,
+    instance: binding::fmi2String,
+    status: binding::fmi2Status,
+    category: binding::fmi2String,
+    message: binding::fmi2String,
+) {
+    let _ = std::panic::catch_unwind(|| {
+        let level = match Status::from_raw(status) {
+            Status::Ok | Status::Pending => log::Level::Info,
+            Status::Warning => log::Level::Warn,
+            Status::Discard => log::Level::Trace,
+            Status::Error | Status::Fatal | Status::Unknown(_) => log::Level::Error,
+        };
+        let (instance, category, message) = (lossy(instance), lossy(category), lossy(message));
+        let text = if category.is_empty() || category == "(NULL)" {
+            message
+        } else {
+            format!("[{category}] {message}")
+        };
+        log::logger().log(
+            &log::Record::builder()
+                .args(format_args!("{text}"))
+                .level(level)
+                .module_path(Some(crate::logging::FMU_MESSAGES))
+                .target(&instance)
+                .build(),
+        );
+    });
 }
 
 unsafe extern "C" fn libc_calloc(count: usize, size: usize) -> *mut std::ffi::c_void {
