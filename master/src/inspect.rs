@@ -173,9 +173,6 @@ fn describe_system(path: &Path) -> Result<String> {
             let _ = writeln!(out, "  {}", members.join(", "));
         }
     }
-    for w in &resolved.warnings {
-        let _ = writeln!(out, "\nwarning: {w}");
-    }
     Ok(out)
 }
 

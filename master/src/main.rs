@@ -45,8 +45,7 @@ struct Coupling {
     /// Step all FMUs in parallel from the previous values (Jacobi) instead of in feedthrough order.
     #[arg(long)]
     jacobi: bool,
-    /// Start values the FMU does not hold after initialization, and parameter values that match
-    /// no variable, are errors (default: warnings).
+    /// Start values the FMU does not hold after initialization are errors (default: warnings).
     #[arg(long)]
     strict: bool,
     /// Algebraic loops: converged when no value changes by more than TOL * max(1, |value|).

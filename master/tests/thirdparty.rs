@@ -470,7 +470,6 @@ fn nested_systems_flatten_with_hierarchical_names_and_parameter_levels() {
         r#"<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="root"><ssv:Parameters>
             <ssv:Parameter name="sub.b.Float64_fixed_parameter"><ssv:Real value="-200"/></ssv:Parameter>
             <ssv:Parameter name="sub.k"><ssv:Real value="0.25"/></ssv:Parameter>
-            <ssv:Parameter name="nobody.x"><ssv:Real value="1"/></ssv:Parameter>
         </ssv:Parameters></ssv:ParameterSet>"#,
     );
     assert!(ssv.exists());
@@ -496,11 +495,7 @@ fn nested_systems_flatten_with_hierarchical_names_and_parameter_levels() {
         ],
     );
     assert!(stdout.contains("order: a, sub.b, c"), "{stdout}");
-    // Nothing that matches nothing passes silently.
-    assert!(
-        stderr.contains("parameter nobody.x") && stderr.contains("matches no variable"),
-        "{stderr}"
-    );
+    assert!(!stderr.contains("warn"), "{stderr}");
     let (h, rows) = read_csv(&out);
     assert_eq!(column(&h, &rows, "c.Float64_continuous_output")[1], "4.5");
     // The root's binding beats sub's, which beats the component's own.
@@ -517,9 +512,32 @@ fn nested_systems_flatten_with_hierarchical_names_and_parameter_levels() {
         column(&h, &rows, "sub.b.Float64_discrete_output")[1],
         "0.25"
     );
+    // A value that matches nothing is refused, at the system level and at the component's.
+    write(
+        dir.path(),
+        "typo.ssv",
+        &std::fs::read_to_string(&ssv)
+            .unwrap()
+            .replace("sub.k", "nobody.k")
+            .replace(
+                "sub.b.Float64_fixed_parameter",
+                "sub.b.Float64_fixed_parametr",
+            ),
+    );
+    let typo = write(
+        dir.path(),
+        "typo.ssd",
+        &format!("{HEAD}{}{TAIL}", body.replace("root.ssv", "typo.ssv")),
+    );
     refused(
-        &["run", ssd.to_str().unwrap(), "--stop", "0.2", "--strict"],
-        &["parameter nobody.x", "--strict"],
+        &["run", typo.to_str().unwrap(), "--stop", "0.2"],
+        &[
+            "parameter values that match nothing",
+            "nobody.k (",
+            "matches no variable or system connector",
+            "sub.b.Float64_fixed_parametr (",
+            "Feedthrough has no variable Float64_fixed_parametr",
+        ],
     );
     // --set reaches into subsystems too.
     run_to_csv(

@@ -9,7 +9,7 @@ pub use exchange::{LoopSettings, LoopStats};
 
 use crate::algorithm::{self, Scheme};
 use crate::system::model_description::{Causality, VarType};
-use crate::system::resolve::{self, Resolved};
+use crate::system::resolve;
 use crate::system::{SystemStructure, Transform, Value};
 use anyhow::{Context, Result, anyhow, bail};
 use exchange::{BusRef, Exchange, Link, Stage};
@@ -48,8 +48,7 @@ pub struct Options {
     pub record: Option<Vec<(String, String)>>,
     /// Ask the FMUs for their info messages too.
     pub fmu_logging: bool,
-    /// Start values the FMU does not hold after initialization, and parameter names that match
-    /// nothing, are errors instead of warnings.
+    /// Start values the FMU does not hold after initialization are errors instead of warnings.
     pub strict: bool,
     pub loops: LoopSettings,
 }
@@ -181,7 +180,6 @@ impl std::error::Error for Terminated {}
 
 pub struct Execution {
     slaves: Vec<Slave>,
-    resolved: Resolved,
     /// Start values from the system, per slave: (variable index, value).
     system_starts: Vec<Vec<(usize, Value)>>,
     stages: Vec<Vec<usize>>,
@@ -244,12 +242,6 @@ impl Execution {
         }
         let mds: Vec<&_> = slaves.iter().map(|s| &s.md).collect();
         let resolved = resolve::resolve(system, &mds)?;
-        for w in &resolved.warnings {
-            if options.strict {
-                bail!("{w} (--strict)");
-            }
-            log::warn!("{w}");
-        }
         let mut system_starts = vec![Vec::new(); slaves.len()];
         for s in &resolved.starts {
             let ci = find_instance(&s.component, &slaves)?;
@@ -417,7 +409,6 @@ impl Execution {
         let texts = vec![String::new(); kinds.iter().filter(|k| **k == ColumnKind::String).count()];
         let mut execution = Execution {
             slaves,
-            resolved,
             system_starts,
             stages: stage_lists,
             loops,
@@ -464,10 +455,6 @@ impl Execution {
     /// The FMU-to-FMU connections with their conversions, as text.
     pub fn connections(&self) -> &[String] {
         &self.connections
-    }
-
-    pub fn warnings(&self) -> &[String] {
-        &self.resolved.warnings
     }
 
     pub fn loop_stats(&self) -> LoopStats {

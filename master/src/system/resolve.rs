@@ -23,8 +23,6 @@ pub struct Start {
 pub struct Resolved {
     pub connections: Vec<Connection>,
     pub starts: Vec<Start>,
-    /// What SSP lets an importer pass over but a user must hear about (`--strict`: errors).
-    pub warnings: Vec<String>,
 }
 
 fn is_source(v: &ScalarVariable) -> bool {
@@ -272,12 +270,17 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
     let lookup = Lookup { names: &names, mds };
     check_connectors(system, &lookup)?;
     let mut out = Resolved::default();
-    for u in &system.unmatched {
-        out.warnings.push(format!(
-            "parameter {} ({}) matches no variable or system connector; it is not applied",
-            u.name, u.origin
-        ));
-    }
+    // SSP 1.0 lets an importer ignore these; a misspelt name must not pass unnoticed.
+    let mut unmatched: Vec<String> = system
+        .unmatched
+        .iter()
+        .map(|u| {
+            format!(
+                "{} ({}) matches no variable or system connector",
+                u.name, u.origin
+            )
+        })
+        .collect();
     // Wires by endpoint, and the role of every component end.
     let mut at: HashMap<&Endpoint, Vec<usize>> = HashMap::new();
     for (i, w) in system.wires.iter().enumerate() {
@@ -494,8 +497,8 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
         {
             let md = lookup.md(component)?;
             let Some(vi) = md.index_of(connector) else {
-                out.warnings.push(format!(
-                    "parameter {connector} ({}) matches no variable of {component} ({}); it is not applied",
+                unmatched.push(format!(
+                    "{component}.{connector} ({}): {} has no variable {connector}",
                     a.origin, md.model_identifier
                 ));
                 continue;
@@ -523,6 +526,12 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
                 },
             );
         }
+    }
+    if !unmatched.is_empty() {
+        bail!(
+            "parameter values that match nothing (SSP would ignore them; cosim refuses them so that a misspelt name cannot pass unnoticed):\n  {}",
+            unmatched.join("\n  ")
+        );
     }
     for (level, order, s) in propagated {
         consider(level, order, s);
