@@ -109,6 +109,9 @@ enum Command {
         /// Noise seeds averaged in noisy scenarios (seeds 1..N).
         #[arg(long, default_value_t = 1)]
         seeds: usize,
+        /// The metric to minimise (a SPEC section 6 metric, e.g. steady_max_position_error).
+        #[arg(long, default_value = "mean_path_distance")]
+        metric: String,
         /// Grid points per factor.
         #[arg(long, default_value_t = 3)]
         grid: usize,
@@ -125,7 +128,30 @@ enum Command {
         #[arg(long, default_value = "target/fmu/SphereRobot.ssp")]
         ssp: PathBuf,
     },
-    /// Run the paper's four scenarios (line, circle, line-noise, circle-noise): CSV, plots, metrics.
+    /// How the noise claim depends on the controller period: line and circle with sigma = 0.1 over
+    /// periods h and seeds, run in parallel; writes noise_study.{csv,md,png} into the folder.
+    NoiseStudy {
+        /// line, circle, or both.
+        #[arg(default_values_t = ["line".to_string(), "circle".to_string()])]
+        scenarios: Vec<String>,
+        /// Where noise_study.csv, noise_study.md and noise_study.png go.
+        #[arg(long, default_value = "results")]
+        out_dir: PathBuf,
+        /// Seeds per period (1..N).
+        #[arg(long, default_value_t = master::experiments::noise::DEFAULT_SEEDS)]
+        seeds: usize,
+        /// Controller periods in s [default: 0.001,0.002,0.005,0.01,0.02,0.05,0.1].
+        #[arg(long, value_delimiter = ',')]
+        periods: Vec<f64>,
+        /// Parallel workers [default: the number of CPUs].
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// The coupled system.
+        #[arg(long, default_value = "target/fmu/SphereRobot.ssp")]
+        ssp: PathBuf,
+    },
+    /// Run the paper's four scenarios (line, circle, line-noise, circle-noise): CSV, plots, metrics;
+    /// then the noise study (see noise-study).
     Paper {
         /// Where the CSV files, PNG plots and metrics.md go.
         #[arg(long, default_value = "results")]
@@ -136,9 +162,63 @@ enum Command {
         /// Communication step in s.
         #[arg(long, default_value_t = STEP)]
         step: f64,
+        /// Seeds per period in the noise study (0: no study).
+        #[arg(long, default_value_t = master::experiments::noise::DEFAULT_SEEDS)]
+        noise_seeds: usize,
         #[command(flatten)]
         coupling: Coupling,
     },
+}
+
+fn jobs_or_cpus(jobs: Option<usize>) -> usize {
+    jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+}
+
+/// The noise study into `out_dir`; returns its Markdown.
+fn noise_study(
+    out_dir: &Path,
+    ssp_file: &Path,
+    scenarios: &[String],
+    periods: &[f64],
+    seeds: usize,
+    jobs: Option<usize>,
+) -> Result<String> {
+    use master::experiments::noise::{self, PERIODS, Study};
+    if !ssp_file.exists() {
+        bail!(
+            "{} not found: package the FMUs first (./run.sh or cargo run --release -p build-tools -- package)",
+            ssp_file.display()
+        );
+    }
+    let periods = if periods.is_empty() {
+        PERIODS.to_vec()
+    } else {
+        periods.to_vec()
+    };
+    let study = Study::new(scenarios, &periods, seeds)?;
+    std::fs::create_dir_all(out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
+    let jobs = jobs_or_cpus(jobs);
+    let total = study.scenarios.len() * study.periods.len() * (study.seeds + 1);
+    let bar = progress_bar("noise study");
+    bar.set_length(total as u64);
+    let started = std::time::Instant::now();
+    let runner = master::experiments::sweep::Runner::new(jobs)?;
+    let runs = noise::run(&study, ssp_file, &runner, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    let (csv, md, png) = noise::output_paths(out_dir);
+    noise::write_csv(&csv, &runs)?;
+    let summary = noise::summarise(&study, &runs);
+    plots::noise_study(&png, &summary)?;
+    let text = noise::markdown(&study, &summary);
+    std::fs::write(&md, &text).with_context(|| format!("writing {}", md.display()))?;
+    println!(
+        "noise study: {total} runs on {jobs} workers in {:.1} s -> {}, {}, {}",
+        started.elapsed().as_secs_f64(),
+        csv.display(),
+        md.display(),
+        png.display()
+    );
+    Ok(text)
 }
 
 /// FMUs log (so that warnings such as an unstable gain choice reach the user) unless -q.
@@ -268,7 +348,13 @@ fn run(
     Ok(())
 }
 
-fn paper(out_dir: &Path, ssp_file: &Path, step: f64, opts: Options) -> Result<()> {
+fn paper(
+    out_dir: &Path,
+    ssp_file: &Path,
+    step: f64,
+    noise_seeds: usize,
+    opts: Options,
+) -> Result<()> {
     if !ssp_file.exists() {
         bail!(
             "{} not found: package the FMUs first (./run.sh or cargo run --release -p build-tools -- package)",
@@ -312,6 +398,17 @@ fn paper(out_dir: &Path, ssp_file: &Path, step: f64, opts: Options) -> Result<()
     let md = out_dir.join("metrics.md");
     std::fs::write(&md, &text).with_context(|| format!("writing {}", md.display()))?;
     println!("\n{table}\n{claims}\nwritten: {}", md.display());
+    if noise_seeds > 0 {
+        let study = noise_study(
+            out_dir,
+            ssp_file,
+            &["line".to_string(), "circle".to_string()],
+            &[],
+            noise_seeds,
+            None,
+        )?;
+        println!("\n{study}");
+    }
     Ok(())
 }
 
@@ -350,6 +447,7 @@ fn tune(
     objective: &str,
     bounds: &str,
     seeds: usize,
+    metric: &str,
     grid: usize,
     iterations: u64,
     out: &Path,
@@ -357,8 +455,9 @@ fn tune(
     ssp_file: &Path,
 ) -> Result<()> {
     use master::experiments::tune::{
-        Bounds, FACTORS, Tuner, output_paths, parse_objective, write_candidates,
+        Bounds, FACTORS, Tuner, metric_index, output_paths, parse_objective, write_candidates,
     };
+    let metric_number = metric_index(metric)?;
     let terms = parse_objective(objective)?;
     if terms.is_empty() {
         bail!("no scenario given");
@@ -380,6 +479,7 @@ fn tune(
         ssp: ssp_file,
         terms,
         seeds,
+        metric: metric_number,
         runner: master::experiments::sweep::Runner::new(
             jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
         )?,
@@ -417,7 +517,7 @@ fn tune(
         .map(|(n, v)| format!("{n} = {v:.4}"))
         .collect();
     let mut text = format!(
-        "# Tuning `{objective}`\n\n{summary}.\n\nBest ({} phase): {}; objective (mean path distance) {:.6} m.\n",
+        "# Tuning `{objective}`\n\n{summary}.\n\nBest ({} phase): {}; objective ({metric}, averaged over {seeds} seed(s) in noisy scenarios) {:.6}.\n",
         best.phase,
         factors.join(", "),
         best.objective.unwrap_or(f64::NAN)
@@ -470,6 +570,7 @@ fn main() -> ExitCode {
             scenario,
             bounds,
             seeds,
+            metric,
             grid,
             iterations,
             out,
@@ -479,6 +580,7 @@ fn main() -> ExitCode {
             scenario,
             bounds,
             *seeds,
+            metric,
             *grid,
             *iterations,
             out,
@@ -489,8 +591,24 @@ fn main() -> ExitCode {
             out_dir,
             ssp,
             step,
+            noise_seeds,
             coupling,
-        } => paper(out_dir, ssp, *step, options(coupling, cli.quiet)),
+        } => paper(
+            out_dir,
+            ssp,
+            *step,
+            *noise_seeds,
+            options(coupling, cli.quiet),
+        ),
+        Command::NoiseStudy {
+            scenarios,
+            out_dir,
+            seeds,
+            periods,
+            jobs,
+            ssp,
+        } => noise_study(out_dir, ssp, scenarios, periods, *seeds, *jobs)
+            .map(|text| print!("{text}")),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

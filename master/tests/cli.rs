@@ -827,3 +827,61 @@ fn every_stop_and_step_pair_ends_exactly_at_the_stop_time() {
         );
     }
 }
+
+#[test]
+fn the_noise_study_is_reproducible_and_matches_the_paper_run() {
+    use sphere_math::scenario::{Metrics, scenario, simulate};
+    let dir = tempfile::tempdir().unwrap();
+    let ssp = fmu_dir().join("SphereRobot.ssp");
+    let run = |jobs: &str, out: &Path| {
+        ok(&[
+            "-q",
+            "noise-study",
+            "line",
+            "--periods",
+            "0.01,0.05",
+            "--seeds",
+            "3",
+            "--jobs",
+            jobs,
+            "--ssp",
+            ssp.to_str().unwrap(),
+            "--out-dir",
+            out.to_str().unwrap(),
+        ])
+    };
+    let (one, two) = (dir.path().join("one"), dir.path().join("two"));
+    let stdout = run("1", &one);
+    run("2", &two);
+    let csv = std::fs::read(one.join("noise_study.csv")).unwrap();
+    assert_eq!(
+        csv,
+        std::fs::read(two.join("noise_study.csv")).unwrap(),
+        "1 and 2 workers"
+    );
+    assert!(one.join("noise_study.png").exists() && one.join("noise_study.md").exists());
+    assert!(
+        stdout.contains("| 0.01 |") && stdout.contains("slope"),
+        "{stdout}"
+    );
+    let text = String::from_utf8(csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("scenario,h,seed,steady_max_position_error,steady_rms_position_error")
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 2 * 3);
+    let seed1 = rows.iter().find(|r| r[1] == "0.01" && r[2] == "1").unwrap();
+    // The paper's line-noise run (sigma 0.1, seed 1, h 0.01): the pure-math closed loop's number.
+    let line_noise = scenario("line-noise").unwrap();
+    let expected = Metrics::of(&simulate(&line_noise, 0.01), &line_noise.trajectory);
+    assert_eq!(
+        seed1[3].parse::<f64>().unwrap(),
+        expected.steady_max_position_error
+    );
+    assert!((expected.steady_max_position_error - 0.047678).abs() < 5e-7);
+    // Other seeds give other numbers.
+    let seed2 = rows.iter().find(|r| r[1] == "0.01" && r[2] == "2").unwrap();
+    assert_ne!(seed1[3], seed2[3]);
+}

@@ -1,5 +1,6 @@
 //! The paper's four experiments (SPEC section 6) on `SphereRobot.ssp`: runs, metrics, plots.
 
+pub mod noise;
 pub mod plots;
 pub mod sweep;
 pub mod tune;

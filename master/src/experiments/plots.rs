@@ -340,3 +340,111 @@ pub fn accuracy_cost(path: &Path, rows: &[(f64, f64, f64)]) -> Result<()> {
     root.present().map_err(err)?;
     Ok(())
 }
+
+/// The noise study on log-log axes: per scenario the median steady max position error over the
+/// seeds with its 10-90 % band, the noise-free run, and the paper's bound.
+pub fn noise_study(path: &Path, summary: &[super::noise::Summary]) -> Result<()> {
+    ensure_font()?;
+    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let values = summary
+        .iter()
+        .flat_map(|s| {
+            [
+                s.max.p10,
+                s.max.p90,
+                s.noise_free_max,
+                super::noise::paper_bound(&s.scenario),
+            ]
+        })
+        .filter(|v| v.is_finite() && *v > 0.0);
+    let (lo, hi) = values.fold((f64::INFINITY, 0.0f64), |(l, h), v| (l.min(v), h.max(v)));
+    let (hlo, hhi) = summary.iter().fold((f64::INFINITY, 0.0f64), |(l, h), s| {
+        (l.min(s.h), h.max(s.h))
+    });
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "Steady max position error against the controller period (sigma = 0.1)",
+            ("sans-serif", 20),
+        )
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(80)
+        .build_cartesian_2d(
+            ((hlo / 1.5)..(hhi * 1.5)).log_scale(),
+            ((lo / 1.5)..(hi * 1.5)).log_scale(),
+        )
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("controller period h [s]")
+        .y_desc("steady max position error [m]")
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .x_label_formatter(&|v| format!("{v:.0e}"))
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(err)?;
+    let mut scenarios: Vec<&str> = summary.iter().map(|s| s.scenario.as_str()).collect();
+    scenarios.dedup();
+    for (name, color) in scenarios.iter().zip([BLUE, RED]) {
+        let rows: Vec<&super::noise::Summary> =
+            summary.iter().filter(|s| s.scenario == *name).collect();
+        chart
+            .draw_series(LineSeries::new(
+                rows.iter().map(|r| (r.h, r.max.median)),
+                color.stroke_width(2),
+            ))
+            .map_err(err)?
+            .label(format!("{name}: median over seeds, 10-90 % band"))
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
+        chart
+            .draw_series(rows.iter().map(|r| {
+                PathElement::new(
+                    vec![(r.h, r.max.p10), (r.h, r.max.p90)],
+                    color.stroke_width(3),
+                )
+            }))
+            .map_err(err)?;
+        chart
+            .draw_series(
+                rows.iter()
+                    .map(|r| Circle::new((r.h, r.max.median), 4, color.filled())),
+            )
+            .map_err(err)?;
+        chart
+            .draw_series(DashedLineSeries::new(
+                rows.iter().map(|r| (r.h, r.noise_free_max)),
+                6,
+                4,
+                color.stroke_width(1),
+            ))
+            .map_err(err)?
+            .label(format!("{name}: noise-free"))
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(1))
+            });
+        let bound = super::noise::paper_bound(name);
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(hlo / 1.5, bound), (hhi * 1.5, bound)],
+                2,
+                3,
+                color.mix(0.6).stroke_width(2),
+            ))
+            .map_err(err)?
+            .label(format!("{name}: the paper's bound {:.1} cm", bound * 100.0))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.mix(0.6)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}

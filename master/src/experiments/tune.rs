@@ -1,5 +1,5 @@
 //! `cosim tune`: the paper's choice of the magnification factors (fx, fy, fpsi, fbeta) as a tool.
-//! Objective: the mean path distance (SPEC section 6), optionally a weighted sum over scenarios and
+//! Objective: the mean path distance (SPEC section 6) or another of its metrics, optionally a weighted sum over scenarios and
 //! averaged over noise seeds. Search: a coarse grid, then Nelder-Mead (argmin) from the best stable
 //! grid point, within the bounds. Every candidate is kept with its status.
 
@@ -94,6 +94,19 @@ impl Bounds {
 }
 
 /// `line` or `line:1,circle:0.5`: scenarios and weights.
+/// The index of a metric by name, for `--metric`.
+pub fn metric_index(name: &str) -> Result<usize> {
+    Metrics::NAMES
+        .iter()
+        .position(|n| *n == name)
+        .with_context(|| {
+            format!(
+                "unknown metric `{name}` (one of: {})",
+                Metrics::NAMES.join(", ")
+            )
+        })
+}
+
 pub fn parse_objective(text: &str) -> Result<Vec<(Scenario, f64)>> {
     text.split(',')
         .map(str::trim)
@@ -127,6 +140,8 @@ pub struct Tuner<'a> {
     pub ssp: &'a Path,
     pub terms: Vec<(Scenario, f64)>,
     pub seeds: usize,
+    /// The metric minimised: an index into `Metrics::NAMES` (default: mean_path_distance).
+    pub metric: usize,
     /// One set of workers for the whole search, so that loaded FMUs are reused across candidates.
     pub runner: Runner,
     pub bounds: Bounds,
@@ -212,7 +227,7 @@ impl Tuner<'_> {
                 for _ in 0..seeds {
                     match &outcomes[k] {
                         Outcome::Ok(m) => {
-                            per_term.push((t, m.mean_path_distance));
+                            per_term.push((t, m.values()[self.metric]));
                             if c.metrics.is_none() {
                                 c.metrics = Some(*m);
                             }
