@@ -212,7 +212,14 @@ fn paper_reproduces_the_claims() {
         dir.path().to_str().unwrap(),
         "--ssp",
         ssp.to_str().unwrap(),
+        // The study's own test runs more seeds; here: it is part of the paper run.
+        "--noise-seeds",
+        "2",
     ]);
+    let study = std::fs::read_to_string(dir.path().join("noise_study.csv")).unwrap();
+    assert_eq!(study.lines().count(), 1 + 2 * 7 * 2, "line and circle, 7 periods, 2 seeds");
+    assert!(dir.path().join("noise_study.png").exists());
+    assert!(stdout.contains("# Noise study"), "{stdout}");
     for name in ["line", "circle", "line-noise", "circle-noise"] {
         assert!(stdout.contains(name));
         for suffix in ["path", "errors", "motors", "position_error", "phi"] {
