@@ -217,7 +217,11 @@ fn paper_reproduces_the_claims() {
         "2",
     ]);
     let study = std::fs::read_to_string(dir.path().join("noise_study.csv")).unwrap();
-    assert_eq!(study.lines().count(), 1 + 2 * 7 * 2, "line and circle, 7 periods, 2 seeds");
+    assert_eq!(
+        study.lines().count(),
+        1 + 2 * 7 * 2,
+        "line and circle, 7 periods, 2 seeds"
+    );
     assert!(dir.path().join("noise_study.png").exists());
     assert!(stdout.contains("# Noise study"), "{stdout}");
     for name in ["line", "circle", "line-noise", "circle-noise"] {
