@@ -1102,3 +1102,31 @@ fn bad_systems_exit_with_a_message_never_a_panic() {
         &["expected an .fmu, .ssp or .ssd file"],
     );
 }
+
+#[test]
+fn an_ssp_archive_carries_its_fmus_and_parameter_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let ssp = dir.path().join("packed.ssp");
+    let ssd = format!(
+        r#"{HEAD}<ssd:System name="T"><ssd:Elements>{}</ssd:Elements></ssd:System>{TAIL}"#,
+        component(
+            "a",
+            "resources/Feedthrough.fmu",
+            r#"<ssd:ParameterBindings><ssd:ParameterBinding source="resources/a.ssv"/></ssd:ParameterBindings>"#
+        )
+    );
+    let ssv = r#"<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="a"><ssv:Parameters><ssv:Parameter name="Int32_input"><ssv:Integer value="42"/></ssv:Parameter></ssv:Parameters></ssv:ParameterSet>"#;
+    let mut w = zip::ZipWriter::new(std::fs::File::create(&ssp).unwrap());
+    let options = zip::write::SimpleFileOptions::default();
+    w.start_file("SystemStructure.ssd", options).unwrap();
+    w.write_all(ssd.as_bytes()).unwrap();
+    w.start_file("resources/a.ssv", options).unwrap();
+    w.write_all(ssv.as_bytes()).unwrap();
+    w.start_file("resources/Feedthrough.fmu", options).unwrap();
+    w.write_all(&std::fs::read(feedthrough()).unwrap()).unwrap();
+    w.finish().unwrap();
+    let out = dir.path().join("p.csv");
+    run_to_csv(&ssp, &out, &["--record", "a.Int32_output"]);
+    let (h, rows) = read_csv(&out);
+    assert_eq!(column(&h, &rows, "a.Int32_output"), ["42", "42", "42"]);
+}
