@@ -170,6 +170,17 @@ enum Command {
     },
 }
 
+/// The packaged system must exist before anything runs on it.
+fn require_packaged(ssp_file: &Path) -> Result<()> {
+    if !ssp_file.exists() {
+        bail!(
+            "{} not found: package the FMUs first (./run.sh or cargo run --release -p build-tools -- package)",
+            ssp_file.display()
+        );
+    }
+    Ok(())
+}
+
 fn jobs_or_cpus(jobs: Option<usize>) -> usize {
     jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
 }
@@ -184,12 +195,7 @@ fn noise_study(
     jobs: Option<usize>,
 ) -> Result<String> {
     use master::experiments::noise::{self, PERIODS, Study};
-    if !ssp_file.exists() {
-        bail!(
-            "{} not found: package the FMUs first (./run.sh or cargo run --release -p build-tools -- package)",
-            ssp_file.display()
-        );
-    }
+    require_packaged(ssp_file)?;
     let periods = if periods.is_empty() {
         PERIODS.to_vec()
     } else {
@@ -355,12 +361,7 @@ fn paper(
     noise_seeds: usize,
     opts: Options,
 ) -> Result<()> {
-    if !ssp_file.exists() {
-        bail!(
-            "{} not found: package the FMUs first (./run.sh or cargo run --release -p build-tools -- package)",
-            ssp_file.display()
-        );
-    }
+    require_packaged(ssp_file)?;
     std::fs::create_dir_all(out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
     let mut runs = Vec::new();
     for s in paper_scenarios() {
@@ -414,14 +415,9 @@ fn paper(
 
 fn sweep(cases_file: &Path, out: &Path, jobs: Option<usize>, ssp_file: &Path) -> Result<()> {
     use master::experiments::sweep::{Outcome, read_cases, run_cases, write_results};
-    if !ssp_file.exists() {
-        bail!(
-            "{} not found: package the FMUs first (./run.sh or cargo run --release -p build-tools -- package)",
-            ssp_file.display()
-        );
-    }
+    require_packaged(ssp_file)?;
     let cases = read_cases(cases_file)?;
-    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let jobs = jobs_or_cpus(jobs);
     let bar = progress_bar("cases");
     bar.set_length(cases.len() as u64);
     let started = std::time::Instant::now();
@@ -463,12 +459,7 @@ fn tune(
         bail!("no scenario given");
     }
     let bounds = Bounds::parse(bounds)?;
-    if !ssp_file.exists() {
-        bail!(
-            "{} not found: package the FMUs first (./run.sh or cargo run --release -p build-tools -- package)",
-            ssp_file.display()
-        );
-    }
+    require_packaged(ssp_file)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let bar = progress_bar("candidates");
     bar.set_style(
@@ -480,9 +471,7 @@ fn tune(
         terms,
         seeds,
         metric: metric_number,
-        runner: master::experiments::sweep::Runner::new(
-            jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
-        )?,
+        runner: master::experiments::sweep::Runner::new(jobs_or_cpus(jobs))?,
         bounds,
         candidates: Default::default(),
         progress: &|n| bar.set_position(n as u64),

@@ -17,7 +17,9 @@ pub(super) struct BusRef {
     pub index: usize,
 }
 
-/// One connection, resolved: bus position `from` feeds input `vr` (of type `to_type`) of `dst`.
+/// One connection, resolved: read slot `from` of `src` (its type and position among `src`'s reads
+/// of that type) feeds input `vr` (of type `to_type`) of `dst`. `Exchange::new` turns `from` into a
+/// bus position.
 #[derive(Debug, Clone)]
 pub(super) struct Link {
     pub src: usize,
@@ -127,6 +129,14 @@ pub(super) struct Exchange {
     pub(super) stats: LoopStats,
 }
 
+/// The four buffers of the bus, in `type_slot` order.
+const BUS_TYPES: [VarType; 4] = [
+    VarType::Real,
+    VarType::Integer,
+    VarType::Boolean,
+    VarType::String,
+];
+
 fn type_slot(ty: VarType) -> usize {
     match ty {
         VarType::Real => 0,
@@ -137,25 +147,19 @@ fn type_slot(ty: VarType) -> usize {
 }
 
 /// Where each slave's reads of each type start on the bus, and the bus's sizes.
-pub(super) fn bus_layout(slaves: &[Slave]) -> (Vec<[usize; 4]>, [usize; 4]) {
+fn bus_layout(slaves: &[Slave]) -> (Vec<[usize; 4]>, [usize; 4]) {
     let mut offsets = Vec::with_capacity(slaves.len());
     let mut totals = [0usize; 4];
     for s in slaves {
         offsets.push(totals);
-        totals[0] += s.reads.real.len();
-        totals[1] += s.reads.integer.len();
-        totals[2] += s.reads.boolean.len();
-        totals[3] += s.reads.string.len();
+        for ty in BUS_TYPES {
+            totals[type_slot(ty)] += s.reads.list_of(ty).len();
+        }
     }
     (offsets, totals)
 }
 
-pub(super) fn bus_position(
-    offsets: &[[usize; 4]],
-    slave: usize,
-    ty: VarType,
-    slot: usize,
-) -> BusRef {
+fn bus_position(offsets: &[[usize; 4]], slave: usize, ty: VarType, slot: usize) -> BusRef {
     BusRef {
         ty,
         index: offsets[slave][type_slot(ty)] + slot,
@@ -169,7 +173,7 @@ pub(super) enum Stage {
 }
 
 impl Exchange {
-    /// `offsets_of` places each slave's reads on the bus. Stages run in order: each FMU gets the
+    /// Each slave's reads are placed on the bus in turn. Stages run in order: each FMU gets the
     /// inputs whose sources were read in an earlier stage, then is read; inside a loop the
     /// members' mutual inputs are set and read again until they settle; the remaining inputs
     /// (sources later in the order, without feedthrough) are set after all reads. Jacobi: one
@@ -182,6 +186,14 @@ impl Exchange {
         settings: LoopSettings,
     ) -> Self {
         let (offsets, totals) = bus_layout(slaves);
+        let position = |slave, ty, slot| bus_position(&offsets, slave, ty, slot);
+        let links: Vec<Link> = links
+            .iter()
+            .map(|l| Link {
+                from: position(l.src, l.from.ty, l.from.index),
+                ..l.clone()
+            })
+            .collect();
         let stage_of = |c: usize| {
             stages
                 .iter()
@@ -233,22 +245,16 @@ impl Exchange {
             calls
         };
         let reads = |slave: usize| -> Vec<Call> {
-            let r = &slaves[slave].reads;
-            [
-                (VarType::Real, &r.real),
-                (VarType::Integer, &r.integer),
-                (VarType::Boolean, &r.boolean),
-                (VarType::String, &r.string),
-            ]
-            .into_iter()
-            .filter(|(_, vrs)| !vrs.is_empty())
-            .map(|(ty, vrs)| Call::Read {
-                slave,
-                ty,
-                vrs: vrs.clone(),
-                start: offsets[slave][type_slot(ty)],
-            })
-            .collect()
+            BUS_TYPES
+                .into_iter()
+                .filter(|&ty| !slaves[slave].reads.list_of(ty).is_empty())
+                .map(|ty| Call::Read {
+                    slave,
+                    ty,
+                    vrs: slaves[slave].reads.list_of(ty).to_vec(),
+                    start: offsets[slave][type_slot(ty)],
+                })
+                .collect()
         };
         let mut calls = Vec::new();
         for stage in stages {
@@ -269,16 +275,9 @@ impl Exchange {
                         inner.extend(sets(m, When::InLoop));
                         inner.extend(reads(m));
                         seed.extend(reads(m));
-                        let r = &slaves[m].reads;
-                        for (ty, n) in [
-                            (VarType::Real, r.real.len()),
-                            (VarType::Integer, r.integer.len()),
-                            (VarType::Boolean, r.boolean.len()),
-                            (VarType::String, r.string.len()),
-                        ] {
-                            let start = offsets[m][type_slot(ty)];
-                            watched.extend((start..start + n).map(|index| BusRef { ty, index }));
-                            let vrs = r.list_of(ty);
+                        for ty in BUS_TYPES {
+                            let vrs = slaves[m].reads.list_of(ty);
+                            watched.extend((0..vrs.len()).map(|slot| position(m, ty, slot)));
                             names.extend(vrs.iter().map(|&vr| slaves[m].name_of(ty, vr)));
                         }
                     }

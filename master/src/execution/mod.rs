@@ -191,7 +191,6 @@ pub struct Execution {
     kinds: Vec<ColumnKind>,
     row: Vec<f64>,
     texts: Vec<String>,
-    connections: Vec<String>,
     strict: bool,
     /// Where an FMU ended the last run early.
     pub terminated: Option<f64>,
@@ -250,7 +249,6 @@ impl Execution {
         }
         // Connections.
         let mut links: Vec<Link> = Vec::new();
-        let mut connections = Vec::new();
         for k in &resolved.connections {
             let label = k.label();
             let src =
@@ -302,20 +300,11 @@ impl Execution {
                 }
                 other => other.clone(),
             };
-            let mut text = label.clone();
-            if let Some(u) = k.unit_conversion {
-                text.push_str(&format!(" [unit: {} * x + {}]", u.factor, u.offset));
-            }
-            if k.transform != Transform::None {
-                text.push_str(&format!(" [{}]", k.transform.describe()));
-            }
-            connections.push(text);
+            // Connected outputs take the first read slots, recorded variables the next.
+            let (ty, slot) = slaves[src].read_slot(sv);
             links.push(Link {
                 src,
-                from: BusRef {
-                    ty: VarType::Real,
-                    index: sv,
-                },
+                from: BusRef { ty, index: slot },
                 dst,
                 vr,
                 to_type,
@@ -335,11 +324,6 @@ impl Execution {
             .iter()
             .map(|s| options.scheme == Scheme::GaussSeidel && algorithm::is_loop(s, &dependencies))
             .collect();
-        // Read slots: the connected outputs first, then the recorded variables.
-        for l in &mut links {
-            let (ty, slot) = slaves[l.src].read_slot(l.from.index);
-            l.from = BusRef { ty, index: slot };
-        }
         let mut recorded_slots = Vec::new();
         let mut columns = Vec::new();
         let mut kinds = Vec::new();
@@ -389,11 +373,6 @@ impl Execution {
                 }
             })
             .collect();
-        // Links' sources as bus positions.
-        let (offsets, _) = exchange::bus_layout(&slaves);
-        for l in &mut links {
-            l.from = exchange::bus_position(&offsets, l.src, l.from.ty, l.from.index);
-        }
         let exchange = Exchange::new(
             &slaves,
             &links,
@@ -418,7 +397,6 @@ impl Execution {
             kinds,
             row,
             texts,
-            connections,
             strict: options.strict,
             terminated: None,
             start_time: system.start_time,
@@ -450,11 +428,6 @@ impl Execution {
                 }
             })
             .collect()
-    }
-
-    /// The FMU-to-FMU connections with their conversions, as text.
-    pub fn connections(&self) -> &[String] {
-        &self.connections
     }
 
     pub fn loop_stats(&self) -> LoopStats {
@@ -508,7 +481,7 @@ impl Execution {
             check(s, "fmi2ExitInitializationMode", t0, r)?;
         }
         for s in &mut self.slaves {
-            for d in s.start_values_not_held()? {
+            for d in s.start_values_not_held(t0)? {
                 let text = format!("start value not held: {d} (the FMU ignored or changed it)");
                 if self.strict {
                     bail!("{text} (--strict)");

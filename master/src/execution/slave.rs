@@ -267,13 +267,13 @@ impl Slave {
 
     /// Every start value read back after initialization: the ones the FMU does not hold, as
     /// "instance.variable: set X, reads Y".
-    pub(super) fn start_values_not_held(&mut self) -> Result<Vec<String>> {
+    pub(super) fn start_values_not_held(&mut self, t0: f64) -> Result<Vec<String>> {
         let mut differ = Vec::new();
         for i in 0..self.start_values.len() {
             let (vi, set) = self.start_values[i].clone();
             let (status, read) = self.get_value(vi)?;
             let name = self.md.variables[vi].name.clone();
-            check(self, &format!("reading back {name}"), 0.0, status)?;
+            check(self, &format!("reading back {name}"), t0, status)?;
             if read != set {
                 differ.push(format!(
                     "{}.{name}: set {set}, reads {read} after initialization",

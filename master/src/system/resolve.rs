@@ -320,17 +320,17 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
             }
         }
     }
-    let system_value = |connector: &str| -> Option<&Assignment> {
-        system
-            .assignments
-            .iter()
-            .enumerate()
-            .filter(
-                |(_, a)| matches!(&a.target, Endpoint::System { connector: c } if c == connector),
-            )
-            .min_by_key(|(i, a)| (a.level, usize::MAX - i))
-            .map(|(_, a)| a)
-    };
+    // The value bound to each system connector: the lowest level wins, then the latest binding.
+    let mut bound: HashMap<&str, (usize, &Assignment)> = HashMap::new();
+    for (order, a) in system.assignments.iter().enumerate() {
+        if let Endpoint::System { connector } = &a.target
+            && bound
+                .get(connector.as_str())
+                .is_none_or(|(_, best)| a.level <= best.level)
+        {
+            bound.insert(connector, (order, a));
+        }
+    }
     // Propagated values for sinks reached from a system connector's value: (level, order, start).
     let mut propagated: Vec<(usize, usize, Start)> = Vec::new();
     let mut sinks: Vec<&Endpoint> = at
@@ -370,7 +370,7 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
                         }
                     }
                     Endpoint::System { connector: s } => {
-                        if system_value(s).is_some() {
+                        if bound.contains_key(s.as_str()) {
                             found.push((Source::SystemValue(s.clone()), p.clone()));
                         }
                         queue.push_back((other, p));
@@ -458,12 +458,7 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
                 });
             }
             Source::SystemValue(s) => {
-                let a = system_value(&s).expect("found above");
-                let order = system
-                    .assignments
-                    .iter()
-                    .position(|x| std::ptr::eq(x, a))
-                    .unwrap_or(0);
+                let (order, a) = bound[s.as_str()];
                 let value = super::ssv::apply(&transform, a.value.clone(), &label)?;
                 propagated.push((
                     a.level,
