@@ -16,6 +16,9 @@ cargo clippy --manifest-path fuzz/Cargo.toml --all-targets -q -- -D warnings
 
 # The master's tests and pytest use the packaged FMUs and the release cosim binary.
 package_fmus
+ensure_platform_tools
+step "building the cross-platform test program (linux64 and win64)"
+cargo run --release -q -p build-tools -- test-program
 step "building the co-simulation master (release)"
 cargo build --release -q -p master --bin cosim
 

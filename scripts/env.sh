@@ -32,6 +32,12 @@ ensure_rust() {
     need_apt gcc gcc            # the C importer of tests/c
 }
 
+# What the cross-platform tests run the binaries with: wine for win64, a Debian 11 root for old glibc.
+ensure_platform_tools() {
+    need_apt wine64             # runs the win64 DLLs (tests/test_platforms.py)
+    need_apt debootstrap        # a glibc 2.31 root for the linux64 binaries
+}
+
 # The pinned Python test environment in .venv, rebuilt when tests/requirements.txt changes.
 ensure_venv() {
     local stamp="$VENV/.requirements.sha256" want

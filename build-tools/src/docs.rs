@@ -6,7 +6,7 @@ fn escape(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
-pub fn index_html(doc: &roxmltree::Document, fragment: &str, glibc: &str) -> String {
+pub fn index_html(doc: &roxmltree::Document, fragment: &str, platforms: &str) -> String {
     let root = doc.root_element();
     let name = root.attribute("modelName").unwrap_or("FMU");
     let mut rows = String::new();
@@ -34,7 +34,7 @@ pub fn index_html(doc: &roxmltree::Document, fragment: &str, glibc: &str) -> Str
 </head><body>
 <h1>{name}</h1>
 <p>{description}</p>
-<p>FMI 2.0 Co-Simulation, GUID <code>{guid}</code>. Binary: linux64, needs glibc &gt;= {glibc}.</p>
+<p>FMI 2.0 Co-Simulation, GUID <code>{guid}</code>. Binaries: {platforms}.</p>
 {fragment}
 <h2>Variables</h2>
 <table><tr><th>name</th><th>type</th><th>causality</th><th>variability</th><th>start</th><th>unit</th><th>description</th></tr>

@@ -7,11 +7,15 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// Libraries a shared object loaded into someone else's process may need on Linux.
-const ALLOWED_DEPENDENCIES: [&str; 5] = [
+/// Libraries a shared object loaded into someone else's process may need on Linux: glibc's own
+/// (before 2.34 threads, dlopen and clocks were separate libraries of it) and libgcc_s.
+const ALLOWED_DEPENDENCIES: [&str; 8] = [
     "linux-vdso",
     "libc.so",
     "libm.so",
+    "libpthread.so",
+    "libdl.so",
+    "librt.so",
     "libgcc_s.so",
     "ld-linux",
 ];
@@ -52,7 +56,7 @@ pub fn check_dependencies(lib: &Path) -> Result<()> {
     for line in deps.lines().map(str::trim).filter(|l| !l.is_empty()) {
         ensure!(
             ALLOWED_DEPENDENCIES.iter().any(|a| line.contains(a)),
-            "{} depends on more than libc, libm, libgcc_s and the loader: {line}",
+            "{} depends on more than glibc, libgcc_s and the loader: {line}",
             lib.display()
         );
     }
@@ -128,7 +132,76 @@ pub fn check_guid(lib: &Path, guid: &str) -> Result<()> {
     Ok(())
 }
 
-pub fn package(root: &Path, id: &str, lib: &Path, out_dir: &Path) -> Result<PathBuf> {
+/// System DLLs every Windows since 7 has; a DLL of ours may import these and nothing else (no
+/// `libgcc_s_seh-1.dll`, no `libwinpthread-1.dll`).
+const WINDOWS_SYSTEM_DLLS: [&str; 8] = [
+    "kernel32.dll",
+    "advapi32.dll",
+    "msvcrt.dll",
+    "ntdll.dll",
+    "userenv.dll",
+    "ws2_32.dll",
+    "bcrypt.dll",
+    "bcryptprimitives.dll",
+];
+
+/// A win64 DLL: exactly the 34 fmi2 exports, only system DLLs imported. Returns the imports.
+pub fn check_dll(lib: &Path) -> Result<Vec<String>> {
+    let dump = run(
+        crate::toolchain::MINGW_OBJDUMP,
+        &["-p", &lib.to_string_lossy()],
+    )?;
+    let imports: Vec<String> = dump
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix("DLL Name: "))
+        .map(str::to_string)
+        .collect();
+    let foreign: Vec<_> = imports
+        .iter()
+        .filter(|d| {
+            let d = d.to_ascii_lowercase();
+            !WINDOWS_SYSTEM_DLLS.contains(&d.as_str()) && !d.starts_with("api-ms-win-")
+        })
+        .collect();
+    ensure!(
+        foreign.is_empty(),
+        "{} imports DLLs that are not part of Windows: {foreign:?}",
+        lib.display()
+    );
+    let names = dump
+        .split("[Ordinal/Name Pointer] Table")
+        .nth(1)
+        .with_context(|| format!("{} has no export table", lib.display()))?;
+    let exported: BTreeSet<&str> = names
+        .lines()
+        .skip(1)
+        .take_while(|l| !l.trim().is_empty())
+        .filter_map(|l| l.rsplit(']').next().map(str::trim))
+        .collect();
+    let expected: BTreeSet<&str> = fmi2_slave::ffi::FMI2_CS_FUNCTIONS.into_iter().collect();
+    let missing: Vec<_> = expected.difference(&exported).collect();
+    let extra: Vec<_> = exported.difference(&expected).collect();
+    ensure!(
+        missing.is_empty() && extra.is_empty(),
+        "{}: missing {missing:?}, unexpected {extra:?}",
+        lib.display()
+    );
+    Ok(imports)
+}
+
+/// Version strings compared numerically: "2.17" < "2.5" is false.
+fn version_le(a: &str, b: &str) -> bool {
+    let parse = |v: &str| -> Vec<u32> { v.split('.').filter_map(|p| p.parse().ok()).collect() };
+    parse(a) <= parse(b)
+}
+
+/// One FMU binary: the platform folder it goes into and the built library.
+pub struct Binary {
+    pub platform: &'static str,
+    pub path: PathBuf,
+}
+
+pub fn package(root: &Path, id: &str, binaries: &[Binary], out_dir: &Path) -> Result<PathBuf> {
     let xml_path = root.join(format!("modelDescription/{id}.xml"));
     let xml = std::fs::read_to_string(&xml_path)
         .with_context(|| format!("reading {}", xml_path.display()))?;
@@ -148,14 +221,46 @@ pub fn package(root: &Path, id: &str, lib: &Path, out_dir: &Path) -> Result<Path
         "{}: modelIdentifier {model_id}, expected {id}",
         xml_path.display()
     );
-    check_exports(lib)?;
-    check_dependencies(lib)?;
-    check_guid(lib, guid)?;
-    let glibc = required_glibc(lib)?;
+    let mut platforms = Vec::new();
+    let mut entries = Vec::new();
+    for binary in binaries {
+        let lib = &binary.path;
+        let (file, summary) = match binary.platform {
+            "linux64" => {
+                check_exports(lib)?;
+                check_dependencies(lib)?;
+                check_guid(lib, guid)?;
+                let glibc = required_glibc(lib)?;
+                let floor = crate::toolchain::GLIBC_FLOOR;
+                ensure!(
+                    version_le(&glibc, floor),
+                    "{} needs glibc {glibc}; FMUs must load on glibc {floor}",
+                    lib.display()
+                );
+                platforms.push(format!("linux64 (x86_64, glibc &gt;= {floor})"));
+                (
+                    format!("binaries/linux64/{id}.so"),
+                    format!("linux64: 34 exports, glibc and libgcc_s only, needs glibc {glibc}"),
+                )
+            }
+            "win64" => {
+                let imports = check_dll(lib)?;
+                platforms.push("win64 (x86_64, Windows 7 and later)".to_string());
+                (
+                    format!("binaries/win64/{id}.dll"),
+                    format!("win64: 34 exports, imports {}", imports.join(" ")),
+                )
+            }
+            other => bail!("unknown platform {other}"),
+        };
+        let bytes = std::fs::read(lib).with_context(|| format!("reading {}", lib.display()))?;
+        println!("  {id} {summary}, {} bytes", bytes.len());
+        entries.push((file, bytes));
+    }
     let fragment_path = root.join(format!("modelDescription/{id}.doc.html"));
     let fragment = std::fs::read_to_string(&fragment_path)
         .with_context(|| format!("reading {}", fragment_path.display()))?;
-    let html = crate::docs::index_html(&doc, &fragment, &glibc);
+    let html = crate::docs::index_html(&doc, &fragment, &platforms.join(", "));
 
     let path = out_dir.join(format!("{id}.fmu"));
     let file = std::fs::File::create(&path)?;
@@ -164,13 +269,25 @@ pub fn package(root: &Path, id: &str, lib: &Path, out_dir: &Path) -> Result<Path
         .compression_method(zip::CompressionMethod::Deflated);
     zip.start_file("modelDescription.xml", options)?;
     zip.write_all(xml.as_bytes())?;
-    zip.start_file(format!("binaries/linux64/{id}.so"), options)?;
-    zip.write_all(&std::fs::read(lib)?)?;
+    for (name, bytes) in &entries {
+        zip.start_file(name.as_str(), options)?;
+        zip.write_all(bytes)?;
+    }
     zip.start_file("documentation/index.html", options)?;
     zip.write_all(html.as_bytes())?;
     zip.finish()?;
-    println!(
-        "  {id}: 34 fmi2 exports, libc/libm/libgcc_s only, GUID {guid}, needs glibc >= {glibc}"
-    );
+    println!("  {id}: GUID {guid}");
     Ok(path)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn versions_compare_numerically() {
+        assert!(super::version_le("2.14", "2.17"));
+        assert!(super::version_le("2.17", "2.17"));
+        assert!(super::version_le("2.2.5", "2.17"));
+        assert!(!super::version_le("2.34", "2.17"));
+        assert!(!super::version_le("3.0", "2.17"));
+    }
 }

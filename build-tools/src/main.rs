@@ -3,11 +3,11 @@
 mod docs;
 mod fmu;
 mod ssp;
+mod toolchain;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
-use std::process::Command;
 
 /// The FMUs of this workspace: (cargo package, modelIdentifier).
 pub const FMUS: &[(&str, &str)] = &[
@@ -29,7 +29,55 @@ enum Cmd {
         /// Where the .fmu files go.
         #[arg(long, default_value = "target/fmu")]
         out_dir: PathBuf,
+        /// The platforms to build and put into each FMU (win64 takes a few minutes more).
+        #[arg(long, value_delimiter = ',', default_values = ["linux64", "win64"])]
+        platforms: Vec<Platform>,
     },
+    /// Build the cross-platform test program (platform-check) for linux64 and win64 into
+    /// target/platform-check/<platform>/.
+    TestProgram {
+        #[arg(long, value_delimiter = ',', default_values = ["linux64", "win64"])]
+        platforms: Vec<Platform>,
+    },
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Platform {
+    Linux64,
+    Win64,
+}
+
+impl Platform {
+    fn folder(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "linux64",
+            Platform::Win64 => "win64",
+        }
+    }
+
+    /// Build `packages` in release mode; the folder the artifacts are in.
+    fn build(self, root: &std::path::Path, packages: &[&str]) -> Result<PathBuf> {
+        match self {
+            Platform::Linux64 => toolchain::build_linux(root, packages),
+            Platform::Win64 => toolchain::build_windows(root, packages),
+        }
+    }
+
+    /// The file name of a cdylib crate's library.
+    fn library(self, package: &str) -> String {
+        let stem = package.replace('-', "_");
+        match self {
+            Platform::Linux64 => format!("lib{stem}.so"),
+            Platform::Win64 => format!("{stem}.dll"),
+        }
+    }
+
+    fn executable(self, package: &str) -> String {
+        match self {
+            Platform::Linux64 => package.to_string(),
+            Platform::Win64 => format!("{package}.exe"),
+        }
+    }
 }
 
 fn workspace_root() -> PathBuf {
@@ -42,7 +90,7 @@ fn workspace_root() -> PathBuf {
 fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
-        Cmd::Package { out_dir } => {
+        Cmd::Package { out_dir, platforms } => {
             let root = workspace_root();
             let out_dir = if out_dir.is_absolute() {
                 out_dir
@@ -54,23 +102,21 @@ fn main() -> Result<()> {
                 .copied()
                 .filter(|(_, id)| root.join(format!("modelDescription/{id}.xml")).exists())
                 .collect();
-            let mut build = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
-            build.current_dir(&root).args(["build", "--release"]);
-            for (package, _) in &available {
-                build.args(["-p", package]);
+            let packages: Vec<&str> = available.iter().map(|f| f.0).collect();
+            let mut folders = Vec::new();
+            for platform in &platforms {
+                folders.push((*platform, platform.build(&root, &packages)?));
             }
-            println!(
-                "building release libraries: {}",
-                available.iter().map(|f| f.0).collect::<Vec<_>>().join(", ")
-            );
-            let status = build.status().context("running cargo build")?;
-            anyhow::ensure!(status.success(), "cargo build --release failed");
             std::fs::create_dir_all(&out_dir)?;
             for &(package, id) in &available {
-                let lib = root
-                    .join("target/release")
-                    .join(format!("lib{}.so", package.replace('-', "_")));
-                let path = fmu::package(&root, id, &lib, &out_dir)?;
+                let binaries: Vec<fmu::Binary> = folders
+                    .iter()
+                    .map(|(platform, folder)| fmu::Binary {
+                        platform: platform.folder(),
+                        path: folder.join(platform.library(package)),
+                    })
+                    .collect();
+                let path = fmu::package(&root, id, &binaries, &out_dir)?;
                 println!("wrote {}", path.display());
             }
             if available.len() == FMUS.len() {
@@ -81,6 +127,19 @@ fn main() -> Result<()> {
                     "wrote {} (both FMUs, connections, the circle scenario's start values)",
                     path.display()
                 );
+            }
+            Ok(())
+        }
+        Cmd::TestProgram { platforms } => {
+            let root = workspace_root();
+            for platform in platforms {
+                let folder = platform.build(&root, &["platform-check"])?;
+                let exe = platform.executable("platform-check");
+                let dest = root.join("target/platform-check").join(platform.folder());
+                std::fs::create_dir_all(&dest)?;
+                std::fs::copy(folder.join(&exe), dest.join(&exe))
+                    .with_context(|| format!("copying {exe}"))?;
+                println!("wrote {}", dest.join(&exe).display());
             }
             Ok(())
         }

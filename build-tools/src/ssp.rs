@@ -2,19 +2,9 @@
 //! (no Enumerations: some third-party masters abort on them).
 
 use anyhow::{Context, Result};
-use sphere_math::scenario::{Scenario, StartValue, settings};
+use sphere_math::scenario::{CONNECTIONS, Scenario, StartValue, settings};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-
-/// (from instance, from variable, to instance, to variable).
-pub const CONNECTIONS: [(&str, &str, &str, &str); 6] = [
-    ("plant", "x", "controller", "x"),
-    ("plant", "y", "controller", "y"),
-    ("plant", "psi", "controller", "psi"),
-    ("plant", "beta", "controller", "beta"),
-    ("controller", "motor1_speed", "plant", "motor1_speed"),
-    ("controller", "motor2_speed", "plant", "motor2_speed"),
-];
 
 /// (instance, modelIdentifier).
 pub const COMPONENTS: [(&str, &str); 2] =

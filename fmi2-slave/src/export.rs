@@ -10,7 +10,6 @@ use crate::state::Function;
 use std::any::Any;
 use std::ffi::{CStr, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::path::PathBuf;
 
 fn panic_text(payload: &(dyn Any + Send)) -> String {
     if let Some(s) = payload.downcast_ref::<&str>() {
@@ -115,38 +114,7 @@ unsafe fn c_str<'a>(s: fmi2String) -> Option<&'a CStr> {
     }
 }
 
-/// `fmuResourceLocation` as a directory: `file:///p`, `file:/p`, `file://localhost/p`, percent-encoded.
-pub fn resource_path(uri: &str) -> Result<PathBuf, String> {
-    let rest = uri
-        .strip_prefix("file://localhost/")
-        .map(|r| format!("/{r}"))
-        .or_else(|| uri.strip_prefix("file:///").map(|r| format!("/{r}")))
-        .or_else(|| {
-            uri.strip_prefix("file:/")
-                .filter(|r| !r.starts_with('/'))
-                .map(|r| format!("/{r}"))
-        })
-        .ok_or_else(|| format!("fmuResourceLocation \"{uri}\" is not a local file: URI"))?;
-    let bytes = rest.as_bytes();
-    let mut out = Vec::with_capacity(bytes.len());
-    let mut i = 0;
-    while i < bytes.len() {
-        if bytes[i] == b'%' {
-            let hex = bytes
-                .get(i + 1..i + 3)
-                .and_then(|h| std::str::from_utf8(h).ok())
-                .and_then(|h| u8::from_str_radix(h, 16).ok())
-                .ok_or_else(|| format!("fmuResourceLocation \"{uri}\" has a bad %-escape"))?;
-            out.push(hex);
-            i += 3;
-        } else {
-            out.push(bytes[i]);
-            i += 1;
-        }
-    }
-    use std::os::unix::ffi::OsStringExt;
-    Ok(PathBuf::from(std::ffi::OsString::from_vec(out)))
-}
+pub use crate::uri::resource_path;
 
 pub fn types_platform() -> *const c_char {
     FMI2_TYPES_PLATFORM.as_ptr()

@@ -11,6 +11,7 @@ pub mod logging;
 mod macros;
 mod model;
 pub mod state;
+pub mod uri;
 mod values;
 pub mod variables;
 pub mod xml;

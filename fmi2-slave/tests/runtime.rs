@@ -1,4 +1,7 @@
 //! The generic runtime, driven through the same functions the C exports call, on a probe model.
+
+// Tests compare against the platform's own math library.
+#![allow(clippy::disallowed_methods)]
 use fmi2_slave::codec::{DecodeError, Decoder, Encoder};
 use fmi2_slave::ffi::fmi2Status::*;
 use fmi2_slave::ffi::*;

@@ -1,4 +1,7 @@
 //! SphereController through its FMI functions.
+
+// Tests compare against the platform's own math library.
+#![allow(clippy::disallowed_methods)]
 use fmi2_slave::State;
 use fmi2_slave::ffi::fmi2Status::*;
 use fmi2_slave::state::Machine;

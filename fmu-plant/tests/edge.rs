@@ -1,5 +1,8 @@
 //! Numerical edge cases through the FMU: the stop, extreme step sizes, many turns, u2 near zero,
 //! inputs that would overflow. Expected values are closed forms written out here.
+
+// Tests compare against the platform's own math library.
+#![allow(clippy::disallowed_methods)]
 use fmi2_slave::ffi::fmi2Status::*;
 use fmi2_slave::testkit::Slave;
 use fmu_plant::SpherePlant;

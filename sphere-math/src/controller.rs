@@ -28,7 +28,7 @@ impl Shunting {
             return vs;
         }
         let v_inf = (self.b * f - self.d * g) / a;
-        v_inf + (vs - v_inf) * (-a * dt).exp()
+        v_inf + (vs - v_inf) * libm::exp(-a * dt)
     }
 }
 
@@ -56,7 +56,7 @@ pub fn position_error(error: &Tracked) -> f64 {
     if d.is_finite() && d > 1e-150 {
         d
     } else {
-        x.hypot(y)
+        libm::hypot(x, y)
     }
 }
 

@@ -13,8 +13,8 @@ pub type Actuation = Vector2<f64>;
 
 /// The Jacobian `J(p)` of the kinematic model (depends on psi and beta only).
 pub fn jacobian(psi: f64, beta: f64, radius: f64) -> Matrix5x2<f64> {
-    let (sp, cp) = psi.sin_cos();
-    let (sb, cb) = beta.sin_cos();
+    let (sp, cp) = sin_cos(psi);
+    let (sb, cb) = sin_cos(beta);
     Matrix5x2::new(
         radius * sp * cb,
         radius * cp,

@@ -55,8 +55,8 @@ impl Noise {
 
     /// Two independent standard normal draws.
     pub fn normal_pair(&mut self) -> (f64, f64) {
-        let r = (-2.0 * self.uniform().ln()).sqrt();
-        let (s, c) = (std::f64::consts::TAU * self.uniform()).sin_cos();
+        let r = (-2.0 * libm::log(self.uniform())).sqrt();
+        let (s, c) = crate::trig::sin_cos(std::f64::consts::TAU * self.uniform());
         (r * c, r * s)
     }
 }

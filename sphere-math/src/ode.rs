@@ -84,7 +84,7 @@ pub fn integrate(p0: &Config, hold: &Hold, radius: f64, beta_max: f64, h: f64, t
             t += dt;
             p = high;
         }
-        dt *= (0.9 * scale.max(1e-10).powf(-0.2)).clamp(0.2, 5.0);
+        dt *= (0.9 * libm::pow(scale.max(1e-10), -0.2)).clamp(0.2, 5.0);
     }
     p
 }

@@ -51,8 +51,8 @@ impl Trajectory {
         match *self {
             Trajectory::Line { speed, .. } => Actuation::new(speed / sphere_radius, 0.0),
             Trajectory::Circle { radius, rate, .. } => {
-                let beta = (sphere_radius / radius).atan();
-                Actuation::new(radius * rate.abs() / (sphere_radius * beta.cos()), 0.0)
+                let beta = libm::atan(sphere_radius / radius);
+                Actuation::new(radius * rate.abs() / (sphere_radius * libm::cos(beta)), 0.0)
             }
         }
     }
@@ -63,10 +63,12 @@ impl Trajectory {
             Trajectory::Line {
                 x0, y0, heading, ..
             } => {
-                let (s, c) = heading.sin_cos();
+                let (s, c) = crate::trig::sin_cos(heading);
                 ((x - x0) * s - (y - y0) * c).abs()
             }
-            Trajectory::Circle { cx, cy, radius, .. } => ((x - cx).hypot(y - cy) - radius).abs(),
+            Trajectory::Circle { cx, cy, radius, .. } => {
+                (libm::hypot(x - cx, y - cy) - radius).abs()
+            }
         }
     }
 }
@@ -85,9 +87,9 @@ pub struct Reference {
 impl Reference {
     pub fn new(trajectory: Trajectory, sphere_radius: f64) -> Reference {
         let (heading, lean) = match trajectory {
-            Trajectory::Line { heading, .. } => (heading.sin_cos(), 0.0),
+            Trajectory::Line { heading, .. } => (crate::trig::sin_cos(heading), 0.0),
             Trajectory::Circle { radius, rate, .. } => {
-                ((0.0, 1.0), sign(rate) * (sphere_radius / radius).atan())
+                ((0.0, 1.0), sign(rate) * libm::atan(sphere_radius / radius))
             }
         };
         Reference {

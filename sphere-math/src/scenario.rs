@@ -24,6 +24,17 @@ pub const MOTORS: [MotorLimit; 2] = [
 pub const DEFAULT_MAGNIFICATION: [f64; 4] = [1.5, 1.5, 1.0, 5.0];
 pub const STEP: f64 = 0.01;
 
+/// The coupled system's wiring, as (from instance, from variable, to instance, to variable):
+/// the plant's tracked states into the controller, the limited motor speeds back.
+pub const CONNECTIONS: [(&str, &str, &str, &str); 6] = [
+    ("plant", "x", "controller", "x"),
+    ("plant", "y", "controller", "y"),
+    ("plant", "psi", "controller", "psi"),
+    ("plant", "beta", "controller", "beta"),
+    ("controller", "motor1_speed", "plant", "motor1_speed"),
+    ("controller", "motor2_speed", "plant", "motor2_speed"),
+];
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
     pub name: &'static str,
@@ -60,8 +71,8 @@ pub fn paper_scenarios() -> Vec<Scenario> {
         name: "line",
         trajectory: line_trajectory(),
         initial: Config::new(
-            -0.5 * FRAC_PI_4.sin(),
-            0.5 * FRAC_PI_4.cos(),
+            -0.5 * libm::sin(FRAC_PI_4),
+            0.5 * libm::cos(FRAC_PI_4),
             3.0 * FRAC_PI_4 - 0.3,
             0.0,
             0.0,

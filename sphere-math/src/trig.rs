@@ -101,7 +101,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
         return taylor_sin_cos(x);
     }
     if x.is_nan() || x.abs() >= REDUCTION_LIMIT {
-        return x.sin_cos();
+        return libm::sincos(x);
     }
     let k = (x * FRAC_2_PI + ROUNDER) - ROUNDER;
     let r = ((x - k * PIO2_HI) - k * PIO2_MID) - k * PIO2_LO;
@@ -115,6 +115,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 }
 
 #[cfg(test)]
+#[allow(clippy::disallowed_methods)] // compared against the platform's libm
 mod tests {
     use super::*;
 
@@ -163,7 +164,12 @@ mod tests {
     #[test]
     fn huge_and_special_arguments_fall_back_to_libm() {
         for x in [1e8, -3e15, f64::MAX] {
-            assert_eq!(sin_cos(x), x.sin_cos());
+            assert_eq!(sin_cos(x), libm::sincos(x));
+            let (s, c) = x.sin_cos();
+            assert!(
+                (sin_cos(x).0 - s).abs() <= f64::EPSILON
+                    && (sin_cos(x).1 - c).abs() <= f64::EPSILON
+            );
         }
         assert!(sin_cos(f64::NAN).0.is_nan());
         assert!(sin_cos(f64::INFINITY).1.is_nan());

@@ -1,4 +1,7 @@
 //! The exact zero-order-hold step against an independent ODE solution (SPEC section 2).
+
+// Tests compare against the platform's own math library.
+#![allow(clippy::disallowed_methods)]
 use nalgebra::Matrix4x2;
 use sphere_math::kinematics::*;
 use sphere_math::ode::integrate;
