@@ -189,6 +189,18 @@ pub fn check_dll(lib: &Path) -> Result<Vec<String>> {
     Ok(imports)
 }
 
+/// The glibc the library needs, refused when newer than the floor FMUs are built for.
+pub fn check_glibc(lib: &Path) -> Result<String> {
+    let glibc = required_glibc(lib)?;
+    let floor = crate::toolchain::GLIBC_FLOOR;
+    ensure!(
+        version_le(&glibc, floor),
+        "{} needs glibc {glibc}; FMUs must load on glibc {floor}",
+        lib.display()
+    );
+    Ok(glibc)
+}
+
 /// Version strings compared numerically: "2.17" < "2.5" is false.
 fn version_le(a: &str, b: &str) -> bool {
     let parse = |v: &str| -> Vec<u32> { v.split('.').filter_map(|p| p.parse().ok()).collect() };
@@ -230,13 +242,8 @@ pub fn package(root: &Path, id: &str, binaries: &[Binary], out_dir: &Path) -> Re
                 check_exports(lib)?;
                 check_dependencies(lib)?;
                 check_guid(lib, guid)?;
-                let glibc = required_glibc(lib)?;
+                let glibc = check_glibc(lib)?;
                 let floor = crate::toolchain::GLIBC_FLOOR;
-                ensure!(
-                    version_le(&glibc, floor),
-                    "{} needs glibc {glibc}; FMUs must load on glibc {floor}",
-                    lib.display()
-                );
                 platforms.push(format!("linux64 (x86_64, glibc &gt;= {floor})"));
                 (
                     format!("binaries/linux64/{id}.so"),
@@ -289,5 +296,15 @@ mod tests {
         assert!(super::version_le("2.2.5", "2.17"));
         assert!(!super::version_le("2.34", "2.17"));
         assert!(!super::version_le("3.0", "2.17"));
+    }
+
+    #[test]
+    fn a_binary_built_against_this_machines_glibc_is_refused() {
+        // Debian 12's own programs bind symbols of glibc 2.34 and later.
+        let err = super::check_glibc(std::path::Path::new("/bin/ls")).unwrap_err();
+        assert!(
+            err.to_string().contains("FMUs must load on glibc 2.17"),
+            "{err}"
+        );
     }
 }

@@ -21,7 +21,10 @@ fn variants() -> Vec<(String, Fmu, Fmu)> {
 
 fn steps(c: &mut Criterion) {
     let variants = variants();
-    assert!(!variants.is_empty(), "set PLATFORM_CHECK_BENCH (see scripts/bench_binaries.sh)");
+    assert!(
+        !variants.is_empty(),
+        "set PLATFORM_CHECK_BENCH (see scripts/bench_binaries.sh)"
+    );
     let mut group = c.benchmark_group("binaries h=0.01");
     for (label, plant, controller) in &variants {
         group.bench_function(format!("{label}: plant set 2, fmi2DoStep, get 5"), |b| {
@@ -41,24 +44,27 @@ fn steps(c: &mut Criterion) {
                 black_box(values[0])
             });
         });
-        group.bench_function(format!("{label}: controller set 4, fmi2DoStep, get 2"), |b| {
-            let s = controller.instantiate("bench").expect("controller");
-            assert!(s.setup(0.0, None) == OK && s.enter_init() == OK && s.exit_init() == OK);
-            let inputs: Vec<u32> = ["x", "y", "psi", "beta"]
-                .iter()
-                .map(|n| controller.vr(n))
-                .collect();
-            let outputs = [controller.vr("motor1_speed"), controller.vr("motor2_speed")];
-            let (mut k, mut values) = (0u64, [0.0; 2]);
-            b.iter(|| {
-                let t = k as f64 * 0.01;
-                s.set_reals(&inputs, &[0.01 * t, 0.2, 0.1, 0.02]);
-                s.do_step(t, 0.01);
-                s.get_reals_into(&outputs, &mut values);
-                k += 1;
-                black_box(values[0])
-            });
-        });
+        group.bench_function(
+            format!("{label}: controller set 4, fmi2DoStep, get 2"),
+            |b| {
+                let s = controller.instantiate("bench").expect("controller");
+                assert!(s.setup(0.0, None) == OK && s.enter_init() == OK && s.exit_init() == OK);
+                let inputs: Vec<u32> = ["x", "y", "psi", "beta"]
+                    .iter()
+                    .map(|n| controller.vr(n))
+                    .collect();
+                let outputs = [controller.vr("motor1_speed"), controller.vr("motor2_speed")];
+                let (mut k, mut values) = (0u64, [0.0; 2]);
+                b.iter(|| {
+                    let t = k as f64 * 0.01;
+                    s.set_reals(&inputs, &[0.01 * t, 0.2, 0.1, 0.02]);
+                    s.do_step(t, 0.01);
+                    s.get_reals_into(&outputs, &mut values);
+                    k += 1;
+                    black_box(values[0])
+                });
+            },
+        );
     }
     group.finish();
 }

@@ -11,6 +11,8 @@ const PLANT_COLUMNS: [&str; 4] = ["x", "y", "psi", "beta"];
 const CONTROLLER_COLUMNS: [&str; 3] = ["motor1_speed", "motor2_speed", "position_error"];
 
 pub struct Options {
+    /// Skip the bit-for-bit comparison with the pure math (to measure builds whose math differs).
+    pub unchecked: bool,
     pub save_at: Option<(usize, std::path::PathBuf)>,
     pub restore: Option<(usize, std::path::PathBuf)>,
 }
@@ -128,13 +130,14 @@ pub fn run(plant_fmu: &Fmu, controller_fmu: &Fmu, options: &Options) -> Result<S
         exchange(&plant, &controller)?;
         let p = plant.get_reals(&plant_vrs).map_err(status_name)?;
         let c = controller.get_reals(&controller_vrs).map_err(status_name)?;
-        if [p[0], p[1], c[0], c[1]]
-            != [
-                expected.x,
-                expected.y,
-                expected.motor_speed[0],
-                expected.motor_speed[1],
-            ]
+        if !options.unchecked
+            && [p[0], p[1], c[0], c[1]]
+                != [
+                    expected.x,
+                    expected.y,
+                    expected.motor_speed[0],
+                    expected.motor_speed[1],
+                ]
         {
             return Err(format!(
                 "t = {t}: the binaries give x, y, motor speeds {:?}, the pure math {:?}",

@@ -3,11 +3,13 @@
 //! text, so the tests compare the platforms byte for byte.
 //!
 //!   platform-check circle PLANT_DIR CONTROLLER_DIR OUT.csv [--save-at K FILE] [--restore K FILE]
+//!                           [--unchecked]
 //!   platform-check table FMU_DIR OUT.txt
 //!
 //! The FMU folders are unpacked .fmu archives. `circle` runs the circle scenario's closed loop
 //! (failing unless it equals the pure math bit for bit), optionally writing both FMU states at
-//! communication point K or starting from such a file. `table` writes the state-machine table
+//! communication point K or starting from such a file; `--unchecked` skips the comparison with the pure
+//! math (to measure an older build whose math differs). `table` writes the state-machine table
 //! and the hostile calls, failing on any mismatch with the standard.
 
 use platform_check::{circle, library, table};
@@ -15,7 +17,7 @@ use platform_check::{circle, library, table};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-const USAGE: &str = "usage: platform-check circle PLANT_DIR CONTROLLER_DIR OUT.csv [--save-at K FILE] [--restore K FILE]\n       platform-check table FMU_DIR OUT.txt";
+const USAGE: &str = "usage: platform-check circle PLANT_DIR CONTROLLER_DIR OUT.csv [--save-at K FILE] [--restore K FILE] [--unchecked]\n       platform-check table FMU_DIR OUT.txt";
 
 fn at_point(args: &[String], flag: &str) -> Result<Option<(usize, PathBuf)>, String> {
     match args.iter().position(|a| a == flag) {
@@ -37,6 +39,7 @@ fn run(args: &[String]) -> Result<(), String> {
             let plant = library::Fmu::load(args[1].as_ref())?;
             let controller = library::Fmu::load(args[2].as_ref())?;
             let options = circle::Options {
+                unchecked: args.iter().any(|a| a == "--unchecked"),
                 save_at: at_point(args, "--save-at")?,
                 restore: at_point(args, "--restore")?,
             };
