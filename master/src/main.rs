@@ -389,7 +389,7 @@ fn paper(
     let table = experiments::markdown(&runs);
     let claims = experiments::claims(&runs);
     let text = format!(
-        "# The paper's experiments\n\nStep {step} s, {} scheme. Metrics as defined in SPEC section 6 (steady window t >= T/2).\n\n{table}\n## The paper's claims\n\n{claims}",
+        "# The paper's experiments\n\nStep {step} s, {} scheme. Metrics as the README defines them (The model, experiments and metrics; steady window t >= T/2).\n\n{table}\n## The paper's claims\n\n{claims}",
         if opts.scheme == Scheme::Jacobi {
             "Jacobi"
         } else {

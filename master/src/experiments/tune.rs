@@ -209,7 +209,7 @@ impl Tuner<'_> {
                 status: "unstable",
                 objective: None,
                 message: format!(
-                    "fbeta = {} <= fy = {}: the lateral loop is unstable (SPEC section 6); not run",
+                    "fbeta = {} <= fy = {}: the lateral loop is unstable (it needs fbeta > fy); not run",
                     f[3], f[1]
                 ),
                 metrics: None,
