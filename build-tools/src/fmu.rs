@@ -40,9 +40,13 @@ pub fn check_exports(lib: &Path) -> Result<()> {
         .lines()
         .filter_map(|l| l.split_whitespace().nth(2))
         .collect();
+    exactly_the_fmi2_functions(lib, &defined)
+}
+
+fn exactly_the_fmi2_functions(lib: &Path, exported: &BTreeSet<&str>) -> Result<()> {
     let expected: BTreeSet<&str> = fmi2_slave::ffi::FMI2_CS_FUNCTIONS.into_iter().collect();
-    let missing: Vec<_> = expected.difference(&defined).collect();
-    let extra: Vec<_> = defined.difference(&expected).collect();
+    let missing: Vec<_> = expected.difference(exported).collect();
+    let extra: Vec<_> = exported.difference(&expected).collect();
     ensure!(
         missing.is_empty() && extra.is_empty(),
         "{}: missing {missing:?}, unexpected {extra:?}",
@@ -178,14 +182,7 @@ pub fn check_dll(lib: &Path) -> Result<Vec<String>> {
         .take_while(|l| !l.trim().is_empty())
         .filter_map(|l| l.rsplit(']').next().map(str::trim))
         .collect();
-    let expected: BTreeSet<&str> = fmi2_slave::ffi::FMI2_CS_FUNCTIONS.into_iter().collect();
-    let missing: Vec<_> = expected.difference(&exported).collect();
-    let extra: Vec<_> = exported.difference(&expected).collect();
-    ensure!(
-        missing.is_empty() && extra.is_empty(),
-        "{}: missing {missing:?}, unexpected {extra:?}",
-        lib.display()
-    );
+    exactly_the_fmi2_functions(lib, &exported)?;
     Ok(imports)
 }
 

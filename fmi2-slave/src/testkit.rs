@@ -17,6 +17,22 @@ pub struct LogSink {
     pub lines: Mutex<Vec<(fmi2Status, String, String)>>,
 }
 
+impl LogSink {
+    /// The messages logged so far.
+    pub fn messages(&self) -> Vec<String> {
+        self.lines
+            .lock()
+            .map(|l| l.iter().map(|(_, _, m)| m.clone()).collect())
+            .unwrap_or_default()
+    }
+
+    pub fn clear(&self) {
+        if let Ok(mut l) = self.lines.lock() {
+            l.clear();
+        }
+    }
+}
+
 type PlainLogger = unsafe extern "C" fn(
     fmi2ComponentEnvironment,
     fmi2String,
@@ -135,11 +151,7 @@ impl<M: Model> Slave<M> {
     }
 
     pub fn messages(&self) -> Vec<String> {
-        self.sink
-            .lines
-            .lock()
-            .map(|l| l.iter().map(|(_, _, m)| m.clone()).collect())
-            .unwrap_or_default()
+        self.sink.messages()
     }
 
     pub fn log(&self) -> Vec<(fmi2Status, String, String)> {
@@ -155,9 +167,7 @@ impl<M: Model> Slave<M> {
     }
 
     pub fn clear_log(&self) {
-        if let Ok(mut l) = self.sink.lines.lock() {
-            l.clear();
-        }
+        self.sink.clear();
     }
 
     pub fn setup(&self, start: f64, stop: Option<f64>) -> fmi2Status {

@@ -270,17 +270,11 @@ impl Instance<'_> {
     }
 
     pub fn messages(&self) -> Vec<String> {
-        self.sink
-            .lines
-            .lock()
-            .map(|l| l.iter().map(|(_, _, m)| m.clone()).collect())
-            .unwrap_or_default()
+        self.sink.messages()
     }
 
     pub fn clear_log(&self) {
-        if let Ok(mut l) = self.sink.lines.lock() {
-            l.clear();
-        }
+        self.sink.clear();
     }
 
     pub fn setup(&self, start: f64, stop: Option<f64>) -> Status {
