@@ -24,6 +24,10 @@ SUDO=""
 if [ "$(id -u)" != 0 ] && command -v sudo >/dev/null 2>&1; then SUDO="sudo"; fi
 
 ensure_rust() {
+    # rustup's toolchain first: the packager installs Debian's cargo/rustc into /usr/bin for the win64
+    # build only, and calls those by absolute path.
+    local rustup_bin="${CARGO_HOME:-$HOME/.cargo}/bin"
+    if [ -x "$rustup_bin/cargo" ]; then export PATH="$rustup_bin:$PATH"; fi
     command -v cargo >/dev/null 2>&1 || { echo "cargo not found: install the stable Rust toolchain (rustup)" >&2; exit 1; }
     need_apt binutils nm        # nm, objdump: the packager checks the exported symbols
     need_apt libclang-dev       # the fmi crate (the master's FMU import) runs bindgen

@@ -153,7 +153,21 @@ def old_root():
     return OLD_ROOT
 
 
-def test_linux_binaries_load_and_step_on_glibc_2_31(old_root, fmu_dirs, tmp_path):
+ZIG_VENV = ROOT / "target" / "tools" / "zig-venv"
+
+
+@pytest.fixture(scope="session")
+def old_glibc_c_importer(tmp_path_factory) -> pathlib.Path:
+    """tests/c/cycles.c compiled by zig against glibc 2.17 (zig is the packager's linker)."""
+    python = ZIG_VENV / "bin" / "python"
+    assert python.exists(), "target/tools/zig-venv is missing: the packager installs it"
+    exe = tmp_path_factory.mktemp("c217") / "cycles"
+    subprocess.run([str(python), "-m", "ziglang", "cc", "-target", "x86_64-linux-gnu.2.17", "-O2",
+                    "-o", str(exe), str(ROOT / "tests" / "c" / "cycles.c"), "-ldl"], check=True)
+    return exe
+
+
+def test_linux_binaries_load_and_step_on_glibc_2_31(old_root, fmu_dirs, old_glibc_c_importer, tmp_path):
     libc = subprocess.run(["chroot", str(old_root), "/lib/x86_64-linux-gnu/libc.so.6"],
                           capture_output=True, text=True)
     assert "release version 2.31" in libc.stdout
@@ -163,9 +177,15 @@ def test_linux_binaries_load_and_step_on_glibc_2_31(old_root, fmu_dirs, tmp_path
     shutil.copy(program("linux64"), inside / "platform-check")
     for name, d in fmu_dirs.items():
         shutil.copytree(d, inside / name)
+    shutil.copy(old_glibc_c_importer, inside / "cycles")
     chroot = ["chroot", str(old_root), "/check/platform-check"]
     for name in MODELS:
         subprocess.run(chroot + ["table", f"/check/{name}", f"/check/{name}.txt"], check=True, capture_output=True)
+        # The small C importer: dlopen, 100 instantiate/step/free cycles and 100 state cycles.
+        guid = re.search(r'guid="([^"]+)"', (inside / name / "modelDescription.xml").read_text()).group(1)
+        c = subprocess.run(["chroot", str(old_root), "/check/cycles", f"/check/{name}/binaries/linux64/{name}.so",
+                            guid, f"file:///check/{name}/resources", "100"], capture_output=True, text=True)
+        assert c.returncode == 0 and "100 cycles" in c.stdout, f"{name}: {c.stdout} {c.stderr}"
     subprocess.run(chroot + ["circle", "/check/SpherePlant", "/check/SphereController", "/check/circle.csv"],
                    check=True, capture_output=True)
     here = circle("linux64", fmu_dirs, tmp_path / "here.csv")
