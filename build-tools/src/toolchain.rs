@@ -7,7 +7,7 @@
 //!   std here, and rustup's compiler cannot build Debian's std sources, so this build always runs
 //!   Debian's `cargo` and `rustc` by absolute path, never the first one on PATH.
 
-use anyhow::{Context, Result, bail, ensure};
+use anyhow::{Context, Result, ensure};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -22,6 +22,8 @@ pub const GLIBC_FLOOR: &str = "2.17";
 pub const WINDOWS_TARGET: &str = "x86_64-win7-windows-gnu";
 pub const DEBIAN_CARGO: &str = "/usr/bin/cargo";
 pub const DEBIAN_RUSTC: &str = "/usr/bin/rustc";
+/// Where `rust-web-src` puts std's sources for `-Zbuild-std`.
+pub const DEBIAN_STD_SOURCES: &str = "/usr/lib/rustlib/src/rust/library";
 pub const MINGW_GCC: &str = "x86_64-w64-mingw32-gcc";
 pub const MINGW_OBJDUMP: &str = "x86_64-w64-mingw32-objdump";
 const DEBIAN_WINDOWS_PACKAGES: [(&str, &str); 4] = [
@@ -163,7 +165,8 @@ fn version_of(program: &Path) -> Option<String> {
     Some(String::from_utf8_lossy(&out.stdout).trim().to_string())
 }
 
-/// Debian's compiler, std sources and mingw, checked to be the 1.96 line the build needs.
+/// Debian's compiler, std sources and mingw: installed, and the compiler and the std sources the
+/// `-Zbuild-std` build needs are where the build looks for them.
 pub fn windows() -> Result<()> {
     apt(&DEBIAN_WINDOWS_PACKAGES)?;
     let version = Command::new(DEBIAN_RUSTC)
@@ -171,9 +174,16 @@ pub fn windows() -> Result<()> {
         .output()
         .context("running Debian's rustc")?;
     let version = String::from_utf8_lossy(&version.stdout).into_owned();
-    if !version.starts_with("rustc 1.") {
-        bail!("{DEBIAN_RUSTC} is not Debian's rustc: {version}");
-    }
+    ensure!(
+        version.starts_with("rustc 1."),
+        "{DEBIAN_RUSTC} does not answer like rustc: {version}"
+    );
+    let std_sources = Path::new(DEBIAN_STD_SOURCES);
+    ensure!(
+        std_sources.join("std/Cargo.toml").exists(),
+        "{} lacks std's sources (package rust-web-src)",
+        std_sources.display()
+    );
     Ok(())
 }
 
