@@ -141,15 +141,23 @@ def debian_mirror() -> str:
     pytest.fail("no Debian mirror in /etc/apt: cannot debootstrap a bullseye root")
 
 
+def as_root() -> list:
+    """debootstrap and chroot need root: directly, or through sudo."""
+    if os.geteuid() == 0:
+        return []
+    assert shutil.which("sudo"), "debootstrap and chroot need root or sudo"
+    return ["sudo", "-n"]
+
+
 @pytest.fixture(scope="session")
 def old_root():
     """A minimal Debian 11 (glibc 2.31) root under target/, made once with debootstrap (~30 s)."""
-    assert os.geteuid() == 0, "debootstrap and chroot need root (CI and ./test.sh run as root)"
-    assert shutil.which("debootstrap"), "debootstrap is not installed (./test.sh installs it)"
+    assert shutil.which("debootstrap") or pathlib.Path("/usr/sbin/debootstrap").exists(), \
+        "debootstrap is not installed (./test.sh installs it)"
     if not (OLD_ROOT / "etc" / "debian_version").exists():
-        shutil.rmtree(OLD_ROOT, ignore_errors=True)
-        subprocess.run(["debootstrap", "--variant=minbase", "bullseye", str(OLD_ROOT), debian_mirror()],
-                       check=True, capture_output=True)
+        subprocess.run(as_root() + ["rm", "-rf", str(OLD_ROOT)], check=True)
+        subprocess.run(as_root() + ["debootstrap", "--variant=minbase", "bullseye", str(OLD_ROOT),
+                                    debian_mirror()], check=True, capture_output=True)
     return OLD_ROOT
 
 
@@ -168,22 +176,22 @@ def old_glibc_c_importer(tmp_path_factory) -> pathlib.Path:
 
 
 def test_linux_binaries_load_and_step_on_glibc_2_31(old_root, fmu_dirs, old_glibc_c_importer, tmp_path):
-    libc = subprocess.run(["chroot", str(old_root), "/lib/x86_64-linux-gnu/libc.so.6"],
+    libc = subprocess.run(as_root() + ["chroot", str(old_root), "/lib/x86_64-linux-gnu/libc.so.6"],
                           capture_output=True, text=True)
     assert "release version 2.31" in libc.stdout
     inside = old_root / "check"
-    shutil.rmtree(inside, ignore_errors=True)
-    inside.mkdir()
+    subprocess.run(as_root() + ["rm", "-rf", str(inside)], check=True)
+    subprocess.run(as_root() + ["mkdir", "-m", "777", str(inside)], check=True)
     shutil.copy(program("linux64"), inside / "platform-check")
     for name, d in fmu_dirs.items():
         shutil.copytree(d, inside / name)
     shutil.copy(old_glibc_c_importer, inside / "cycles")
-    chroot = ["chroot", str(old_root), "/check/platform-check"]
+    chroot = as_root() + ["chroot", str(old_root), "/check/platform-check"]
     for name in MODELS:
         subprocess.run(chroot + ["table", f"/check/{name}", f"/check/{name}.txt"], check=True, capture_output=True)
         # The small C importer: dlopen, 100 instantiate/step/free cycles and 100 state cycles.
         guid = re.search(r'guid="([^"]+)"', (inside / name / "modelDescription.xml").read_text()).group(1)
-        c = subprocess.run(["chroot", str(old_root), "/check/cycles", f"/check/{name}/binaries/linux64/{name}.so",
+        c = subprocess.run(as_root() + ["chroot", str(old_root), "/check/cycles", f"/check/{name}/binaries/linux64/{name}.so",
                             guid, f"file:///check/{name}/resources", "100"], capture_output=True, text=True)
         assert c.returncode == 0 and "100 cycles" in c.stdout, f"{name}: {c.stdout} {c.stderr}"
     subprocess.run(chroot + ["circle", "/check/SpherePlant", "/check/SphereController", "/check/circle.csv"],
