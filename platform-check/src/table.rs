@@ -205,13 +205,8 @@ pub fn state_machine(fmu: &Fmu, report: &mut Report) {
     }
 }
 
-fn expect_null(
-    fmu: &Fmu,
-    report: &mut Report,
-    label: &str,
-    r: Result<Instance, Vec<String>>,
-    why: &str,
-) {
+/// `fmi2Instantiate` must have answered NULL with a message containing `why`.
+fn expect_null(report: &mut Report, label: &str, r: Result<Instance, Vec<String>>, why: &str) {
     match r {
         Ok(_) => report.record(label, OK, &[], false),
         Err(log) => {
@@ -219,7 +214,6 @@ fn expect_null(
             report.record(label, ERROR, &log, ok);
         }
     }
-    let _ = fmu;
 }
 
 /// The calls a careless importer makes: each refused with a message, the instance still usable.
@@ -227,21 +221,18 @@ pub fn hostile(fmu: &Fmu, report: &mut Report) {
     let guid = CString::new(fmu.guid.as_str()).expect("GUID");
     let wrong = CString::new("{00000000-0000-0000-0000-000000000000}").expect("GUID");
     expect_null(
-        fmu,
         report,
         "instantiate\twrong GUID",
         fmu.instantiate_with("h", fmi2CoSimulation, Some(&wrong), None),
         "does not match",
     );
     expect_null(
-        fmu,
         report,
         "instantiate\tNULL GUID",
         fmu.instantiate_with("h", fmi2CoSimulation, None, None),
         "fmuGUID is NULL",
     );
     expect_null(
-        fmu,
         report,
         "instantiate\tModel Exchange",
         fmu.instantiate_with("h", fmi2ModelExchange, Some(&guid), None),
