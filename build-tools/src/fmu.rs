@@ -1,5 +1,6 @@
 //! Checking one built library against its modelDescription.xml and zipping the .fmu.
 
+use crate::toolchain::Platform;
 use anyhow::{Context, Result, bail, ensure};
 use fmi2_slave::ffi::{fmi2CoSimulation, fmi2Component, fmi2False, fmi2String, fmi2Type};
 use std::collections::BTreeSet;
@@ -73,14 +74,8 @@ pub fn required_glibc(lib: &Path) -> Result<String> {
     let newest = table
         .split_whitespace()
         .filter_map(|w| w.trim_start_matches('(').strip_prefix("GLIBC_"))
-        .filter_map(|v| {
-            let parts: Vec<u32> = v
-                .trim_end_matches(')')
-                .split('.')
-                .filter_map(|p| p.parse().ok())
-                .collect();
-            (!parts.is_empty()).then_some(parts)
-        })
+        .map(|v| version_parts(v.trim_end_matches(')')))
+        .filter(|parts| !parts.is_empty())
         .max()
         .unwrap_or_default();
     Ok(newest
@@ -198,15 +193,18 @@ pub fn check_glibc(lib: &Path) -> Result<String> {
     Ok(glibc)
 }
 
-/// Version strings compared numerically: "2.17" < "2.5" is false.
-fn version_le(a: &str, b: &str) -> bool {
-    let parse = |v: &str| -> Vec<u32> { v.split('.').filter_map(|p| p.parse().ok()).collect() };
-    parse(a) <= parse(b)
+/// "2.17" as [2, 17], so that versions compare numerically ("2.5" < "2.17").
+fn version_parts(v: &str) -> Vec<u32> {
+    v.split('.').filter_map(|p| p.parse().ok()).collect()
 }
 
-/// One FMU binary: the platform folder it goes into and the built library.
+fn version_le(a: &str, b: &str) -> bool {
+    version_parts(a) <= version_parts(b)
+}
+
+/// One FMU binary: the platform it is for and the built library.
 pub struct Binary {
-    pub platform: &'static str,
+    pub platform: Platform,
     pub path: PathBuf,
 }
 
@@ -235,7 +233,7 @@ pub fn package(root: &Path, id: &str, binaries: &[Binary], out_dir: &Path) -> Re
     for binary in binaries {
         let lib = &binary.path;
         let (file, summary) = match binary.platform {
-            "linux64" => {
+            Platform::Linux64 => {
                 check_exports(lib)?;
                 check_dependencies(lib)?;
                 check_guid(lib, guid)?;
@@ -247,7 +245,7 @@ pub fn package(root: &Path, id: &str, binaries: &[Binary], out_dir: &Path) -> Re
                     format!("linux64: 34 exports, glibc and libgcc_s only, needs glibc {glibc}"),
                 )
             }
-            "win64" => {
+            Platform::Win64 => {
                 let imports = check_dll(lib)?;
                 platforms.push("win64 (x86_64, Windows 7 and later)".to_string());
                 (
@@ -255,7 +253,6 @@ pub fn package(root: &Path, id: &str, binaries: &[Binary], out_dir: &Path) -> Re
                     format!("win64: 34 exports, imports {}", imports.join(" ")),
                 )
             }
-            other => bail!("unknown platform {other}"),
         };
         let bytes = std::fs::read(lib).with_context(|| format!("reading {}", lib.display()))?;
         println!("  {id} {summary}, {} bytes", bytes.len());

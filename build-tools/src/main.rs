@@ -8,6 +8,7 @@ mod toolchain;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
+use toolchain::Platform;
 
 /// The FMUs of this workspace: (cargo package, modelIdentifier).
 pub const FMUS: &[(&str, &str)] = &[
@@ -39,45 +40,6 @@ enum Cmd {
         #[arg(long, value_delimiter = ',', default_values = ["linux64", "win64"])]
         platforms: Vec<Platform>,
     },
-}
-
-#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-enum Platform {
-    Linux64,
-    Win64,
-}
-
-impl Platform {
-    fn folder(self) -> &'static str {
-        match self {
-            Platform::Linux64 => "linux64",
-            Platform::Win64 => "win64",
-        }
-    }
-
-    /// Build `packages` in release mode; the folder the artifacts are in.
-    fn build(self, root: &std::path::Path, packages: &[&str]) -> Result<PathBuf> {
-        match self {
-            Platform::Linux64 => toolchain::build_linux(root, packages),
-            Platform::Win64 => toolchain::build_windows(root, packages),
-        }
-    }
-
-    /// The file name of a cdylib crate's library.
-    fn library(self, package: &str) -> String {
-        let stem = package.replace('-', "_");
-        match self {
-            Platform::Linux64 => format!("lib{stem}.so"),
-            Platform::Win64 => format!("{stem}.dll"),
-        }
-    }
-
-    fn executable(self, package: &str) -> String {
-        match self {
-            Platform::Linux64 => package.to_string(),
-            Platform::Win64 => format!("{package}.exe"),
-        }
-    }
 }
 
 fn workspace_root() -> PathBuf {
@@ -112,7 +74,7 @@ fn main() -> Result<()> {
                 let binaries: Vec<fmu::Binary> = folders
                     .iter()
                     .map(|(platform, folder)| fmu::Binary {
-                        platform: platform.folder(),
+                        platform: *platform,
                         path: folder.join(platform.library(package)),
                     })
                     .collect();

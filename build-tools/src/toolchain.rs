@@ -33,6 +33,46 @@ const DEBIAN_WINDOWS_PACKAGES: [(&str, &str); 4] = [
     ("gcc-mingw-w64-x86-64", "the Windows linker"),
 ];
 
+/// A platform the FMUs carry a binary for, named as FMI 2.0 names its `binaries/` folders.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Platform {
+    Linux64,
+    Win64,
+}
+
+impl Platform {
+    pub fn folder(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "linux64",
+            Platform::Win64 => "win64",
+        }
+    }
+
+    /// Build `packages` in release mode; the folder the artifacts are in.
+    pub fn build(self, root: &Path, packages: &[&str]) -> Result<PathBuf> {
+        match self {
+            Platform::Linux64 => build_linux(root, packages),
+            Platform::Win64 => build_windows(root, packages),
+        }
+    }
+
+    /// The file name of a cdylib crate's library.
+    pub fn library(self, package: &str) -> String {
+        let stem = package.replace('-', "_");
+        match self {
+            Platform::Linux64 => format!("lib{stem}.so"),
+            Platform::Win64 => format!("{stem}.dll"),
+        }
+    }
+
+    pub fn executable(self, package: &str) -> String {
+        match self {
+            Platform::Linux64 => package.to_string(),
+            Platform::Win64 => format!("{package}.exe"),
+        }
+    }
+}
+
 static APT_UPDATED: AtomicBool = AtomicBool::new(false);
 
 fn sudo() -> Option<&'static str> {
