@@ -3,6 +3,7 @@
 //! both instances optionally saved at one communication point or restored there.
 
 use crate::library::{Fmu, Instance, OK, status_name};
+use sphere_math::grid::Grid;
 use sphere_math::scenario::{CONNECTIONS, STEP, StartValue, scenario, settings, simulate};
 use std::fmt::Write as _;
 
@@ -83,7 +84,7 @@ pub fn run(plant_fmu: &Fmu, controller_fmu: &Fmu, options: &Options) -> Result<S
     for instance in [&plant, &controller] {
         check("exit init", instance, instance.exit_init())?;
     }
-    let n = (circle.stop / STEP).round() as usize;
+    let grid = Grid::new(0.0, circle.stop, STEP)?;
     let first = match &options.restore {
         Some((k, path)) => {
             let blob = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
@@ -115,7 +116,7 @@ pub fn run(plant_fmu: &Fmu, controller_fmu: &Fmu, options: &Options) -> Result<S
     }
     csv.push('\n');
     for (k, expected) in math.iter().enumerate().skip(first) {
-        let t = if k == n { circle.stop } else { k as f64 * STEP };
+        let t = grid.time(k);
         if let Some((at, path)) = &options.save_at
             && *at == k
         {
@@ -155,18 +156,12 @@ pub fn run(plant_fmu: &Fmu, controller_fmu: &Fmu, options: &Options) -> Result<S
             write!(csv, ",{v:?}").expect("string");
         }
         csv.push('\n');
-        if k == n {
+        if k == grid.steps {
             break;
         }
-        let tk = k as f64 * STEP;
-        // The last step ends exactly at the stop time, as the master's grid does.
-        let h = if k + 1 == n && tk + STEP != circle.stop {
-            circle.stop - tk
-        } else {
-            STEP
-        };
-        check("fmi2DoStep", &controller, controller.do_step(tk, h))?;
-        check("fmi2DoStep", &plant, plant.do_step(tk, h))?;
+        let h = grid.step(k);
+        check("fmi2DoStep", &controller, controller.do_step(t, h))?;
+        check("fmi2DoStep", &plant, plant.do_step(t, h))?;
     }
     for instance in [&plant, &controller] {
         check("terminate", instance, instance.terminate())?;

@@ -2,6 +2,7 @@
 //! nalgebra: no FFI, no FMI. The FMU crates wrap it.
 
 pub mod controller;
+pub mod grid;
 pub mod hybrid;
 pub mod kinematics;
 pub mod noise;

@@ -1,6 +1,7 @@
 //! The paper's experiments (SPEC section 6) and their metrics.
 
 use crate::controller::{ControllerParams, ControllerState, MotorLimit, Shunting};
+use crate::grid::Grid;
 use crate::kinematics::{Actuation, CompensatedConfig, Config, Hold, Tracked, advance};
 use crate::reference::{Reference, Trajectory};
 use std::f64::consts::FRAC_PI_4;
@@ -132,29 +133,23 @@ pub fn simulate(s: &Scenario, step: f64) -> Vec<Record> {
     let mut controller = ControllerState::new(Actuation::zeros(), s.noise_seed);
     let mut plant = CompensatedConfig::new(s.initial);
     let reference = Reference::new(s.trajectory, SPHERE_RADIUS);
-    let n = (s.stop / step).round() as usize;
-    // The master's last step ends exactly at the stop time (never past it).
-    let last_start = (n - 1) as f64 * step;
-    let last_step = if last_start + step == s.stop {
-        step
-    } else {
-        s.stop - last_start
-    };
+    // The master's grid: the last step ends exactly at the stop time (never past it).
+    let grid = Grid::new(0.0, s.stop, step).expect("a scenario's stop time and a positive step");
+    let n = grid.steps;
     let mut out = Vec::with_capacity(n + 1);
     for k in 0..=n {
         // As an FMU sees it: t_k = (currentCommunicationPoint + h) of the last step, with the
         // master's points t_j = j h computed from the step count.
         let t = match k {
             0 => 0.0,
-            _ if k == n => last_start + last_step,
-            _ => (k - 1) as f64 * step + step,
+            _ => grid.time(k - 1) + grid.step(k - 1),
         };
         let p = plant.value();
         let q = Tracked::new(p[0], p[1], p[2], p[3]);
         let sample = params.sample(&controller, &q, &reference.at(t), t);
         // Recorded at the master's communication point k h; sampled at the FMU's own time t.
         out.push(Record {
-            time: if k == n { s.stop } else { k as f64 * step },
+            time: grid.time(k),
             x: p[0],
             y: p[1],
             error: sample.error,
@@ -169,8 +164,7 @@ pub fn simulate(s: &Scenario, step: f64) -> Vec<Record> {
             u2: sample.motor_speed[1],
             ..Hold::default()
         };
-        let h = if k + 1 == n { last_step } else { step };
-        advance(&mut plant, &hold, SPHERE_RADIUS, 1.2, h);
+        advance(&mut plant, &hold, SPHERE_RADIUS, 1.2, grid.step(k));
     }
     out
 }
