@@ -44,11 +44,11 @@ pub fn resource_path(uri: &str) -> Result<PathBuf, String> {
 /// Percent escapes are decoded in both.
 pub fn map_file_uri(uri: &str, syntax: PathSyntax) -> Result<Vec<u8>, String> {
     let not_local = || format!("fmuResourceLocation \"{uri}\" is not a local file: URI");
-    let scheme_len = "file:".len();
-    if uri.len() < scheme_len || !uri[..scheme_len].eq_ignore_ascii_case("file:") {
-        return Err(not_local());
-    }
-    let after_scheme = &uri[scheme_len..];
+    // `get`, not indexing: a multi-byte character in the first five bytes is no scheme, not a panic.
+    let after_scheme = match (uri.get(..5), uri.get(5..)) {
+        (Some(scheme), Some(rest)) if scheme.eq_ignore_ascii_case("file:") => rest,
+        _ => return Err(not_local()),
+    };
     // (host, path): the path keeps its leading '/'.
     let (host, path) = if let Some(rest) = after_scheme.strip_prefix("//") {
         match rest.find('/') {
@@ -159,6 +159,8 @@ mod tests {
         assert!(map("file:relative", Unix).is_err());
         assert!(map("file:///a%zz", Unix).is_err());
         assert!(map("file:///a%2", Unix).is_err());
+        assert!(map("fileé:///a", Unix).is_err());
+        assert!(map("file", Unix).is_err());
     }
 
     #[test]
