@@ -1,6 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="SpherePlant" guid="{c2d64197-316b-d731-703c-0a091c98761a}" description="Rolling kinematics of a spherical mobile robot driven by a 2-DOF pendulum (Li &amp; Zhan 2019)" generationTool="sphere-fmu fmi2-slave" version="0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
-  <CoSimulation modelIdentifier="SpherePlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+<fmiModelDescription fmiVersion="2.0" modelName="SpherePlant" guid="{6e0fe2dc-263f-c5a5-4686-77ecc4ab8890}" description="Rolling kinematics of a spherical mobile robot driven by a 2-DOF pendulum (Li &amp; Zhan 2019)" generationTool="sphere-fmu fmi2-slave" version="0.1.0" variableNamingConvention="flat" numberOfEventIndicators="2">
+  <ModelExchange modelIdentifier="SpherePlant" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true" completedIntegratorStepNotNeeded="true"/>
+  <CoSimulation modelIdentifier="SpherePlant" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false"/>
   <UnitDefinitions>
     <Unit name="m"><BaseUnit m="1"/></Unit>
     <Unit name="m/s"><BaseUnit m="1" s="-1"/></Unit>
@@ -62,23 +63,43 @@
     </ScalarVariable>
     <!-- index 12 -->
     <ScalarVariable name="x" valueReference="11" description="x of the sphere&apos;s centre" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+      <Real unit="m" nominal="1"/>
     </ScalarVariable>
     <!-- index 13 -->
     <ScalarVariable name="y" valueReference="12" description="y of the sphere&apos;s centre" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+      <Real unit="m" nominal="1"/>
     </ScalarVariable>
     <!-- index 14 -->
     <ScalarVariable name="psi" valueReference="13" description="Yaw psi (not wrapped)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad"/>
+      <Real unit="rad" nominal="1"/>
     </ScalarVariable>
     <!-- index 15 -->
     <ScalarVariable name="beta" valueReference="14" description="Lean beta" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad"/>
+      <Real unit="rad" nominal="1"/>
     </ScalarVariable>
     <!-- index 16 -->
     <ScalarVariable name="phi" valueReference="15" description="Roll phi" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad"/>
+      <Real unit="rad" nominal="1"/>
+    </ScalarVariable>
+    <!-- index 17 -->
+    <ScalarVariable name="der(x)" valueReference="16" description="x_dot" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="12"/>
+    </ScalarVariable>
+    <!-- index 18 -->
+    <ScalarVariable name="der(y)" valueReference="17" description="y_dot" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="13"/>
+    </ScalarVariable>
+    <!-- index 19 -->
+    <ScalarVariable name="der(psi)" valueReference="18" description="psi_dot" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s" derivative="14"/>
+    </ScalarVariable>
+    <!-- index 20 -->
+    <ScalarVariable name="der(beta)" valueReference="19" description="beta_dot: motor2_speed, or 0 while the lean is held at a stop" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s" derivative="15"/>
+    </ScalarVariable>
+    <!-- index 21 -->
+    <ScalarVariable name="der(phi)" valueReference="20" description="phi_dot" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s" derivative="16"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
@@ -89,12 +110,24 @@
       <Unknown index="15" dependencies=""/>
       <Unknown index="16" dependencies=""/>
     </Outputs>
+    <Derivatives>
+      <Unknown index="17" dependencies="8 9 10 14 15"/>
+      <Unknown index="18" dependencies="8 9 11 14 15"/>
+      <Unknown index="19" dependencies="8 15"/>
+      <Unknown index="20" dependencies="9"/>
+      <Unknown index="21" dependencies="8"/>
+    </Derivatives>
     <InitialUnknowns>
       <Unknown index="12" dependencies="3"/>
       <Unknown index="13" dependencies="4"/>
       <Unknown index="14" dependencies="5"/>
       <Unknown index="15" dependencies="6"/>
       <Unknown index="16" dependencies="7"/>
+      <Unknown index="17" dependencies="5 6 8 9 10"/>
+      <Unknown index="18" dependencies="5 6 8 9 11"/>
+      <Unknown index="19" dependencies="6 8"/>
+      <Unknown index="20" dependencies="9"/>
+      <Unknown index="21" dependencies="8"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

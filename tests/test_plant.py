@@ -50,7 +50,7 @@ def test_archive_layout_and_exports(plant_fmu, tmp_path):
         out = subprocess.run(["nm", "-D", "--defined-only", str(tmp_path / "binaries/linux64/SpherePlant.so")],
                              capture_output=True, text=True, check=True).stdout
         symbols = {line.split()[2] for line in out.splitlines() if len(line.split()) == 3}
-        assert len(symbols) == 34 and all(s.startswith("fmi2") for s in symbols)
+        assert len(symbols) == 44 and all(s.startswith("fmi2") for s in symbols)
 
 
 @pytest.mark.parametrize("u1,u2,beta0", [(1.0, 0.0, 0.3), (2.0, 0.0, 0.0), (1.5, 0.05, -0.2)])
@@ -153,3 +153,49 @@ def test_instantiate_refuses_a_wrong_guid(plant_fmu, tmp_path):
     with pytest.raises(Exception, match="Failed to instantiate"):
         fmu.instantiate(callbacks=capturing_callbacks(messages), loggingOn=True)
     assert any("does not match this binary" in m for _, _, m in messages), messages
+
+
+def test_model_exchange_is_declared_with_derivatives_and_event_indicators(plant_fmu):
+    md = read_model_description(plant_fmu, validate=True)
+    assert md.modelExchange.modelIdentifier == "SpherePlant"
+    assert md.modelExchange.providesDirectionalDerivative
+    assert md.numberOfEventIndicators == 2
+    assert [d.variable.name for d in md.derivatives] == [f"der({n})" for n in OUTPUTS]
+    assert [d.variable.derivative.name for d in md.derivatives] == OUTPUTS
+    deps = {d.variable.name: sorted(v.name for v in d.dependencies) for d in md.derivatives}
+    assert deps["der(psi)"] == ["beta", "motor1_speed"]
+    assert deps["der(beta)"] == ["motor2_speed"]
+
+
+@pytest.mark.parametrize("u1,u2,beta0", [(1.0, 0.0, 0.3), (2.0, 0.0, 0.0), (1.5, 0.05, -0.2)])
+def test_model_exchange_with_cvode_matches_the_closed_form(plant_fmu, u1, u2, beta0):
+    stop = 10.0
+    start = dict(psi0=0.4, beta0=beta0, x0=1.0, y0=-1.0, motor1_speed=u1, motor2_speed=u2)
+    result = simulate_fmu(plant_fmu, fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-10,
+                          stop_time=stop, output_interval=0.1, start_values=start, output=OUTPUTS)
+    geometry = {k: v for k, v in start.items() if not k.startswith("motor")}
+    for row in result[::10]:
+        expected = constant_inputs_closed_form(row["time"], u1, u2, **geometry)
+        for name in OUTPUTS:
+            if expected[name] is not None:
+                assert row[name] == pytest.approx(expected[name], abs=1e-7), (name, row["time"])
+
+
+def test_model_exchange_reaches_and_leaves_the_stop_as_the_exact_step_does(plant_fmu):
+    # Lean from 1.0 at 0.2 rad/s: the stop (1.2) at t = 1 s, held, left when the drive reverses at 3 s.
+    signals = np.array([(0.0, 1.5, 0.2), (3.0, 1.5, 0.2), (3.0, 1.5, -0.3), (6.0, 1.5, -0.3)],
+                       dtype=[("time", np.float64), ("motor1_speed", np.float64), ("motor2_speed", np.float64)])
+    common = dict(stop_time=6.0, output_interval=0.01, input=signals, output=OUTPUTS,
+                  start_values=dict(beta0=1.0, psi0=0.3))
+    me = simulate_fmu(plant_fmu, fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-10, **common)
+    cs = simulate_fmu(plant_fmu, fmi_type="CoSimulation", step_size=0.01, **common)
+    at = lambda r, t: r[np.argmin(abs(r["time"] - t))]
+    assert at(me, 0.5)["beta"] == pytest.approx(1.1, abs=1e-9)
+    assert at(me, 2.0)["beta"] == 1.2 and at(me, 2.99)["beta"] == 1.2, "held at the stop, no chattering"
+    assert at(me, 4.0)["beta"] == pytest.approx(1.2 - 0.3, abs=1e-8), "left at once when the drive reversed"
+    # CS advances exactly; the event-located ME solution agrees at every common output point.
+    for row in cs:
+        other = at(me, row["time"])
+        if abs(other["time"] - row["time"]) < 1e-9 and abs(row["time"] - 3.0) > 1e-9:
+            for name in OUTPUTS:
+                assert other[name] == pytest.approx(row[name], abs=1e-7), (name, row["time"])

@@ -87,7 +87,7 @@ def test_linux_binaries_need_at_most_glibc_2_17(fmu_dirs):
         assert versions and max(versions) <= GLIBC_FLOOR, f"{name} needs glibc {max(versions)}"
 
 
-def test_windows_binaries_export_the_34_functions_and_import_only_system_dlls(fmu_dirs):
+def test_windows_binaries_export_the_44_functions_and_import_only_system_dlls(fmu_dirs):
     for name, d in fmu_dirs.items():
         dump = subprocess.run(["x86_64-w64-mingw32-objdump", "-p", str(d / "binaries/win64" / f"{name}.dll")],
                               capture_output=True, text=True, check=True).stdout
@@ -95,7 +95,7 @@ def test_windows_binaries_export_the_34_functions_and_import_only_system_dlls(fm
         assert imports and imports <= SYSTEM_DLLS, f"{name} imports {imports - SYSTEM_DLLS}"
         table = dump.split("[Ordinal/Name Pointer] Table")[1].split("\n\n")[0]
         exports = set(re.findall(r"\]\s+(fmi2\w+)", table))
-        assert len(exports) == 34 and len(re.findall(r"\]\s+\S+", table)) == 34
+        assert len(exports) == 44 and len(re.findall(r"\]\s+\S+", table)) == 44
 
 
 def test_circle_through_the_dlls_equals_the_linux_run_bit_for_bit(fmu_dirs, wine_env, tmp_path):

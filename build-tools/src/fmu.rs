@@ -34,7 +34,7 @@ fn run(program: &str, args: &[&str]) -> Result<String> {
     Ok(String::from_utf8_lossy(&out.stdout).into_owned())
 }
 
-/// Exactly the 34 fmi2 functions, and nothing else of ours, in the dynamic symbol table.
+/// Exactly the 44 fmi2 functions, and nothing else of ours, in the dynamic symbol table.
 pub fn check_exports(lib: &Path) -> Result<()> {
     let table = run("nm", &["-D", "--defined-only", &lib.to_string_lossy()])?;
     let defined: BTreeSet<&str> = table
@@ -45,7 +45,7 @@ pub fn check_exports(lib: &Path) -> Result<()> {
 }
 
 fn exactly_the_fmi2_functions(lib: &Path, exported: &BTreeSet<&str>) -> Result<()> {
-    let expected: BTreeSet<&str> = fmi2_slave::ffi::FMI2_CS_FUNCTIONS.into_iter().collect();
+    let expected: BTreeSet<&str> = fmi2_slave::ffi::FMI2_FUNCTIONS.into_iter().collect();
     let missing: Vec<_> = expected.difference(exported).collect();
     let extra: Vec<_> = exported.difference(&expected).collect();
     ensure!(
@@ -144,7 +144,7 @@ const WINDOWS_SYSTEM_DLLS: [&str; 8] = [
     "bcryptprimitives.dll",
 ];
 
-/// A win64 DLL: exactly the 34 fmi2 exports, only system DLLs imported. Returns the imports.
+/// A win64 DLL: exactly the 44 fmi2 exports, only system DLLs imported. Returns the imports.
 pub fn check_dll(lib: &Path) -> Result<Vec<String>> {
     let dump = run(
         crate::toolchain::MINGW_OBJDUMP,
@@ -242,7 +242,10 @@ pub fn package(root: &Path, id: &str, binaries: &[Binary], out_dir: &Path) -> Re
                 platforms.push(format!("linux64 (x86_64, glibc &gt;= {floor})"));
                 (
                     format!("binaries/linux64/{id}.so"),
-                    format!("linux64: 34 exports, glibc and libgcc_s only, needs glibc {glibc}"),
+                    format!(
+                        "linux64: {} exports, glibc and libgcc_s only, needs glibc {glibc}",
+                        fmi2_slave::ffi::FMI2_FUNCTIONS.len()
+                    ),
                 )
             }
             Platform::Win64 => {
@@ -250,7 +253,11 @@ pub fn package(root: &Path, id: &str, binaries: &[Binary], out_dir: &Path) -> Re
                 platforms.push("win64 (x86_64, Windows 7 and later)".to_string());
                 (
                     format!("binaries/win64/{id}.dll"),
-                    format!("win64: 34 exports, imports {}", imports.join(" ")),
+                    format!(
+                        "win64: {} exports, imports {}",
+                        fmi2_slave::ffi::FMI2_FUNCTIONS.len(),
+                        imports.join(" ")
+                    ),
                 )
             }
         };

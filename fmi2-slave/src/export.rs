@@ -1,10 +1,10 @@
 //! The C ABI: pointer and length checks, panic containment, and the `export_fmi2!` macro that
-//! gives a model crate all 34 FMI 2.0 Co-Simulation functions.
+//! gives a model crate all 44 FMI 2.0 functions (Co-Simulation and Model Exchange).
 
 use crate::Model;
 use crate::ffi::fmi2Status::*;
 use crate::ffi::*;
-use crate::instance::{Instance, Snapshot};
+use crate::instance::{Instance, Interface, Snapshot};
 use crate::logging::Logger;
 use crate::state::Function;
 use std::any::Any;
@@ -116,6 +116,9 @@ unsafe fn c_str<'a>(s: fmi2String) -> Option<&'a CStr> {
 
 pub use crate::uri::resource_path;
 
+mod exchange;
+pub use exchange::*;
+
 pub fn types_platform() -> *const c_char {
     FMI2_TYPES_PLATFORM.as_ptr()
 }
@@ -167,11 +170,20 @@ pub unsafe fn instantiate<M: Model>(
             Some(n) if n.is_empty() => return refuse("instanceName is empty".into()),
             _ => {}
         }
-        if fmu_type != fmi2CoSimulation {
-            return refuse(format!(
-                "fmuType {fmu_type} requested; {id} is a Co-Simulation FMU only (fmi2CoSimulation = 1)"
-            ));
-        }
+        let interface = match fmu_type {
+            t if t == fmi2CoSimulation => Interface::CoSimulation,
+            t if t == fmi2ModelExchange && M::info().model_exchange => Interface::ModelExchange,
+            t if t == fmi2ModelExchange => {
+                return refuse(format!(
+                    "fmuType fmi2ModelExchange requested; {id} is a Co-Simulation FMU only: it is a sampled system without continuous states"
+                ));
+            }
+            other => {
+                return refuse(format!(
+                    "fmuType {other} is neither fmi2ModelExchange (0) nor fmi2CoSimulation (1)"
+                ));
+            }
+        };
         let expected = M::info().guid();
         match unsafe { c_str(guid) } {
             None => return refuse(format!("fmuGUID is NULL; expected {expected}")),
@@ -200,7 +212,7 @@ pub unsafe fn instantiate<M: Model>(
                 }
             },
         };
-        let inst = Box::new(Instance::<M>::new(logger, layout, resource_dir));
+        let inst = Box::new(Instance::<M>::new(logger, interface, layout, resource_dir));
         Box::into_raw(inst) as fmi2Component
     });
     result.unwrap_or_else(|payload| {

@@ -66,11 +66,24 @@ pub struct fmi2CallbackFunctions {
     pub componentEnvironment: fmi2ComponentEnvironment,
 }
 
+/// `fmi2EventInfo`, filled by `fmi2NewDiscreteStates`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct fmi2EventInfo {
+    pub newDiscreteStatesNeeded: fmi2Boolean,
+    pub terminateSimulation: fmi2Boolean,
+    pub nominalsOfContinuousStatesChanged: fmi2Boolean,
+    pub valuesOfContinuousStatesChanged: fmi2Boolean,
+    pub nextEventTimeDefined: fmi2Boolean,
+    pub nextEventTime: fmi2Real,
+}
+
 pub const FMI2_VERSION: &std::ffi::CStr = c"2.0";
 pub const FMI2_TYPES_PLATFORM: &std::ffi::CStr = c"default";
 
-/// The 34 functions of FMI 2.0 Co-Simulation (25 common, 9 CS) that `export_fmi2!` defines.
-pub const FMI2_CS_FUNCTIONS: [&str; 34] = [
+/// The 44 functions `export_fmi2!` defines: the 25 common ones, 9 of Co-Simulation and 10 of
+/// Model Exchange (a CS-only model still exports the last, and they refuse with a reason).
+pub const FMI2_FUNCTIONS: [&str; 44] = [
     "fmi2GetTypesPlatform",
     "fmi2GetVersion",
     "fmi2SetDebugLogging",
@@ -105,4 +118,14 @@ pub const FMI2_CS_FUNCTIONS: [&str; 34] = [
     "fmi2GetIntegerStatus",
     "fmi2GetBooleanStatus",
     "fmi2GetStringStatus",
+    "fmi2EnterEventMode",
+    "fmi2NewDiscreteStates",
+    "fmi2EnterContinuousTimeMode",
+    "fmi2CompletedIntegratorStep",
+    "fmi2SetTime",
+    "fmi2SetContinuousStates",
+    "fmi2GetEventIndicators",
+    "fmi2GetContinuousStates",
+    "fmi2GetDerivatives",
+    "fmi2GetNominalsOfContinuousStates",
 ];

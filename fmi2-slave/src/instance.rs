@@ -11,6 +11,8 @@ use crate::{Layout, Model, Notes, Values, Variable};
 use std::any::TypeId;
 use std::path::PathBuf;
 
+mod exchange;
+
 const INSTANCE_TAG: u64 = 0x5346_4d55_2d49_4e53;
 
 /// Whether the feedthrough outputs reflect the inputs currently set.
@@ -22,6 +24,25 @@ enum Outputs {
     Stale,
     /// Held from the last committed sample until new inputs arrive.
     Held,
+}
+
+/// The interface an instance was instantiated for (`fmi2Type`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interface {
+    ModelExchange,
+    CoSimulation,
+}
+
+impl Interface {
+    /// May an instance of this interface be in `state`? (The shared states belong to both.)
+    fn has(self, state: State) -> bool {
+        use State::*;
+        match state {
+            Instantiated | InitializationMode | Terminated | Error => true,
+            EventMode | ContinuousTimeMode => self == Interface::ModelExchange,
+            _ => self == Interface::CoSimulation,
+        }
+    }
 }
 
 /// Everything an FMU state holds: the values, the model's internal state and the timing.
@@ -48,6 +69,7 @@ pub struct Instance<M: Model> {
     model_type: TypeId,
     pub(crate) machine: Machine,
     pub(crate) logger: Logger,
+    pub(crate) interface: Interface,
     layout: Layout,
     resource_dir: Option<PathBuf>,
     core: Core<M>,
@@ -79,13 +101,19 @@ impl<M: Model> Core<M> {
 }
 
 impl<M: Model> Instance<M> {
-    pub fn new(logger: Logger, layout: Layout, resource_dir: Option<PathBuf>) -> Self {
+    pub fn new(
+        logger: Logger,
+        interface: Interface,
+        layout: Layout,
+        resource_dir: Option<PathBuf>,
+    ) -> Self {
         let core = Core::new(&layout);
         Instance {
             tag: INSTANCE_TAG,
             model_type: TypeId::of::<M>(),
             machine: Machine::Live(State::Instantiated),
             logger,
+            interface,
             layout,
             resource_dir,
             core,
@@ -227,7 +255,11 @@ impl<M: Model> Instance<M> {
             self.core.model = None;
             return self.error(&format!("fmi2ExitInitializationMode: {e}"));
         }
-        self.enter(State::StepComplete);
+        // Model Exchange goes on in event mode, where the importer runs the initial event iteration.
+        self.enter(match self.interface {
+            Interface::CoSimulation => State::StepComplete,
+            Interface::ModelExchange => State::EventMode,
+        });
         self.info(&format!("initialized at t = {}", self.core.time));
         fmi2OK
     }
@@ -275,6 +307,12 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> fmi2Status {
+        if self.layout.derivative_range.is_some()
+            && vrs.iter().any(|vr| self.layout.is_derivative(*vr))
+            && let Err(status) = self.refresh_derivatives("fmi2GetReal")
+        {
+            return status;
+        }
         self.read(|v| &v.real, (vrs, out), "fmi2GetReal", "Real")
     }
 
@@ -347,7 +385,7 @@ impl<M: Model> Instance<M> {
         let Some(slot) = table.get(vr as usize) else {
             return Err(self.unknown_reference(table.len(), vr, function, type_name));
         };
-        if slot.states & self.live_state() as u8 == 0 {
+        if slot.states & self.live_state() as u16 == 0 {
             return Err(self.not_settable(variables[vr as usize], function));
         }
         Ok(slot.parameter)
@@ -520,7 +558,7 @@ impl<M: Model> Instance<M> {
     pub fn serialize(&self, snapshot: &Snapshot<M>) -> Vec<u8> {
         let c = &snapshot.core;
         let mut e = Encoder::default();
-        e.u8(c.state as u8);
+        e.u64(c.state as u64);
         e.f64(c.time);
         e.f64(c.start_time);
         e.u8(u8::from(c.stop_time.is_some()));
@@ -547,7 +585,17 @@ impl<M: Model> Instance<M> {
     pub fn deserialize(&self, data: &[u8]) -> Result<Box<Snapshot<M>>, DecodeError> {
         let mut d = codec::unframe(M::info().guid(), data)?;
         let bad = |what: &str| DecodeError(format!("invalid state data: {what}"));
-        let state = State::from_u8(d.u8()?).ok_or_else(|| bad("unknown FMI state"))?;
+        let state = u16::try_from(d.u64()?)
+            .ok()
+            .and_then(State::from_bits)
+            .ok_or_else(|| bad("unknown FMI state"))?;
+        if !self.interface.has(state) {
+            return Err(bad(&format!(
+                "the state was taken in {} of the other interface (this instance is {:?})",
+                Machine::Live(state),
+                self.interface
+            )));
+        }
         let time = d.finite()?;
         let start_time = d.finite()?;
         let has_stop = d.u8()? == 1;

@@ -1,4 +1,5 @@
-//! A generic FMI 2.0 Co-Simulation export runtime. A model implements [`Model`] in safe Rust and
+//! A generic FMI 2.0 export runtime (Co-Simulation, and Model Exchange for models that have
+//! continuous states). A model implements [`Model`] in safe Rust and
 //! calls [`export_fmi2!`]; this crate supplies the C ABI, the state machine with one allowed-state
 //! mask per function, argument checks, logging, FMU state (de)serialization and the
 //! modelDescription.xml that matches the binary.
@@ -17,7 +18,7 @@ pub mod variables;
 pub mod xml;
 
 pub use instance::{Instance, Snapshot, decode_finite_array};
-pub use model::{Model, ModelInfo, Notes};
+pub use model::{EventUpdate, Model, ModelInfo, Notes};
 pub use state::State;
 pub use values::{Values, all_finite};
 pub use variables::{Causality, Depends, Layout, Start, Type, Variability, Variable};

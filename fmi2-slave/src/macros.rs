@@ -1,4 +1,5 @@
-/// Export the 34 FMI 2.0 Co-Simulation functions of a model type from the calling cdylib crate.
+/// Export the 44 FMI 2.0 functions (common, Co-Simulation, Model Exchange) of a model type from
+/// the calling cdylib crate.
 /// The model crate then contains no `unsafe` of its own: each export forwards to `fmi2_slave::export`.
 #[macro_export]
 macro_rules! export_fmi2 {
@@ -195,21 +196,14 @@ macro_rules! export_fmi2 {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
                 c: fmi2Component,
-                _u: *const fmi2ValueReference,
-                _nu: usize,
-                _z: *const fmi2ValueReference,
-                _nz: usize,
-                _dv: *const fmi2Real,
-                _dz: *mut fmi2Real,
+                u: *const fmi2ValueReference,
+                nu: usize,
+                z: *const fmi2ValueReference,
+                nz: usize,
+                dv: *const fmi2Real,
+                dz: *mut fmi2Real,
             ) -> fmi2Status {
-                unsafe {
-                    x::unsupported::<M>(
-                        c,
-                        "fmi2GetDirectionalDerivative",
-                        F::GetDirectionalDerivative,
-                        "providesDirectionalDerivative is false",
-                    )
-                }
+                unsafe { x::get_directional_derivative::<M>(c, (u, nu), (z, nz), dv, dz) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
@@ -318,6 +312,74 @@ macro_rules! export_fmi2 {
                 unsafe {
                     x::get_status::<M, fmi2String>(c, "fmi2GetStringStatus", k, v, x::no_status)
                 }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
+                unsafe { x::enter_event_mode::<M>(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2NewDiscreteStates(
+                c: fmi2Component,
+                info: *mut fmi2EventInfo,
+            ) -> fmi2Status {
+                unsafe { x::new_discrete_states::<M>(c, info) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
+                unsafe { x::enter_continuous_time_mode::<M>(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+                c: fmi2Component,
+                _no_set_prior: fmi2Boolean,
+                enter_event_mode: *mut fmi2Boolean,
+                terminate: *mut fmi2Boolean,
+            ) -> fmi2Status {
+                unsafe { x::completed_integrator_step::<M>(c, enter_event_mode, terminate) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, t: fmi2Real) -> fmi2Status {
+                unsafe { x::set_time::<M>(c, t) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetContinuousStates(
+                c: fmi2Component,
+                x: *const fmi2Real,
+                nx: usize,
+            ) -> fmi2Status {
+                unsafe { $crate::export::set_continuous_states::<M>(c, x, nx) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetEventIndicators(
+                c: fmi2Component,
+                z: *mut fmi2Real,
+                ni: usize,
+            ) -> fmi2Status {
+                unsafe { x::get_event_indicators::<M>(c, z, ni) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetContinuousStates(
+                c: fmi2Component,
+                v: *mut fmi2Real,
+                nx: usize,
+            ) -> fmi2Status {
+                unsafe { x::get_continuous_states::<M>(c, v, nx) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetDerivatives(
+                c: fmi2Component,
+                dx: *mut fmi2Real,
+                nx: usize,
+            ) -> fmi2Status {
+                unsafe { x::get_derivatives::<M>(c, dx, nx) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
+                c: fmi2Component,
+                v: *mut fmi2Real,
+                nx: usize,
+            ) -> fmi2Status {
+                unsafe { x::get_nominals_of_continuous_states::<M>(c, v, nx) }
             }
         }
     };

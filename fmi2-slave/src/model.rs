@@ -13,6 +13,12 @@ pub struct ModelInfo {
     pub variables: &'static [Variable],
     pub default_step: f64,
     pub default_stop: f64,
+    /// Model Exchange as well as Co-Simulation: the model implements the continuous-time hooks of
+    /// [`Model`] and the variable table holds the state derivatives.
+    pub model_exchange: bool,
+    pub event_indicators: usize,
+    /// The model implements [`Model::jacobian`].
+    pub directional_derivatives: bool,
     /// Cached without a heap allocation: a library's statics are never dropped, and what they
     /// point to would be lost at every `dlclose`.
     guid: OnceLock<GuidText>,
@@ -38,8 +44,23 @@ impl ModelInfo {
             variables,
             default_step,
             default_stop,
+            model_exchange: false,
+            event_indicators: 0,
+            directional_derivatives: false,
             guid: OnceLock::new(),
         }
+    }
+
+    /// Offer Model Exchange too, with this many event indicators.
+    pub const fn with_model_exchange(mut self, event_indicators: usize) -> ModelInfo {
+        self.model_exchange = true;
+        self.event_indicators = event_indicators;
+        self
+    }
+
+    pub const fn with_directional_derivatives(mut self) -> ModelInfo {
+        self.directional_derivatives = true;
+        self
     }
 
     /// The checked value-reference layout (each instance keeps its own); an inconsistent table is
@@ -77,6 +98,15 @@ impl Notes {
     }
 }
 
+/// What an event update tells the importer (`fmi2EventInfo` without the iteration flag: the
+/// runtime asks again until nothing changes).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct EventUpdate {
+    pub states_changed: bool,
+    pub terminate: bool,
+    pub next_time_event: Option<f64>,
+}
+
 /// One FMU's behaviour. Implementations are plain safe Rust; the runtime owns the C boundary.
 pub trait Model: Clone + Sized + 'static {
     fn info() -> &'static ModelInfo;
@@ -105,6 +135,40 @@ pub trait Model: Clone + Sized + 'static {
     /// Advance from `time` (the instance's time, at which the outputs were computed) by `h`, inputs
     /// held constant, and update the outputs.
     fn do_step(&mut self, values: &mut Values, time: f64, h: f64) -> Result<(), String>;
+
+    // Model Exchange: only called when `ModelInfo::model_exchange` is set. The continuous state
+    // vector is ordered as the derivatives are in the variable table.
+
+    /// The continuous state vector.
+    fn continuous_states(&self, _out: &mut [f64]) {}
+
+    /// Take a new continuous state vector (finite, checked) and update the outputs it determines.
+    fn set_continuous_states(&mut self, _values: &mut Values, _x: &[f64]) {}
+
+    /// `dx/dt` at the current states, inputs and `time`.
+    fn derivatives(&self, _values: &Values, _time: f64, _out: &mut [f64]) -> Result<(), String> {
+        Err("no continuous states".into())
+    }
+
+    fn event_indicators(&self, _values: &Values, _time: f64, _out: &mut [f64]) {}
+
+    /// The event iteration of `fmi2NewDiscreteStates`: the discrete state after an event.
+    fn event_update(&mut self, _values: &mut Values, _time: f64) -> Result<EventUpdate, String> {
+        Ok(EventUpdate::default())
+    }
+
+    /// Partial derivatives `d unknown / d known` for `fmi2GetDirectionalDerivative`, row-major
+    /// (`out[i * knowns.len() + j]`); only called when `ModelInfo::directional_derivatives` is
+    /// set, with unknowns among the outputs and derivatives, knowns among the inputs and states.
+    fn jacobian(
+        &self,
+        _values: &Values,
+        _unknowns: &[u32],
+        _knowns: &[u32],
+        _out: &mut [f64],
+    ) -> Result<(), String> {
+        Err("no directional derivatives".into())
+    }
 
     /// Internal state beyond the variable values, as plain data.
     fn encode(&self, out: &mut Encoder);

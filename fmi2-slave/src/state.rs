@@ -1,10 +1,12 @@
-//! The FMI 2.0 Co-Simulation state machine: one bit per state and one allowed-state mask per
-//! function, as in the standard's state chart.
+//! The FMI 2.0 state machine of both interfaces: one bit per state and one allowed-state mask per
+//! function, as in the standard's state charts. Co-Simulation and Model Exchange share the
+//! instantiated, initialization, terminated and error states; an instance only ever reaches the
+//! states of the interface it was instantiated for, so one mask per function serves both.
 
 use std::fmt;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u8)]
+#[repr(u16)]
 pub enum State {
     Instantiated = 1,
     InitializationMode = 2,
@@ -14,6 +16,9 @@ pub enum State {
     StepCanceled = 32,
     Terminated = 64,
     Error = 128,
+    /// Model Exchange only.
+    EventMode = 256,
+    ContinuousTimeMode = 512,
 }
 
 /// `Fatal` is kept apart from the mask bits: in it nothing but `fmi2FreeInstance` is allowed.
@@ -24,7 +29,7 @@ pub enum Machine {
 }
 
 impl State {
-    pub const ALL: [State; 8] = [
+    pub const ALL: [State; 10] = [
         State::Instantiated,
         State::InitializationMode,
         State::StepComplete,
@@ -33,10 +38,12 @@ impl State {
         State::StepCanceled,
         State::Terminated,
         State::Error,
+        State::EventMode,
+        State::ContinuousTimeMode,
     ];
 
-    pub fn from_u8(v: u8) -> Option<State> {
-        State::ALL.into_iter().find(|s| *s as u8 == v)
+    pub fn from_bits(v: u16) -> Option<State> {
+        State::ALL.into_iter().find(|s| *s as u16 == v)
     }
 }
 
@@ -51,6 +58,8 @@ impl fmt::Display for Machine {
             Machine::Live(State::StepCanceled) => "stepCanceled",
             Machine::Live(State::Terminated) => "terminated",
             Machine::Live(State::Error) => "error",
+            Machine::Live(State::EventMode) => "eventMode",
+            Machine::Live(State::ContinuousTimeMode) => "continuousTimeMode",
             Machine::Fatal => "fatal",
         };
         f.write_str(name)
@@ -59,11 +68,11 @@ impl fmt::Display for Machine {
 
 use State::*;
 
-const fn mask(states: &[State]) -> u8 {
+const fn mask(states: &[State]) -> u16 {
     let mut m = 0;
     let mut i = 0;
     while i < states.len() {
-        m |= states[i] as u8;
+        m |= states[i] as u16;
         i += 1;
     }
     m
@@ -88,9 +97,19 @@ pub enum Function {
     DoStep,
     CancelStep,
     GetStatus,
+    EnterEventMode,
+    NewDiscreteStates,
+    EnterContinuousTimeMode,
+    CompletedIntegratorStep,
+    SetTime,
+    SetContinuousStates,
+    GetEventIndicators,
+    GetContinuousStates,
+    GetDerivatives,
+    GetNominalsOfContinuousStates,
 }
 
-const ANY_BUT_IN_PROGRESS: u8 = mask(&[
+const ANY_BUT_IN_PROGRESS: u16 = mask(&[
     Instantiated,
     InitializationMode,
     StepComplete,
@@ -98,28 +117,48 @@ const ANY_BUT_IN_PROGRESS: u8 = mask(&[
     StepCanceled,
     Terminated,
     Error,
+    EventMode,
+    ContinuousTimeMode,
 ]);
-const READABLE: u8 = mask(&[
+const READABLE: u16 = mask(&[
     InitializationMode,
     StepComplete,
     StepFailed,
     StepCanceled,
     Terminated,
     Error,
+    EventMode,
+    ContinuousTimeMode,
+]);
+/// Where Model Exchange reads its states and event indicators.
+const ME_READABLE: u16 = mask(&[
+    InitializationMode,
+    EventMode,
+    ContinuousTimeMode,
+    Terminated,
+    Error,
 ]);
 
 impl Function {
     #[inline]
-    pub const fn allowed(self) -> u8 {
+    pub const fn allowed(self) -> u16 {
         match self {
-            Function::SetDebugLogging => ANY_BUT_IN_PROGRESS | StepInProgress as u8,
-            Function::SetupExperiment | Function::EnterInitializationMode => Instantiated as u8,
-            Function::ExitInitializationMode => InitializationMode as u8,
-            Function::Terminate => mask(&[StepComplete, StepFailed]),
+            Function::SetDebugLogging => ANY_BUT_IN_PROGRESS | StepInProgress as u16,
+            Function::SetupExperiment | Function::EnterInitializationMode => Instantiated as u16,
+            Function::ExitInitializationMode => InitializationMode as u16,
+            Function::Terminate => mask(&[StepComplete, StepFailed, EventMode, ContinuousTimeMode]),
             Function::Reset | Function::FmuState => ANY_BUT_IN_PROGRESS,
             Function::GetValue | Function::GetDirectionalDerivative => READABLE,
-            Function::SetReal | Function::SetOther => {
-                mask(&[Instantiated, InitializationMode, StepComplete])
+            Function::SetReal => mask(&[
+                Instantiated,
+                InitializationMode,
+                StepComplete,
+                EventMode,
+                ContinuousTimeMode,
+            ]),
+            // Discrete inputs change at events only.
+            Function::SetOther => {
+                mask(&[Instantiated, InitializationMode, StepComplete, EventMode])
             }
             Function::SetRealInputDerivatives => {
                 mask(&[Instantiated, InitializationMode, StepComplete])
@@ -127,16 +166,30 @@ impl Function {
             Function::GetRealOutputDerivatives => {
                 mask(&[StepComplete, StepFailed, StepCanceled, Terminated, Error])
             }
-            Function::DoStep => StepComplete as u8,
-            Function::CancelStep => StepInProgress as u8,
+            Function::DoStep => StepComplete as u16,
+            Function::CancelStep => StepInProgress as u16,
             Function::GetStatus => mask(&[StepComplete, StepInProgress, StepFailed, Terminated]),
+            Function::EnterEventMode | Function::SetTime => mask(&[EventMode, ContinuousTimeMode]),
+            Function::NewDiscreteStates | Function::EnterContinuousTimeMode => EventMode as u16,
+            Function::CompletedIntegratorStep | Function::SetContinuousStates => {
+                ContinuousTimeMode as u16
+            }
+            Function::GetEventIndicators | Function::GetContinuousStates => ME_READABLE,
+            Function::GetDerivatives => mask(&[EventMode, ContinuousTimeMode, Terminated, Error]),
+            Function::GetNominalsOfContinuousStates => mask(&[
+                Instantiated,
+                EventMode,
+                ContinuousTimeMode,
+                Terminated,
+                Error,
+            ]),
         }
     }
 
     #[inline]
     pub fn allows(self, machine: Machine) -> bool {
         match machine {
-            Machine::Live(s) => self.allowed() & s as u8 != 0,
+            Machine::Live(s) => self.allowed() & s as u16 != 0,
             Machine::Fatal => false,
         }
     }

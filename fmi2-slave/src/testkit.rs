@@ -11,6 +11,8 @@ use std::ffi::{CStr, CString, c_void};
 use std::marker::PhantomData;
 use std::sync::Mutex;
 
+mod exchange;
+
 /// Log lines as (status, category, message).
 #[derive(Default)]
 pub struct LogSink {

@@ -49,10 +49,15 @@ pub struct Variable {
     pub unit: Option<&'static str>,
     pub min: Option<f64>,
     pub max: Option<f64>,
-    /// Outputs only: the inputs this output depends on while stepping (feedthrough).
+    /// Outputs and state derivatives: what they depend on while stepping (for outputs, the
+    /// inputs: feedthrough).
     pub output_depends: Depends,
     /// Outputs only: the inputs and exact-initial variables it depends on in initialization mode.
     pub initial_depends: Depends,
+    /// State derivatives only: the name of the continuous state this is the derivative of.
+    pub derivative_of: Option<&'static str>,
+    /// Continuous states: the magnitude a solver scales its absolute tolerance by.
+    pub nominal: Option<f64>,
 }
 
 impl Variable {
@@ -76,6 +81,8 @@ impl Variable {
             max: None,
             output_depends: Depends::Nothing,
             initial_depends: Depends::Nothing,
+            derivative_of: None,
+            nominal: None,
         }
     }
 
@@ -93,6 +100,27 @@ impl Variable {
 
     pub const fn real_output(vr: u32, name: &'static str) -> Variable {
         Variable::new(name, vr, Causality::Output, Start::RealCalculated)
+    }
+
+    /// The time derivative of the continuous state `state` (a Model Exchange FMU's `der(state)`),
+    /// with what it depends on while integrating (`step`: states and inputs) and at initialization.
+    pub const fn real_derivative(
+        vr: u32,
+        name: &'static str,
+        state: &'static str,
+        step: &'static [&'static str],
+        initial: &'static [&'static str],
+    ) -> Variable {
+        let mut v = Variable::new(name, vr, Causality::Local, Start::RealCalculated);
+        v.derivative_of = Some(state);
+        v.output_depends = Depends::On(step);
+        v.initial_depends = Depends::On(initial);
+        v
+    }
+
+    pub const fn nominal(mut self, nominal: f64) -> Variable {
+        self.nominal = Some(nominal);
+        self
     }
 
     pub const fn describe(mut self, description: &'static str) -> Variable {
@@ -143,9 +171,10 @@ impl Variable {
     pub fn settable_in(&self, state: crate::State) -> bool {
         use crate::State::*;
         match (self.causality, self.variability) {
-            (Causality::Input, _) => {
-                matches!(state, Instantiated | InitializationMode | StepComplete)
-            }
+            (Causality::Input, _) => matches!(
+                state,
+                Instantiated | InitializationMode | StepComplete | EventMode | ContinuousTimeMode
+            ),
             (Causality::Parameter, Variability::Tunable) => {
                 matches!(state, Instantiated | InitializationMode | StepComplete)
             }
@@ -166,12 +195,19 @@ pub struct Layout {
     /// Some output depends on an input while stepping: only then do new inputs make the
     /// outputs stale.
     pub feedthrough: bool,
+    /// Model Exchange: the Real value references of the continuous states and of their
+    /// derivatives, in the order of the state vector (the order of the derivatives in the table).
+    pub states: Vec<u32>,
+    pub derivatives: Vec<u32>,
+    /// The first and last derivative value reference (none when `derivatives` is empty): reads
+    /// of a derivative are computed on demand, and this range is the cheap test for one.
+    pub derivative_range: Option<(u32, u32)>,
 }
 
 /// The states (as `State` bits) a variable may be set in, and whether it is a parameter.
 #[derive(Debug, Clone, Copy)]
 pub struct Settable {
-    pub states: u8,
+    pub states: u16,
     pub parameter: bool,
 }
 
@@ -181,7 +217,7 @@ impl Settable {
             states: crate::State::ALL
                 .iter()
                 .filter(|s| v.settable_in(**s))
-                .fold(0, |bits, s| bits | *s as u8),
+                .fold(0, |bits, s| bits | *s as u16),
             parameter: v.causality == Causality::Parameter,
         }
     }
@@ -195,9 +231,13 @@ impl Layout {
             integer: Vec::new(),
             real_settable: Vec::new(),
             integer_settable: Vec::new(),
-            feedthrough: table
-                .iter()
-                .any(|v| matches!(v.output_depends, Depends::On(list) if !list.is_empty())),
+            feedthrough: table.iter().any(|v| {
+                v.causality == Causality::Output
+                    && matches!(v.output_depends, Depends::On(list) if !list.is_empty())
+            }),
+            states: Vec::new(),
+            derivatives: Vec::new(),
+            derivative_range: None,
         };
         for t in [Type::Real, Type::Integer] {
             let mut of_type: Vec<&'static Variable> =
@@ -236,7 +276,39 @@ impl Layout {
                 }
             }
         }
+        for v in table {
+            let Some(state_name) = v.derivative_of else {
+                continue;
+            };
+            let state = table.iter().find(|s| s.name == state_name);
+            let Some(state) = state.filter(|s| s.value_type() == Type::Real) else {
+                return Err(format!(
+                    "`{}` is the derivative of `{state_name}`, which is no Real variable",
+                    v.name
+                ));
+            };
+            if v.value_type() != Type::Real {
+                return Err(format!("derivative `{}` must be Real", v.name));
+            }
+            layout.states.push(state.value_reference);
+            layout.derivatives.push(v.value_reference);
+        }
+        if let (Some(lo), Some(hi)) = (
+            layout.derivatives.iter().min(),
+            layout.derivatives.iter().max(),
+        ) {
+            if (hi - lo) as usize + 1 != layout.derivatives.len() {
+                return Err("derivative value references must be consecutive".into());
+            }
+            layout.derivative_range = Some((*lo, *hi));
+        }
         Ok(layout)
+    }
+
+    /// True when `vr` is the Real value reference of a state derivative.
+    #[inline]
+    pub fn is_derivative(&self, vr: u32) -> bool {
+        matches!(self.derivative_range, Some((lo, hi)) if vr >= lo && vr <= hi)
     }
 
     pub fn start_values(&self) -> crate::Values {

@@ -44,6 +44,14 @@ fn variability(v: &Variable) -> &'static str {
     }
 }
 
+/// The 1-based index of a variable in ModelVariables (the layout checked that it exists).
+fn index_of(info: &ModelInfo, name: &str) -> usize {
+    info.variables
+        .iter()
+        .position(|v| v.name == name)
+        .map_or(0, |i| i + 1)
+}
+
 /// 1-based indices in ModelVariables, ascending, as ModelStructure wants them.
 fn indices(info: &ModelInfo, depends: Depends) -> String {
     let Depends::On(names) = depends else {
@@ -71,15 +79,25 @@ fn render(info: &ModelInfo, guid: &str) -> String {
     let _ = writeln!(w, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
     let _ = writeln!(
         w,
-        r#"<fmiModelDescription fmiVersion="2.0" modelName="{}" guid="{guid}" description="{}" generationTool="sphere-fmu fmi2-slave" version="{}" variableNamingConvention="flat" numberOfEventIndicators="0">"#,
+        r#"<fmiModelDescription fmiVersion="2.0" modelName="{}" guid="{guid}" description="{}" generationTool="sphere-fmu fmi2-slave" version="{}" variableNamingConvention="flat" numberOfEventIndicators="{}">"#,
         escape(info.model_name),
         escape(info.description),
-        info.version
+        info.version,
+        info.event_indicators
     );
+    let common = format!(
+        r#"modelIdentifier="{}" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="{}""#,
+        info.model_identifier, info.directional_derivatives
+    );
+    if info.model_exchange {
+        let _ = writeln!(
+            w,
+            r#"  <ModelExchange {common} completedIntegratorStepNotNeeded="true"/>"#
+        );
+    }
     let _ = writeln!(
         w,
-        r#"  <CoSimulation modelIdentifier="{}" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>"#,
-        info.model_identifier
+        r#"  <CoSimulation {common} canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false"/>"#
     );
     let mut units: Vec<&str> = info.variables.iter().filter_map(|v| v.unit).collect();
     units.sort_unstable();
@@ -140,6 +158,12 @@ fn render(info: &ModelInfo, guid: &str) -> String {
         if let Some(u) = v.unit {
             let _ = write!(attrs, r#" unit="{}""#, escape(u));
         }
+        if let Some(state) = v.derivative_of {
+            let _ = write!(attrs, r#" derivative="{}""#, index_of(info, state));
+        }
+        if let Some(n) = v.nominal {
+            let _ = write!(attrs, r#" nominal="{n}""#);
+        }
         let integer = matches!(v.start, Start::Integer(_));
         for (key, value) in [("min", v.min), ("max", v.max)] {
             if let Some(m) = value {
@@ -156,31 +180,50 @@ fn render(info: &ModelInfo, guid: &str) -> String {
     }
     let _ = writeln!(w, "  </ModelVariables>");
     let _ = writeln!(w, "  <ModelStructure>");
-    let outputs: Vec<(usize, &Variable)> = info
-        .variables
-        .iter()
-        .enumerate()
+    let indexed = || info.variables.iter().enumerate().map(|(i, v)| (i + 1, v));
+    let outputs: Vec<(usize, &Variable)> = indexed()
         .filter(|(_, v)| v.causality == Causality::Output)
-        .map(|(i, v)| (i + 1, v))
         .collect();
-    if !outputs.is_empty() {
-        let _ = writeln!(w, "    <Outputs>");
-        for (i, v) in &outputs {
+    let derivatives: Vec<(usize, &Variable)> = indexed()
+        .filter(|(_, v)| v.derivative_of.is_some())
+        .collect();
+    let unknowns = |w: &mut String, list: &[(usize, &Variable)], initial: bool| {
+        for (i, v) in list {
+            let depends = if initial {
+                v.initial_depends
+            } else {
+                v.output_depends
+            };
             let _ = writeln!(
                 w,
                 r#"      <Unknown index="{i}" dependencies="{}"/>"#,
-                indices(info, v.output_depends)
+                indices(info, depends)
             );
         }
-        let _ = writeln!(w, "    </Outputs>");
+    };
+    for (element, list) in [("Outputs", &outputs), ("Derivatives", &derivatives)] {
+        if !list.is_empty() {
+            let _ = writeln!(w, "    <{element}>");
+            unknowns(w, list, false);
+            let _ = writeln!(w, "    </{element}>");
+        }
+    }
+    // Outputs, states and derivatives computed at initialization, in index order.
+    let states: Vec<&str> = derivatives
+        .iter()
+        .filter_map(|(_, v)| v.derivative_of)
+        .collect();
+    let initial: Vec<(usize, &Variable)> = indexed()
+        .filter(|(_, v)| {
+            v.initial() == "calculated"
+                && (v.causality == Causality::Output
+                    || v.derivative_of.is_some()
+                    || states.contains(&v.name))
+        })
+        .collect();
+    if !initial.is_empty() {
         let _ = writeln!(w, "    <InitialUnknowns>");
-        for (i, v) in outputs.iter().filter(|(_, v)| v.initial() == "calculated") {
-            let _ = writeln!(
-                w,
-                r#"      <Unknown index="{i}" dependencies="{}"/>"#,
-                indices(info, v.initial_depends)
-            );
-        }
+        unknowns(w, &initial, true);
         let _ = writeln!(w, "    </InitialUnknowns>");
     }
     let _ = writeln!(w, "  </ModelStructure>");

@@ -417,3 +417,34 @@ fn instances_stepped_in_parallel_threads_equal_a_sequential_run() {
     }
     assert_ne!(parallel[0], parallel[2], "noise changes the run");
 }
+
+#[test]
+fn model_exchange_is_refused_the_controller_being_sampled() {
+    use fmi2_slave::ffi::fmi2ModelExchange;
+    use std::ffi::CString;
+    let guid = CString::new(<SphereController as fmi2_slave::Model>::info().guid()).unwrap();
+    let name = CString::new("c").unwrap();
+    let log = C::instantiate(Some(&name), fmi2ModelExchange, Some(&guid), None)
+        .err()
+        .expect("the controller is Co-Simulation only");
+    assert!(
+        log.iter()
+            .any(|m| m.contains("Co-Simulation FMU only: it is a sampled system")),
+        "{log:?}"
+    );
+    let log = C::instantiate(Some(&name), 7, Some(&guid), None)
+        .err()
+        .unwrap();
+    assert!(log.iter().any(|m| m.contains("fmuType 7")), "{log:?}");
+    let xml = fmi2_slave::xml::model_description(<SphereController as fmi2_slave::Model>::info());
+    assert!(!xml.contains("<ModelExchange") && !xml.contains("<Derivatives>"));
+    // The Model Exchange functions are exported and refuse a Co-Simulation instance.
+    let c = C::new("cs");
+    assert_eq!(c.initialize(0.0), fmi2OK);
+    assert_eq!(c.enter_event_mode(), fmi2Error);
+    assert!(
+        c.last_message()
+            .contains("fmi2EnterEventMode: illegal call in state stepComplete")
+    );
+    assert_eq!(c.do_step(0.0, 0.01), fmi2OK, "still usable");
+}

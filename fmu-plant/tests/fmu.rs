@@ -240,7 +240,7 @@ fn exported_symbols_work() {
         );
         assert_eq!(phi[0], 1.0);
         assert_eq!(
-            fmi2GetReal(c, [16u32].as_ptr(), 1, phi.as_mut_ptr()),
+            fmi2GetReal(c, [21u32].as_ptr(), 1, phi.as_mut_ptr()),
             fmi2Error
         );
         assert_eq!(fmi2CancelStep(c), fmi2Error);
@@ -249,7 +249,7 @@ fn exported_symbols_work() {
         assert!(
             lines
                 .iter()
-                .any(|(_, _, m)| m.contains("unknown Real value reference 16"))
+                .any(|(_, _, m)| m.contains("unknown Real value reference 21"))
         );
         assert!(
             lines

@@ -1,4 +1,4 @@
-//! The 34 exported functions of one FMU as C function pointers, as an importer sees them after
+//! The 34 common and Co-Simulation functions of one FMU (of the 44 it exports) as C function pointers, as an importer sees them after
 //! `dlsym`, plus the facts from its model description the fuzzer needs.
 
 use fmi2_slave::ffi::*;
@@ -13,6 +13,8 @@ type Derivatives<T> =
 
 pub struct Api {
     pub guid: &'static str,
+    /// The FMU offers Model Exchange as well, so fmi2Instantiate may accept that kind.
+    pub model_exchange: bool,
     pub value_references: Vec<u32>,
     pub real_references: Vec<u32>,
     pub types_platform: extern "C" fn() -> *const c_char,
@@ -89,6 +91,7 @@ macro_rules! api {
         let info = <$model as fmi2_slave::Model>::info();
         $crate::Api {
             guid: info.guid(),
+            model_exchange: info.model_exchange,
             value_references: info.variables.iter().map(|v| v.value_reference).collect(),
             real_references: info
                 .variables

@@ -311,7 +311,11 @@ impl<'a> Harness<'a> {
                         name.is_some() && guid.is_some(),
                         "instantiated without name or GUID"
                     );
-                    assert_eq!(kind, fmi2CoSimulation, "instantiated as kind {kind}");
+                    assert!(
+                        kind == fmi2CoSimulation
+                            || (kind == fmi2ModelExchange && api.model_exchange),
+                        "instantiated as kind {kind}"
+                    );
                     self.slots[Self::index(slot)] = Some(Live {
                         c,
                         sink,

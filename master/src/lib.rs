@@ -9,4 +9,5 @@ pub mod fmi2;
 pub mod inspect;
 pub mod logging;
 pub mod observer;
+pub mod solver;
 pub mod system;

@@ -4,7 +4,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use master::algorithm::Scheme;
-use master::execution::{Execution, Observer, Options, Override};
+use master::execution::{Choice, Execution, Observer, Options, Override, Tolerances};
 use master::experiments::{self, plots};
 use master::observer::CsvObserver;
 use master::system::ssp;
@@ -54,6 +54,37 @@ struct Coupling {
     /// Algebraic loops: passes allowed per communication point before the run stops.
     #[arg(long, value_name = "N", default_value_t = 100)]
     loop_max_iterations: usize,
+    #[command(flatten)]
+    interfaces: InterfaceArgs,
+    /// Model Exchange FMUs: the solver's relative tolerance.
+    #[arg(long, value_name = "TOL", default_value_t = 1e-6, value_parser = positive)]
+    rtol: f64,
+    /// Model Exchange FMUs: absolute tolerance of a state of nominal 1 (scaled by each state's
+    /// nominal value) [default: --rtol, as FMPy does].
+    #[arg(long, value_name = "TOL", value_parser = positive)]
+    atol: Option<f64>,
+}
+
+#[derive(Args, Clone)]
+struct InterfaceArgs {
+    /// Run INSTANCE through this interface: cs (CoSimulation), me (ModelExchange) or any;
+    /// overrides the system's implementation attribute (repeatable).
+    #[arg(long = "interface", value_name = "INSTANCE=cs|me|any", value_parser = interface_choice)]
+    interface: Vec<(String, Choice)>,
+}
+
+fn interface_choice(s: &str) -> Result<(String, Choice), String> {
+    let (name, choice) = s
+        .split_once('=')
+        .ok_or_else(|| format!("`{s}`: expected INSTANCE=cs|me|any"))?;
+    Ok((name.trim().to_string(), choice.trim().parse()?))
+}
+
+fn positive(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v > 0.0 && v.is_finite() => Ok(v),
+        _ => Err(format!("`{s}` is not a positive number")),
+    }
 }
 
 #[derive(Subcommand)]
@@ -82,6 +113,8 @@ enum Command {
     Inspect {
         /// An .fmu, or a .ssp/.ssd system.
         path: PathBuf,
+        #[command(flatten)]
+        interfaces: InterfaceArgs,
     },
     /// Run a table of cases (CSV: case, scenario, [stop], [step], plant.VAR..., controller.VAR...) to
     /// metrics, in parallel; one row per case, in the table's order.
@@ -243,6 +276,11 @@ fn options(c: &Coupling, quiet: bool) -> Options {
             tolerance: c.loop_tolerance,
             max_iterations: c.loop_max_iterations.max(2),
         },
+        interfaces: c.interfaces.interface.clone(),
+        tolerances: Tolerances {
+            rtol: c.rtol,
+            atol: c.atol,
+        },
     }
 }
 
@@ -326,6 +364,12 @@ fn run(
         None => "the run stopped".to_string(),
     })?;
     let steps = execution.steps(stop, step)?;
+    for (name, stats, events) in execution.solver_report() {
+        println!(
+            "{name}: Model Exchange, Dormand-Prince 5(4) at rtol {}: {} steps ({} rejected), {} derivative evaluations, {events} event iterations",
+            opts.tolerances.rtol, stats.accepted, stats.rejected, stats.evaluations
+        );
+    }
     if execution.has_loops() {
         let l = execution.loop_stats();
         println!(
@@ -548,7 +592,9 @@ fn main() -> ExitCode {
             record,
             options(coupling, cli.quiet),
         ),
-        Command::Inspect { path } => master::inspect::inspect(path).map(|text| print!("{text}")),
+        Command::Inspect { path, interfaces } => {
+            master::inspect::inspect(path, &interfaces.interface).map(|text| print!("{text}"))
+        }
         Command::Sweep {
             cases,
             out,

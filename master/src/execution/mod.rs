@@ -2,16 +2,21 @@
 //! survives, communication points from the step count ending exactly at the stop time,
 //! preallocated value buffers, one get/set call per FMU, type and direction per step.
 
+mod continuous;
 mod exchange;
 mod slave;
 
+pub use continuous::Tolerances;
 pub use exchange::{LoopSettings, LoopStats};
+pub use slave::Choice;
 
 use crate::algorithm::{self, Scheme};
+use crate::system::model_description::Interface;
 use crate::system::model_description::{Causality, VarType};
 use crate::system::resolve;
 use crate::system::{SystemStructure, Transform, Value};
 use anyhow::{Context, Result, anyhow, bail};
+use continuous::Continuous;
 use exchange::{BusRef, Exchange, Link, Stage};
 use slave::{Slave, check, find_instance};
 
@@ -51,6 +56,9 @@ pub struct Options {
     /// Start values the FMU does not hold after initialization are errors instead of warnings.
     pub strict: bool,
     pub loops: LoopSettings,
+    /// `--interface INSTANCE=cs|me|any`: overrides the system's `implementation` per instance.
+    pub interfaces: Vec<(String, Choice)>,
+    pub tolerances: Tolerances,
 }
 
 impl Default for Options {
@@ -62,6 +70,8 @@ impl Default for Options {
             fmu_logging: false,
             strict: false,
             loops: LoopSettings::default(),
+            interfaces: Vec::new(),
+            tolerances: Tolerances::default(),
         }
     }
 }
@@ -131,6 +141,7 @@ pub struct Execution {
     row: Vec<f64>,
     texts: Vec<String>,
     strict: bool,
+    tolerances: Tolerances,
     /// Where an FMU ended the last run early.
     pub terminated: Option<f64>,
     pub start_time: f64,
@@ -155,13 +166,17 @@ impl Execution {
             if slaves.iter().any(|s| s.name == c.name) {
                 bail!("two components are named {}", c.name);
             }
-            if c.implementation == "ModelExchange" {
-                bail!(
-                    "component {}: implementation=\"ModelExchange\" asks for Model Exchange, which cosim does not run; use CoSimulation or any",
-                    c.name
-                );
-            }
-            let slave = Slave::load(&c.name, &c.fmu, options.fmu_logging)?;
+            let from_system: Choice = c
+                .implementation
+                .parse()
+                .map_err(|e| anyhow!("component {}: implementation: {e}", c.name))?;
+            let choice = options
+                .interfaces
+                .iter()
+                .rev()
+                .find(|(n, _)| *n == c.name)
+                .map_or(from_system, |(_, ch)| *ch);
+            let slave = Slave::load(&c.name, &c.fmu, choice, options.fmu_logging)?;
             if let Some(other) = slaves.iter().find(|s| s.md.guid == slave.md.guid)
                 && slave
                     .md
@@ -325,8 +340,19 @@ impl Execution {
             .collect();
         let row = vec![0.0; recorded.len()];
         let texts = vec![String::new(); kinds.iter().filter(|k| **k == ColumnKind::String).count()];
+        for l in &links {
+            slaves[l.dst].receives_inputs = true;
+        }
+        if let Some((name, _)) = options
+            .interfaces
+            .iter()
+            .find(|(n, _)| !slaves.iter().any(|s| s.name == *n))
+        {
+            find_instance(name, &slaves).context("--interface")?;
+        }
         let mut execution = Execution {
             slaves,
+            tolerances: options.tolerances,
             system_starts,
             stages: stage_lists,
             loops,
@@ -408,7 +434,10 @@ impl Execution {
         self.terminated = None;
         self.exchange.reseed();
         for s in &mut self.slaves {
-            let r = s.instance.setup_experiment(None, t0, stop);
+            s.continuous = None;
+            let tolerance =
+                (s.md.interface == Interface::ModelExchange).then_some(self.tolerances.rtol);
+            let r = s.instance.setup_experiment(tolerance, t0, stop);
             check(s, "fmi2SetupExperiment", t0, r)?;
             s.apply_start_values(t0)?;
             let r = s.instance.enter_initialization_mode();
@@ -418,6 +447,11 @@ impl Execution {
         for s in &mut self.slaves {
             let r = s.instance.exit_initialization_mode();
             check(s, "fmi2ExitInitializationMode", t0, r)?;
+            if s.md.interface == Interface::ModelExchange {
+                let mut c = Continuous::start(s, t0, self.tolerances)?;
+                c.inputs_change = s.receives_inputs;
+                s.continuous = Some(c);
+            }
         }
         for s in &mut self.slaves {
             for d in s.start_values_not_held(t0)? {
@@ -466,6 +500,12 @@ impl Execution {
     #[inline]
     fn step(&mut self, time: f64, h: f64) -> Result<()> {
         for s in &mut self.slaves {
+            if let Some(mut c) = s.continuous.take() {
+                let result = c.advance(s, time, time + h);
+                s.continuous = Some(c);
+                result?;
+                continue;
+            }
             let r = s.instance.do_step(time, h);
             if r == crate::fmi2::Status::Discard
                 && let Some((true, last)) = s.instance.terminated()
@@ -523,7 +563,9 @@ impl Execution {
         step: Option<f64>,
         observer: Option<&mut dyn Observer>,
     ) -> Result<()> {
+        self.around_inputs(t, Continuous::before_inputs)?;
         self.exchange(t)?;
+        self.around_inputs(t, Continuous::after_inputs)?;
         if let Some(o) = observer {
             self.record(t, o)?;
         }
@@ -531,6 +573,35 @@ impl Execution {
             self.step(t, h)?;
         }
         Ok(())
+    }
+
+    /// The Model Exchange slaves' event handling around the inputs set at a communication point.
+    #[inline]
+    fn around_inputs(
+        &mut self,
+        t: f64,
+        f: fn(&mut Continuous, &mut Slave, f64) -> Result<()>,
+    ) -> Result<()> {
+        for s in &mut self.slaves {
+            if let Some(mut c) = s.continuous.take() {
+                let result = f(&mut c, s, t);
+                s.continuous = Some(c);
+                result?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Per Model Exchange instance: (name, solver steps accepted, rejected, right-hand side
+    /// evaluations, events).
+    pub fn solver_report(&self) -> Vec<(String, crate::solver::Stats, u64)> {
+        self.slaves
+            .iter()
+            .filter_map(|s| {
+                let c = s.continuous.as_ref()?;
+                Some((s.name.clone(), c.solver_stats(), c.events))
+            })
+            .collect()
     }
 
     pub fn terminate(&mut self, time: f64) -> Result<()> {

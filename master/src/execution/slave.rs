@@ -1,9 +1,10 @@
 //! One loaded FMU: unpacking, its model description, instantiation, start values (set and read
 //! back), and the status check of every call.
 
+use super::continuous::Continuous;
 use crate::fmi2::{Instance, Status, archive};
 use crate::system::Value;
-use crate::system::model_description::{ModelDescription, VarType};
+use crate::system::model_description::{Interface, ModelDescription, VarType};
 use anyhow::{Context, Result, anyhow, bail};
 use std::path::Path;
 
@@ -87,10 +88,36 @@ pub(super) struct Slave {
     pub(super) reads: Reads,
     /// (variable index, value) in the order they are set.
     start_values: Vec<(usize, Value)>,
+    /// Model Exchange: the solver's state, from the end of initialization on.
+    pub(super) continuous: Option<Continuous>,
+    /// Some connection ends at one of its inputs.
+    pub(super) receives_inputs: bool,
+}
+
+/// Which interface an instance is asked to use: the SSP `implementation` attribute, or the
+/// command line's `--interface`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Choice {
+    Any,
+    Only(Interface),
+}
+
+impl std::str::FromStr for Choice {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Choice, String> {
+        match s {
+            "any" => Ok(Choice::Any),
+            "CoSimulation" | "cs" => Ok(Choice::Only(Interface::CoSimulation)),
+            "ModelExchange" | "me" => Ok(Choice::Only(Interface::ModelExchange)),
+            other => Err(format!(
+                "`{other}` is not an interface: use cs (CoSimulation), me (ModelExchange) or any"
+            )),
+        }
+    }
 }
 
 impl Slave {
-    pub(super) fn load(name: &str, fmu: &Path, logging: bool) -> Result<Slave> {
+    pub(super) fn load(name: &str, fmu: &Path, choice: Choice, logging: bool) -> Result<Slave> {
         if !fmu.exists() {
             bail!(
                 "component {name}: FMU file {} does not exist",
@@ -106,8 +133,13 @@ impl Slave {
                 )
             },
         )?;
-        let md = ModelDescription::parse(&xml)
+        let mut md = ModelDescription::parse(&xml)
             .with_context(|| format!("component {name} ({})", fmu.display()))?;
+        // `any` prefers Co-Simulation, the FMU's own solver, as FMPy and OMSimulator do.
+        if let Choice::Only(interface) = choice {
+            md.select(interface)
+                .with_context(|| format!("component {name} ({})", fmu.display()))?;
+        }
         let library = dir
             .path()
             .join("binaries")
@@ -136,6 +168,7 @@ impl Slave {
         crate::logging::clear(name);
         let instance = Instance::instantiate(
             &library,
+            md.interface,
             name,
             &md.guid,
             &dir.path().join("resources"),
@@ -155,6 +188,8 @@ impl Slave {
             _unpacked: dir,
             reads: Reads::default(),
             start_values: Vec::new(),
+            continuous: None,
+            receives_inputs: false,
         })
     }
 

@@ -4,6 +4,7 @@
 //! the crate's variadic logger callback here. Every function the master calls is looked up before
 //! the first call (a missing symbol would panic in the bindings), and every slice length is checked.
 
+use crate::system::model_description::Interface;
 use anyhow::{Result, anyhow, bail};
 use fmi::fmi2::binding;
 use std::ffi::{CStr, CString, c_char};
@@ -24,7 +25,7 @@ pub enum Status {
 
 impl Status {
     #[inline]
-    fn from_raw(s: binding::fmi2Status) -> Status {
+    pub(super) fn from_raw(s: binding::fmi2Status) -> Status {
         match s {
             binding::fmi2Status_fmi2OK => Status::Ok,
             binding::fmi2Status_fmi2Warning => Status::Warning,
@@ -49,8 +50,8 @@ impl Status {
     }
 }
 
-/// The FMI 2.0 CS functions the master calls that `binding` lacks.
-fn missing_symbols(b: &binding::Fmi2Binding) -> Vec<&'static str> {
+/// The FMI 2.0 functions of `interface` the master calls that `binding` lacks.
+fn missing_symbols(b: &binding::Fmi2Binding, interface: Interface) -> Vec<&'static str> {
     macro_rules! missing {
         ($($f:ident),*) => {{
             let mut missing = Vec::new();
@@ -60,7 +61,7 @@ fn missing_symbols(b: &binding::Fmi2Binding) -> Vec<&'static str> {
             missing
         }};
     }
-    missing!(
+    let common = missing!(
         fmi2Instantiate,
         fmi2FreeInstance,
         fmi2SetupExperiment,
@@ -76,9 +77,24 @@ fn missing_symbols(b: &binding::Fmi2Binding) -> Vec<&'static str> {
         fmi2SetInteger,
         fmi2SetBoolean,
         fmi2SetString,
-        fmi2DoStep,
         fmi2SetDebugLogging
-    )
+    );
+    let specific = match interface {
+        Interface::CoSimulation => missing!(fmi2DoStep),
+        Interface::ModelExchange => missing!(
+            fmi2EnterEventMode,
+            fmi2NewDiscreteStates,
+            fmi2EnterContinuousTimeMode,
+            fmi2CompletedIntegratorStep,
+            fmi2SetTime,
+            fmi2SetContinuousStates,
+            fmi2GetEventIndicators,
+            fmi2GetContinuousStates,
+            fmi2GetDerivatives,
+            fmi2GetNominalsOfContinuousStates
+        ),
+    };
+    common.into_iter().chain(specific).collect()
 }
 
 /// A file path as the `file:` URI that fmi2Instantiate expects for the resources folder.
@@ -129,8 +145,8 @@ macro_rules! get_set {
 }
 
 pub struct Instance {
-    binding: binding::Fmi2Binding,
-    component: binding::fmi2Component,
+    pub(super) binding: binding::Fmi2Binding,
+    pub(super) component: binding::fmi2Component,
     /// fmi2Instantiate keeps a pointer to these for the instance's life.
     _callbacks: Box<binding::fmi2CallbackFunctions>,
 }
@@ -140,9 +156,10 @@ pub struct Instance {
 unsafe impl Send for Instance {}
 
 impl Instance {
-    /// Load the library and instantiate it for Co-Simulation.
+    /// Load the library and instantiate it for `interface`.
     pub fn instantiate(
         library: &Path,
+        interface: Interface,
         name: &str,
         guid: &str,
         resources: &Path,
@@ -151,7 +168,7 @@ impl Instance {
         // SAFETY: loading a shared library runs its initializers; that is what importing an FMU is.
         let binding = unsafe { binding::Fmi2Binding::new(library) }
             .map_err(|e| anyhow!("cannot load {}: {e}", library.display()))?;
-        let missing = missing_symbols(&binding);
+        let missing = missing_symbols(&binding, interface);
         if !missing.is_empty() {
             bail!(
                 "{} does not export {}",
@@ -174,7 +191,10 @@ impl Instance {
         let component = unsafe {
             binding.fmi2Instantiate(
                 c_name.as_ptr(),
-                binding::fmi2Type_fmi2CoSimulation,
+                match interface {
+                    Interface::CoSimulation => binding::fmi2Type_fmi2CoSimulation,
+                    Interface::ModelExchange => binding::fmi2Type_fmi2ModelExchange,
+                },
                 c_guid.as_ptr(),
                 c_resources.as_ptr(),
                 &*callbacks,

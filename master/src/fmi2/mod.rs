@@ -1,7 +1,9 @@
-//! Importing FMI 2.0 Co-Simulation FMUs: archives unpacked safely, instances driven through the
-//! `fmi` crate's raw C bindings with every symbol checked before the first call.
+//! Importing FMI 2.0 FMUs (Co-Simulation and Model Exchange): archives unpacked safely, instances
+//! driven through the `fmi` crate's raw C bindings with every symbol checked before the first call.
 
 pub mod archive;
+mod exchange;
 pub mod instance;
 
+pub use exchange::EventInfo;
 pub use instance::{Instance, Status};

@@ -100,6 +100,10 @@ pub struct ScalarVariable {
     pub unit: Option<String>,
     pub declared_type: Option<String>,
     pub description: Option<String>,
+    /// Real `derivative` attribute: the 0-based index of the state this is the derivative of.
+    pub derivative: Option<usize>,
+    /// Real `nominal` attribute.
+    pub nominal: Option<f64>,
 }
 
 /// An enumeration type of TypeDefinitions.
@@ -120,6 +124,29 @@ pub struct Capabilities {
     pub max_output_derivative_order: u32,
 }
 
+/// The FMI 2.0 interface an instance is driven through.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interface {
+    CoSimulation,
+    ModelExchange,
+}
+
+impl Interface {
+    pub fn name(self) -> &'static str {
+        match self {
+            Interface::CoSimulation => "CoSimulation",
+            Interface::ModelExchange => "ModelExchange",
+        }
+    }
+}
+
+/// One of the `<CoSimulation>` / `<ModelExchange>` elements.
+#[derive(Debug, Clone)]
+pub struct InterfaceInfo {
+    pub model_identifier: String,
+    pub capabilities: Capabilities,
+}
+
 #[derive(Debug, Clone)]
 pub struct ModelDescription {
     pub model_name: String,
@@ -127,8 +154,14 @@ pub struct ModelDescription {
     pub guid: String,
     pub generation_tool: String,
     pub description: String,
-    pub has_model_exchange: bool,
+    /// The interface the fields `model_identifier` and `capabilities` describe (see `select`).
+    pub interface: Interface,
+    pub co_simulation: Option<InterfaceInfo>,
+    pub model_exchange: Option<InterfaceInfo>,
     pub capabilities: Capabilities,
+    pub number_of_event_indicators: usize,
+    /// Model Exchange: (state, derivative) variable indices in the order of the state vector.
+    pub states: Vec<(usize, usize)>,
     pub variables: Vec<ScalarVariable>,
     pub enumerations: Vec<EnumerationType>,
     pub units: Vec<Unit>,
@@ -237,32 +270,21 @@ impl ModelDescription {
                 root.attribute("fmiVersion").unwrap_or("")
             );
         }
-        let me = element(root, "ModelExchange");
-        let Some(cs) = element(root, "CoSimulation") else {
-            if me.is_some() {
-                bail!(
-                    "the FMU is Model Exchange only (no <CoSimulation> element); cosim runs Co-Simulation FMUs"
-                );
-            }
-            bail!("the FMU has no <CoSimulation> element: it is not a Co-Simulation FMU");
+        let co_simulation = element(root, "CoSimulation")
+            .map(|n| interface_info(n, "<CoSimulation>"))
+            .transpose()?;
+        let model_exchange = element(root, "ModelExchange")
+            .map(|n| interface_info(n, "<ModelExchange>"))
+            .transpose()?;
+        let (interface, chosen) = match (&co_simulation, &model_exchange) {
+            (Some(cs), _) => (Interface::CoSimulation, cs.clone()),
+            (None, Some(me)) => (Interface::ModelExchange, me.clone()),
+            (None, None) => bail!(
+                "the FMU has neither a <CoSimulation> nor a <ModelExchange> element: it offers no FMI 2.0 interface"
+            ),
         };
-        let capabilities = Capabilities {
-            can_handle_variable_step: flag(cs, "canHandleVariableCommunicationStepSize")?,
-            can_be_instantiated_only_once_per_process: flag(
-                cs,
-                "canBeInstantiatedOnlyOncePerProcess",
-            )?,
-            needs_execution_tool: flag(cs, "needsExecutionTool")?,
-            can_get_and_set_state: flag(cs, "canGetAndSetFMUstate")?,
-            can_interpolate_inputs: flag(cs, "canInterpolateInputs")?,
-            max_output_derivative_order: number(cs, "maxOutputDerivativeOrder", "<CoSimulation>")?
-                .unwrap_or(0),
-        };
-        let model_identifier = cs
-            .attribute("modelIdentifier")
-            .filter(|m| !m.is_empty())
-            .context("<CoSimulation> has no modelIdentifier attribute")?
-            .to_string();
+        let number_of_event_indicators =
+            number(root, "numberOfEventIndicators", "<fmiModelDescription>")?.unwrap_or(0);
         let guid = root
             .attribute("guid")
             .context("<fmiModelDescription> has no guid attribute")?
@@ -286,24 +308,49 @@ impl ModelDescription {
         }
         let variables = parse_variables(root, &enumerations, &type_units)?;
         let outputs = parse_outputs(root, &variables)?;
+        let states = parse_states(root, &variables)?;
         let default_stop_time = match element(root, "DefaultExperiment") {
             Some(d) => number(d, "stopTime", "<DefaultExperiment>")?,
             None => None,
         };
         Ok(ModelDescription {
             model_name: root.attribute("modelName").unwrap_or("").to_string(),
-            model_identifier,
+            model_identifier: chosen.model_identifier,
             guid,
             generation_tool: root.attribute("generationTool").unwrap_or("").to_string(),
             description: root.attribute("description").unwrap_or("").to_string(),
-            has_model_exchange: me.is_some(),
-            capabilities,
+            interface,
+            co_simulation,
+            model_exchange,
+            capabilities: chosen.capabilities,
+            number_of_event_indicators,
+            states,
             variables,
             enumerations,
             units,
             outputs,
             default_stop_time,
         })
+    }
+
+    /// Drive the FMU through `interface`: its model identifier (the binary's name) and flags.
+    pub fn select(&mut self, interface: Interface) -> Result<()> {
+        let info = match interface {
+            Interface::CoSimulation => &self.co_simulation,
+            Interface::ModelExchange => &self.model_exchange,
+        };
+        let Some(info) = info.clone() else {
+            bail!(
+                "{} has no <{}> element: it offers {} only",
+                self.model_identifier,
+                interface.name(),
+                self.interface.name()
+            );
+        };
+        self.interface = interface;
+        self.model_identifier = info.model_identifier;
+        self.capabilities = info.capabilities;
+        Ok(())
     }
 
     pub fn index_of(&self, name: &str) -> Option<usize> {
@@ -422,9 +469,83 @@ fn parse_variables(
             unit,
             declared_type,
             description: sv.attribute("description").map(str::to_string),
+            derivative: number::<usize>(typed, "derivative", &what)?
+                .map(|d| {
+                    d.checked_sub(1)
+                        .with_context(|| format!("{what}: derivative=\"0\" names no variable"))
+                })
+                .transpose()?,
+            nominal: number(typed, "nominal", &what)?,
         });
     }
+    for v in &variables {
+        if let Some(d) = v.derivative
+            && d >= variables.len()
+        {
+            bail!(
+                "variable {}: derivative=\"{}\" names no variable (there are {})",
+                v.name,
+                d + 1,
+                variables.len()
+            );
+        }
+    }
     Ok(variables)
+}
+
+fn interface_info(node: Node, what: &str) -> Result<InterfaceInfo> {
+    let model_identifier = node
+        .attribute("modelIdentifier")
+        .filter(|m| !m.is_empty())
+        .with_context(|| format!("{what} has no modelIdentifier attribute"))?
+        .to_string();
+    let cs = node.tag_name().name() == "CoSimulation";
+    let capabilities = Capabilities {
+        // The master's own solver integrates a Model Exchange FMU over any step.
+        can_handle_variable_step: !cs || flag(node, "canHandleVariableCommunicationStepSize")?,
+        can_be_instantiated_only_once_per_process: flag(
+            node,
+            "canBeInstantiatedOnlyOncePerProcess",
+        )?,
+        needs_execution_tool: flag(node, "needsExecutionTool")?,
+        can_get_and_set_state: flag(node, "canGetAndSetFMUstate")?,
+        can_interpolate_inputs: flag(node, "canInterpolateInputs")?,
+        max_output_derivative_order: number(node, "maxOutputDerivativeOrder", what)?.unwrap_or(0),
+    };
+    Ok(InterfaceInfo {
+        model_identifier,
+        capabilities,
+    })
+}
+
+/// The continuous states, from ModelStructure/Derivatives (their order is the state vector's).
+fn parse_states(root: Node, variables: &[ScalarVariable]) -> Result<Vec<(usize, usize)>> {
+    let list = element(root, "ModelStructure").and_then(|s| element(s, "Derivatives"));
+    let mut states = Vec::new();
+    for u in list.into_iter().flat_map(|l| elements(l, "Unknown")) {
+        let raw = u.attribute("index").unwrap_or("");
+        let index = raw
+            .trim()
+            .parse::<usize>()
+            .ok()
+            .filter(|&i| i >= 1 && i <= variables.len())
+            .with_context(|| {
+                format!(
+                    "ModelStructure/Derivatives: <Unknown index=\"{raw}\"> names no variable (there are {})",
+                    variables.len()
+                )
+            })?
+            - 1;
+        let v = &variables[index];
+        let state = v.derivative.with_context(|| {
+            format!(
+                "ModelStructure/Derivatives: <Unknown index=\"{raw}\"> names {}, which has no derivative attribute",
+                v.name
+            )
+        })?;
+        states.push((state, index));
+    }
+    Ok(states)
 }
 
 fn parse_outputs(root: Node, variables: &[ScalarVariable]) -> Result<Vec<(usize, Vec<usize>)>> {

@@ -139,19 +139,64 @@ fn reads_what_other_exporters_write() {
 }
 
 #[test]
+fn model_exchange_states_and_the_interface_choice() {
+    let xml = XML
+        .replace(
+            r#"<CoSimulation modelIdentifier="m"/>"#,
+            r#"<ModelExchange modelIdentifier="m_me"/>"#,
+        )
+        .replace(
+            r#"causality="output"><Real/>"#,
+            r#"causality="output"><Real derivative="1" nominal="2"/>"#,
+        )
+        .replace(
+            "</Outputs>",
+            r#"</Outputs><Derivatives><Unknown index="5"/><Unknown index="3"/></Derivatives>"#,
+        )
+        .replace(r#"guid="g""#, r#"guid="g" numberOfEventIndicators="3""#);
+    let mut md = ModelDescription::parse(&xml).unwrap();
+    assert_eq!(md.interface, Interface::ModelExchange);
+    assert_eq!(md.model_identifier, "m_me");
+    assert_eq!(md.states, vec![(0, 4), (0, 2)]);
+    assert_eq!(md.number_of_event_indicators, 3);
+    assert_eq!(md.variables[2].nominal, Some(2.0));
+    let e = md.select(Interface::CoSimulation).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("no <CoSimulation> element: it offers ModelExchange only"),
+        "{e}"
+    );
+    let both = XML.replace(
+        r#"<CoSimulation modelIdentifier="m"/>"#,
+        r#"<ModelExchange modelIdentifier="m_me"/><CoSimulation modelIdentifier="m"/>"#,
+    );
+    let mut md = ModelDescription::parse(&both).unwrap();
+    assert_eq!(
+        (md.interface, md.model_identifier.as_str()),
+        (Interface::CoSimulation, "m")
+    );
+    md.select(Interface::ModelExchange).unwrap();
+    assert_eq!(md.model_identifier, "m_me");
+    assert!(
+        md.capabilities.can_handle_variable_step,
+        "the master's solver takes any step"
+    );
+}
+
+#[test]
 fn refuses_what_is_broken_naming_it() {
     let cases: [(String, &str); 9] = [
         ("<x/>".into(), "root element is <x>"),
         (
             XML.replace(r#"<CoSimulation modelIdentifier="m"/>"#, ""),
-            "not a Co-Simulation FMU",
+            "neither a <CoSimulation> nor a <ModelExchange> element",
         ),
         (
             XML.replace(
-                r#"<CoSimulation modelIdentifier="m"/>"#,
-                r#"<ModelExchange modelIdentifier="m"/>"#,
+                "</Outputs>",
+                r#"</Outputs><Derivatives><Unknown index="3"/></Derivatives>"#,
             ),
-            "Model Exchange only",
+            "names a, which has no derivative attribute",
         ),
         (
             XML.replace(r#"fmiVersion="2.0""#, r#"fmiVersion="3.0""#),
