@@ -69,12 +69,14 @@ impl Rhs for FmuRhs<'_> {
     }
 }
 
-/// Did any indicator change its domain (z > 0 against z <= 0, as FMI 2.0 defines an event)?
+/// Did any indicator change its domain (z > 0 against z <= 0, as FMI 2.0 defines an event)? An
+/// indicator exactly zero where the integration starts (an event just put the state there, as
+/// a bounce or leaving a stop does) is not an event when it moves off zero, as in CVODE.
 fn crossed(before: &[f64], after: &[f64]) -> bool {
     before
         .iter()
         .zip(after)
-        .any(|(a, b)| (*a > 0.0) != (*b > 0.0))
+        .any(|(a, b)| *a != 0.0 && (*a > 0.0) != (*b > 0.0))
 }
 
 fn read_states(slave: &mut Slave, c: &mut Continuous, t: f64) -> Result<()> {
