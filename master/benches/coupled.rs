@@ -1,9 +1,11 @@
 //! One coupled SphereRobot communication step in the master (target/fmu/SphereRobot.ssp, built by
 //! build-tools): without recording, and with every output recorded as CSV, once into a file and
-//! once with the text discarded (formatting without the disk).
+//! once with the text discarded (formatting without the disk); and the `circle` loop with the plant
+//! through either interface.
 use criterion::{Criterion, criterion_group, criterion_main};
-use master::execution::{Execution, Observer, Options};
+use master::execution::{Choice, Execution, Observer, Options, Tolerances};
 use master::observer::CsvObserver;
+use master::system::model_description::Interface;
 use master::system::ssp;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -56,5 +58,36 @@ fn coupled(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, coupled);
+/// The `circle` loop with the plant as Model Exchange (integrated by the master at rtol 1e-8)
+/// against the plant as Co-Simulation (its exact step), in the same run.
+fn plant_interfaces(c: &mut Criterion) {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target/fmu/SphereRobot.ssp");
+    let system = ssp::load(&path).expect("target/fmu/SphereRobot.ssp: run the packager first");
+    let mut group = c.benchmark_group("circle loop step h=0.01");
+    for (label, interface) in [
+        ("plant as CS", Interface::CoSimulation),
+        ("plant as ME, rtol 1e-8", Interface::ModelExchange),
+    ] {
+        let options = Options {
+            interfaces: vec![("plant".to_string(), Choice::Only(interface))],
+            tolerances: Tolerances {
+                rtol: 1e-8,
+                atol: None,
+            },
+            ..Options::default()
+        };
+        let mut execution = Execution::new(&system, &options).unwrap();
+        execution.initialize(1e9).unwrap();
+        let mut k = 0usize;
+        group.bench_function(label, |b| {
+            b.iter(|| {
+                execution.communication_point(k, H, None, false).unwrap();
+                k += 1;
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, coupled, plant_interfaces);
 criterion_main!(benches);
