@@ -232,3 +232,109 @@ fn bad_model_exchange_calls_are_refused_with_a_reason() {
     );
     assert_eq!(cs.derivatives(N).unwrap_err(), fmi2Error);
 }
+
+/// The Model Exchange functions in every state an ME instance reaches, against the standard's
+/// state table (FMI 2.0 section 3.2.3), written out here independently of the runtime's masks.
+#[test]
+fn model_exchange_functions_follow_the_state_table() {
+    #[derive(Debug, Clone, Copy, PartialEq)]
+    enum At {
+        Instantiated,
+        Initialization,
+        Event,
+        Continuous,
+        Terminated,
+    }
+    use At::*;
+    let reach = |at: At| {
+        let s = S::new_model_exchange("table");
+        if at == Instantiated {
+            return s;
+        }
+        assert_eq!(s.setup(0.0, None), fmi2OK);
+        assert_eq!(s.enter_initialization_mode(), fmi2OK);
+        if at == Initialization {
+            return s;
+        }
+        assert_eq!(s.exit_initialization_mode(), fmi2OK);
+        s.new_discrete_states().unwrap();
+        match at {
+            Event => {}
+            Continuous => assert_eq!(s.enter_continuous_time_mode(), fmi2OK),
+            _ => assert_eq!(s.terminate(), fmi2OK),
+        }
+        s
+    };
+    type Call = fn(&S) -> fmi2_slave::ffi::fmi2Status;
+    fn status<T>(r: Result<T, fmi2_slave::ffi::fmi2Status>) -> fmi2_slave::ffi::fmi2Status {
+        r.map_or_else(|e| e, |_| fmi2OK)
+    }
+    let calls: [(&str, Call, &[At]); 11] = [
+        (
+            "fmi2EnterEventMode",
+            |s| s.enter_event_mode(),
+            &[Event, Continuous],
+        ),
+        (
+            "fmi2NewDiscreteStates",
+            |s| status(s.new_discrete_states()),
+            &[Event],
+        ),
+        (
+            "fmi2EnterContinuousTimeMode",
+            |s| s.enter_continuous_time_mode(),
+            &[Event],
+        ),
+        (
+            "fmi2CompletedIntegratorStep",
+            |s| status(s.completed_integrator_step()),
+            &[Continuous],
+        ),
+        ("fmi2SetTime", |s| s.set_time(0.0), &[Event, Continuous]),
+        (
+            "fmi2SetContinuousStates",
+            |s| s.set_continuous_states(&[0.0; 5]),
+            &[Continuous],
+        ),
+        (
+            "fmi2GetEventIndicators",
+            |s| status(s.event_indicators(2)),
+            &[Initialization, Event, Continuous, Terminated],
+        ),
+        (
+            "fmi2GetContinuousStates",
+            |s| status(s.continuous_states(N)),
+            &[Initialization, Event, Continuous, Terminated],
+        ),
+        (
+            "fmi2GetDerivatives",
+            |s| status(s.derivatives(N)),
+            &[Event, Continuous, Terminated],
+        ),
+        (
+            "fmi2GetNominalsOfContinuousStates",
+            |s| status(s.nominals(N)),
+            &[Instantiated, Event, Continuous, Terminated],
+        ),
+        ("fmi2DoStep", |s| s.do_step(0.0, 0.1), &[]),
+    ];
+    let mut wrong = Vec::new();
+    for at in [Instantiated, Initialization, Event, Continuous, Terminated] {
+        for (name, call, allowed) in &calls {
+            let s = reach(at);
+            let got = call(&s);
+            let expected = if allowed.contains(&at) {
+                fmi2OK
+            } else {
+                fmi2Error
+            };
+            if got != expected {
+                wrong.push(format!("{name} in {at:?}: {got:?}, expected {expected:?}"));
+            }
+            if expected == fmi2Error && !s.last_message().contains("illegal call") {
+                wrong.push(format!("{name} in {at:?}: {}", s.last_message()));
+            }
+        }
+    }
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+}
