@@ -105,6 +105,8 @@ pub struct Variable {
 pub struct Fmu {
     pub guid: String,
     pub model_identifier: String,
+    /// The model description offers Model Exchange too.
+    pub model_exchange: bool,
     pub variables: Vec<Variable>,
     pub resource_uri: String,
     pub api: Api,
@@ -155,6 +157,7 @@ impl Fmu {
             .and_then(|n| n.attribute("modelIdentifier"))
             .ok_or("no CoSimulation modelIdentifier")?
             .to_string();
+        let model_exchange = root.children().any(|n| n.has_tag_name("ModelExchange"));
         let variables = root
             .descendants()
             .filter(|n| n.has_tag_name("ScalarVariable"))
@@ -183,6 +186,7 @@ impl Fmu {
         Ok(Fmu {
             guid,
             model_identifier,
+            model_exchange,
             variables,
             resource_uri: file_uri(&resources),
             api,

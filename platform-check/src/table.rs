@@ -232,12 +232,14 @@ pub fn hostile(fmu: &Fmu, report: &mut Report) {
         fmu.instantiate_with("h", fmi2CoSimulation, None, None),
         "fmuGUID is NULL",
     );
-    expect_null(
-        report,
-        "instantiate\tModel Exchange",
-        fmu.instantiate_with("h", fmi2ModelExchange, Some(&guid), None),
-        "Co-Simulation",
-    );
+    let me = fmu.instantiate_with("h", fmi2ModelExchange, Some(&guid), None);
+    if fmu.model_exchange {
+        // Offered: it must instantiate (and is freed at once).
+        let ok = me.is_ok();
+        report.record("instantiate\tModel Exchange", OK, &[], ok);
+    } else {
+        expect_null(report, "instantiate\tModel Exchange", me, "Co-Simulation");
+    }
     // SAFETY: NULL callbacks: the FMU must answer NULL without calling anything.
     let c = unsafe {
         (fmu.api.instantiate)(
