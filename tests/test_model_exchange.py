@@ -228,3 +228,31 @@ def test_a_bad_model_exchange_fmu_stops_the_run_naming_the_fmu_the_time_and_the_
     ok = run(cosim, ssd, tmp_path / "ok.csv", 2.0, 0.5, "--rtol", "1e-10")
     assert re.search(r"bad: state event at t = 0\.69314718", ok.stderr)
     assert columns(tmp_path / "ok.csv")["bad.x"][-1] == pytest.approx(math.exp(-2.0), rel=1e-5)
+
+
+def test_a_step_event_asked_by_fmi2_completed_integrator_step_runs_the_event_iteration(cosim, bad_me_fmu, tmp_path):
+    # Fault 4: at its first completed step from t = 1 on it asks for an event and doubles x there, so
+    # x = 2 exp(-t) afterwards, wherever the step ended.
+    ssd = write_ssd(tmp_path / "s.ssd", [("bad", bad_me_fmu, "ModelExchange", {"fault": ("Integer", "4")})])
+    p = subprocess.run([cosim, "-vv", "run", str(ssd), "--stop", "2", "--step", "0.5", "--rtol", "1e-10",
+                        "--out", str(tmp_path / "out.csv")], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert re.search(r"bad: step event at t = 1\b", p.stderr), p.stderr
+    x = columns(tmp_path / "out.csv")["bad.x"]
+    assert x[1] == pytest.approx(math.exp(-0.5), rel=1e-8)
+    assert x[2] == pytest.approx(2 * math.exp(-1.0), rel=1e-8), "the event at t = 1 is in the row of t = 1"
+    assert x[-1] == pytest.approx(2 * math.exp(-2.0), rel=1e-8)
+
+
+def test_the_absolute_tolerance_is_honoured(cosim, tmp_path):
+    ssd = write_ssd(tmp_path / "s.ssd", [("m", reference("Dahlquist"), "ModelExchange", {})])
+    errors = []
+    for atol in ["1e-3", "1e-10"]:
+        p = run(cosim, ssd, tmp_path / "out.csv", 10.0, 1.0, "--rtol", "1e-10", "--atol", atol)
+        steps = int(re.search(r"(\d+) steps \(", p.stdout).group(1))
+        out = columns(tmp_path / "out.csv")
+        errors.append((steps, np.max(np.abs(out["m.x"] - np.exp(-out["time"])))))
+    (loose_steps, loose), (tight_steps, tight) = errors
+    assert loose_steps < tight_steps and tight < 1e-9 < loose, errors
+    p = run(cosim, ssd, tmp_path / "out.csv", 1.0, 0.5, "--atol=0", check=False)
+    assert p.returncode == 2 and "not a positive number" in p.stderr

@@ -2,7 +2,8 @@
  * x' = -x from x = 1, one event indicator x - 0.5 (crossed at t = ln 2).
  * Integer parameter `fault` (vr 0): 0 behaves; 1 NaN derivatives from t = 0.5 on;
  * 2 an event iteration that never settles (newDiscreteStatesNeeded stays true after t = 0);
- * 3 fmi2CompletedIntegratorStep fails from t = 0.5 on.
+ * 3 fmi2CompletedIntegratorStep fails from t = 0.5 on;
+ * 4 behaves, but asks for a step event at its first completed step from t = 1 on, where it doubles x.
  * Only what an importer of Model Exchange calls is here; it is test data, not a model. */
 #include <math.h>
 #include <stdlib.h>
@@ -23,7 +24,7 @@ typedef struct {
 #define EXPORT __attribute__((visibility("default")))
 
 typedef struct {
-    int fault;
+    int fault, doubled;
     double time, x;
 } Bad;
 
@@ -49,6 +50,7 @@ EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component c) { return fmi2OK; }
 EXPORT fmi2Status fmi2Terminate(fmi2Component c) { return fmi2OK; }
 EXPORT fmi2Status fmi2Reset(fmi2Component c) {
     ((Bad *)c)->x = 1.0;
+    ((Bad *)c)->doubled = 0;
     return fmi2OK;
 }
 EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference *vr, size_t n, fmi2Real *v) {
@@ -92,10 +94,15 @@ EXPORT fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference *vr, s
 EXPORT fmi2Status fmi2EnterEventMode(fmi2Component c) { return fmi2OK; }
 EXPORT fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
     Bad *b = c;
+    int step_event = b->fault == 4 && b->time >= 1.0 && !b->doubled;
+    if (step_event) {
+        b->doubled = 1;
+        b->x *= 2.0;
+    }
     info->newDiscreteStatesNeeded = b->fault == 2 && b->time > 0.0;
     info->terminateSimulation = 0;
     info->nominalsOfContinuousStatesChanged = 0;
-    info->valuesOfContinuousStatesChanged = 0;
+    info->valuesOfContinuousStatesChanged = step_event;
     info->nextEventTimeDefined = 0;
     info->nextEventTime = 0.0;
     return fmi2OK;
@@ -104,7 +111,7 @@ EXPORT fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) { return fmi2OK; 
 EXPORT fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean no_set, fmi2Boolean *event,
                                               fmi2Boolean *terminate) {
     Bad *b = c;
-    *event = 0;
+    *event = b->fault == 4 && b->time >= 1.0 && !b->doubled;
     *terminate = 0;
     return b->fault == 3 && b->time >= 0.5 ? fmi2Error : fmi2OK;
 }
