@@ -107,6 +107,8 @@ pub struct Fmu {
     pub model_identifier: String,
     /// The model description offers Model Exchange too.
     pub model_exchange: bool,
+    /// `providesDirectionalDerivative="true"` on `<CoSimulation>`.
+    pub directional_derivatives: bool,
     pub variables: Vec<Variable>,
     pub resource_uri: String,
     pub api: Api,
@@ -158,6 +160,11 @@ impl Fmu {
             .ok_or("no CoSimulation modelIdentifier")?
             .to_string();
         let model_exchange = root.children().any(|n| n.has_tag_name("ModelExchange"));
+        let directional_derivatives = root
+            .children()
+            .find(|n| n.has_tag_name("CoSimulation"))
+            .and_then(|n| n.attribute("providesDirectionalDerivative"))
+            == Some("true");
         let variables = root
             .descendants()
             .filter(|n| n.has_tag_name("ScalarVariable"))
@@ -187,6 +194,7 @@ impl Fmu {
             guid,
             model_identifier,
             model_exchange,
+            directional_derivatives,
             variables,
             resource_uri: file_uri(&resources),
             api,

@@ -138,15 +138,29 @@ fn call(s: &Instance, state: State, call: Call, donor: &Instance) -> Status {
                 }
                 status
             }
-            Call::GetDirectionalDerivative => (api.get_directional_derivative)(
-                c,
-                vr.as_ptr(),
-                1,
-                vr.as_ptr(),
-                1,
-                [1.0].as_ptr(),
-                real.as_mut_ptr(),
-            ),
+            Call::GetDirectionalDerivative => {
+                // An FMU that provides them is asked d(first output)/d(first input).
+                let output = s
+                    .fmu
+                    .variables
+                    .iter()
+                    .find(|v| v.causality == "output" && v.type_name == "Real")
+                    .map_or(0, |v| v.value_reference);
+                let (unknown, known) = if s.fmu.directional_derivatives {
+                    ([output], [input.unwrap_or(0)])
+                } else {
+                    (vr, vr)
+                };
+                (api.get_directional_derivative)(
+                    c,
+                    unknown.as_ptr(),
+                    1,
+                    known.as_ptr(),
+                    1,
+                    [1.0].as_ptr(),
+                    real.as_mut_ptr(),
+                )
+            }
             Call::SetRealInputDerivatives => {
                 (api.set_real_input_derivatives)(c, vr.as_ptr(), 1, [1].as_ptr(), [0.0].as_ptr())
             }
@@ -186,7 +200,12 @@ pub fn state_machine(fmu: &Fmu, report: &mut Report) {
             let status = call(&s, state, c, &donor);
             let log = s.messages();
             let ok = if standard_allows(c, machine) {
-                let legal = c.legal_status() as Status;
+                let provided = c == Call::GetDirectionalDerivative && fmu.directional_derivatives;
+                let legal = if provided {
+                    OK
+                } else {
+                    c.legal_status() as Status
+                };
                 status == legal
                     && (status != ERROR || log.iter().any(|m| m.contains("not supported")))
             } else {
