@@ -37,8 +37,6 @@ pub(super) struct Continuous {
     solver: Dopri5,
     tolerances: Tolerances,
     next_time_event: Option<f64>,
-    /// Connected inputs change at communication points: each is an event.
-    pub(super) inputs_change: bool,
     pub(super) events: u64,
 }
 
@@ -50,10 +48,7 @@ struct FmuRhs<'a> {
 impl Rhs for FmuRhs<'_> {
     fn derivatives(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<()> {
         let s = &mut *self.slave;
-        let r = s.instance.set_time(t);
-        check(s, "fmi2SetTime", t, r)?;
-        let r = s.instance.set_continuous_states(x);
-        check(s, "fmi2SetContinuousStates", t, r)?;
+        put(s, t, x)?;
         let r = s.instance.get_derivatives(dx);
         check(s, "fmi2GetDerivatives", t, r)?;
         if let Some(i) = dx.iter().position(|d| !d.is_finite()) {
@@ -67,6 +62,14 @@ impl Rhs for FmuRhs<'_> {
         }
         Ok(())
     }
+}
+
+/// Time and states into the FMU.
+fn put(slave: &mut Slave, t: f64, x: &[f64]) -> Result<()> {
+    let r = slave.instance.set_time(t);
+    check(slave, "fmi2SetTime", t, r)?;
+    let r = slave.instance.set_continuous_states(x);
+    check(slave, "fmi2SetContinuousStates", t, r)
 }
 
 /// Did any indicator change its domain (z > 0 against z <= 0, as FMI 2.0 defines an event)? An
@@ -149,7 +152,6 @@ impl Continuous {
             solver: Dopri5::new(nx, tolerances.rtol, vec![tolerances.rtol; nx]),
             tolerances,
             next_time_event: None,
-            inputs_change: false,
             events: 0,
         };
         set_tolerances(slave, &mut c, t0)?;
@@ -157,9 +159,10 @@ impl Continuous {
         Ok(c)
     }
 
-    /// Before the inputs are set at a communication point.
+    /// Before the inputs are set at a communication point (connected inputs change there: each
+    /// communication point is an event for an instance that has them).
     pub(super) fn before_inputs(&mut self, slave: &mut Slave, t: f64) -> Result<()> {
-        if self.inputs_change {
+        if slave.receives_inputs {
             let r = slave.instance.enter_event_mode();
             check(slave, "fmi2EnterEventMode", t, r)?;
         }
@@ -168,7 +171,7 @@ impl Continuous {
 
     /// After the inputs are set: the new inputs are an event.
     pub(super) fn after_inputs(&mut self, slave: &mut Slave, t: f64) -> Result<()> {
-        if self.inputs_change {
+        if slave.receives_inputs {
             finish_event(slave, self, t)?;
         }
         Ok(())
@@ -236,10 +239,7 @@ impl Continuous {
     /// Time and states into the FMU (after an accepted step, the solver's last call may have been
     /// a rejected trial).
     fn put(&mut self, slave: &mut Slave, t: f64) -> Result<()> {
-        let r = slave.instance.set_time(t);
-        check(slave, "fmi2SetTime", t, r)?;
-        let r = slave.instance.set_continuous_states(&self.x);
-        check(slave, "fmi2SetContinuousStates", t, r)
+        put(slave, t, &self.x)
     }
 
     /// The earliest domain change in `(lo, hi]` by bisection on the dense output; the FMU and

@@ -448,9 +448,7 @@ impl Execution {
             let r = s.instance.exit_initialization_mode();
             check(s, "fmi2ExitInitializationMode", t0, r)?;
             if s.md.interface == Interface::ModelExchange {
-                let mut c = Continuous::start(s, t0, self.tolerances)?;
-                c.inputs_change = s.receives_inputs;
-                s.continuous = Some(c);
+                s.continuous = Some(Continuous::start(s, t0, self.tolerances)?);
             }
         }
         for s in &mut self.slaves {

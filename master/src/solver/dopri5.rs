@@ -69,6 +69,9 @@ pub struct Dopri5 {
     /// `k[0]` holds f(t, x) for the current point (first same as last).
     fresh: bool,
     trial: Vec<f64>,
+    /// Scratch for the stage arguments and the error estimate: no allocation per step.
+    stage: Vec<f64>,
+    err: Vec<f64>,
     pub stats: Stats,
 }
 
@@ -86,6 +89,8 @@ impl Dopri5 {
             k: [v(), v(), v(), v(), v(), v(), v()],
             fresh: false,
             trial: v(),
+            stage: v(),
+            err: v(),
             stats: Stats::default(),
         }
     }
@@ -171,7 +176,7 @@ impl Dopri5 {
             }
             self.stages(rhs, t, x, h)?;
             let n = x.len();
-            let mut err = vec![0.0; n];
+            let mut err = std::mem::take(&mut self.err);
             for i in 0..n {
                 let k = &self.k;
                 err[i] = h
@@ -183,6 +188,7 @@ impl Dopri5 {
                         + E7 * k[6][i]);
             }
             let e = self.norm(x, &self.trial, &err);
+            self.err = err;
             if !e.is_finite() {
                 self.stats.rejected += 1;
                 self.h = h * 0.2;
@@ -213,14 +219,27 @@ impl Dopri5 {
     }
 
     fn stages(&mut self, rhs: &mut dyn Rhs, t: f64, x: &[f64], h: f64) -> Result<()> {
+        let mut y = std::mem::take(&mut self.stage);
+        let r = self.stages_with(rhs, t, x, h, &mut y);
+        self.stage = y;
+        r
+    }
+
+    fn stages_with(
+        &mut self,
+        rhs: &mut dyn Rhs,
+        t: f64,
+        x: &[f64],
+        h: f64,
+        y: &mut [f64],
+    ) -> Result<()> {
         let n = x.len();
-        let mut y = vec![0.0; n];
         macro_rules! stage {
             ($k:expr, $c:expr, |$i:ident| $sum:expr) => {
                 for $i in 0..n {
                     y[$i] = x[$i] + h * $sum;
                 }
-                self.eval(rhs, t + $c * h, &y, $k)?;
+                self.eval(rhs, t + $c * h, y, $k)?;
             };
         }
         stage!(1, C2, |i| A21 * self.k[0][i]);

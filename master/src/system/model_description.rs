@@ -518,24 +518,34 @@ fn interface_info(node: Node, what: &str) -> Result<InterfaceInfo> {
     })
 }
 
+/// The 0-based variable index an `<Unknown index="...">` of ModelStructure/`list` names, and the
+/// attribute as written.
+fn unknown_index<'a>(
+    u: Node<'a, '_>,
+    list: &str,
+    variables: &[ScalarVariable],
+) -> Result<(usize, &'a str)> {
+    let raw = u.attribute("index").unwrap_or("");
+    let index = raw
+        .trim()
+        .parse::<usize>()
+        .ok()
+        .filter(|&i| i >= 1 && i <= variables.len())
+        .with_context(|| {
+            format!(
+                "ModelStructure/{list}: <Unknown index=\"{raw}\"> names no variable (there are {})",
+                variables.len()
+            )
+        })?;
+    Ok((index - 1, raw))
+}
+
 /// The continuous states, from ModelStructure/Derivatives (their order is the state vector's).
 fn parse_states(root: Node, variables: &[ScalarVariable]) -> Result<Vec<(usize, usize)>> {
     let list = element(root, "ModelStructure").and_then(|s| element(s, "Derivatives"));
     let mut states = Vec::new();
     for u in list.into_iter().flat_map(|l| elements(l, "Unknown")) {
-        let raw = u.attribute("index").unwrap_or("");
-        let index = raw
-            .trim()
-            .parse::<usize>()
-            .ok()
-            .filter(|&i| i >= 1 && i <= variables.len())
-            .with_context(|| {
-                format!(
-                    "ModelStructure/Derivatives: <Unknown index=\"{raw}\"> names no variable (there are {})",
-                    variables.len()
-                )
-            })?
-            - 1;
+        let (index, raw) = unknown_index(u, "Derivatives", variables)?;
         let v = &variables[index];
         let state = v.derivative.with_context(|| {
             format!(
@@ -564,19 +574,7 @@ fn parse_outputs(root: Node, variables: &[ScalarVariable]) -> Result<Vec<(usize,
     };
     let mut outputs = Vec::new();
     for u in elements(list, "Unknown") {
-        let raw = u.attribute("index").unwrap_or("");
-        let index = raw
-            .trim()
-            .parse::<usize>()
-            .ok()
-            .filter(|&i| i >= 1 && i <= variables.len())
-            .with_context(|| {
-                format!(
-                    "ModelStructure/Outputs: <Unknown index=\"{raw}\"> names no variable (there are {})",
-                    variables.len()
-                )
-            })?
-            - 1;
+        let (index, raw) = unknown_index(u, "Outputs", variables)?;
         let v = &variables[index];
         if v.causality != Causality::Output {
             bail!(
