@@ -14,6 +14,8 @@ step "cargo clippy (warnings are errors)"
 cargo clippy --workspace --all-targets -q -- -D warnings
 cargo clippy --manifest-path fuzz/Cargo.toml --all-targets -q -- -D warnings
 
+ensure_testdata
+
 # The master's tests and pytest use the packaged FMUs and the release cosim binary.
 package_fmus
 ensure_platform_tools
@@ -37,10 +39,12 @@ ensure_venv
 
 step "pytest with FMPy"
 set +e
-"$VENV/bin/python" -m pytest tests -q -p no:cacheprovider
+"$VENV/bin/python" -m pytest tests -q -rs -p no:cacheprovider
 rc=$?
 set -e
 [ "$rc" = 5 ] && { echo "pytest collected no test" >&2; exit 1; }
 [ "$rc" = 0 ] || exit "$rc"
 echo
-echo "all tests passed: $passed Rust tests, pytest above"
+skipped=$(grep -c '^SKIPPED ' target/cargo-test.log || true)
+echo "all tests passed: $passed Rust tests ($skipped skipped for missing test data), pytest above"
+grep '^SKIPPED ' target/cargo-test.log || true

@@ -54,6 +54,19 @@ ensure_venv() {
     echo "$want" > "$stamp"
 }
 
+# The third-party test FMUs: found ($SPHERE_FMU_TESTDATA, ../shared/thirdparty, the cache
+# target/testdata) or fetched from upstream into the cache (cargo run -p testdata -- fetch). Without
+# them the tests that need them are skipped by name; under CI (CI=true) that is a failure.
+ensure_testdata() {
+    step "third-party test data (testdata status; fetch what is missing)"
+    if cargo run --release -q -p testdata -- fetch --missing; then return 0; fi
+    if [ "${CI:-}" = true ] || [ "${CI:-}" = 1 ]; then
+        echo "third-party test data missing and CI=true: failing (see README, Test data)" >&2
+        exit 1
+    fi
+    echo "third-party test data missing: the tests that need it will be reported as skipped"
+}
+
 # The paper's four scenarios through the master: CSV, PNG plots, metrics.md.
 run_paper() {
     step "running the paper's scenarios with the co-simulation master into ${1:-results}/"

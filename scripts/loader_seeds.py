@@ -1,7 +1,7 @@
 """Seeds for the loaders' fuzz target (fuzz/fuzz_targets/loaders.rs), one file per input, the first
 byte naming the loader. `--ours DIR` writes the ones made from this project's own files (the
 committed corpus); `--thirdparty DIR` writes the third-party FMUs' model descriptions, read from
-../shared/thirdparty at run time (they are test data, never copied into the repository)."""
+wherever the testdata crate finds them at run time (they are test data, never copied into the repository)."""
 import argparse
 import hashlib
 import io
@@ -96,8 +96,13 @@ def ours(folder):
 
 
 def thirdparty(folder):
-    shared = ROOT.parent / "shared" / "thirdparty"
-    for fmu in sorted(shared.glob("*/*.fmu")):
+    import testdata
+    found = testdata.locate("reference-fmus", "osp-quarter-truck")
+    for name, (path, why) in found.items():
+        if path is None:
+            print(f"loader seeds: {name} skipped: {why}")
+    fmus = [fmu for path, _ in found.values() if path for fmu in pathlib.Path(path).glob("*.fmu")]
+    for fmu in sorted(fmus):
         with zipfile.ZipFile(fmu) as z:
             md = z.read("modelDescription.xml")
         write(folder, b"\x00" + md)

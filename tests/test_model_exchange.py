@@ -11,18 +11,16 @@ import zipfile
 import numpy as np
 import pytest
 from fmpy import simulate_fmu
+from thirdparty_data import thirdparty
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
-REFERENCE = ROOT.parent / "shared" / "thirdparty" / "reference-fmus"
 HEAD = ('<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
         'xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="T">'
         '<ssd:System name="T"><ssd:Elements>')
 
 
 def reference(name):
-    p = REFERENCE / f"{name}.fmu"
-    assert p.exists(), f"{p} is missing: the third-party test FMUs are required"
-    return str(p)
+    return thirdparty(f"reference-fmus/{name}.fmu")
 
 
 def write_ssd(path, components, connections=""):

@@ -1,4 +1,4 @@
-"""cosim on FMUs other tools exported (../shared/thirdparty), against a hand-written FMPy FMU2Slave
+"""cosim on FMUs other tools exported (found as tests/thirdparty_data.py says), against a hand-written FMPy FMU2Slave
 loop in the same order (bit for bit), and its Jacobi mode against libcosim (an execution built
 through its API). The loop follows cosim's documented initialization order: instantiate,
 fmi2SetupExperiment, start values, fmi2EnterInitializationMode, the connected values exchanged,
@@ -12,13 +12,7 @@ import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
-THIRDPARTY = pathlib.Path(__file__).resolve().parent.parent.parent / "shared" / "thirdparty"
-
-
-def thirdparty(path):
-    p = THIRDPARTY / path
-    assert p.exists(), f"{p} is missing: the third-party test FMUs are required"
-    return str(p)
+from thirdparty_data import thirdparty
 
 
 def read_csv(path):

@@ -71,7 +71,7 @@ fn plant_interfaces(c: &mut Criterion) {
         let options = Options {
             interfaces: vec![("plant".to_string(), Choice::Only(interface))],
             tolerances: Tolerances {
-                rtol: 1e-8,
+                rtol: Some(1e-8),
                 atol: None,
             },
             ..Options::default()

@@ -3,26 +3,12 @@
 
 use crate::algorithm;
 use crate::execution::Choice;
+use crate::system::files::{self, FileKind};
 use crate::system::model_description::ModelDescription;
 use crate::system::{resolve, ssp};
 use anyhow::{Context, Result};
 use std::fmt::Write;
 use std::path::Path;
-
-fn read_model_description(fmu: &Path) -> Result<ModelDescription> {
-    let file = std::fs::File::open(fmu).with_context(|| format!("opening {}", fmu.display()))?;
-    let mut zip = zip::ZipArchive::new(file)
-        .with_context(|| format!("{} is not a zip archive", fmu.display()))?;
-    let mut text = String::new();
-    std::io::Read::read_to_string(
-        &mut zip
-            .by_name("modelDescription.xml")
-            .with_context(|| format!("{} has no modelDescription.xml", fmu.display()))?,
-        &mut text,
-    )
-    .with_context(|| format!("{}: reading modelDescription.xml", fmu.display()))?;
-    ModelDescription::parse(&text).with_context(|| fmu.display().to_string())
-}
 
 fn cell(s: &str) -> String {
     s.replace('|', "\\|").replace('\n', " ")
@@ -72,8 +58,20 @@ pub fn describe_fmu(md: &ModelDescription) -> String {
             md.number_of_event_indicators
         );
     }
-    if let Some(t) = md.default_stop_time {
-        let _ = writeln!(out, "  default stop time: {t}");
+    for v in &md.violations {
+        let _ = writeln!(out, "  warning (FMI 2.0 rule): {v}");
+    }
+    let e = &md.default_experiment;
+    if *e != Default::default() {
+        let show = |v: Option<f64>| v.map_or("-".to_string(), |v| v.to_string());
+        let _ = writeln!(
+            out,
+            "  default experiment: start {}, stop {}, step {}, tolerance {}",
+            show(e.start),
+            show(e.stop),
+            show(e.step),
+            show(e.tolerance)
+        );
     }
     let _ = writeln!(
         out,
@@ -130,7 +128,10 @@ fn describe_system(path: &Path, interfaces: &[(String, Choice)]) -> Result<Strin
     let system = ssp::load(path)?;
     let mut mds = Vec::new();
     for c in &system.components {
-        mds.push(read_model_description(&c.fmu).with_context(|| format!("component {}", c.name))?);
+        mds.push(
+            files::read_model_description(&c.fmu)
+                .with_context(|| format!("component {}", c.name))?,
+        );
     }
     let refs: Vec<&ModelDescription> = mds.iter().collect();
     let resolved = resolve::resolve(&system, &refs)?;
@@ -214,13 +215,8 @@ fn describe_system(path: &Path, interfaces: &[(String, Choice)]) -> Result<Strin
 }
 
 pub fn inspect(path: &Path, interfaces: &[(String, Choice)]) -> Result<String> {
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase())
-        .unwrap_or_default();
-    match ext.as_str() {
-        "fmu" => Ok(describe_fmu(&read_model_description(path)?)),
-        "ssp" | "ssd" => describe_system(path, interfaces),
-        _ => anyhow::bail!("{}: expected an .fmu, .ssp or .ssd file", path.display()),
+    match files::kind(path)? {
+        FileKind::Fmu => Ok(describe_fmu(&files::read_model_description(path)?)),
+        FileKind::Ssp | FileKind::Ssd => describe_system(path, interfaces),
     }
 }

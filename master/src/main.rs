@@ -7,7 +7,7 @@ use master::algorithm::Scheme;
 use master::execution::{Choice, Execution, Observer, Options, Override, Tolerances};
 use master::experiments::{self, plots};
 use master::observer::CsvObserver;
-use master::system::ssp;
+use master::system::files;
 use sphere_math::scenario::{STEP, paper_scenarios};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -39,13 +39,15 @@ struct Cli {
 
 #[derive(Args, Clone)]
 struct Coupling {
-    /// Start value INSTANCE.VARIABLE=VALUE, applied before initialization (repeatable).
+    /// Start value INSTANCE.VARIABLE=VALUE (for one FMU: VARIABLE=VALUE), applied before
+    /// initialization (repeatable).
     #[arg(long = "set", value_name = "INSTANCE.VAR=VALUE")]
-    set: Vec<Override>,
+    set: Vec<String>,
     /// Step all FMUs in parallel from the previous values (Jacobi) instead of in feedthrough order.
     #[arg(long)]
     jacobi: bool,
-    /// Start values the FMU does not hold after initialization are errors (default: warnings).
+    /// Warnings become errors: start values the FMU does not hold after initialization, and
+    /// model descriptions that break FMI 2.0's rules.
     #[arg(long)]
     strict: bool,
     /// Algebraic loops: converged when no value changes by more than TOL * max(1, |value|).
@@ -56,9 +58,11 @@ struct Coupling {
     loop_max_iterations: usize,
     #[command(flatten)]
     interfaces: InterfaceArgs,
-    /// Model Exchange FMUs: the solver's relative tolerance.
-    #[arg(long, value_name = "TOL", default_value_t = 1e-6, value_parser = positive)]
-    rtol: f64,
+    /// Relative tolerance for every FMU: given to fmi2SetupExperiment (Co-Simulation and Model
+    /// Exchange) and to the solver of Model Exchange FMUs [default: each model's DefaultExperiment
+    /// tolerance; where it has none, Co-Simulation FMUs get none and the solver 1e-6].
+    #[arg(long, value_name = "TOL", value_parser = positive)]
+    rtol: Option<f64>,
     /// Model Exchange FMUs: absolute tolerance of a state of nominal 1 (scaled by each state's
     /// nominal value) [default: --rtol, as FMPy does].
     #[arg(long, value_name = "TOL", value_parser = positive)]
@@ -68,16 +72,33 @@ struct Coupling {
 #[derive(Args, Clone)]
 struct InterfaceArgs {
     /// Run INSTANCE through this interface: cs (CoSimulation), me (ModelExchange) or any;
-    /// overrides the system's implementation attribute (repeatable).
+    /// overrides the system's implementation attribute (repeatable; for one FMU: cs|me|any).
     #[arg(long = "interface", value_name = "INSTANCE=cs|me|any", value_parser = interface_choice)]
     interface: Vec<(String, Choice)>,
 }
 
+/// `INSTANCE=cs|me|any`, or a bare choice (the instance left empty: one FMU run alone).
 fn interface_choice(s: &str) -> Result<(String, Choice), String> {
-    let (name, choice) = s
-        .split_once('=')
-        .ok_or_else(|| format!("`{s}`: expected INSTANCE=cs|me|any"))?;
-    Ok((name.trim().to_string(), choice.trim().parse()?))
+    match s.split_once('=') {
+        Some((name, choice)) => Ok((name.trim().to_string(), choice.trim().parse()?)),
+        None => Ok((String::new(), s.trim().parse()?)),
+    }
+}
+
+/// Bare `--interface` choices belong to the one FMU; a system needs the instance named.
+fn interfaces_for(
+    list: &[(String, Choice)],
+    single: Option<&str>,
+) -> Result<Vec<(String, Choice)>> {
+    list.iter()
+        .map(|(name, choice)| match (name.is_empty(), single) {
+            (true, Some(instance)) => Ok((instance.to_string(), *choice)),
+            (true, None) => {
+                bail!("--interface: name the instance (INSTANCE=cs|me|any) for a system")
+            }
+            (false, _) => Ok((name.clone(), *choice)),
+        })
+        .collect()
 }
 
 fn positive(s: &str) -> Result<f64, String> {
@@ -89,20 +110,23 @@ fn positive(s: &str) -> Result<f64, String> {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Simulate a system and write every communication point to CSV.
+    /// Simulate a system, or one FMU alone, and write every communication point to CSV.
     Run {
-        /// The system: a .ssp archive or a .ssd file.
+        /// The system (a .ssp archive or a .ssd file) or one FMU (.fmu).
         system: PathBuf,
-        /// Stop time in s [default: the system's DefaultExperiment stopTime].
+        /// Stop time in s [default: the DefaultExperiment stopTime; for an FMU without one,
+        /// start + 1 s, as fmpy simulate].
         #[arg(long)]
         stop: Option<f64>,
-        /// Communication step in s.
-        #[arg(long, default_value_t = STEP)]
-        step: f64,
+        /// Communication step in s [default: a system 0.01; an FMU its DefaultExperiment
+        /// stepSize, else 10^(round(log10(stop - start)) - 3), as fmpy simulate].
+        #[arg(long)]
+        step: Option<f64>,
         /// The CSV file to write; without it nothing is recorded (a timing run).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Record only these variables (comma-separated INSTANCE.VAR) [default: every Real output].
+        /// Record only these variables (comma-separated INSTANCE.VAR; for one FMU: VAR)
+        /// [default: every output].
         #[arg(long, value_delimiter = ',')]
         record: Vec<String>,
         #[command(flatten)]
@@ -203,7 +227,7 @@ enum Command {
     },
 }
 
-/// The packaged system must exist before anything runs on it.
+/// The packaged system must exist, and be a system, before anything runs on it.
 fn require_packaged(ssp_file: &Path) -> Result<()> {
     if !ssp_file.exists() {
         bail!(
@@ -211,7 +235,7 @@ fn require_packaged(ssp_file: &Path) -> Result<()> {
             ssp_file.display()
         );
     }
-    Ok(())
+    files::require_system(ssp_file).map(|_| ())
 }
 
 fn jobs_or_cpus(jobs: Option<usize>) -> usize {
@@ -260,15 +284,35 @@ fn noise_study(
     Ok(text)
 }
 
-/// FMUs log (so that warnings such as an unstable gain choice reach the user) unless -q.
-fn options(c: &Coupling, quiet: bool) -> Options {
-    Options {
+/// FMUs log (so that warnings such as an unstable gain choice reach the user) unless -q. `single`
+/// is the instance of one FMU run alone: bare variable names refer to it.
+fn options(c: &Coupling, quiet: bool, single: Option<&str>) -> Result<Options> {
+    let overrides = c
+        .set
+        .iter()
+        .map(|text| match single {
+            Some(instance) => {
+                let (name, value) = text
+                    .split_once('=')
+                    .with_context(|| format!("--set {text}: expected VARIABLE=VALUE"))?;
+                Ok(Override {
+                    instance: instance.to_string(),
+                    variable: name.trim().to_string(),
+                    value: value.trim().to_string(),
+                })
+            }
+            None => text
+                .parse::<Override>()
+                .map_err(|e| anyhow::anyhow!("--set {e}")),
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(Options {
         scheme: if c.jacobi {
             Scheme::Jacobi
         } else {
             Scheme::GaussSeidel
         },
-        overrides: c.set.clone(),
+        overrides,
         record: None,
         fmu_logging: !quiet,
         strict: c.strict,
@@ -276,12 +320,12 @@ fn options(c: &Coupling, quiet: bool) -> Options {
             tolerance: c.loop_tolerance,
             max_iterations: c.loop_max_iterations.max(2),
         },
-        interfaces: c.interfaces.interface.clone(),
+        interfaces: interfaces_for(&c.interfaces.interface, single)?,
         tolerances: Tolerances {
             rtol: c.rtol,
             atol: c.atol,
         },
-    }
+    })
 }
 
 fn progress_bar(label: &str) -> ProgressBar {
@@ -295,12 +339,15 @@ fn progress_bar(label: &str) -> ProgressBar {
     bar
 }
 
-fn parse_record(list: &[String]) -> Result<Option<Vec<(String, String)>>> {
+fn parse_record(list: &[String], single: Option<&str>) -> Result<Option<Vec<(String, String)>>> {
     if list.is_empty() {
         return Ok(None);
     }
     list.iter()
         .map(|r| {
+            if let Some(instance) = single {
+                return Ok((instance.to_string(), r.trim().to_string()));
+            }
             r.split_once('.')
                 .map(|(i, v)| (i.trim().to_string(), v.trim().to_string()))
                 .with_context(|| format!("--record {r}: expected INSTANCE.VARIABLE"))
@@ -312,19 +359,33 @@ fn parse_record(list: &[String]) -> Result<Option<Vec<(String, String)>>> {
 fn run(
     system: &Path,
     stop: Option<f64>,
-    step: f64,
+    step: Option<f64>,
     out: Option<&Path>,
     record: &[String],
-    opts: Options,
+    coupling: &Coupling,
+    quiet: bool,
 ) -> Result<()> {
-    let structure = ssp::load(system)?;
-    let stop = match stop.or(structure.stop_time) {
-        Some(s) => s,
-        None => bail!(
+    let loaded = files::load(system)?;
+    let structure = loaded.structure;
+    let single = loaded
+        .single
+        .as_ref()
+        .map(|(instance, _)| instance.as_str());
+    let stop = match (stop.or(structure.stop_time), single) {
+        (Some(s), _) => s,
+        // As fmpy simulate: one second when the model suggests nothing.
+        (None, Some(_)) => structure.start_time + 1.0,
+        (None, None) => bail!(
             "no --stop given and {} has no DefaultExperiment stopTime",
             system.display()
         ),
     };
+    let step = match (step, &loaded.single) {
+        (Some(h), _) => h,
+        (None, Some((_, md))) => files::default_step(md, structure.start_time, stop),
+        (None, None) => STEP,
+    };
+    let opts = options(coupling, quiet, single)?;
     if out.is_none() && !record.is_empty() {
         bail!("--record needs --out (the file to record into)");
     }
@@ -333,19 +394,37 @@ fn run(
         record: if out.is_none() {
             Some(Vec::new())
         } else {
-            parse_record(record)?
+            parse_record(record, single)?
         },
         ..opts
     };
     let mut execution = Execution::new(&structure, &opts)?;
+    // One FMU alone: columns by the bare variable names, as fmpy writes them.
+    let columns: Vec<String> = match single {
+        Some(instance) => execution
+            .columns()
+            .iter()
+            .map(|c| c[instance.len() + 1..].to_string())
+            .collect(),
+        None => execution.columns().to_vec(),
+    };
     let mut csv = match out {
         Some(out) => Some(CsvObserver::create_typed(
             out,
-            execution.columns(),
+            &columns,
             execution.column_kinds(),
         )?),
         None => None,
     };
+    for (name, tolerance, origin) in execution.tolerance_report() {
+        match tolerance {
+            Some(t) => println!("{name}: relative tolerance {t} ({})", origin.describe()),
+            None => println!(
+                "{name}: no tolerance ({}; fmi2SetupExperiment with toleranceDefined = false)",
+                origin.describe()
+            ),
+        }
+    }
     let bar = progress_bar("simulating");
     let observer = csv.as_mut().map(|c| c as &mut dyn Observer);
     let result = execution.run(stop, step, observer, &|k, n| {
@@ -366,8 +445,8 @@ fn run(
     let steps = execution.steps(stop, step)?;
     for (name, stats, events) in execution.solver_report() {
         println!(
-            "{name}: Model Exchange, Dormand-Prince 5(4) at rtol {}: {} steps ({} rejected), {} derivative evaluations, {events} event iterations",
-            opts.tolerances.rtol, stats.accepted, stats.rejected, stats.evaluations
+            "{name}: Model Exchange, Dormand-Prince 5(4): {} steps ({} rejected), {} derivative evaluations, {events} event iterations",
+            stats.accepted, stats.rejected, stats.evaluations
         );
     }
     if execution.has_loops() {
@@ -590,7 +669,8 @@ fn main() -> ExitCode {
             *step,
             out.as_deref(),
             record,
-            options(coupling, cli.quiet),
+            coupling,
+            cli.quiet,
         ),
         Command::Inspect { path, interfaces } => {
             master::inspect::inspect(path, &interfaces.interface).map(|text| print!("{text}"))
@@ -628,13 +708,8 @@ fn main() -> ExitCode {
             step,
             noise_seeds,
             coupling,
-        } => paper(
-            out_dir,
-            ssp,
-            *step,
-            *noise_seeds,
-            options(coupling, cli.quiet),
-        ),
+        } => options(coupling, cli.quiet, None)
+            .and_then(|opts| paper(out_dir, ssp, *step, *noise_seeds, opts)),
         Command::NoiseStudy {
             scenarios,
             out_dir,

@@ -1,4 +1,4 @@
-//! `cosim` on FMUs other tools exported (../shared/thirdparty), in SSD files written here: every
+//! `cosim` on FMUs other tools exported (found by the testdata crate), in SSD files written here: every
 //! FMI type through connections, transformations, unit conversion, nested systems, parameter
 //! bindings at several levels and mappings, algebraic loops, capability flags. Expected values are
 //! worked out by hand from the Reference FMUs' documented behaviour (Feedthrough: each output
@@ -8,20 +8,17 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn thirdparty(path: &str) -> String {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/thirdparty");
-    assert!(
-        dir.is_dir(),
-        "{} is missing: the third-party test FMUs are required",
-        dir.display()
-    );
-    let p = dir.join(path);
-    assert!(p.exists(), "{} is missing", p.display());
-    p.canonicalize().unwrap().display().to_string()
+/// A third-party test file (see the testdata crate); a test without it is reported as skipped.
+macro_rules! thirdparty {
+    ($path:expr) => {
+        testdata::require_or_skip!(&$path).display().to_string()
+    };
 }
 
-fn feedthrough() -> String {
-    thirdparty("reference-fmus/Feedthrough.fmu")
+macro_rules! feedthrough {
+    () => {
+        thirdparty!("reference-fmus/Feedthrough.fmu")
+    };
 }
 
 fn cosim(args: &[&str]) -> Output {
@@ -144,7 +141,7 @@ fn run_to_csv(ssd: &Path, out: &Path, extra: &[&str]) -> (String, String) {
 #[test]
 fn every_type_flows_through_a_chain_of_feedthroughs() {
     let dir = tempfile::tempdir().unwrap();
-    let ft = feedthrough();
+    let ft = feedthrough!();
     let mut conns = String::new();
     for (o, i) in TYPES {
         conns.push_str(&connection("a", o, "b", i, ""));
@@ -239,7 +236,7 @@ fn every_type_flows_through_a_chain_of_feedthroughs() {
 #[test]
 fn transformations_act_on_connections() {
     let dir = tempfile::tempdir().unwrap();
-    let ft = feedthrough();
+    let ft = feedthrough!();
     let body = format!(
         r#"<ssd:System name="T"><ssd:Elements>{}{}</ssd:Elements><ssd:Connections>{}{}{}{}{}</ssd:Connections></ssd:System>"#,
         component(
@@ -340,7 +337,7 @@ fn transformations_act_on_connections() {
 #[test]
 fn units_convert_between_connectors() {
     let dir = tempfile::tempdir().unwrap();
-    let ft = feedthrough();
+    let ft = feedthrough!();
     let units = r#"<ssd:Units><ssc:Unit name="km"><ssc:BaseUnit m="1" factor="1000"/></ssc:Unit><ssc:Unit name="m"><ssc:BaseUnit m="1"/></ssc:Unit><ssc:Unit name="degC"><ssc:BaseUnit K="1" offset="273.15"/></ssc:Unit><ssc:Unit name="K"><ssc:BaseUnit K="1"/></ssc:Unit></ssd:Units>"#;
     let connector = |name: &str, kind: &str, unit: &str| {
         format!(
@@ -447,7 +444,7 @@ fn units_convert_between_connectors() {
 #[test]
 fn nested_systems_flatten_with_hierarchical_names_and_parameter_levels() {
     let dir = tempfile::tempdir().unwrap();
-    let ft = feedthrough();
+    let ft = feedthrough!();
     // root: a -> sub.in -> sub.b -> sub.out -> c; root and sub bind parameters of sub.b.
     let sub = format!(
         r#"<ssd:System name="sub"><ssd:Connectors><ssd:Connector name="in" kind="input"/><ssd:Connector name="out" kind="output"/><ssd:Connector name="k" kind="parameter"><ssc:Real/></ssd:Connector></ssd:Connectors>{}<ssd:Elements>{}</ssd:Elements><ssd:Connections>{}{}{}</ssd:Connections></ssd:System>"#,
@@ -560,7 +557,7 @@ fn nested_systems_flatten_with_hierarchical_names_and_parameter_levels() {
 #[test]
 fn parameter_mappings_rename_and_transform() {
     let dir = tempfile::tempdir().unwrap();
-    let ft = feedthrough();
+    let ft = feedthrough!();
     write(
         dir.path(),
         "values.ssv",
@@ -603,7 +600,7 @@ fn parameter_mappings_rename_and_transform() {
 #[test]
 fn an_algebraic_loop_is_solved_by_iteration_or_reported() {
     let dir = tempfile::tempdir().unwrap();
-    let ft = feedthrough();
+    let ft = feedthrough!();
     // x = a.out feeds b.in; b.out feeds a.in through 0.5 x + 1: the fixed point is x = 2.
     let looped = |factor: &str| {
         format!(
@@ -678,9 +675,8 @@ fn an_algebraic_loop_is_solved_by_iteration_or_reported() {
 }
 
 /// Feedthrough.fmu with its modelDescription.xml edited: flags and what other exporters write.
-fn variant(dir: &Path, name: &str, edit: impl Fn(&str) -> String) -> String {
-    let src = feedthrough();
-    let mut zip = zip::ZipArchive::new(std::fs::File::open(&src).unwrap()).unwrap();
+fn variant(src: &str, dir: &Path, name: &str, edit: impl Fn(&str) -> String) -> String {
+    let mut zip = zip::ZipArchive::new(std::fs::File::open(src).unwrap()).unwrap();
     let path = dir.join(format!("{name}.fmu"));
     let mut w = zip::ZipWriter::new(std::fs::File::create(&path).unwrap());
     for i in 0..zip.len() {
@@ -706,6 +702,7 @@ fn variant(dir: &Path, name: &str, edit: impl Fn(&str) -> String) -> String {
 
 #[test]
 fn capability_flags_are_honoured() {
+    let ft = feedthrough!();
     let dir = tempfile::tempdir().unwrap();
     let two = |fmu: &str| {
         format!(
@@ -714,7 +711,7 @@ fn capability_flags_are_honoured() {
             component("b", fmu, "")
         )
     };
-    let once = variant(dir.path(), "Once", |x| {
+    let once = variant(&ft, dir.path(), "Once", |x| {
         x.replacen(
             "<CoSimulation",
             r#"<CoSimulation canBeInstantiatedOnlyOncePerProcess="true""#,
@@ -729,7 +726,7 @@ fn capability_flags_are_honoured() {
             "canBeInstantiatedOnlyOncePerProcess=\"true\"",
         ],
     );
-    let fixed = variant(dir.path(), "Fixed", |x| {
+    let fixed = variant(&ft, dir.path(), "Fixed", |x| {
         x.replace(
             r#"canHandleVariableCommunicationStepSize="true""#,
             r#"canHandleVariableCommunicationStepSize="false""#,
@@ -757,7 +754,7 @@ fn capability_flags_are_honoured() {
         "--step",
         "0.25",
     ]);
-    let tool = variant(dir.path(), "Tool", |x| {
+    let tool = variant(&ft, dir.path(), "Tool", |x| {
         x.replacen(
             "<CoSimulation",
             r#"<CoSimulation needsExecutionTool="true""#,
@@ -777,8 +774,9 @@ fn capability_flags_are_honoured() {
 
 #[test]
 fn model_descriptions_other_exporters_write_load() {
+    let ft = feedthrough!();
     let dir = tempfile::tempdir().unwrap();
-    let dymola = variant(dir.path(), "Dymola", |x| {
+    let dymola = variant(&ft, dir.path(), "Dymola", |x| {
         x.replacen(
             "<fmiModelDescription",
             r#"<fmiModelDescription xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" author="A. Modeler" xsi:noNamespaceSchemaLocation="fmiModelDescription.xsd""#,
@@ -813,7 +811,7 @@ fn model_descriptions_other_exporters_write_load() {
         "{insp}"
     );
     // Broken ones name the problem.
-    let broken = variant(dir.path(), "Broken", |x| {
+    let broken = variant(&ft, dir.path(), "Broken", |x| {
         x.replace(
             r#"<Unknown index="7" dependencies="6" dependenciesKind="constant"/>"#,
             r#"<Unknown index="6"/>"#,
@@ -834,7 +832,7 @@ fn reference_fmus_run_alone() {
         ("BouncingBall", "3", "0.01", "h"),
         ("Stair", "10", "0.2", "counter"),
     ] {
-        let fmu = thirdparty(&format!("reference-fmus/{name}.fmu"));
+        let fmu = thirdparty!(&format!("reference-fmus/{name}.fmu"));
         let ssd = system(
             dir.path(),
             &format!(
@@ -880,12 +878,12 @@ fn the_quarter_truck_keeps_its_osp_configuration() {
         r#"<ssd:System name="truck"><ssd:Elements>{}{}</ssd:Elements><ssd:Connections>{}{}</ssd:Connections></ssd:System>"#,
         component(
             "chassis",
-            &thirdparty("osp-quarter-truck/Chassis.fmu"),
+            &thirdparty!("osp-quarter-truck/Chassis.fmu"),
             &params("400")
         ),
         component(
             "wheel",
-            &thirdparty("osp-quarter-truck/Wheel.fmu"),
+            &thirdparty!("osp-quarter-truck/Wheel.fmu"),
             &params("40")
         ),
         connection("chassis", "velocity", "wheel", "in_vel", ""),
@@ -923,7 +921,7 @@ fn the_quarter_truck_keeps_its_osp_configuration() {
 #[test]
 fn a_loop_through_every_type_settles_on_its_fixed_point() {
     let dir = tempfile::tempdir().unwrap();
-    let ft = feedthrough();
+    let ft = feedthrough!();
     // a -> b plain; b -> a through a transformation whose fixed point is known.
     let back = [
         r#"<ssc:LinearTransformation factor="0.5" offset="1"/>"#,
@@ -970,7 +968,7 @@ fn a_loop_through_every_type_settles_on_its_fixed_point() {
 fn bad_systems_exit_with_a_message_never_a_panic() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let ft = feedthrough();
+    let ft = feedthrough!();
     let one = |inner: &str, extra: &str| {
         format!(
             r#"<ssd:System name="T"><ssd:Elements>{}</ssd:Elements>{extra}</ssd:System>"#,
@@ -1099,7 +1097,7 @@ fn bad_systems_exit_with_a_message_never_a_panic() {
     );
     refused(
         &["inspect", d.join("bad.ssv").to_str().unwrap()],
-        &["expected an .fmu, .ssp or .ssd file"],
+        &["expected an FMU, an SSP archive or an SSD file"],
     );
 }
 
@@ -1123,10 +1121,92 @@ fn an_ssp_archive_carries_its_fmus_and_parameter_files() {
     w.start_file("resources/a.ssv", options).unwrap();
     w.write_all(ssv.as_bytes()).unwrap();
     w.start_file("resources/Feedthrough.fmu", options).unwrap();
-    w.write_all(&std::fs::read(feedthrough()).unwrap()).unwrap();
+    w.write_all(&std::fs::read(feedthrough!()).unwrap())
+        .unwrap();
     w.finish().unwrap();
     let out = dir.path().join("p.csv");
     run_to_csv(&ssp, &out, &["--record", "a.Int32_output"]);
     let (h, rows) = read_csv(&out);
     assert_eq!(column(&h, &rows, "a.Int32_output"), ["42", "42", "42"]);
+}
+
+/// What other tools write and run: units that cannot be converted pass unconverted with a
+/// warning naming the connection or parameter and both units; identical names need no
+/// definition; an empty startElement/endElement is the system itself.
+#[test]
+fn units_without_definitions_pass_with_a_warning_and_empty_elements_mean_the_system() {
+    let dir = tempfile::tempdir().unwrap();
+    let ft = feedthrough!();
+    let connector = |name: &str, kind: &str, unit: &str| {
+        let unit = if unit.is_empty() {
+            String::new()
+        } else {
+            format!(r#" unit="{unit}""#)
+        };
+        format!(r#"<ssd:Connector name="{name}" kind="{kind}"><ssc:Real{unit}/></ssd:Connector>"#)
+    };
+    let a = component(
+        "a",
+        &ft,
+        &format!(
+            "<ssd:Connectors>{}{}</ssd:Connectors>",
+            connector("Float64_continuous_output", "output", "L/min"),
+            connector("Float64_discrete_output", "output", "bar"),
+        ),
+    );
+    let b = component(
+        "b",
+        &ft,
+        &format!(
+            "<ssd:Connectors>{}{}{}</ssd:Connectors>",
+            connector("Float64_continuous_input", "input", ""),
+            connector("Float64_discrete_input", "input", "bar"),
+            connector("Float64_tunable_parameter", "parameter", "m"),
+        ),
+    );
+    // The root system's parameter, in `[m]`, bound to b's parameter in `m`: no definitions.
+    let parameter = r#"<ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="p"><ssv:Parameters><ssv:Parameter name="b.Float64_tunable_parameter"><ssv:Real value="7" unit="[m]"/></ssv:Parameter></ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>"#;
+    let conns = connection(
+        "a",
+        "Float64_continuous_output",
+        "b",
+        "Float64_continuous_input",
+        "",
+    ) + &connection("a", "Float64_discrete_output", "b", "Float64_discrete_input", "")
+        // OMSimulator's way to name the system's own connector: an empty element.
+        + r#"<ssd:Connection startElement="" startConnector="level" endElement="a" endConnector="Float64_continuous_input"/>"#;
+    let body = format!(
+        r#"<ssd:System name="T"><ssd:Connectors><ssd:Connector name="level" kind="parameter"><ssc:Real/></ssd:Connector></ssd:Connectors><ssd:Elements>{a}{b}</ssd:Elements><ssd:Connections>{conns}</ssd:Connections>{}</ssd:System>"#,
+        parameter.replace(
+            "</ssv:Parameters>",
+            r#"<ssv:Parameter name="level"><ssv:Real value="2.5"/></ssv:Parameter></ssv:Parameters>"#
+        )
+    );
+    let out = dir.path().join("u.csv");
+    let (_, err) = run_to_csv(
+        &system(dir.path(), &body),
+        &out,
+        &[
+            "--record",
+            "b.Float64_continuous_output,b.Float64_tunable_parameter",
+        ],
+    );
+    assert!(
+        err.contains("connection a.Float64_continuous_output -> b.Float64_continuous_input: unit `L/min` into no unit: one end has no unit, so the value passes unconverted"),
+        "{err}"
+    );
+    assert!(
+        err.contains("parameter b.Float64_tunable_parameter")
+            && err.contains("unit `[m]` into `m`: `[m]` has no definition (no BaseUnit), so the value passes unconverted"),
+        "{err}"
+    );
+    assert!(
+        !err.contains("`bar`"),
+        "identical names need no conversion: {err}"
+    );
+    let (h, rows) = read_csv(&out);
+    // The system connector's 2.5 reached a's input through the empty startElement, and passed
+    // unconverted from L/min into b.
+    assert_eq!(column(&h, &rows, "b.Float64_continuous_output")[1], "2.5");
+    assert_eq!(column(&h, &rows, "b.Float64_tunable_parameter")[0], "7.0");
 }

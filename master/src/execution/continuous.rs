@@ -11,31 +11,15 @@ use anyhow::{Result, anyhow, bail};
 /// Rounds of `fmi2NewDiscreteStates` before an event iteration counts as not settling.
 const MAX_EVENT_ROUNDS: usize = 100;
 
-/// `--rtol` / `--atol` for the Model Exchange FMUs.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Tolerances {
-    pub rtol: f64,
-    /// Absolute tolerance of a state whose nominal value is 1 (scaled by each state's nominal);
-    /// `None`: the relative tolerance, as FMPy does.
-    pub atol: Option<f64>,
-}
-
-impl Default for Tolerances {
-    fn default() -> Self {
-        Tolerances {
-            rtol: 1e-6,
-            atol: None,
-        }
-    }
-}
-
 /// The integration state of one Model Exchange slave between calls.
 pub(super) struct Continuous {
     x: Vec<f64>,
     z: Vec<f64>,
     z_trial: Vec<f64>,
     solver: Dopri5,
-    tolerances: Tolerances,
+    rtol: f64,
+    /// For a state of nominal 1; `None`: `rtol`.
+    atol: Option<f64>,
     next_time_event: Option<f64>,
     pub(super) events: u64,
 }
@@ -122,7 +106,7 @@ fn set_tolerances(slave: &mut Slave, c: &mut Continuous, t: f64) -> Result<()> {
         let r = slave.instance.get_nominals(&mut nominals);
         check(slave, "fmi2GetNominalsOfContinuousStates", t, r)?;
     }
-    let atol = c.tolerances.atol.unwrap_or(c.tolerances.rtol);
+    let atol = c.atol.unwrap_or(c.rtol);
     // A nonsensical nominal (zero, negative, NaN) falls back to 1.
     c.solver.atol = nominals
         .iter()
@@ -143,14 +127,20 @@ fn finish_event(slave: &mut Slave, c: &mut Continuous, t: f64) -> Result<()> {
 
 impl Continuous {
     /// After `fmi2ExitInitializationMode` (the FMU is in event mode): the initial event iteration.
-    pub(super) fn start(slave: &mut Slave, t0: f64, tolerances: Tolerances) -> Result<Continuous> {
+    pub(super) fn start(
+        slave: &mut Slave,
+        t0: f64,
+        rtol: f64,
+        atol: Option<f64>,
+    ) -> Result<Continuous> {
         let (nx, nz) = (slave.md.states.len(), slave.md.number_of_event_indicators);
         let mut c = Continuous {
             x: vec![0.0; nx],
             z: vec![0.0; nz],
             z_trial: vec![0.0; nz],
-            solver: Dopri5::new(nx, tolerances.rtol, vec![tolerances.rtol; nx]),
-            tolerances,
+            solver: Dopri5::new(nx, rtol, vec![rtol; nx]),
+            rtol,
+            atol,
             next_time_event: None,
             events: 0,
         };

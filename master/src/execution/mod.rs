@@ -5,10 +5,11 @@
 mod continuous;
 mod exchange;
 mod slave;
+mod tolerance;
 
-pub use continuous::Tolerances;
 pub use exchange::{LoopSettings, LoopStats};
 pub use slave::Choice;
+pub use tolerance::{DEFAULT_ME_RTOL, Origin, Tolerances};
 
 use crate::algorithm::{self, Scheme};
 use crate::system::model_description::Interface;
@@ -159,6 +160,24 @@ fn split_name(slaves: &[Slave], instance: &str, variable: &str) -> Result<(usize
         .ok_or_else(|| find_instance(instance, slaves).unwrap_err())
 }
 
+/// The FMI 2.0 rules an FMU's model description breaks, each as a warning naming the instance,
+/// the FMU, the variable and the rule; `--strict` makes the first an error.
+fn report_violations(
+    instance: &str,
+    fmu: &std::path::Path,
+    md: &crate::system::model_description::ModelDescription,
+    strict: bool,
+) -> Result<()> {
+    for v in &md.violations {
+        let text = format!("{instance} ({}): {v}", fmu.display());
+        if strict {
+            bail!("{text} (--strict)");
+        }
+        log::warn!("{text}");
+    }
+    Ok(())
+}
+
 impl Execution {
     pub fn new(system: &SystemStructure, options: &Options) -> Result<Execution> {
         let mut slaves: Vec<Slave> = Vec::new();
@@ -177,6 +196,7 @@ impl Execution {
                 .find(|(n, _)| *n == c.name)
                 .map_or(from_system, |(_, ch)| *ch);
             let slave = Slave::load(&c.name, &c.fmu, choice, options.fmu_logging)?;
+            report_violations(&c.name, &c.fmu, &slave.md, options.strict)?;
             if let Some(other) = slaves.iter().find(|s| s.md.guid == slave.md.guid)
                 && slave
                     .md
@@ -435,8 +455,7 @@ impl Execution {
         self.exchange.reseed();
         for s in &mut self.slaves {
             s.continuous = None;
-            let tolerance =
-                (s.md.interface == Interface::ModelExchange).then_some(self.tolerances.rtol);
+            let (tolerance, _) = self.tolerances.for_fmu(&s.md);
             let r = s.instance.setup_experiment(tolerance, t0, stop);
             check(s, "fmi2SetupExperiment", t0, r)?;
             s.apply_start_values(t0)?;
@@ -448,7 +467,8 @@ impl Execution {
             let r = s.instance.exit_initialization_mode();
             check(s, "fmi2ExitInitializationMode", t0, r)?;
             if s.md.interface == Interface::ModelExchange {
-                s.continuous = Some(Continuous::start(s, t0, self.tolerances)?);
+                let rtol = self.tolerances.for_fmu(&s.md).0.unwrap_or(DEFAULT_ME_RTOL);
+                s.continuous = Some(Continuous::start(s, t0, rtol, self.tolerances.atol)?);
             }
         }
         for s in &mut self.slaves {
@@ -588,6 +608,18 @@ impl Execution {
             }
         }
         Ok(())
+    }
+
+    /// Per instance: the relative tolerance given to `fmi2SetupExperiment` (and the solver), and
+    /// where it came from.
+    pub fn tolerance_report(&self) -> Vec<(String, Option<f64>, Origin)> {
+        self.slaves
+            .iter()
+            .map(|s| {
+                let (t, origin) = self.tolerances.for_fmu(&s.md);
+                (s.name.clone(), t, origin)
+            })
+            .collect()
     }
 
     /// Per Model Exchange instance: (name, solver steps accepted, rejected, right-hand side

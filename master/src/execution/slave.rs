@@ -124,6 +124,14 @@ impl Slave {
                 fmu.display()
             );
         }
+        let kind = crate::system::files::kind(fmu).with_context(|| format!("component {name}"))?;
+        if kind != crate::system::files::FileKind::Fmu {
+            bail!(
+                "component {name}: {} is {}, not an FMU",
+                fmu.display(),
+                kind.describe()
+            );
+        }
         let dir = archive::unpack(fmu, "cosim-fmu").with_context(|| format!("component {name}"))?;
         let xml = std::fs::read_to_string(dir.path().join("modelDescription.xml")).with_context(
             || {

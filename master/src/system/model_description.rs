@@ -167,7 +167,18 @@ pub struct ModelDescription {
     pub units: Vec<Unit>,
     /// (output variable index, the input variable indices it depends on).
     pub outputs: Vec<(usize, Vec<usize>)>,
-    pub default_stop_time: Option<f64>,
+    pub default_experiment: DefaultExperiment,
+    /// FMI 2.0 rules the description breaks whose meaning is clear (warnings; `--strict`: errors).
+    pub violations: Vec<Violation>,
+}
+
+/// `<DefaultExperiment>`: what the exporter suggests, each attribute where given.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct DefaultExperiment {
+    pub start: Option<f64>,
+    pub stop: Option<f64>,
+    pub step: Option<f64>,
+    pub tolerance: Option<f64>,
 }
 
 fn elements<'a, 'i>(node: Node<'a, 'i>, name: &'static str) -> impl Iterator<Item = Node<'a, 'i>> {
@@ -307,13 +318,21 @@ impl ModelDescription {
             }
         }
         let variables = parse_variables(root, &enumerations, &type_units)?;
-        let outputs = parse_outputs(root, &variables)?;
+        let (outputs, unlisted_outputs) = parse_outputs(root, &variables)?;
         let states = parse_states(root, &variables)?;
-        let default_stop_time = match element(root, "DefaultExperiment") {
-            Some(d) => number(d, "stopTime", "<DefaultExperiment>")?,
-            None => None,
+        let default_experiment = match element(root, "DefaultExperiment") {
+            Some(d) => {
+                let what = "<DefaultExperiment>";
+                DefaultExperiment {
+                    start: number(d, "startTime", what)?,
+                    stop: number(d, "stopTime", what)?,
+                    step: number(d, "stepSize", what)?,
+                    tolerance: number(d, "tolerance", what)?,
+                }
+            }
+            None => DefaultExperiment::default(),
         };
-        Ok(ModelDescription {
+        let mut md = ModelDescription {
             model_name: root.attribute("modelName").unwrap_or("").to_string(),
             model_identifier: chosen.model_identifier,
             guid,
@@ -329,8 +348,21 @@ impl ModelDescription {
             enumerations,
             units,
             outputs,
-            default_stop_time,
-        })
+            default_experiment,
+            violations: Vec::new(),
+        };
+        let (clear, unclear): (Vec<_>, Vec<_>) = rules::check(&md, &unlisted_outputs)
+            .into_iter()
+            .partition(|v| v.clear);
+        if !unclear.is_empty() {
+            let list: Vec<String> = unclear.iter().map(|v| v.to_string()).collect();
+            bail!(
+                "the model description breaks FMI 2.0 rules and cannot be read soundly:\n  {}",
+                list.join("\n  ")
+            );
+        }
+        md.violations = clear;
+        Ok(md)
     }
 
     /// Drive the FMU through `interface`: its model identifier (the binary's name) and flags.
@@ -558,19 +590,25 @@ fn parse_states(root: Node, variables: &[ScalarVariable]) -> Result<Vec<(usize, 
     Ok(states)
 }
 
-fn parse_outputs(root: Node, variables: &[ScalarVariable]) -> Result<Vec<(usize, Vec<usize>)>> {
+/// (output variable index, the input variable indices it depends on), per output.
+type Outputs = Vec<(usize, Vec<usize>)>;
+
+/// ModelStructure/Outputs with their dependencies, and the outputs it leaves out (added as
+/// depending on every input, the safe reading).
+fn parse_outputs(root: Node, variables: &[ScalarVariable]) -> Result<(Outputs, Vec<usize>)> {
     let inputs: Vec<usize> = (0..variables.len())
         .filter(|&i| variables[i].causality == Causality::Input)
         .collect();
     let structure = element(root, "ModelStructure");
     let Some(list) = structure.and_then(|s| element(s, "Outputs")) else {
         // No ModelStructure outputs: every output may depend on every input.
-        return Ok(variables
+        let all = variables
             .iter()
             .enumerate()
             .filter(|(_, v)| v.causality == Causality::Output)
             .map(|(i, _)| (i, inputs.clone()))
-            .collect());
+            .collect();
+        return Ok((all, Vec::new()));
     };
     let mut outputs = Vec::new();
     for u in elements(list, "Unknown") {
@@ -610,13 +648,18 @@ fn parse_outputs(root: Node, variables: &[ScalarVariable]) -> Result<Vec<(usize,
         outputs.push((index, deps));
     }
     // Outputs the list forgot still exist; they may depend on anything.
+    let mut unlisted = Vec::new();
     for (i, v) in variables.iter().enumerate() {
         if v.causality == Causality::Output && !outputs.iter().any(|(o, _)| *o == i) {
             outputs.push((i, inputs.clone()));
+            unlisted.push(i);
         }
     }
-    Ok(outputs)
+    Ok((outputs, unlisted))
 }
+
+mod rules;
+pub use rules::Violation;
 
 #[cfg(test)]
 mod tests;

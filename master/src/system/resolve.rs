@@ -5,7 +5,7 @@
 //! later bindings win within a level), with values coerced to the variable's type.
 
 use super::model_description::{Causality, ModelDescription, ScalarVariable, VarType, Variability};
-use super::units::{Linear, Unit, conversion};
+use super::units::{Linear, Unit, convert_or_warn};
 use super::{Assignment, Connection, Endpoint, SystemStructure, Transform, Value};
 use anyhow::{Context, Result, bail};
 use std::collections::{HashMap, HashSet, VecDeque};
@@ -442,13 +442,11 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
                 let unit_conversion = if suppress || sink_var.var_type != VarType::Real {
                     None
                 } else {
-                    match (
-                        endpoint_unit(system, &lookup, &c, &v)?,
-                        endpoint_unit(system, &lookup, component, connector)?,
-                    ) {
-                        (Some(a), Some(b)) => conversion(&a, &b).with_context(|| label.clone())?,
-                        _ => None,
-                    }
+                    convert_or_warn(
+                        endpoint_unit(system, &lookup, &c, &v)?.as_ref(),
+                        endpoint_unit(system, &lookup, component, connector)?.as_ref(),
+                        &label,
+                    )?
                 };
                 out.connections.push(Connection {
                     from: (c, v),
@@ -491,23 +489,22 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
         } = &a.target
         {
             let md = lookup.md(component)?;
-            let Some(vi) = md.index_of(connector) else {
+            if md.index_of(connector).is_none() {
                 unmatched.push(format!(
                     "{component}.{connector} ({}): {} has no variable {connector}",
                     a.origin, md.model_identifier
                 ));
                 continue;
-            };
-            let v = &md.variables[vi];
+            }
             let value = match (&a.unit, &a.value) {
-                (Some(u), Value::Real(r)) => match variable_unit(md, v) {
-                    Some(vu) => {
-                        let c = conversion(u, &vu)
-                            .with_context(|| format!("{component}.{connector} ({})", a.origin))?;
-                        Value::Real(c.map_or(*r, |c| c.apply(*r)))
-                    }
-                    None => a.value.clone(),
-                },
+                (Some(u), Value::Real(r)) => {
+                    let c = convert_or_warn(
+                        Some(u),
+                        endpoint_unit(system, &lookup, component, connector)?.as_ref(),
+                        &format!("parameter {component}.{connector} ({})", a.origin),
+                    )?;
+                    Value::Real(c.map_or(*r, |c| c.apply(*r)))
+                }
                 _ => a.value.clone(),
             };
             consider(

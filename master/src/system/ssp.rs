@@ -25,9 +25,8 @@ pub fn load(path: &Path) -> Result<SystemStructure> {
             path.display()
         );
     }
-    let is_archive = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("ssp"));
+    // By content: an FMU or a stray file given as the system gets a message saying what it is.
+    let is_archive = super::files::require_system(path)? == super::files::FileKind::Ssp;
     if is_archive {
         let dir = archive::unpack(path, "cosim-ssp")?;
         let ssd = dir.path().join("SystemStructure.ssd");
@@ -335,27 +334,31 @@ impl Reader<'_> {
         )?;
         let end = |element: &str, connector: &str| -> Result<Endpoint> {
             let c = required(k, connector, &format!("{what}: a <ssd:Connection>"))?;
-            Ok(match k.attribute(element) {
-                None => Endpoint::System {
-                    connector: format!("{prefix}{c}"),
+            // An empty element name (OMSimulator writes startElement="") is the system itself,
+            // as an absent one is.
+            Ok(
+                match k.attribute(element).filter(|e| !e.trim().is_empty()) {
+                    None => Endpoint::System {
+                        connector: format!("{prefix}{c}"),
+                    },
+                    Some(e) if components.iter().any(|x| x == e) => Endpoint::Component {
+                        component: format!("{prefix}{e}"),
+                        connector: c.to_string(),
+                    },
+                    Some(e) if subsystems.iter().any(|x| x == e) => Endpoint::System {
+                        connector: format!("{prefix}{e}.{c}"),
+                    },
+                    Some(e) => bail!(
+                        "{what}: a <ssd:Connection> names {element}=\"{e}\", which is no element of this system (it has: {})",
+                        components
+                            .iter()
+                            .chain(subsystems)
+                            .cloned()
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
                 },
-                Some(e) if components.iter().any(|x| x == e) => Endpoint::Component {
-                    component: format!("{prefix}{e}"),
-                    connector: c.to_string(),
-                },
-                Some(e) if subsystems.iter().any(|x| x == e) => Endpoint::System {
-                    connector: format!("{prefix}{e}.{c}"),
-                },
-                Some(e) => bail!(
-                    "{what}: a <ssd:Connection> names {element}=\"{e}\", which is no element of this system (it has: {})",
-                    components
-                        .iter()
-                        .chain(subsystems)
-                        .cloned()
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-            })
+            )
         };
         let start = end("startElement", "startConnector")?;
         let stop = end("endElement", "endConnector")?;

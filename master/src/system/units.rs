@@ -75,39 +75,76 @@ fn dimension(b: &BaseUnit) -> String {
     }
 }
 
-/// The conversion of a value in `from` into `to`; `None` when the two are the same unit.
-pub fn conversion(from: &Unit, to: &Unit) -> Result<Option<Linear>> {
-    if from.name == to.name {
-        return Ok(None);
+/// The conversion a value needs from `from` into `to`, and why it passes unconverted where it
+/// cannot be converted. SSP converts only between units of one dimension whose definitions
+/// differ; identical names need nothing. Where one end has no unit, or a unit has no definition,
+/// the value passes as it is (as OMSimulator and FMPy let it) with the reason returned for a
+/// warning; units of different dimensions are refused, since no reading of them is right.
+pub fn conversion(
+    from: Option<&Unit>,
+    to: Option<&Unit>,
+) -> Result<(Option<Linear>, Option<String>)> {
+    fn named(u: Option<&Unit>) -> Option<&Unit> {
+        u.filter(|u| !u.name.trim().is_empty())
     }
-    let (Some(a), Some(b)) = (&from.base, &to.base) else {
-        let undefined = if from.base.is_none() {
-            &from.name
-        } else {
-            &to.name
-        };
-        bail!(
-            "cannot convert unit `{}` into `{}`: `{undefined}` has no BaseUnit definition",
-            from.name,
-            to.name
-        );
+    let (Some(a), Some(b)) = (named(from), named(to)) else {
+        let show =
+            |u: Option<&Unit>| named(u).map_or("no unit".to_string(), |u| format!("`{}`", u.name));
+        let why = (named(from).is_some() || named(to).is_some()).then(|| {
+            format!(
+                "unit {} into {}: one end has no unit, so the value passes unconverted",
+                show(from),
+                show(to)
+            )
+        });
+        return Ok((None, why));
     };
-    if a.exponents != b.exponents {
+    if a.name == b.name {
+        return Ok((None, None));
+    }
+    let (Some(x), Some(y)) = (&a.base, &b.base) else {
+        let undefined = if a.base.is_none() { &a.name } else { &b.name };
+        return Ok((
+            None,
+            Some(format!(
+                "unit `{}` into `{}`: `{undefined}` has no definition (no BaseUnit), so the value passes unconverted",
+                a.name, b.name
+            )),
+        ));
+    };
+    if x.exponents != y.exponents {
         bail!(
             "unit `{}` ({}) cannot be converted into `{}` ({}): different dimensions",
-            from.name,
-            dimension(a),
-            to.name,
-            dimension(b)
+            a.name,
+            dimension(x),
+            b.name,
+            dimension(y)
         );
     }
-    if a.factor == b.factor && a.offset == b.offset {
-        return Ok(None);
+    if x.factor == y.factor && x.offset == y.offset {
+        return Ok((None, None));
     }
-    Ok(Some(Linear {
-        factor: a.factor / b.factor,
-        offset: (a.offset - b.offset) / b.factor,
-    }))
+    Ok((
+        Some(Linear {
+            factor: x.factor / y.factor,
+            offset: (x.offset - y.offset) / y.factor,
+        }),
+        None,
+    ))
+}
+
+/// [`conversion`] for `what` (a connection or a parameter): the reason a value passes
+/// unconverted is logged as a warning naming it.
+pub fn convert_or_warn(
+    from: Option<&Unit>,
+    to: Option<&Unit>,
+    what: &str,
+) -> Result<Option<Linear>> {
+    let (linear, why) = conversion(from, to).map_err(|e| anyhow::anyhow!("{what}: {e}"))?;
+    if let Some(why) = why {
+        log::warn!("{what}: {why}");
+    }
+    Ok(linear)
 }
 
 #[cfg(test)]
@@ -129,35 +166,47 @@ mod tests {
     fn converts_within_a_dimension() {
         let kelvin = unit("K", [0, 0, 0, 0, 1, 0, 0, 0], 1.0, 0.0);
         let celsius = unit("degC", [0, 0, 0, 0, 1, 0, 0, 0], 1.0, 273.15);
-        let c = conversion(&celsius, &kelvin).unwrap().unwrap();
+        let convert = |a: &Unit, b: &Unit| conversion(Some(a), Some(b)).unwrap();
+        let c = convert(&celsius, &kelvin).0.unwrap();
         assert_eq!(c.apply(20.0), 293.15);
-        let back = conversion(&kelvin, &celsius).unwrap().unwrap();
+        let back = convert(&kelvin, &celsius).0.unwrap();
         assert!((back.apply(293.15) - 20.0).abs() < 1e-12);
         let km = unit("km", [0, 1, 0, 0, 0, 0, 0, 0], 1000.0, 0.0);
         let mm = unit("mm", [0, 1, 0, 0, 0, 0, 0, 0], 1e-3, 0.0);
-        assert_eq!(conversion(&km, &mm).unwrap().unwrap().apply(2.0), 2e6);
-        assert_eq!(conversion(&km, &km).unwrap(), None);
+        assert_eq!(convert(&km, &mm).0.unwrap().apply(2.0), 2e6);
+        assert_eq!(convert(&km, &km), (None, None));
     }
 
     #[test]
-    fn refuses_other_dimensions_and_undefined_units() {
+    fn refuses_other_dimensions_and_passes_what_it_cannot_convert() {
         let m = unit("m", [0, 1, 0, 0, 0, 0, 0, 0], 1.0, 0.0);
         let s = unit("s", [0, 0, 1, 0, 0, 0, 0, 0], 1.0, 0.0);
-        let e = conversion(&m, &s).unwrap_err().to_string();
+        let e = conversion(Some(&m), Some(&s)).unwrap_err().to_string();
         assert!(
             e.contains("different dimensions") && e.contains("`m` (m)"),
             "{e}"
         );
-        let bare = Unit {
-            name: "furlong".into(),
+        let bare = |name: &str| Unit {
+            name: name.into(),
             base: None,
         };
-        assert!(
-            conversion(&bare, &m)
-                .unwrap_err()
-                .to_string()
-                .contains("furlong")
+        // A unit without a definition: unconverted, with the reason naming it.
+        let (linear, why) = conversion(Some(&bare("furlong")), Some(&m)).unwrap();
+        assert_eq!(linear, None);
+        assert!(why.unwrap().contains("`furlong` has no definition"));
+        // Identical names need no definition and no warning.
+        assert_eq!(
+            conversion(Some(&bare("L/min")), Some(&bare("L/min"))).unwrap(),
+            (None, None)
         );
+        // One end without a unit (absent or empty): unconverted, both ends named.
+        for none in [None, Some(bare(""))] {
+            let (linear, why) = conversion(Some(&bare("L/min")), none.as_ref()).unwrap();
+            assert_eq!(linear, None);
+            let why = why.unwrap();
+            assert!(why.contains("`L/min` into no unit"), "{why}");
+        }
+        assert_eq!(conversion(None, None).unwrap(), (None, None));
     }
 
     #[test]

@@ -283,5 +283,11 @@ fn archives_that_climb_out_are_refused() {
     zip::ZipWriter::new(std::fs::File::create(&empty).unwrap())
         .finish()
         .unwrap();
-    assert!(format!("{:#}", load(&empty).unwrap_err()).contains("has no SystemStructure.ssd"));
+    let e = format!("{:#}", load(&empty).unwrap_err());
+    assert!(
+        e.contains(
+            "is a zip archive with neither modelDescription.xml (an FMU) nor SystemStructure.ssd"
+        ),
+        "{e}"
+    );
 }
