@@ -5,6 +5,9 @@
 source "$(dirname "$0")/scripts/env.sh"
 cd "$ROOT"
 ensure_rust
+# Downloads and installs that compile nothing run beside the first compiles.
+background apt debian_packages_ahead
+background venv ensure_venv
 
 step "cargo fmt --check"
 cargo fmt --all -- --check
@@ -17,6 +20,7 @@ cargo clippy --manifest-path fuzz/Cargo.toml --all-targets -q -- -D warnings
 ensure_testdata
 
 # The master's tests and pytest use the packaged FMUs and the release cosim binary.
+await apt
 package_fmus
 ensure_platform_tools
 step "building the cross-platform test program (linux64 and win64)"
@@ -35,7 +39,7 @@ passed=$(grep -E '^test result: ok\.' target/cargo-test.log | awk '{s += $4} END
 # A short coverage-guided run per FMU; the long runs are in RELIABILITY.md.
 bash scripts/fuzz.sh "${FUZZ_SECONDS:-30}"
 
-ensure_venv
+await venv
 
 step "pytest with FMPy"
 set +e

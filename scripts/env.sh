@@ -14,10 +14,53 @@ need_apt() {
     if dpkg -s "$package" >/dev/null 2>&1; then return 0; fi
     echo "installing $package (apt-get)"
     if [ "$apt_updated" = 0 ]; then
-        $SUDO apt-get update -qq
+        $SUDO apt-get update -qq -o DPkg::Lock::Timeout=600
         apt_updated=1
     fi
-    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "$package" >/dev/null
+    # Wait for the dpkg lock: the background preparation may be installing at the same time.
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq -o DPkg::Lock::Timeout=600 "$package" >/dev/null
+}
+
+# need_apt_all PACKAGE...: the missing ones in one apt-get call, each named.
+need_apt_all() {
+    local missing=() p
+    for p in "$@"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
+    [ "${#missing[@]}" -gt 0 ] || return 0
+    echo "installing ${missing[*]} (apt-get)"
+    $SUDO apt-get update -qq -o DPkg::Lock::Timeout=600
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq -o DPkg::Lock::Timeout=600 "${missing[@]}" >/dev/null
+}
+
+# Preparation that does not compile runs in the background while the first compile does; `await`
+# shows its output (target/prepare/NAME.log) and fails when it failed.
+declare -A PREPARING=()
+# A failing step still lets the background jobs finish (an apt-get is not cut off half way).
+trap 'wait' EXIT
+background() {
+    local name="$1"
+    shift
+    mkdir -p "$ROOT/target/prepare"
+    ("$@") >"$ROOT/target/prepare/$name.log" 2>&1 &
+    PREPARING[$name]=$!
+}
+await() {
+    local name="$1" pid="${PREPARING[$1]:-}"
+    [ -n "$pid" ] || return 0
+    unset "PREPARING[$name]"
+    if wait "$pid"; then
+        cat "$ROOT/target/prepare/$name.log"
+    else
+        cat "$ROOT/target/prepare/$name.log" >&2
+        echo "preparation '$name' failed (log: target/prepare/$name.log)" >&2
+        exit 1
+    fi
+}
+
+# Every Debian package the later steps install, ahead: the win64 toolchain the packager needs
+# (build-tools/debian-windows-packages.txt) and the platform tests' wine and debootstrap.
+debian_packages_ahead() {
+    step "installing the Debian packages of the win64 build and the platform tests (background)"
+    need_apt_all $(grep -v '^#' "$ROOT/build-tools/debian-windows-packages.txt" | cut -f1) wine64 debootstrap
 }
 
 SUDO=""

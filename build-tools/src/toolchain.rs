@@ -26,12 +26,16 @@ pub const DEBIAN_RUSTC: &str = "/usr/bin/rustc";
 pub const DEBIAN_STD_SOURCES: &str = "/usr/lib/rustlib/src/rust/library";
 pub const MINGW_GCC: &str = "x86_64-w64-mingw32-gcc";
 pub const MINGW_OBJDUMP: &str = "x86_64-w64-mingw32-objdump";
-const DEBIAN_WINDOWS_PACKAGES: [(&str, &str); 4] = [
-    ("rustc-web", "Debian's Rust compiler, for the win64 build"),
-    ("cargo-web", "Debian's cargo, for the win64 build"),
-    ("rust-web-src", "the std sources the win64 build compiles"),
-    ("gcc-mingw-w64-x86-64", "the Windows linker"),
-];
+/// `package<TAB>why` lines; test.sh installs the same list ahead, in the background.
+const DEBIAN_WINDOWS_PACKAGES: &str = include_str!("../debian-windows-packages.txt");
+
+fn debian_windows_packages() -> Vec<(&'static str, &'static str)> {
+    DEBIAN_WINDOWS_PACKAGES
+        .lines()
+        .filter(|l| !l.trim().is_empty() && !l.starts_with('#'))
+        .map(|l| l.split_once('\t').unwrap_or((l, "")))
+        .collect()
+}
 
 /// A platform the FMUs carry a binary for, named as FMI 2.0 names its `binaries/` folders.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -122,7 +126,8 @@ pub fn apt(packages: &[(&str, &str)]) -> Result<()> {
     if !APT_UPDATED.swap(true, Ordering::SeqCst) {
         run(&["update", "-qq"])?;
     }
-    let mut args = vec!["install", "-y", "-qq"];
+    // Another apt-get (test.sh's background preparation) may hold the lock: wait for it.
+    let mut args = vec!["install", "-y", "-qq", "-o", "DPkg::Lock::Timeout=600"];
     args.extend(missing.iter().map(|(p, _)| *p));
     run(&args)
 }
@@ -208,7 +213,7 @@ fn version_of(program: &Path) -> Option<String> {
 /// Debian's compiler, std sources and mingw: installed, and the compiler and the std sources the
 /// `-Zbuild-std` build needs are where the build looks for them.
 pub fn windows() -> Result<()> {
-    apt(&DEBIAN_WINDOWS_PACKAGES)?;
+    apt(&debian_windows_packages())?;
     let version = Command::new(DEBIAN_RUSTC)
         .arg("--version")
         .output()

@@ -27,10 +27,10 @@ impl FileKind {
     }
 }
 
-/// The root element's local name of an XML text, if it is XML at all.
-fn xml_root(text: &str) -> Option<String> {
-    let doc = roxmltree::Document::parse(text).ok()?;
-    Some(doc.root_element().tag_name().name().to_string())
+/// The root element's local name of an XML text, or why it is not XML.
+fn xml_root(text: &str) -> Result<String, roxmltree::Error> {
+    let doc = roxmltree::Document::parse(text)?;
+    Ok(doc.root_element().tag_name().name().to_string())
 }
 
 /// What `path` holds; a file of none of the three kinds gets a message saying what it is.
@@ -73,17 +73,17 @@ pub fn kind(path: &Path) -> Result<FileKind> {
         );
     };
     match xml_root(text).as_deref() {
-        Some("SystemStructureDescription") => Ok(FileKind::Ssd),
-        Some("fmiModelDescription") => bail!(
+        Ok("SystemStructureDescription") => Ok(FileKind::Ssd),
+        Ok("fmiModelDescription") => bail!(
             "{} is a bare model description: cosim runs an FMU, the zip archive of modelDescription.xml with its binaries",
             path.display()
         ),
-        Some(other) => bail!(
+        Ok(other) => bail!(
             "{} is XML with the root element <{other}>: expected an SSD file (<ssd:SystemStructureDescription>)",
             path.display()
         ),
-        None => bail!(
-            "{} is text but not well-formed XML: expected an FMU, an SSP archive or an SSD file",
+        Err(e) => bail!(
+            "{} is text but not well-formed XML ({e}): expected an FMU, an SSP archive or an SSD file",
             path.display()
         ),
     }
