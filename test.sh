@@ -26,7 +26,7 @@ ensure_platform_tools
 step "building the cross-platform test program (linux64 and win64)"
 cargo run --release -q -p build-tools -- test-program
 step "building the co-simulation master (release)"
-cargo build --release -q -p master --bin cosim
+cargo build --release -q -p experiments --bin cosim
 
 step "cargo test"
 mkdir -p target

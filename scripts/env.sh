@@ -113,7 +113,7 @@ ensure_testdata() {
 # The paper's four scenarios through the master: CSV, PNG plots, metrics.md.
 run_paper() {
     step "running the paper's scenarios with the co-simulation master into ${1:-results}/"
-    cargo run --release -q -p master --bin cosim -- paper --out-dir "${1:-results}"
+    cargo run --release -q -p experiments --bin cosim -- paper --out-dir "${1:-results}"
 }
 
 package_fmus() {

@@ -32,7 +32,7 @@ def cosim() -> str:
     """The master's binary, built in release mode when missing."""
     path = ROOT / "target" / "release" / "cosim"
     if not path.exists():
-        subprocess.run(["cargo", "build", "--release", "-q", "-p", "master", "--bin", "cosim"], cwd=ROOT, check=True)
+        subprocess.run(["cargo", "build", "--release", "-q", "-p", "experiments", "--bin", "cosim"], cwd=ROOT, check=True)
     return str(path)
 
 

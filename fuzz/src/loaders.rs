@@ -7,8 +7,8 @@
 //!
 //! Whatever the input, the loaders return a value or an error message, never panic or hang.
 
-use master::system::model_description::ModelDescription;
-use master::system::{resolve, ssp};
+use cosim::system::model_description::ModelDescription;
+use cosim::system::{resolve, ssp};
 
 /// What the inputs reached, for the corpus replay test.
 #[derive(Debug, Default, Clone, Copy)]

@@ -2,7 +2,10 @@
 //! nalgebra: no FFI, no FMI. The FMU crates wrap it.
 
 pub mod controller;
-pub mod grid;
+/// The grid lives in its own crate so that the co-simulation engine shares it without the sphere.
+pub mod grid {
+    pub use step_grid::Grid;
+}
 pub mod hybrid;
 pub mod kinematics;
 pub mod noise;

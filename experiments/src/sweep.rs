@@ -1,9 +1,9 @@
 //! `cosim sweep`: a table of cases (SPEC section 8), each run to metrics, in parallel. Each worker
 //! loads the system once and reuses its FMU instances through fmi2Reset.
 
-use crate::execution::{Execution, Observer, Options, Override};
-use crate::system::ssp;
 use anyhow::{Context, Result, bail};
+use cosim::execution::{Execution, Observer, Options, Override};
+use cosim::system::ssp;
 use rayon::prelude::*;
 use sphere_math::kinematics::{Actuation, Tracked};
 use sphere_math::scenario::{Metrics, Record, STEP, Scenario, scenario};
@@ -129,7 +129,7 @@ pub fn read_cases(path: &Path) -> Result<Vec<Case>> {
             .map(|v| parse_number(v, &what))
             .transpose()?
             .unwrap_or(STEP);
-        let mut overrides = crate::experiments::overrides(&scenario);
+        let mut overrides = crate::overrides(&scenario);
         for (i, h) in header.iter().enumerate() {
             if let (Some((instance, variable)), Some(value)) =
                 (h.split_once('.'), row.get(i).filter(|v| !v.is_empty()))
@@ -160,7 +160,7 @@ pub fn read_cases(path: &Path) -> Result<Vec<Case>> {
 struct Loaded {
     system_file: PathBuf,
     execution: Execution,
-    _system: crate::system::SystemStructure,
+    _system: cosim::system::SystemStructure,
 }
 
 thread_local! {

@@ -4,7 +4,6 @@
 
 pub mod algorithm;
 pub mod execution;
-pub mod experiments;
 pub mod fmi2;
 pub mod inspect;
 pub mod logging;

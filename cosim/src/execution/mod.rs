@@ -107,7 +107,7 @@ pub trait Observer {
 
 /// The communication grid (in sphere-math, so that its pure-math loop and test importers use the
 /// same points as the master).
-pub use sphere_math::grid::Grid;
+pub use step_grid::Grid;
 
 /// An FMU ended the simulation (fmi2Discard, then fmi2Terminated): the run stops there, cleanly.
 #[derive(Debug)]

@@ -1,7 +1,7 @@
 //! Accuracy against cost of the plant's exact step, h from 1e-4 to 0.1 s: the maximum position
 //! error over 60 s of sine inputs against an adaptive DP5(4) reference at tolerance 1e-12, and the
 //! median time per step over 7 timed runs. Prints a table, writes `docs/plant_accuracy_cost.csv`
-//! and `docs/plant_accuracy_cost.png`. Run with `cargo bench -p master --bench accuracy`.
+//! and `docs/plant_accuracy_cost.png`. Run with `cargo bench -p experiments --bench accuracy`.
 use sphere_math::kinematics::{CompensatedConfig, Config, Hold, advance};
 use sphere_math::ode::integrate;
 use std::hint::black_box;
@@ -84,7 +84,6 @@ fn main() {
         .chain(rows.iter().map(|(h, e, t)| format!("{h},{e:e},{t:.1}\n")))
         .collect();
     std::fs::write(dir.join("plant_accuracy_cost.csv"), csv).expect("csv");
-    master::experiments::plots::accuracy_cost(&dir.join("plant_accuracy_cost.png"), &rows)
-        .expect("plot");
+    experiments::plots::accuracy_cost(&dir.join("plant_accuracy_cost.png"), &rows).expect("plot");
     println!("wrote docs/plant_accuracy_cost.csv and docs/plant_accuracy_cost.png");
 }

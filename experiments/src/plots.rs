@@ -1,8 +1,8 @@
 //! PNG figures in the spirit of the paper's: path against the reference, the four errors, the motor
 //! speeds, the position error, phi.
 
-use crate::observer::Table;
 use anyhow::{Context, Result, anyhow};
+use cosim::observer::Table;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;

@@ -5,10 +5,10 @@ pub mod plots;
 pub mod sweep;
 pub mod tune;
 
-use crate::execution::{Execution, Observer, Options, Override};
-use crate::observer::{CsvObserver, Table, Tee};
-use crate::system::ssp;
 use anyhow::{Context, Result};
+use cosim::execution::{Execution, Observer, Options, Override};
+use cosim::observer::{CsvObserver, Table, Tee};
+use cosim::system::ssp;
 use sphere_math::kinematics::{Actuation, Tracked};
 use sphere_math::reference::Trajectory;
 use sphere_math::scenario::{Metrics, Record, Scenario, StartValue, settings};

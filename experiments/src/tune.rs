@@ -4,10 +4,10 @@
 //! grid point, within the bounds. Every candidate is kept with its status.
 
 use super::sweep::{Case, Outcome, Runner};
-use crate::execution::Override;
 use anyhow::{Context, Result, bail};
 use argmin::core::{CostFunction, Error as ArgminError, Executor};
 use argmin::solver::neldermead::NelderMead;
+use cosim::execution::Override;
 use sphere_math::scenario::{Metrics, STEP, Scenario, scenario};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;

@@ -2,11 +2,11 @@
 //! build-tools): without recording, and with every output recorded as CSV, once into a file and
 //! once with the text discarded (formatting without the disk); and the `circle` loop with the plant
 //! through either interface.
+use cosim::execution::{Choice, Execution, Observer, Options, Tolerances};
+use cosim::observer::CsvObserver;
+use cosim::system::model_description::Interface;
+use cosim::system::ssp;
 use criterion::{Criterion, criterion_group, criterion_main};
-use master::execution::{Choice, Execution, Observer, Options, Tolerances};
-use master::observer::CsvObserver;
-use master::system::model_description::Interface;
-use master::system::ssp;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 

@@ -5,7 +5,7 @@
 //! run at each h and the paper's bound beside them.
 
 use super::sweep::{Case, Outcome, Runner};
-use crate::experiments::overrides;
+use crate::overrides;
 use anyhow::{Context, Result, bail};
 use sphere_math::scenario::{Scenario, scenario};
 use std::fmt::Write as _;

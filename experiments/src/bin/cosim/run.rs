@@ -1,0 +1,132 @@
+//! `cosim run`: a system, or one FMU alone, to CSV, with what each FMU got and how the run went.
+
+use crate::args::{Coupling, options, parse_record};
+use crate::ui::progress_bar;
+use anyhow::{Context, Result, bail};
+use cosim::algorithm::Scheme;
+use cosim::execution::{Execution, Observer, Options};
+use cosim::observer::CsvObserver;
+use cosim::system::files;
+use sphere_math::scenario::STEP;
+use std::path::Path;
+
+pub fn run(
+    system: &Path,
+    stop: Option<f64>,
+    step: Option<f64>,
+    out: Option<&Path>,
+    record: &[String],
+    coupling: &Coupling,
+    quiet: bool,
+) -> Result<()> {
+    let loaded = files::load(system)?;
+    let structure = loaded.structure;
+    let single = loaded
+        .single
+        .as_ref()
+        .map(|(instance, _)| instance.as_str());
+    let stop = match (stop.or(structure.stop_time), single) {
+        (Some(s), _) => s,
+        // As fmpy simulate: one second when the model suggests nothing.
+        (None, Some(_)) => structure.start_time + 1.0,
+        (None, None) => bail!(
+            "no --stop given and {} has no DefaultExperiment stopTime",
+            system.display()
+        ),
+    };
+    let step = match (step, &loaded.single) {
+        (Some(h), _) => h,
+        (None, Some((_, md))) => files::default_step(md, structure.start_time, stop),
+        (None, None) => STEP,
+    };
+    let opts = options(coupling, quiet, single)?;
+    if out.is_none() && !record.is_empty() {
+        bail!("--record needs --out (the file to record into)");
+    }
+    let opts = Options {
+        // Without a file only the connected outputs are read.
+        record: if out.is_none() {
+            Some(Vec::new())
+        } else {
+            parse_record(record, single)?
+        },
+        ..opts
+    };
+    let mut execution = Execution::new(&structure, &opts)?;
+    // One FMU alone: columns by the bare variable names, as fmpy writes them.
+    let columns: Vec<String> = match single {
+        Some(instance) => execution
+            .columns()
+            .iter()
+            .map(|c| c[instance.len() + 1..].to_string())
+            .collect(),
+        None => execution.columns().to_vec(),
+    };
+    let mut csv = match out {
+        Some(out) => Some(CsvObserver::create_typed(
+            out,
+            &columns,
+            execution.column_kinds(),
+        )?),
+        None => None,
+    };
+    for (name, tolerance, origin) in execution.tolerance_report() {
+        match tolerance {
+            Some(t) => println!("{name}: relative tolerance {t} ({})", origin.describe()),
+            None => println!(
+                "{name}: no tolerance ({}; fmi2SetupExperiment with toleranceDefined = false)",
+                origin.describe()
+            ),
+        }
+    }
+    let bar = progress_bar("simulating");
+    let observer = csv.as_mut().map(|c| c as &mut dyn Observer);
+    let result = execution.run(stop, step, observer, &|k, n| {
+        bar.set_length(n as u64);
+        bar.set_position(k as u64);
+    });
+    bar.finish_and_clear();
+    if let Some(csv) = csv.as_mut() {
+        csv.finish()?;
+    }
+    let elapsed = result.with_context(|| match out {
+        Some(out) => format!(
+            "the run stopped; the rows computed so far are in {}",
+            out.display()
+        ),
+        None => "the run stopped".to_string(),
+    })?;
+    let steps = execution.steps(stop, step)?;
+    for (name, stats, events) in execution.solver_report() {
+        println!(
+            "{name}: Model Exchange, Dormand-Prince 5(4): {} steps ({} rejected), {} derivative evaluations, {events} event iterations",
+            stats.accepted, stats.rejected, stats.evaluations
+        );
+    }
+    if execution.has_loops() {
+        let l = execution.loop_stats();
+        println!(
+            "algebraic loops: {} solves, {:.2} iterations on average, {} at most",
+            l.solves,
+            l.iterations as f64 / l.solves.max(1) as f64,
+            l.max_iterations
+        );
+    }
+    println!(
+        "{}: {} steps of {step} s to t = {stop} in {:.0} ns per step ({} order: {}), {} columns -> {}",
+        system.display(),
+        steps,
+        elapsed.as_secs_f64() * 1e9 / steps as f64,
+        if opts.scheme == Scheme::Jacobi {
+            "Jacobi"
+        } else {
+            "Gauss-Seidel"
+        },
+        execution.order().join(", "),
+        execution.columns().len(),
+        out.map_or("not recorded (no --out)".to_string(), |o| o
+            .display()
+            .to_string())
+    );
+    Ok(())
+}
