@@ -4,7 +4,7 @@
 //! one copy per value; conversions and SSP transformations take a separate, general path. An
 //! algebraic loop is a group of calls repeated until the values read stop changing.
 
-use super::slave::{Slave, check};
+use super::member::Member;
 use crate::system::Transform;
 use crate::system::model_description::VarType;
 use crate::system::units::Linear;
@@ -147,7 +147,7 @@ fn type_slot(ty: VarType) -> usize {
 }
 
 /// Where each slave's reads of each type start on the bus, and the bus's sizes.
-fn bus_layout(slaves: &[Slave]) -> (Vec<[usize; 4]>, [usize; 4]) {
+fn bus_layout(slaves: &[Member]) -> (Vec<[usize; 4]>, [usize; 4]) {
     let mut offsets = Vec::with_capacity(slaves.len());
     let mut totals = [0usize; 4];
     for s in slaves {
@@ -179,7 +179,7 @@ impl Exchange {
     /// (sources later in the order, without feedthrough) are set after all reads. Jacobi: one
     /// stage per FMU with every input set after all reads.
     pub(super) fn new(
-        slaves: &[Slave],
+        slaves: &[Member],
         links: &[Link],
         stages: &[Stage],
         jacobi: bool,
@@ -330,7 +330,7 @@ impl Exchange {
         bus_position(&self.offsets, slave, ty, slot)
     }
 
-    pub(super) fn run(&mut self, slaves: &mut [Slave], time: f64) -> Result<()> {
+    pub(super) fn run(&mut self, slaves: &mut [Member], time: f64) -> Result<()> {
         let Exchange {
             bus,
             calls,
@@ -345,7 +345,7 @@ impl Exchange {
 fn run_calls(
     calls: &mut [Call],
     bus: &mut Bus,
-    slaves: &mut [Slave],
+    slaves: &mut [Member],
     time: f64,
     settings: LoopSettings,
     stats: &mut LoopStats,
@@ -367,9 +367,7 @@ fn run_calls(
                 for (v, &i) in values.iter_mut().zip(sources.iter()) {
                     *v = bus.real[i];
                 }
-                let s = &mut slaves[*slave];
-                let status = s.instance.set_real(vrs, values);
-                check(s, "fmi2SetReal", time, status)?;
+                slaves[*slave].slave.set_real(vrs, values, time)?;
             }
             Call::SetConverted { slave, link } => {
                 set_converted(&mut slaves[*slave], link, bus, time)?
@@ -382,7 +380,7 @@ fn run_calls(
 
 #[inline]
 fn read(
-    s: &mut Slave,
+    m: &mut Member,
     ty: VarType,
     vrs: &[u32],
     start: usize,
@@ -390,31 +388,22 @@ fn read(
     time: f64,
 ) -> Result<()> {
     let end = start + vrs.len();
-    let (status, function) = match ty {
-        VarType::Real => (
-            s.instance.get_real(vrs, &mut bus.real[start..end]),
-            "fmi2GetReal",
-        ),
-        VarType::Integer | VarType::Enumeration => (
-            s.instance.get_integer(vrs, &mut bus.integer[start..end]),
-            "fmi2GetInteger",
-        ),
-        VarType::Boolean => (
-            s.instance.get_boolean(vrs, &mut bus.boolean[start..end]),
-            "fmi2GetBoolean",
-        ),
-        VarType::String => (
-            s.instance.get_string(vrs, &mut bus.string[start..end]),
-            "fmi2GetString",
-        ),
-    };
-    check(s, function, time, status)
+    let s = &mut m.slave;
+    match ty {
+        VarType::Real => s.get_real(vrs, &mut bus.real[start..end], time),
+        VarType::Integer | VarType::Enumeration => {
+            s.get_integer(vrs, &mut bus.integer[start..end], time)
+        }
+        VarType::Boolean => s.get_boolean(vrs, &mut bus.boolean[start..end], time),
+        VarType::String => s.get_string(vrs, &mut bus.string[start..end], time),
+    }
 }
 
 #[cold]
-fn set_converted(s: &mut Slave, l: &Link, bus: &Bus, time: f64) -> Result<()> {
+fn set_converted(m: &mut Member, l: &Link, bus: &Bus, time: f64) -> Result<()> {
     let vr = [l.vr];
-    let status = match l.to_type {
+    let s = &mut m.slave;
+    match l.to_type {
         VarType::Real => {
             let mut v = bus.number(l.from);
             if let Some(u) = l.unit {
@@ -423,7 +412,7 @@ fn set_converted(s: &mut Slave, l: &Link, bus: &Bus, time: f64) -> Result<()> {
             if let Transform::Linear(t) = &l.transform {
                 v = t.apply(v);
             }
-            s.instance.set_real(&vr, &[v])
+            s.set_real(&vr, &[v], time)
         }
         VarType::Integer | VarType::Enumeration => {
             let mut v = match l.from.ty {
@@ -434,26 +423,17 @@ fn set_converted(s: &mut Slave, l: &Link, bus: &Bus, time: f64) -> Result<()> {
             if let Transform::IntegerMap(m) = &l.transform {
                 v = m.iter().find(|(a, _)| *a == v).map_or(v, |(_, b)| *b);
             }
-            s.instance.set_integer(&vr, &[v])
+            s.set_integer(&vr, &[v], time)
         }
         VarType::Boolean => {
             let mut v = bus.boolean[l.from.index] != 0;
             if let Transform::BooleanMap(m) = &l.transform {
                 v = m.iter().find(|(a, _)| *a == v).map_or(v, |(_, b)| *b);
             }
-            s.instance.set_boolean(&vr, &[i32::from(v)])
+            s.set_boolean(&vr, &[i32::from(v)], time)
         }
-        VarType::String => s
-            .instance
-            .set_string(&vr, std::slice::from_ref(&bus.string[l.from.index]))?,
-    };
-    let function = match l.to_type {
-        VarType::Real => "fmi2SetReal",
-        VarType::Integer | VarType::Enumeration => "fmi2SetInteger",
-        VarType::Boolean => "fmi2SetBoolean",
-        VarType::String => "fmi2SetString",
-    };
-    check(s, function, time, status)
+        VarType::String => s.set_string(&vr, std::slice::from_ref(&bus.string[l.from.index]), time),
+    }
 }
 
 fn snapshot(group: &mut LoopGroup, bus: &Bus) {
@@ -500,7 +480,7 @@ fn residual(group: &LoopGroup, bus: &Bus) -> (f64, usize) {
 fn solve_loop(
     group: &mut LoopGroup,
     bus: &mut Bus,
-    slaves: &mut [Slave],
+    slaves: &mut [Member],
     time: f64,
     settings: LoopSettings,
     stats: &mut LoopStats,

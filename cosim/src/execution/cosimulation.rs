@@ -1,0 +1,39 @@
+//! An FMI 2.0 Co-Simulation FMU as a slave: its own solver, one `fmi2DoStep` per communication step.
+
+use super::fmu2::{Fmu2, fmi2_shared};
+use super::slave::{Slave, Terminated};
+use crate::fmi2::Status;
+use anyhow::Result;
+
+pub(super) struct CoSimulation2 {
+    fmu: Fmu2,
+}
+
+impl CoSimulation2 {
+    pub(super) fn new(fmu: Fmu2) -> CoSimulation2 {
+        CoSimulation2 { fmu }
+    }
+}
+
+impl Slave for CoSimulation2 {
+    fmi2_shared!();
+
+    fn exit_initialization(&mut self, t0: f64, _: Option<f64>, _: Option<f64>) -> Result<()> {
+        self.fmu.exit_initialization(t0)
+    }
+
+    #[inline]
+    fn step(&mut self, t: f64, h: f64) -> Result<()> {
+        let r = self.fmu.instance.do_step(t, h);
+        // fmi2Discard with fmi2Terminated set: the FMU ends the simulation (FMI 2.0, 4.2.3).
+        if r == Status::Discard
+            && let Some((true, last)) = self.fmu.instance.terminated()
+        {
+            return Err(anyhow::Error::new(Terminated {
+                instance: self.fmu.name.clone(),
+                time: last.unwrap_or(t),
+            }));
+        }
+        self.fmu.check("fmi2DoStep", t, r)
+    }
+}

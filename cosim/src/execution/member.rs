@@ -1,0 +1,195 @@
+//! One instance of the system as the execution keeps it: its name and model description, the
+//! slave it is stepped through, what is read from it at every communication point, and its start
+//! values (set, then read back).
+
+use super::slave::Slave;
+use crate::system::Value;
+use crate::system::model_description::{ModelDescription, VarType};
+use anyhow::{Result, anyhow, bail};
+
+/// Values of each type read at every communication point (connected outputs and recorded
+/// variables), as value references in read order.
+#[derive(Debug, Default, Clone)]
+pub(super) struct Reads {
+    pub real: Vec<u32>,
+    pub integer: Vec<u32>,
+    pub boolean: Vec<u32>,
+    pub string: Vec<u32>,
+}
+
+impl Reads {
+    pub(super) fn list_of(&self, ty: VarType) -> &[u32] {
+        match ty {
+            VarType::Real => &self.real,
+            VarType::Integer | VarType::Enumeration => &self.integer,
+            VarType::Boolean => &self.boolean,
+            VarType::String => &self.string,
+        }
+    }
+
+    fn list(&mut self, ty: VarType) -> &mut Vec<u32> {
+        match ty {
+            VarType::Real => &mut self.real,
+            VarType::Integer | VarType::Enumeration => &mut self.integer,
+            VarType::Boolean => &mut self.boolean,
+            VarType::String => &mut self.string,
+        }
+    }
+}
+
+pub(super) struct Member {
+    pub(super) name: String,
+    pub(super) md: ModelDescription,
+    pub(super) slave: Box<dyn Slave>,
+    pub(super) reads: Reads,
+    /// (variable index, value) in the order they are set.
+    start_values: Vec<(usize, Value)>,
+    /// Some connection ends at one of its inputs.
+    pub(super) receives_inputs: bool,
+}
+
+impl Member {
+    pub(super) fn new(name: &str, md: ModelDescription, slave: Box<dyn Slave>) -> Member {
+        Member {
+            name: name.to_string(),
+            md,
+            slave,
+            reads: Reads::default(),
+            start_values: Vec::new(),
+            receives_inputs: false,
+        }
+    }
+
+    pub(super) fn variable(&self, name: &str) -> Result<usize> {
+        self.md.index_of(name).ok_or_else(|| {
+            let mut known: Vec<&str> = self.md.variables.iter().map(|v| v.name.as_str()).collect();
+            known.sort_unstable();
+            anyhow!(
+                "unknown variable `{}.{name}` ({} has: {})",
+                self.name,
+                self.md.model_identifier,
+                known.join(", ")
+            )
+        })
+    }
+
+    /// `instance.variable` of a value reference of a type (several variables may share one).
+    pub(super) fn name_of(&self, ty: VarType, vr: u32) -> String {
+        let same_class = |t: VarType| match ty {
+            VarType::Integer | VarType::Enumeration => {
+                matches!(t, VarType::Integer | VarType::Enumeration)
+            }
+            other => t == other,
+        };
+        let names: Vec<&str> = self
+            .md
+            .variables
+            .iter()
+            .filter(|v| v.value_reference == vr && same_class(v.var_type))
+            .map(|v| v.name.as_str())
+            .collect();
+        format!("{}.{}", self.name, names.join("/"))
+    }
+
+    /// The position of variable `vi` among the variables of its type read each step, added if new.
+    pub(super) fn read_slot(&mut self, vi: usize) -> (VarType, usize) {
+        let v = &self.md.variables[vi];
+        let (ty, vr) = (v.var_type, v.value_reference);
+        let list = self.reads.list(ty);
+        let slot = match list.iter().position(|x| *x == vr) {
+            Some(i) => i,
+            None => {
+                list.push(vr);
+                list.len() - 1
+            }
+        };
+        (ty, slot)
+    }
+
+    pub(super) fn set_start_values(&mut self, values: Vec<(usize, Value)>) {
+        self.start_values = values;
+    }
+
+    fn set_value(&mut self, vi: usize, value: &Value, t: f64) -> Result<()> {
+        let vr = [self.md.variables[vi].value_reference];
+        let s = &mut self.slave;
+        match value {
+            Value::Real(v) => s.set_real(&vr, &[*v], t),
+            Value::Integer(v) => s.set_integer(&vr, &[*v], t),
+            Value::Boolean(v) => s.set_boolean(&vr, &[i32::from(*v)], t),
+            Value::String(v) => s.set_string(&vr, std::slice::from_ref(v), t),
+            Value::Enumeration(e) => bail!("internal: enumeration {e} not resolved"),
+        }
+    }
+
+    fn get_value(&mut self, vi: usize, t: f64) -> Result<Value> {
+        let v = &self.md.variables[vi];
+        let vr = [v.value_reference];
+        let s = &mut self.slave;
+        Ok(match v.var_type {
+            VarType::Real => {
+                let mut out = [0.0];
+                s.get_real(&vr, &mut out, t)?;
+                Value::Real(out[0])
+            }
+            VarType::Integer | VarType::Enumeration => {
+                let mut out = [0];
+                s.get_integer(&vr, &mut out, t)?;
+                Value::Integer(out[0])
+            }
+            VarType::Boolean => {
+                let mut out = [0];
+                s.get_boolean(&vr, &mut out, t)?;
+                Value::Boolean(out[0] != 0)
+            }
+            VarType::String => {
+                let mut out = [String::new()];
+                s.get_string(&vr, &mut out, t)?;
+                let [text] = out;
+                Value::String(text)
+            }
+        })
+    }
+
+    pub(super) fn apply_start_values(&mut self, t0: f64) -> Result<()> {
+        for i in 0..self.start_values.len() {
+            let (vi, value) = self.start_values[i].clone();
+            self.set_value(vi, &value, t0).map_err(|e| {
+                let name = &self.md.variables[vi].name;
+                e.context(format!("setting start value {name} = {value}"))
+            })?;
+        }
+        Ok(())
+    }
+
+    /// Every start value read back after initialization: the ones the FMU does not hold, as
+    /// "instance.variable: set X, reads Y".
+    pub(super) fn start_values_not_held(&mut self, t0: f64) -> Result<Vec<String>> {
+        let mut differ = Vec::new();
+        for i in 0..self.start_values.len() {
+            let (vi, set) = self.start_values[i].clone();
+            let read = self.get_value(vi, t0).map_err(|e| {
+                let name = &self.md.variables[vi].name;
+                e.context(format!("reading back {name}"))
+            })?;
+            if read != set {
+                let name = &self.md.variables[vi].name;
+                differ.push(format!(
+                    "{}.{name}: set {set}, reads {read} after initialization",
+                    self.name
+                ));
+            }
+        }
+        Ok(differ)
+    }
+}
+
+pub(super) fn find_instance(name: &str, members: &[Member]) -> Result<usize> {
+    members.iter().position(|s| s.name == name).ok_or_else(|| {
+        let names: Vec<&str> = members.iter().map(|s| s.name.as_str()).collect();
+        anyhow!(
+            "unknown instance `{name}` (the system has: {})",
+            names.join(", ")
+        )
+    })
+}

@@ -1,0 +1,349 @@
+//! An FMI 2.0 Model Exchange FMU as a co-simulation slave: integrated by the embedded solver over
+//! each communication step with its inputs held, with state events (event-indicator sign changes
+//! located on the solver's dense output), time events (`nextEventTime`), step events (from
+//! `fmi2CompletedIntegratorStep`) and the event iteration, as FMI 2.0 chapter 3 describes.
+
+use super::fmu2::{Fmu2, fmi2_shared};
+use super::slave::{Slave, Terminated};
+use super::tolerance::DEFAULT_ME_RTOL;
+use crate::solver::{Dopri5, Rhs, Stats};
+use crate::system::model_description::ModelDescription;
+use anyhow::{Result, anyhow, bail};
+
+/// Rounds of `fmi2NewDiscreteStates` before an event iteration counts as not settling.
+const MAX_EVENT_ROUNDS: usize = 100;
+
+/// A Model Exchange instance and, from the end of its initialization on, its integration state.
+pub(super) struct ModelExchange2 {
+    fmu: Fmu2,
+    /// The state derivatives' names, in the order of the state vector (for messages).
+    derivative_names: Vec<String>,
+    event_indicators: usize,
+    continuous: Option<Continuous>,
+}
+
+impl ModelExchange2 {
+    pub(super) fn new(fmu: Fmu2, md: &ModelDescription) -> ModelExchange2 {
+        ModelExchange2 {
+            fmu,
+            derivative_names: md
+                .states
+                .iter()
+                .map(|&(_, derivative)| md.variables[derivative].name.clone())
+                .collect(),
+            event_indicators: md.number_of_event_indicators,
+            continuous: None,
+        }
+    }
+}
+
+impl Slave for ModelExchange2 {
+    fmi2_shared!();
+
+    fn exit_initialization(
+        &mut self,
+        t0: f64,
+        tolerance: Option<f64>,
+        atol: Option<f64>,
+    ) -> Result<()> {
+        self.fmu.exit_initialization(t0)?;
+        let rtol = tolerance.unwrap_or(DEFAULT_ME_RTOL);
+        let (nx, nz) = (self.derivative_names.len(), self.event_indicators);
+        self.continuous = Some(Continuous::start(self, nx, nz, t0, rtol, atol)?);
+        Ok(())
+    }
+
+    fn before_inputs(&mut self, t: f64) -> Result<()> {
+        let r = self.fmu.instance.enter_event_mode();
+        self.fmu.check("fmi2EnterEventMode", t, r)
+    }
+
+    fn after_inputs(&mut self, t: f64) -> Result<()> {
+        self.with_continuous(t, |c, me| finish_event(me, c, t))
+    }
+
+    fn step(&mut self, t: f64, h: f64) -> Result<()> {
+        self.with_continuous(t, |c, me| c.advance(me, t, t + h))
+    }
+
+    fn solver_report(&self) -> Option<(Stats, u64)> {
+        let c = self.continuous.as_ref()?;
+        Some((c.solver.stats, c.events))
+    }
+}
+
+impl ModelExchange2 {
+    /// `f` on the integration state and the instance, the state taken out for the call.
+    #[inline]
+    fn with_continuous(
+        &mut self,
+        t: f64,
+        f: impl FnOnce(&mut Continuous, &mut ModelExchange2) -> Result<()>,
+    ) -> Result<()> {
+        let Some(mut c) = self.continuous.take() else {
+            bail!(
+                "{} ({}): internal: t = {t} before the end of initialization",
+                self.fmu.name,
+                self.fmu.model_identifier
+            );
+        };
+        let result = f(&mut c, self);
+        self.continuous = Some(c);
+        result
+    }
+}
+
+/// The integration state of one Model Exchange slave between calls.
+struct Continuous {
+    x: Vec<f64>,
+    z: Vec<f64>,
+    z_trial: Vec<f64>,
+    solver: Dopri5,
+    rtol: f64,
+    /// For a state of nominal 1; `None`: `rtol`.
+    atol: Option<f64>,
+    next_time_event: Option<f64>,
+    events: u64,
+}
+
+/// The FMU as the solver's right-hand side: set time and states, get the derivatives.
+struct FmuRhs<'a> {
+    me: &'a mut ModelExchange2,
+}
+
+impl Rhs for FmuRhs<'_> {
+    fn derivatives(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<()> {
+        let me = &mut *self.me;
+        put(me, t, x)?;
+        let r = me.fmu.instance.get_derivatives(dx);
+        me.fmu.check("fmi2GetDerivatives", t, r)?;
+        if let Some(i) = dx.iter().position(|d| !d.is_finite()) {
+            bail!(
+                "{} ({}): fmi2GetDerivatives at t = {t} returned {} = {}: the derivatives must be finite",
+                me.fmu.name,
+                me.fmu.model_identifier,
+                me.derivative_names[i],
+                dx[i]
+            );
+        }
+        Ok(())
+    }
+}
+
+/// Time and states into the FMU.
+fn put(me: &mut ModelExchange2, t: f64, x: &[f64]) -> Result<()> {
+    let r = me.fmu.instance.set_time(t);
+    me.fmu.check("fmi2SetTime", t, r)?;
+    let r = me.fmu.instance.set_continuous_states(x);
+    me.fmu.check("fmi2SetContinuousStates", t, r)
+}
+
+/// Did any indicator change its domain (z > 0 against z <= 0, as FMI 2.0 defines an event)? An
+/// indicator exactly zero where the integration starts (an event just put the state there, as
+/// a bounce or leaving a stop does) is not an event when it moves off zero, as in CVODE.
+fn crossed(before: &[f64], after: &[f64]) -> bool {
+    before
+        .iter()
+        .zip(after)
+        .any(|(a, b)| *a != 0.0 && (*a > 0.0) != (*b > 0.0))
+}
+
+fn read_states(me: &mut ModelExchange2, c: &mut Continuous, t: f64) -> Result<()> {
+    let r = me.fmu.instance.get_continuous_states(&mut c.x);
+    me.fmu.check("fmi2GetContinuousStates", t, r)?;
+    let r = me.fmu.instance.get_event_indicators(&mut c.z);
+    me.fmu.check("fmi2GetEventIndicators", t, r)
+}
+
+/// `fmi2NewDiscreteStates` until nothing more changes. Returns whether the states changed.
+fn event_iteration(me: &mut ModelExchange2, c: &mut Continuous, t: f64) -> Result<()> {
+    c.events += 1;
+    for _ in 0..MAX_EVENT_ROUNDS {
+        let (r, info) = me.fmu.instance.new_discrete_states();
+        me.fmu.check("fmi2NewDiscreteStates", t, r)?;
+        if info.terminate {
+            return Err(anyhow::Error::new(Terminated {
+                instance: me.fmu.name.clone(),
+                time: t,
+            }));
+        }
+        c.next_time_event = info.next_time_event;
+        if info.nominals_changed {
+            set_tolerances(me, c, t)?;
+        }
+        if !info.again {
+            return Ok(());
+        }
+    }
+    Err(anyhow!(
+        "{} ({}): fmi2NewDiscreteStates at t = {t}: the event iteration did not settle in {MAX_EVENT_ROUNDS} rounds (newDiscreteStatesNeeded stayed true)",
+        me.fmu.name,
+        me.fmu.model_identifier
+    ))
+}
+
+fn set_tolerances(me: &mut ModelExchange2, c: &mut Continuous, t: f64) -> Result<()> {
+    let mut nominals = vec![1.0; c.x.len()];
+    if !nominals.is_empty() {
+        let r = me.fmu.instance.get_nominals(&mut nominals);
+        me.fmu.check("fmi2GetNominalsOfContinuousStates", t, r)?;
+    }
+    let atol = c.atol.unwrap_or(c.rtol);
+    // A nonsensical nominal (zero, negative, NaN) falls back to 1.
+    c.solver.atol = nominals
+        .iter()
+        .map(|n| atol * if n.is_finite() && *n > 0.0 { *n } else { 1.0 })
+        .collect();
+    Ok(())
+}
+
+/// Leave event mode: event iteration, continuous-time mode, the states and indicators re-read.
+fn finish_event(me: &mut ModelExchange2, c: &mut Continuous, t: f64) -> Result<()> {
+    event_iteration(me, c, t)?;
+    let r = me.fmu.instance.enter_continuous_time_mode();
+    me.fmu.check("fmi2EnterContinuousTimeMode", t, r)?;
+    read_states(me, c, t)?;
+    c.solver.restart();
+    Ok(())
+}
+
+impl Continuous {
+    /// After `fmi2ExitInitializationMode` (the FMU is in event mode): the initial event iteration.
+    fn start(
+        me: &mut ModelExchange2,
+        nx: usize,
+        nz: usize,
+        t0: f64,
+        rtol: f64,
+        atol: Option<f64>,
+    ) -> Result<Continuous> {
+        let mut c = Continuous {
+            x: vec![0.0; nx],
+            z: vec![0.0; nz],
+            z_trial: vec![0.0; nz],
+            solver: Dopri5::new(nx, rtol, vec![rtol; nx]),
+            rtol,
+            atol,
+            next_time_event: None,
+            events: 0,
+        };
+        set_tolerances(me, &mut c, t0)?;
+        finish_event(me, &mut c, t0)?;
+        Ok(c)
+    }
+
+    /// Integrate from `t` to `t_end` with the inputs held, handling every event on the way. The
+    /// FMU is left at `t_end` with the states there, so its outputs are read at `t_end`.
+    fn advance(&mut self, me: &mut ModelExchange2, t_start: f64, t_end: f64) -> Result<()> {
+        let mut t = t_start;
+        while t < t_end {
+            // A time event closer than the solver can step is taken where it is due.
+            let close = 1e-13 * t.abs().max(1.0);
+            if let Some(te) = self.next_time_event
+                && te <= t + close
+            {
+                let at = te.max(t);
+                self.put(me, at)?;
+                log::debug!("{}: time event at t = {at}", me.fmu.name);
+                self.handle_event(me, at)?;
+                t = at;
+                continue;
+            }
+            let target = match self.next_time_event {
+                Some(te) if te < t_end => te,
+                _ => t_end,
+            };
+            // Without continuous states there is nothing to integrate: time just passes.
+            let t_new = if self.x.is_empty() {
+                target
+            } else {
+                self.solver
+                    .step(&mut FmuRhs { me }, t, &mut self.x, target)
+                    .map_err(|e| with_context(me, e, t))?
+            };
+            self.put(me, t_new)?;
+            let r = me.fmu.instance.get_event_indicators(&mut self.z_trial);
+            me.fmu.check("fmi2GetEventIndicators", t_new, r)?;
+            if crossed(&self.z, &self.z_trial) {
+                let at = self.locate(me, t, t_new)?;
+                log::info!("{}: state event at t = {at}", me.fmu.name);
+                self.handle_event(me, at)?;
+                t = at;
+                continue;
+            }
+            std::mem::swap(&mut self.z, &mut self.z_trial);
+            t = t_new;
+            let (r, step_event, terminate) = me.fmu.instance.completed_integrator_step();
+            me.fmu.check("fmi2CompletedIntegratorStep", t, r)?;
+            if terminate {
+                return Err(anyhow::Error::new(Terminated {
+                    instance: me.fmu.name.clone(),
+                    time: t,
+                }));
+            }
+            let time_event = self.next_time_event.is_some_and(|te| t >= te);
+            if step_event || time_event {
+                let kind = if step_event { "step" } else { "time" };
+                log::debug!("{}: {kind} event at t = {t}", me.fmu.name);
+                self.handle_event(me, t)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Time and states into the FMU (after an accepted step, the solver's last call may have been
+    /// a rejected trial).
+    fn put(&mut self, me: &mut ModelExchange2, t: f64) -> Result<()> {
+        put(me, t, &self.x)
+    }
+
+    /// The earliest domain change in `(lo, hi]` by bisection on the dense output; the FMU and
+    /// `x` are left just after it (where the indicator has changed), as the event needs.
+    fn locate(&mut self, me: &mut ModelExchange2, lo: f64, hi: f64) -> Result<f64> {
+        let (mut lo, mut hi) = (lo, hi);
+        let width = 1e-13 * hi.abs().max(1.0);
+        let interpolate = |solver: &Dopri5, t: f64, x: &mut [f64]| {
+            if !x.is_empty() {
+                solver.interpolate(t, x);
+            }
+        };
+        while hi - lo > width {
+            let mid = 0.5 * (lo + hi);
+            if mid <= lo || mid >= hi {
+                break;
+            }
+            interpolate(&self.solver, mid, &mut self.x);
+            self.put(me, mid)?;
+            let r = me.fmu.instance.get_event_indicators(&mut self.z_trial);
+            me.fmu.check("fmi2GetEventIndicators", mid, r)?;
+            if crossed(&self.z, &self.z_trial) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        interpolate(&self.solver, hi, &mut self.x);
+        self.put(me, hi)?;
+        Ok(hi)
+    }
+
+    fn handle_event(&mut self, me: &mut ModelExchange2, t: f64) -> Result<()> {
+        let r = me.fmu.instance.enter_event_mode();
+        me.fmu.check("fmi2EnterEventMode", t, r)?;
+        finish_event(me, self, t)
+    }
+
+}
+
+/// A solver failure that is not already an FMU call's message names the FMU and the time.
+fn with_context(me: &ModelExchange2, e: anyhow::Error, t: f64) -> anyhow::Error {
+    if e.to_string().starts_with(&me.fmu.name) {
+        e
+    } else {
+        anyhow!(
+            "{} ({}): integrating from t = {t}: {e:#}",
+            me.fmu.name,
+            me.fmu.model_identifier
+        )
+    }
+}

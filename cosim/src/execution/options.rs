@@ -1,0 +1,64 @@
+//! What a run is asked to do: the scheme, start values, what is recorded, logging, strictness,
+//! loop settings, interfaces and tolerances.
+
+use super::exchange::LoopSettings;
+use super::slave::Choice;
+use super::tolerance::Tolerances;
+use crate::algorithm::Scheme;
+
+/// A start value override `instance.variable=value` (the instance may be `subsystem.instance`).
+#[derive(Debug, Clone)]
+pub struct Override {
+    pub instance: String,
+    pub variable: String,
+    pub value: String,
+}
+
+impl std::str::FromStr for Override {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (name, value) = s
+            .split_once('=')
+            .ok_or_else(|| format!("`{s}`: expected INSTANCE.VARIABLE=VALUE"))?;
+        let (instance, variable) = name
+            .split_once('.')
+            .ok_or_else(|| format!("`{s}`: expected INSTANCE.VARIABLE=VALUE"))?;
+        Ok(Override {
+            instance: instance.trim().into(),
+            variable: variable.trim().into(),
+            value: value.trim().into(),
+        })
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct Options {
+    pub scheme: Scheme,
+    pub overrides: Vec<Override>,
+    /// Variables to record as (instance, variable); `None`: every output.
+    pub record: Option<Vec<(String, String)>>,
+    /// Ask the FMUs for their info messages too.
+    pub fmu_logging: bool,
+    /// Warnings become errors: start values the FMU does not hold after initialization, and
+    /// model descriptions that break FMI 2.0's rules.
+    pub strict: bool,
+    pub loops: LoopSettings,
+    /// `--interface INSTANCE=cs|me|any`: overrides the system's `implementation` per instance.
+    pub interfaces: Vec<(String, Choice)>,
+    pub tolerances: Tolerances,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            scheme: Scheme::GaussSeidel,
+            overrides: Vec::new(),
+            record: None,
+            fmu_logging: false,
+            strict: false,
+            loops: LoopSettings::default(),
+            interfaces: Vec::new(),
+            tolerances: Tolerances::default(),
+        }
+    }
+}

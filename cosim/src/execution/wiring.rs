@@ -1,0 +1,200 @@
+//! The phases of building an execution from a system: the members loaded, the system's start
+//! values placed, the connections turned into links between read slots and inputs, and the
+//! recorded variables chosen.
+
+use super::exchange::{BusRef, Link};
+use super::load::load;
+use super::member::{Member, find_instance};
+use super::options::Options;
+use super::slave::Choice;
+use crate::system::model_description::{Causality, ModelDescription};
+use crate::system::resolve::{self, Resolved};
+use crate::system::{Connection, SystemStructure, Transform, Value};
+use anyhow::{Context, Result, anyhow, bail};
+
+/// Every component loaded through the interface its system (or `--interface`) asks for, its
+/// model description's rule violations reported, and FMUs that allow one instance per process
+/// refused a second.
+pub(super) fn load_members(system: &SystemStructure, options: &Options) -> Result<Vec<Member>> {
+    let mut members: Vec<Member> = Vec::new();
+    for c in &system.components {
+        if members.iter().any(|m| m.name == c.name) {
+            bail!("two components are named {}", c.name);
+        }
+        let from_system: Choice = c
+            .implementation
+            .parse()
+            .map_err(|e| anyhow!("component {}: implementation: {e}", c.name))?;
+        let choice = options
+            .interfaces
+            .iter()
+            .rev()
+            .find(|(n, _)| *n == c.name)
+            .map_or(from_system, |(_, ch)| *ch);
+        let (md, slave) = load(&c.name, &c.fmu, choice, options.fmu_logging)?;
+        report_violations(&c.name, &c.fmu, &md, options.strict)?;
+        if let Some(other) = members.iter().find(|m| m.md.guid == md.guid)
+            && md.capabilities.can_be_instantiated_only_once_per_process
+        {
+            bail!(
+                "components {} and {} are both {} ({}), which says canBeInstantiatedOnlyOncePerProcess=\"true\": it cannot be instantiated twice in one process",
+                other.name,
+                c.name,
+                md.model_identifier,
+                c.fmu.display()
+            );
+        }
+        members.push(Member::new(&c.name, md, slave));
+    }
+    if let Some((name, _)) = options
+        .interfaces
+        .iter()
+        .find(|(n, _)| !members.iter().any(|m| m.name == *n))
+    {
+        find_instance(name, &members).context("--interface")?;
+    }
+    Ok(members)
+}
+
+/// The FMI 2.0 rules an FMU's model description breaks, each as a warning naming the instance,
+/// the FMU, the variable and the rule; `--strict` makes the first an error.
+fn report_violations(
+    instance: &str,
+    fmu: &std::path::Path,
+    md: &ModelDescription,
+    strict: bool,
+) -> Result<()> {
+    for v in &md.violations {
+        let text = format!("{instance} ({}): {v}", fmu.display());
+        if strict {
+            bail!("{text} (--strict)");
+        }
+        log::warn!("{text}");
+    }
+    Ok(())
+}
+
+/// The system's start values, per member: (variable index, value).
+pub(super) fn system_starts(
+    resolved: &Resolved,
+    members: &[Member],
+) -> Result<Vec<Vec<(usize, Value)>>> {
+    let mut starts = vec![Vec::new(); members.len()];
+    for s in &resolved.starts {
+        let ci = find_instance(&s.component, members)?;
+        let vi = members[ci].variable(&s.variable)?;
+        starts[ci].push((vi, s.value.clone()));
+    }
+    Ok(starts)
+}
+
+/// Every connection as a link from a read slot of its source to an input of its destination;
+/// connected outputs take the first read slots.
+pub(super) fn links(resolved: &Resolved, members: &mut [Member]) -> Result<Vec<Link>> {
+    let mut links: Vec<Link> = Vec::new();
+    for k in &resolved.connections {
+        let link = link(k, members, &links).with_context(|| format!("connection {}", k.label()))?;
+        links.push(link);
+    }
+    for l in &links {
+        members[l.dst].receives_inputs = true;
+    }
+    Ok(links)
+}
+
+fn link(k: &Connection, members: &mut [Member], earlier: &[Link]) -> Result<Link> {
+    let src = find_instance(&k.from.0, members)?;
+    let dst = find_instance(&k.to.0, members)?;
+    let sv = members[src].variable(&k.from.1)?;
+    let dv = members[dst].variable(&k.to.1)?;
+    let b = &members[dst].md.variables[dv];
+    if b.causality != Causality::Input {
+        bail!(
+            "{}.{} is {}, a connection must end at an input",
+            k.to.0,
+            k.to.1,
+            b.causality.name()
+        );
+    }
+    let (to_type, vr) = (b.var_type, b.value_reference);
+    if earlier
+        .iter()
+        .any(|l| l.dst == dst && l.vr == vr && l.to_type == to_type)
+    {
+        bail!("{}.{} already has a source", k.to.0, k.to.1);
+    }
+    let transform = match &k.transform {
+        // Item names become numbers once, from both FMUs' enumeration types.
+        Transform::EnumerationMap(m) => {
+            let (md_a, md_b) = (&members[src].md, &members[dst].md);
+            let (a, b) = (&md_a.variables[sv], &md_b.variables[dv]);
+            let mut pairs = Vec::new();
+            for (x, y) in m {
+                let vx = resolve::coerce(md_a, a, &Value::Enumeration(x.clone()))
+                    .with_context(|| format!("mapping source {x}"))?;
+                let vy = resolve::coerce(md_b, b, &Value::Enumeration(y.clone()))
+                    .with_context(|| format!("mapping target {y}"))?;
+                if let (Value::Integer(vx), Value::Integer(vy)) = (vx, vy) {
+                    pairs.push((vx, vy));
+                }
+            }
+            Transform::IntegerMap(pairs)
+        }
+        other => other.clone(),
+    };
+    let (ty, slot) = members[src].read_slot(sv);
+    Ok(Link {
+        src,
+        from: BusRef { ty, index: slot },
+        dst,
+        vr,
+        to_type,
+        transform,
+        unit: k.unit_conversion,
+        label: k.label(),
+    })
+}
+
+/// The (member, variable) pairs recorded: `--record`'s, or every output.
+pub(super) fn recorded_variables(
+    record: Option<&[(String, String)]>,
+    members: &[Member],
+) -> Result<Vec<(usize, usize)>> {
+    let Some(list) = record else {
+        return Ok(members
+            .iter()
+            .enumerate()
+            .flat_map(|(ci, m)| {
+                m.md.variables
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, v)| v.causality == Causality::Output)
+                    .map(move |(vi, _)| (ci, vi))
+            })
+            .collect());
+    };
+    list.iter()
+        .map(|(instance, variable)| {
+            let what = || format!("--record {instance}.{variable}");
+            let (ci, var) = split_name(members, instance, variable).with_context(what)?;
+            let vi = members[ci].variable(&var).with_context(what)?;
+            Ok((ci, vi))
+        })
+        .collect()
+}
+
+/// `instance.variable` split into a member and the rest (instances may contain dots).
+pub(super) fn split_name(
+    members: &[Member],
+    instance: &str,
+    variable: &str,
+) -> Result<(usize, String)> {
+    let full = format!("{instance}.{variable}");
+    members
+        .iter()
+        .enumerate()
+        .filter(|(_, m)| full.starts_with(&format!("{}.", m.name)))
+        .max_by_key(|(_, m)| m.name.len())
+        .map(|(i, m)| (i, full[m.name.len() + 1..].to_string()))
+        .ok_or_else(|| find_instance(instance, members).unwrap_err())
+}
