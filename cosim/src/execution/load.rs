@@ -34,14 +34,13 @@ pub(super) fn load(
         );
     }
     let dir = archive::unpack(fmu, "cosim-fmu").with_context(|| format!("component {name}"))?;
-    let xml = std::fs::read_to_string(dir.path().join("modelDescription.xml")).with_context(
-        || {
+    let xml =
+        std::fs::read_to_string(dir.path().join("modelDescription.xml")).with_context(|| {
             format!(
                 "component {name}: {} has no modelDescription.xml",
                 fmu.display()
             )
-        },
-    )?;
+        })?;
     let md = ModelDescription::parse(&xml)
         .with_context(|| format!("component {name} ({})", fmu.display()))?;
     let interface = match choice {

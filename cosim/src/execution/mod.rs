@@ -20,9 +20,9 @@ pub use slave::{Choice, Terminated};
 pub use tolerance::{DEFAULT_ME_RTOL, Origin, Tolerances};
 
 use crate::algorithm::{self, Scheme};
-use crate::system::{SystemStructure, Value};
 use crate::system::model_description::VarType;
 use crate::system::resolve;
+use crate::system::{SystemStructure, Value};
 use anyhow::{Context, Result, anyhow, bail};
 use exchange::{BusRef, Exchange, Stage};
 use member::Member;
@@ -58,7 +58,10 @@ fn stage_order(
     scheme: Scheme,
 ) -> (Vec<Vec<usize>>, Vec<bool>) {
     if scheme == Scheme::Jacobi {
-        return ((0..members.len()).map(|i| vec![i]).collect(), vec![false; members.len()]);
+        return (
+            (0..members.len()).map(|i| vec![i]).collect(),
+            vec![false; members.len()],
+        );
     }
     let names: Vec<String> = members.iter().map(|m| m.name.clone()).collect();
     let mds: Vec<&_> = members.iter().map(|m| &m.md).collect();
@@ -90,7 +93,6 @@ pub trait Observer {
 /// The communication grid (its own crate, so that the pure-math loop and the test importers use
 /// the same points as the engine).
 pub use step_grid::Grid;
-
 
 /// A system loaded and wired, ready to run (repeatedly: `reset`, then `run` again).
 pub struct Execution {
@@ -274,8 +276,8 @@ impl Execution {
         let mut starts = self.system_starts.clone();
         for o in overrides {
             let what = format!("--set {}.{}", o.instance, o.variable);
-            let (ci, var) =
-                wiring::split_name(&self.members, &o.instance, &o.variable).context(what.clone())?;
+            let (ci, var) = wiring::split_name(&self.members, &o.instance, &o.variable)
+                .context(what.clone())?;
             let s = &self.members[ci];
             let vi = s.variable(&var).context(what.clone())?;
             let v = &s.md.variables[vi];

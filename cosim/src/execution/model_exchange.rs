@@ -332,7 +332,6 @@ impl Continuous {
         me.fmu.check("fmi2EnterEventMode", t, r)?;
         finish_event(me, self, t)
     }
-
 }
 
 /// A solver failure that is not already an FMU call's message names the FMU and the time.

@@ -24,8 +24,12 @@ pub(super) trait Slave: Send {
     /// Start values set: the connected values are exchanged from here on.
     fn enter_initialization(&mut self, t0: f64) -> Result<()>;
     /// Initialization done; `tolerance` as given to `setup`, `atol` for solvers.
-    fn exit_initialization(&mut self, t0: f64, tolerance: Option<f64>, atol: Option<f64>)
-    -> Result<()>;
+    fn exit_initialization(
+        &mut self,
+        t0: f64,
+        tolerance: Option<f64>,
+        atol: Option<f64>,
+    ) -> Result<()>;
     /// A communication point's inputs are about to be set (called only where a connection ends
     /// at one of the instance's inputs).
     fn before_inputs(&mut self, _t: f64) -> Result<()> {

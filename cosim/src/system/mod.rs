@@ -3,6 +3,7 @@
 //! experiment. `ssp` reads it from SSP 1.0; `resolve` turns it into FMU-to-FMU connections and start
 //! values once the FMUs' model descriptions are known.
 
+mod builder;
 pub mod files;
 pub mod model_description;
 pub mod resolve;
