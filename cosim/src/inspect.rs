@@ -14,6 +14,7 @@ fn cell(s: &str) -> String {
     s.replace('|', "\\|").replace('\n', " ")
 }
 
+/// An FMU's variables, interfaces, capabilities and default experiment, as text.
 pub fn describe_fmu(md: &ModelDescription) -> String {
     let mut out = String::new();
     let c = &md.capabilities;
@@ -214,6 +215,7 @@ fn describe_system(path: &Path, interfaces: &[(String, Choice)]) -> Result<Strin
     Ok(out)
 }
 
+/// The text of `cosim inspect PATH`: an FMU, or a system's components, connections, step order and loops.
 pub fn inspect(path: &Path, interfaces: &[(String, Choice)]) -> Result<String> {
     match files::kind(path)? {
         FileKind::Fmu => Ok(describe_fmu(&files::read_model_description(path)?)),

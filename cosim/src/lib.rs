@@ -71,7 +71,7 @@
 
 pub mod algorithm;
 pub mod execution;
-pub mod fmi2;
+mod fmi2;
 pub mod inspect;
 pub mod logging;
 pub mod observer;

@@ -6,6 +6,7 @@
 //! missing) are one stage, solved by fixed-point iteration. Jacobi: all outputs are read first,
 //! then all inputs set (one step of delay through every connection).
 
+/// How the FMUs of one communication step are ordered.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Scheme {
     GaussSeidel,

@@ -113,6 +113,7 @@ impl Default for LoopSettings {
     }
 }
 
+/// What the algebraic loops took over a run: solves, passes in all, the most passes of one solve.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct LoopStats {
     pub solves: u64,

@@ -1,7 +1,7 @@
 //! Loading FMUs and running the coupled system: initialization in the order every exporter
 //! survives, communication points from the step count ending exactly at the stop time,
 //! preallocated value buffers, one get/set call per FMU, type and direction per step. Every FMU
-//! is stepped through the [`slave`] interface, whatever its interface.
+//! is stepped through one slave interface (`slave.rs`), whatever its FMI interface.
 
 mod cosimulation;
 mod exchange;
@@ -189,6 +189,7 @@ impl Execution {
         &self.columns
     }
 
+    /// How each column of [`columns`](Self::columns) is written (its FMI type).
     pub fn column_kinds(&self) -> &[ColumnKind] {
         &self.kinds
     }
@@ -209,10 +210,12 @@ impl Execution {
             .collect()
     }
 
+    /// The algebraic loops' iteration counts so far.
     pub fn loop_stats(&self) -> LoopStats {
         self.exchange.stats
     }
 
+    /// Whether the step order holds an algebraic loop (solved by fixed-point iteration).
     pub fn has_loops(&self) -> bool {
         self.loops.iter().any(|l| *l)
     }
@@ -393,6 +396,7 @@ impl Execution {
             .collect()
     }
 
+    /// `fmi2Terminate` on every FMU at `time` (`run` does it after the last point).
     pub fn terminate(&mut self, time: f64) -> Result<()> {
         for m in &mut self.members {
             m.slave.terminate(time)?;

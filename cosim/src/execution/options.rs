@@ -31,6 +31,7 @@ impl std::str::FromStr for Override {
     }
 }
 
+/// How [`Execution`](super::Execution) runs a system; `Options::default()` is `cosim run`'s default.
 #[derive(Debug, Clone)]
 pub struct Options {
     pub scheme: Scheme,

@@ -29,6 +29,7 @@ pub enum Origin {
 }
 
 impl Origin {
+    /// For the run's report.
     pub fn describe(self) -> &'static str {
         match self {
             Origin::CommandLine => "--rtol",

@@ -5,5 +5,4 @@ pub mod archive;
 mod exchange;
 pub mod instance;
 
-pub use exchange::EventInfo;
 pub use instance::{Instance, Status};

@@ -43,6 +43,7 @@ pub struct CsvObserver {
 }
 
 impl CsvObserver {
+    /// A CSV file with a `time` column and `columns`, every value written as a Real.
     pub fn create(path: &Path, columns: &[String]) -> Result<CsvObserver> {
         Self::create_typed(path, columns, &[])
     }
@@ -66,6 +67,7 @@ impl CsvObserver {
         Ok(csv)
     }
 
+    /// Write each column as its type (integers, booleans as 0/1, quoted strings).
     pub fn set_kinds(&mut self, kinds: &[ColumnKind]) -> Result<()> {
         if kinds.is_empty() || kinds.iter().all(|k| *k == ColumnKind::Real) {
             self.kinds = None;

@@ -16,6 +16,7 @@ pub struct Table {
 }
 
 impl Table {
+    /// An empty table with these columns (an execution's [`columns`](crate::execution::Execution::columns)).
     pub fn new(columns: &[String]) -> Table {
         Table {
             columns: columns.to_vec(),
@@ -24,6 +25,7 @@ impl Table {
         }
     }
 
+    /// One column's values over the run, by its `instance.variable` name.
     pub fn column(&self, name: &str) -> Option<Vec<f64>> {
         let i = self.columns.iter().position(|c| c == name)?;
         Some(self.values.iter().map(|r| r[i]).collect())

@@ -7,6 +7,7 @@ use anyhow::{Result, bail};
 
 /// The right-hand side: fallible, because every evaluation is a sequence of FMU calls.
 pub trait Rhs {
+    /// `dx = f(t, x)`; an error stops the integration with it.
     fn derivatives(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<()>;
 }
 
@@ -55,6 +56,7 @@ pub struct Stats {
     pub evaluations: u64,
 }
 
+/// Dormand-Prince 5(4) with error control and dense output (for locating events).
 pub struct Dopri5 {
     pub rtol: f64,
     /// Per state.
@@ -76,6 +78,7 @@ pub struct Dopri5 {
 }
 
 impl Dopri5 {
+    /// For `n` states, relative tolerance `rtol` and one absolute tolerance per state.
     pub fn new(n: usize, rtol: f64, atol: Vec<f64>) -> Dopri5 {
         assert_eq!(atol.len(), n);
         let v = || vec![0.0; n];

@@ -7,6 +7,7 @@ use anyhow::{Context, Result, bail};
 use std::io::Read;
 use std::path::Path;
 
+/// What a file given to `cosim` holds, told by its content, not its name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FileKind {
     /// A zip archive with modelDescription.xml at its root.
@@ -18,6 +19,7 @@ pub enum FileKind {
 }
 
 impl FileKind {
+    /// For messages: what the file is.
     pub fn describe(self) -> &'static str {
         match self {
             FileKind::Fmu => "an FMU (a zip archive with modelDescription.xml)",

@@ -14,6 +14,7 @@ pub mod units;
 use std::path::PathBuf;
 use units::{Linear, Unit};
 
+/// A start or parameter value of one of FMI 2.0's types.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Value {
     Real(f64),
@@ -48,6 +49,7 @@ pub enum Transform {
 }
 
 impl Transform {
+    /// For `cosim inspect`.
     pub fn describe(&self) -> String {
         match self {
             Transform::None => String::new(),
@@ -68,6 +70,7 @@ pub struct Connector {
     pub unit: Option<Unit>,
 }
 
+/// An FMU instance of the system.
 #[derive(Debug, Clone)]
 pub struct Component {
     /// The name in the flattened system: `subsystem.instance` for nested systems.
@@ -152,6 +155,7 @@ pub struct Connection {
 }
 
 impl Connection {
+    /// A connection without transformation or unit conversion.
     pub fn plain(from: (&str, &str), to: (&str, &str)) -> Connection {
         Connection {
             from: (from.0.into(), from.1.into()),
@@ -161,6 +165,7 @@ impl Connection {
         }
     }
 
+    /// `a.x -> b.u`, for messages.
     pub fn label(&self) -> String {
         format!(
             "{}.{} -> {}.{}",
@@ -169,6 +174,7 @@ impl Connection {
     }
 }
 
+/// A system as read from SSP (or built in code): components, wires, bound values, experiment.
 #[derive(Debug, Default)]
 pub struct SystemStructure {
     pub name: String,

@@ -11,6 +11,7 @@ use super::units::{BaseUnit, Unit};
 use anyhow::{Context, Result, bail};
 use roxmltree::Node;
 
+/// The type of a ScalarVariable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum VarType {
     Real,
@@ -21,6 +22,7 @@ pub enum VarType {
 }
 
 impl VarType {
+    /// As FMI 2.0 writes it.
     pub fn name(self) -> &'static str {
         match self {
             VarType::Real => "Real",
@@ -31,6 +33,7 @@ impl VarType {
         }
     }
 
+    /// From the element name (`Real`, `Integer`, ...).
     pub fn parse(tag: &str) -> Option<VarType> {
         Some(match tag {
             "Real" => VarType::Real,
@@ -43,6 +46,7 @@ impl VarType {
     }
 }
 
+/// A ScalarVariable's causality.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Causality {
     Parameter,
@@ -54,6 +58,7 @@ pub enum Causality {
 }
 
 impl Causality {
+    /// As FMI 2.0 writes it.
     pub fn name(self) -> &'static str {
         match self {
             Causality::Parameter => "parameter",
@@ -66,6 +71,7 @@ impl Causality {
     }
 }
 
+/// A ScalarVariable's variability.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Variability {
     Constant,
@@ -76,6 +82,7 @@ pub enum Variability {
 }
 
 impl Variability {
+    /// As FMI 2.0 writes it.
     pub fn name(self) -> &'static str {
         match self {
             Variability::Constant => "constant",
@@ -87,6 +94,7 @@ impl Variability {
     }
 }
 
+/// One ScalarVariable.
 #[derive(Debug, Clone)]
 pub struct ScalarVariable {
     pub name: String,
@@ -132,6 +140,7 @@ pub enum Interface {
 }
 
 impl Interface {
+    /// As FMI 2.0 writes it.
     pub fn name(self) -> &'static str {
         match self {
             Interface::CoSimulation => "CoSimulation",
@@ -147,6 +156,7 @@ pub struct InterfaceInfo {
     pub capabilities: Capabilities,
 }
 
+/// What cosim reads of an FMI 2.0 modelDescription.xml, narrowed to one interface.
 #[derive(Debug, Clone)]
 pub struct ModelDescription {
     pub model_name: String,
@@ -265,6 +275,7 @@ fn parse_enumeration(t: Node, name: &str) -> Result<EnumerationType> {
 }
 
 impl ModelDescription {
+    /// Read `modelDescription.xml`: refused where its meaning is unclear, rule violations kept in `violations`.
     pub fn parse(xml: &str) -> Result<ModelDescription> {
         let doc = roxmltree::Document::parse(xml)
             .context("modelDescription.xml is not well-formed XML")?;
@@ -385,6 +396,7 @@ impl ModelDescription {
         Ok(())
     }
 
+    /// The index of the variable named `name` in `variables`.
     pub fn index_of(&self, name: &str) -> Option<usize> {
         self.variables.iter().position(|v| v.name == name)
     }
@@ -402,10 +414,12 @@ impl ModelDescription {
             .map_or(&[], |(_, d)| d.as_slice())
     }
 
+    /// A declared enumeration type by name.
     pub fn enumeration(&self, name: &str) -> Option<&EnumerationType> {
         self.enumerations.iter().find(|e| e.name == name)
     }
 
+    /// A declared unit by name.
     pub fn unit(&self, name: &str) -> Option<&Unit> {
         self.units.iter().find(|u| u.name == name)
     }

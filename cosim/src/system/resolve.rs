@@ -19,6 +19,7 @@ pub struct Start {
     pub origin: String,
 }
 
+/// A system against its FMUs: FMU-to-FMU connections and start values.
 #[derive(Debug, Default)]
 pub struct Resolved {
     pub connections: Vec<Connection>,
@@ -265,6 +266,7 @@ enum Source {
     SystemValue(String),
 }
 
+/// Resolve `system` against its FMUs' model descriptions (in component order).
 pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Resolved> {
     let names: Vec<String> = system.components.iter().map(|c| c.name.clone()).collect();
     let lookup = Lookup { names: &names, mds };

@@ -18,6 +18,7 @@ use anyhow::{Context, Result, bail};
 use roxmltree::Node;
 use std::path::{Path, PathBuf};
 
+/// A system from a `.ssp` archive (unpacked into a temporary folder kept by the result) or a `.ssd` file.
 pub fn load(path: &Path) -> Result<SystemStructure> {
     if !path.exists() {
         bail!(
@@ -44,6 +45,7 @@ pub fn load(path: &Path) -> Result<SystemStructure> {
     }
 }
 
+/// A system from an `.ssd` file, its FMUs found relative to it.
 pub fn load_ssd(path: &Path) -> Result<SystemStructure> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;

@@ -3,6 +3,7 @@
 
 use anyhow::{Result, bail};
 
+/// SI exponents, factor and offset of a unit (FMI and SSP BaseUnit).
 #[derive(Debug, Clone, PartialEq)]
 pub struct BaseUnit {
     pub exponents: [i32; 8],
@@ -11,6 +12,7 @@ pub struct BaseUnit {
 }
 
 impl BaseUnit {
+    /// All exponents zero, factor 1.
     pub fn dimensionless() -> BaseUnit {
         BaseUnit {
             exponents: [0; 8],
@@ -20,6 +22,7 @@ impl BaseUnit {
     }
 }
 
+/// A unit by name, with its base-unit definition where one is given.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Unit {
     pub name: String,
@@ -34,6 +37,7 @@ pub struct Linear {
 }
 
 impl Linear {
+    /// `x` unchanged.
     pub const IDENTITY: Linear = Linear {
         factor: 1.0,
         offset: 0.0,
@@ -47,6 +51,7 @@ impl Linear {
         }
     }
 
+    /// `factor * v + offset`.
     #[inline]
     pub fn apply(self, v: f64) -> f64 {
         self.factor * v + self.offset
