@@ -6,12 +6,15 @@ VENV="$ROOT/.venv"
 
 step() { printf '\n==> %s\n' "$*"; }
 
+# Installed, not merely known: a package removed but not purged still answers `dpkg -s`.
+installed() { [ "$(dpkg-query -W -f='${Status}' "$1" 2>/dev/null)" = "install ok installed" ]; }
+
 apt_updated=0
 # need_apt PACKAGE [COMMAND]: install a Debian package when it (or its command) is missing.
 need_apt() {
     local package="$1" command="${2:-}"
     if [ -n "$command" ] && command -v "$command" >/dev/null 2>&1; then return 0; fi
-    if dpkg -s "$package" >/dev/null 2>&1; then return 0; fi
+    if installed "$package"; then return 0; fi
     echo "installing $package (apt-get)"
     if [ "$apt_updated" = 0 ]; then
         $SUDO apt-get update -qq -o DPkg::Lock::Timeout=600
@@ -24,7 +27,7 @@ need_apt() {
 # need_apt_all PACKAGE...: the missing ones in one apt-get call, each named.
 need_apt_all() {
     local missing=() p
-    for p in "$@"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
+    for p in "$@"; do installed "$p" || missing+=("$p"); done
     [ "${#missing[@]}" -gt 0 ] || return 0
     echo "installing ${missing[*]} (apt-get)"
     $SUDO apt-get update -qq -o DPkg::Lock::Timeout=600

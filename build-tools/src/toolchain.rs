@@ -98,11 +98,12 @@ fn status(cmd: &mut Command, what: &str) -> Result<()> {
 pub fn apt(packages: &[(&str, &str)]) -> Result<()> {
     let missing: Vec<_> = packages
         .iter()
+        // "install ok installed": a package removed but not purged still answers `dpkg -s`.
         .filter(|(p, _)| {
-            !Command::new("dpkg")
-                .args(["-s", p])
+            !Command::new("dpkg-query")
+                .args(["-W", "-f=${Status}", p])
                 .output()
-                .is_ok_and(|o| o.status.success())
+                .is_ok_and(|o| o.status.success() && o.stdout == b"install ok installed")
         })
         .collect();
     if missing.is_empty() {
