@@ -101,7 +101,7 @@ pub struct Execution {
     system_starts: Vec<Vec<(usize, Value)>>,
     stages: Vec<Vec<usize>>,
     loops: Vec<bool>,
-    /// The members some connection ends at: their inputs change at every communication point.
+    /// The members some connection feeds and for which new inputs are an event.
     receiving: Vec<usize>,
     exchange: Exchange,
     /// Bus positions of the recorded variables.
@@ -163,7 +163,7 @@ impl Execution {
         let texts = vec![String::new(); kinds.iter().filter(|k| **k == ColumnKind::String).count()];
         let mut execution = Execution {
             receiving: (0..members.len())
-                .filter(|&i| members[i].receives_inputs)
+                .filter(|&i| members[i].receives_inputs && members[i].slave.inputs_are_events())
                 .collect(),
             members,
             tolerances: options.tolerances,

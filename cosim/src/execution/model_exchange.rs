@@ -53,6 +53,10 @@ impl Slave for ModelExchange2 {
         Ok(())
     }
 
+    fn inputs_are_events(&self) -> bool {
+        true
+    }
+
     fn before_inputs(&mut self, t: f64) -> Result<()> {
         let r = self.fmu.instance.enter_event_mode();
         self.fmu.check("fmi2EnterEventMode", t, r)

@@ -30,8 +30,14 @@ pub(super) trait Slave: Send {
         tolerance: Option<f64>,
         atol: Option<f64>,
     ) -> Result<()>;
-    /// A communication point's inputs are about to be set (called only where a connection ends
-    /// at one of the instance's inputs).
+    /// Whether new inputs at a communication point are an event the slave must be told of
+    /// (`before_inputs`, `after_inputs`): Model Exchange's are; a Co-Simulation FMU takes its
+    /// inputs as they come.
+    fn inputs_are_events(&self) -> bool {
+        false
+    }
+    /// A communication point's inputs are about to be set (called only where
+    /// `inputs_are_events` and a connection ends at one of the instance's inputs).
     fn before_inputs(&mut self, _t: f64) -> Result<()> {
         Ok(())
     }
