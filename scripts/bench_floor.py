@@ -93,11 +93,12 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--steps", type=int, default=300_000)
     parser.add_argument("--h", type=float, default=0.001)
+    parser.add_argument("--check-only", action="store_true", help="the agreement checks alone (tests/test_floor.py)")
     a = parser.parse_args()
     LOOP.parent.mkdir(parents=True, exist_ok=True)
     subprocess.run(["gcc", "-O2", "-o", str(LOOP), str(LOOP_SOURCE), "-ldl"], check=True)
     for instance, source in C_FMUS.items():
-        subprocess.run(["gcc", "-O2", "-shared", "-fPIC", "-o", str(LOOP.parent / f"{instance}_c.so"),
+        subprocess.run(["gcc", "-O3", "-shared", "-fPIC", "-o", str(LOOP.parent / f"{instance}_c.so"),
                         str(ROOT / "cosim/benches/c_fmus" / f"{source}.c"), "-lm"], check=True)
     with tempfile.TemporaryDirectory() as tmp:
         plan_file, outputs = plan(pathlib.Path(tmp))
@@ -119,6 +120,9 @@ def main() -> None:
         floor = [float(l.split()[2]) for l in run_loop(floor_plan, 30000, 0.01).splitlines()[1:]]
         worst = max(abs(x - y) for x, y in zip(values, floor))
         assert worst < 1e-9, (values, floor)
+        if a.check_only:
+            print(f"the C loop ends on cosim's values bit for bit; the C FMUs end {worst:.1e} from ours")
+            return
         pin = ["taskset", "-c", "0"]
         stop = a.steps * a.h
         cosim_ns, loop_ns, floor_ns = [], [], []

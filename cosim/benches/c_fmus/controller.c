@@ -1,8 +1,10 @@
 /* SphereController's sample in plain C, for the floor of scripts/bench_floor.py: the paper's
  * four-state law (shunting model per error, the pseudo-inverse of the tracked Jacobian, the motor
  * limiter) on the circle reference, noise-free, with the value references of the real FMU. One
- * sample per fmi2DoStep, taken at the step's start from the inputs of that time. */
+ * sample per fmi2DoStep, taken at the step's start from the inputs of that time; sphere-math's
+ * sin/cos (sphere_trig.h). */
 #include <math.h>
+#include "sphere_trig.h"
 
 #define N_REAL 49
 #define N_INTEGER 2
@@ -55,7 +57,8 @@ static void model_outputs(Instance *s) {
     double dt = m->sampled ? fmax(t - m->last, 0.0) : 0.0;
     /* The circle, counter-clockwise for a positive rate, leaning into the turn. */
     double rate = v[CIRCLE_RATE], radius = v[CIRCLE_RADIUS], sg = (rate > 0) - (rate < 0);
-    double th = v[CIRCLE_PHASE] + rate * t, st = sin(th), ct = cos(th);
+    double th = v[CIRCLE_PHASE] + rate * t, st, ct;
+    sin_cos(th, &st, &ct);
     double q_ref[4] = {v[CIRCLE_CX] + radius * ct, v[CIRCLE_CY] + radius * st, th + M_PI_2 + sg * M_PI_2,
                        m->lean};
     double dq_ref[4] = {-radius * rate * st, radius * rate * ct, rate, 0.0};
@@ -72,7 +75,9 @@ static void model_outputs(Instance *s) {
         rhs[i] = dq_ref[i] + vs;
     }
     double psi = v[Q + 2], beta = v[Q + 3], r = v[R];
-    double sp = sin(psi), cp = cos(psi), sb = sin(beta), cb = cos(beta);
+    double sp, cp, sb, cb;
+    sin_cos(psi, &sp, &cp);
+    sin_cos(beta, &sb, &cb);
     double n1 = 1.0 / (r * r * cb * cb + sb * sb), n2 = 1.0 / (1.0 + r * r);
     double cmd[2] = {n1 * (r * sp * cb * rhs[0] - r * cp * cb * rhs[1] + sb * rhs[2]),
                      n2 * (r * cp * rhs[0] + r * sp * rhs[1] + rhs[3])};

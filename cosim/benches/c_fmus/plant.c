@@ -1,8 +1,9 @@
 /* SpherePlant's Co-Simulation step in plain C, for the floor of scripts/bench_floor.py: the exact
  * zero-order-hold step of sphere-math's kinematics (Gauss-Legendre panels for the lean's effect on
  * the heading, the lean stop inside the step, compensated sums), with the value references of the
- * real FMU. libm's sin/cos stand in for sphere-math's own, so the numbers agree to rounding only. */
+ * real FMU and sphere-math's sin/cos (sphere_trig.h). */
 #include <math.h>
+#include "sphere_trig.h"
 
 #define N_REAL 21
 #define N_INTEGER 1
@@ -36,11 +37,13 @@ static double sinc(double x, double sin_x) {
     return sin_x / x;
 }
 
+typedef void (*SinCos)(double, double *, double *);
+
 /* The heading's change after s with the lean moving at u2 from (sin, cos), and sin/cos of half of u2 s. */
-static double psi_increment(double sl, double cl, double u1, double u2, double s, double *sh, double *ch) {
+static inline double psi_increment(double sl, double cl, double u1, double u2, double s, double *sh, double *ch,
+                                   SinCos sc) {
     double half = 0.5 * u2 * s;
-    *sh = sin(half);
-    *ch = cos(half);
+    sc(half, sh, ch);
     double sin_mid = sl * *ch + cl * *sh;
     return u1 * s * sin_mid * sinc(half, *sh);
 }
@@ -51,17 +54,18 @@ static const double GL5[3][2] = {{0.0, 0.5688888888888889}, {0.5384693101056831,
 static const double GL8[4][2] = {{0.1834346424956498, 0.362683783378362}, {0.525532409916329, 0.3137066458778873},
                                  {0.7966664774136267, 0.2223810344533745}, {0.9602898564975363, 0.1012285362903763}};
 
-static void integrand(double sl, double cl, double u1, double u2, double s, double w, double *re, double *im) {
-    double sh, ch;
-    double d = psi_increment(sl, cl, u1, u2, s, &sh, &ch);
-    double sd = sin(d), cd = cos(d);
+static inline void integrand(double sl, double cl, double u1, double u2, double s, double w, double *re, double *im,
+                             SinCos sc) {
+    double sh, ch, sd, cd;
+    double d = psi_increment(sl, cl, u1, u2, s, &sh, &ch, sc);
+    sc(d, &sd, &cd);
     double cb = cl * (1.0 - 2.0 * sh * sh) - sl * (2.0 * sh * ch);
     *re += w * (u2 * cd + u1 * cb * sd);
     *im += w * (u2 * sd - u1 * cb * cd);
 }
 
-static void panels(double sl, double cl, double u1, double u2, double tau, const double (*rule)[2], int points,
-                   int count, double *re, double *im) {
+static inline void panels(double sl, double cl, double u1, double u2, double tau, const double (*rule)[2],
+                          int points, int count, double *re, double *im, SinCos sc) {
     double width = tau / count;
     *re = *im = 0.0;
     for (int k = 0; k < count; k++) {
@@ -69,32 +73,35 @@ static void panels(double sl, double cl, double u1, double u2, double tau, const
         for (int p = 0; p < points; p++) {
             double x = rule[p][0], w = rule[p][1] * half;
             if (x == 0.0) {
-                integrand(sl, cl, u1, u2, mid, w, re, im);
+                integrand(sl, cl, u1, u2, mid, w, re, im, sc);
             } else {
-                integrand(sl, cl, u1, u2, mid - x * half, w, re, im);
-                integrand(sl, cl, u1, u2, mid + x * half, w, re, im);
+                integrand(sl, cl, u1, u2, mid - x * half, w, re, im, sc);
+                integrand(sl, cl, u1, u2, mid + x * half, w, re, im, sc);
             }
         }
     }
 }
 
 static void segment(double psi0, double beta0, double u1, double u2, double radius, double tau, double d[3]) {
-    double sl = sin(beta0), cl = cos(beta0), re, im;
+    double sl, cl, re, im;
+    sin_cos(beta0, &sl, &cl);
     if (u2 == 0.0) {
-        double half = 0.5 * u1 * sl * tau, sh = sin(half), ch = cos(half);
+        double half = 0.5 * u1 * sl * tau, sh, ch;
+        sin_cos(half, &sh, &ch);
         double amplitude = u1 * cl * tau * sinc(half, sh);
         re = amplitude * sh;
         im = -amplitude * ch;
     } else {
         double theta = (fabs(u1) + fabs(u2)) * tau;
-        if (theta <= 0.02) panels(sl, cl, u1, u2, tau, GL3, 2, 1, &re, &im);
-        else if (theta <= 0.2) panels(sl, cl, u1, u2, tau, GL5, 3, 1, &re, &im);
-        else panels(sl, cl, u1, u2, tau, GL8, 4, (int)fmin(ceil(theta), 1000.0), &re, &im);
+        if (theta <= 0.02) panels(sl, cl, u1, u2, tau, GL3, 2, 1, &re, &im, tiny_sin_cos);
+        else if (theta <= 0.2) panels(sl, cl, u1, u2, tau, GL5, 3, 1, &re, &im, small_sin_cos);
+        else panels(sl, cl, u1, u2, tau, GL8, 4, (int)fmin(ceil(theta), 1000.0), &re, &im, sin_cos);
     }
-    double sp = sin(psi0), cp = cos(psi0), sh, ch;
+    double sp, cp, sh, ch;
+    sin_cos(psi0, &sp, &cp);
     d[0] = radius * (cp * re - sp * im);
     d[1] = radius * (sp * re + cp * im);
-    d[2] = psi_increment(sl, cl, u1, u2, tau, &sh, &ch);
+    d[2] = psi_increment(sl, cl, u1, u2, tau, &sh, &ch, sin_cos);
 }
 
 static void model_step(Instance *s, double t, double h) {
