@@ -266,24 +266,26 @@ enum Source {
     SystemValue(String),
 }
 
-/// Resolve `system` against its FMUs' model descriptions (in component order).
-pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Resolved> {
-    let names: Vec<String> = system.components.iter().map(|c| c.name.clone()).collect();
-    let lookup = Lookup { names: &names, mds };
-    check_connectors(system, &lookup)?;
-    let mut out = Resolved::default();
-    // SSP 1.0 lets an importer ignore these; a misspelt name must not pass unnoticed.
-    let mut unmatched: Vec<String> = system
-        .unmatched
-        .iter()
-        .map(|u| {
-            format!(
-                "{} ({}) matches no variable or system connector",
-                u.name, u.origin
-            )
-        })
-        .collect();
-    // Wires by endpoint, and the role of every component end.
+impl Source {
+    fn label(&self) -> String {
+        match self {
+            Source::Variable(c, v) => format!("{c}.{v}"),
+            Source::SystemValue(s) => format!("the value bound to system connector {s}"),
+        }
+    }
+}
+
+/// Whether a wire end is a source and whether it is a sink (`None` for a system connector).
+type Roles<'a> = dyn Fn(&Endpoint) -> Option<(bool, bool)> + 'a;
+
+/// A start value with its precedence: (hierarchy level, binding order, value).
+type Ranked = (usize, usize, Start);
+
+/// The wires at each endpoint; every component end must name a variable of its FMU.
+fn wires_by_endpoint<'s>(
+    system: &'s SystemStructure,
+    lookup: &Lookup,
+) -> Result<HashMap<&'s Endpoint, Vec<usize>>> {
     let mut at: HashMap<&Endpoint, Vec<usize>> = HashMap::new();
     for (i, w) in system.wires.iter().enumerate() {
         for e in [&w.start, &w.end] {
@@ -299,18 +301,11 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
             }
         }
     }
-    let role = |e: &Endpoint| -> Option<(bool, bool)> {
-        match e {
-            Endpoint::Component {
-                component,
-                connector,
-            } => lookup
-                .variable(component, connector)
-                .ok()
-                .map(|v| (is_source(v), is_sink(v))),
-            Endpoint::System { .. } => None,
-        }
-    };
+    Ok(at)
+}
+
+/// A wire between two FMU variables has exactly one output end.
+fn check_directions(system: &SystemStructure, role: &Roles) -> Result<()> {
     for w in &system.wires {
         if let (Some(a), Some(b)) = (role(&w.start), role(&w.end)) {
             let label = format!("connection {} -> {}", w.start, w.end);
@@ -322,7 +317,11 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
             }
         }
     }
-    // The value bound to each system connector: the lowest level wins, then the latest binding.
+    Ok(())
+}
+
+/// The value bound to each system connector: the lowest level wins, then the latest binding.
+fn bound_values(system: &SystemStructure) -> HashMap<&str, (usize, &Assignment)> {
     let mut bound: HashMap<&str, (usize, &Assignment)> = HashMap::new();
     for (order, a) in system.assignments.iter().enumerate() {
         if let Endpoint::System { connector } = &a.target
@@ -333,8 +332,130 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
             bound.insert(connector, (order, a));
         }
     }
-    // Propagated values for sinks reached from a system connector's value: (level, order, start).
-    let mut propagated: Vec<(usize, usize, Start)> = Vec::new();
+    bound
+}
+
+/// Every source that reaches `sink`, breadth-first through system connectors, with the path's
+/// wires in sink-to-source order.
+fn sources_of(
+    sink: &Endpoint,
+    system: &SystemStructure,
+    at: &HashMap<&Endpoint, Vec<usize>>,
+    role: &Roles,
+    bound: &HashMap<&str, (usize, &Assignment)>,
+) -> Vec<(Source, Vec<usize>)> {
+    let mut seen: HashSet<&Endpoint> = HashSet::from([sink]);
+    let mut queue: VecDeque<(&Endpoint, Vec<usize>)> = VecDeque::from([(sink, Vec::new())]);
+    let mut found = Vec::new();
+    while let Some((node, path)) = queue.pop_front() {
+        for &wi in at.get(node).map(Vec::as_slice).unwrap_or(&[]) {
+            let w = &system.wires[wi];
+            let other = if &w.start == node { &w.end } else { &w.start };
+            if !seen.insert(other) {
+                continue;
+            }
+            let mut p = path.clone();
+            p.push(wi);
+            match other {
+                Endpoint::Component {
+                    component: c,
+                    connector: v,
+                } => {
+                    if role(other).is_some_and(|r| r.0) {
+                        found.push((Source::Variable(c.clone(), v.clone()), p));
+                    }
+                }
+                Endpoint::System { connector: s } => {
+                    if bound.contains_key(s.as_str()) {
+                        found.push((Source::SystemValue(s.clone()), p.clone()));
+                    }
+                    queue.push_back((other, p));
+                }
+            }
+        }
+    }
+    found
+}
+
+/// The transformations along a path, source first, as one (linear ones compose).
+fn path_transform(system: &SystemStructure, path: &[usize], label: &str) -> Result<Transform> {
+    let transforms: Vec<&Transform> = path
+        .iter()
+        .rev()
+        .map(|&i| &system.wires[i].transform)
+        .filter(|t| **t != Transform::None)
+        .collect();
+    Ok(match transforms.as_slice() {
+        [] => Transform::None,
+        [one] => (*one).clone(),
+        many => {
+            let mut l = Linear::IDENTITY;
+            for t in many {
+                let Transform::Linear(x) = t else {
+                    bail!("{label}: more than one transformation on the way, and not all linear");
+                };
+                l = x.after(l);
+            }
+            Transform::Linear(l)
+        }
+    })
+}
+
+/// An FMU-to-FMU connection from variable `from` to `to`, its types, transformation and units
+/// checked.
+fn connection(
+    system: &SystemStructure,
+    lookup: &Lookup,
+    from: (String, String),
+    to: (&str, &str),
+    (transform, suppress): (Transform, bool),
+    label: &str,
+) -> Result<Connection> {
+    let ((c, v), (component, connector)) = (from, to);
+    let src_var = lookup.variable(&c, &v)?;
+    let sink_var = lookup.variable(component, connector)?;
+    if sink_var.causality == Causality::Parameter {
+        bail!(
+            "{label}: an output feeding a parameter (set once, at initialization) is not supported"
+        );
+    }
+    if !convertible(src_var.var_type, sink_var.var_type) && transform == Transform::None {
+        bail!(
+            "{label}: type mismatch, {c}.{v} is {} but {component}.{connector} is {} (no conversion between them)",
+            src_var.var_type.name(),
+            sink_var.var_type.name()
+        );
+    }
+    check_transform(&transform, src_var.var_type, sink_var.var_type, label)?;
+    let unit_conversion = if suppress || sink_var.var_type != VarType::Real {
+        None
+    } else {
+        convert_or_warn(
+            endpoint_unit(system, lookup, &c, &v)?.as_ref(),
+            endpoint_unit(system, lookup, component, connector)?.as_ref(),
+            label,
+        )?
+    };
+    Ok(Connection {
+        from: (c, v),
+        to: (component.to_string(), connector.to_string()),
+        transform,
+        unit_conversion,
+    })
+}
+
+/// Every wire path ending at an FMU input or parameter: an FMU-to-FMU connection, or a system
+/// connector's bound value propagated to it (ranked like a binding).
+fn trace_sinks(
+    system: &SystemStructure,
+    lookup: &Lookup,
+    role: &Roles,
+) -> Result<(Vec<Connection>, Vec<Ranked>)> {
+    let at = wires_by_endpoint(system, lookup)?;
+    check_directions(system, role)?;
+    let bound = bound_values(system);
+    let mut connections = Vec::new();
+    let mut propagated = Vec::new();
     let mut sinks: Vec<&Endpoint> = at
         .keys()
         .copied()
@@ -349,43 +470,9 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
         else {
             continue;
         };
-        // Breadth-first through system connectors; the path's wires in sink-to-source order.
-        let mut seen: HashSet<&Endpoint> = HashSet::from([sink]);
-        let mut queue: VecDeque<(&Endpoint, Vec<usize>)> = VecDeque::from([(sink, Vec::new())]);
-        let mut found: Vec<(Source, Vec<usize>)> = Vec::new();
-        while let Some((node, path)) = queue.pop_front() {
-            for &wi in at.get(node).map(Vec::as_slice).unwrap_or(&[]) {
-                let w = &system.wires[wi];
-                let other = if &w.start == node { &w.end } else { &w.start };
-                if !seen.insert(other) {
-                    continue;
-                }
-                let mut p = path.clone();
-                p.push(wi);
-                match other {
-                    Endpoint::Component {
-                        component: c,
-                        connector: v,
-                    } => {
-                        if role(other).is_some_and(|r| r.0) {
-                            found.push((Source::Variable(c.clone(), v.clone()), p));
-                        }
-                    }
-                    Endpoint::System { connector: s } => {
-                        if bound.contains_key(s.as_str()) {
-                            found.push((Source::SystemValue(s.clone()), p.clone()));
-                        }
-                        queue.push_back((other, p));
-                    }
-                }
-            }
-        }
-        let label_of = |s: &Source| match s {
-            Source::Variable(c, v) => format!("{c}.{v}"),
-            Source::SystemValue(s) => format!("the value bound to system connector {s}"),
-        };
+        let mut found = sources_of(sink, system, &at, role, &bound);
         if found.len() > 1 {
-            let all: Vec<String> = found.iter().map(|(s, _)| label_of(s)).collect();
+            let all: Vec<String> = found.iter().map(|(s, _)| s.label()).collect();
             bail!(
                 "{component}.{connector} has more than one source: {}",
                 all.join(", ")
@@ -394,69 +481,20 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
         let Some((source, path)) = found.pop() else {
             continue;
         };
-        let label = format!(
-            "connection {} -> {component}.{connector}",
-            label_of(&source)
-        );
-        let transforms: Vec<&Transform> = path
-            .iter()
-            .rev()
-            .map(|&i| &system.wires[i].transform)
-            .filter(|t| **t != Transform::None)
-            .collect();
-        let transform = match transforms.as_slice() {
-            [] => Transform::None,
-            [one] => (*one).clone(),
-            many => {
-                let mut l = Linear::IDENTITY;
-                for t in many {
-                    let Transform::Linear(x) = t else {
-                        bail!(
-                            "{label}: more than one transformation on the way, and not all linear"
-                        );
-                    };
-                    l = x.after(l);
-                }
-                Transform::Linear(l)
-            }
-        };
+        let label = format!("connection {} -> {component}.{connector}", source.label());
+        let transform = path_transform(system, &path, &label)?;
         let suppress = path
             .iter()
             .any(|&i| system.wires[i].suppress_unit_conversion);
-        let sink_var = lookup.variable(component, connector)?;
         match source {
-            Source::Variable(c, v) => {
-                let src_var = lookup.variable(&c, &v)?;
-                if sink_var.causality == Causality::Parameter {
-                    bail!(
-                        "{label}: an output feeding a parameter (set once, at initialization) is not supported"
-                    );
-                }
-                if !convertible(src_var.var_type, sink_var.var_type) && transform == Transform::None
-                {
-                    bail!(
-                        "{label}: type mismatch, {c}.{v} is {} but {component}.{connector} is {} (no conversion between them)",
-                        src_var.var_type.name(),
-                        sink_var.var_type.name()
-                    );
-                }
-                check_transform(&transform, src_var.var_type, sink_var.var_type, &label)?;
-                let unit_conversion = if suppress || sink_var.var_type != VarType::Real {
-                    None
-                } else {
-                    convert_or_warn(
-                        endpoint_unit(system, &lookup, &c, &v)?.as_ref(),
-                        endpoint_unit(system, &lookup, component, connector)?.as_ref(),
-                        &label,
-                    )?
-                };
-                out.connections.push(Connection {
-                    from: (c, v),
-                    to: (component.clone(), connector.clone()),
-                    transform,
-                    unit_conversion,
-                });
-            }
+            Source::Variable(c, v) => connections.push(connection(
+                system,
+                lookup,
+                (c, v),
+                (component, connector),
+                (transform, suppress),
+                &label,
+            )?),
             Source::SystemValue(s) => {
                 let (order, a) = bound[s.as_str()];
                 let value = super::ssv::apply(&transform, a.value.clone(), &label)?;
@@ -473,9 +511,63 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
             }
         }
     }
-    // One start value per variable: the lowest level wins, then the latest binding.
-    let mut chosen: HashMap<(String, String), (usize, usize, Start)> = HashMap::new();
-    let mut consider = |level: usize, order: usize, s: Start| {
+    Ok((connections, propagated))
+}
+
+/// The values bound to FMU variables, ranked, in the variable's unit; a name that matches no
+/// variable joins `unmatched`.
+fn component_bindings(
+    system: &SystemStructure,
+    lookup: &Lookup,
+    unmatched: &mut Vec<String>,
+) -> Result<Vec<Ranked>> {
+    let mut bindings = Vec::new();
+    for (order, a) in system.assignments.iter().enumerate() {
+        let Endpoint::Component {
+            component,
+            connector,
+        } = &a.target
+        else {
+            continue;
+        };
+        let md = lookup.md(component)?;
+        if md.index_of(connector).is_none() {
+            unmatched.push(format!(
+                "{component}.{connector} ({}): {} has no variable {connector}",
+                a.origin, md.model_identifier
+            ));
+            continue;
+        }
+        let value = match (&a.unit, &a.value) {
+            (Some(u), Value::Real(r)) => {
+                let c = convert_or_warn(
+                    Some(u),
+                    endpoint_unit(system, lookup, component, connector)?.as_ref(),
+                    &format!("parameter {component}.{connector} ({})", a.origin),
+                )?;
+                Value::Real(c.map_or(*r, |c| c.apply(*r)))
+            }
+            _ => a.value.clone(),
+        };
+        bindings.push((
+            a.level,
+            order,
+            Start {
+                component: component.clone(),
+                variable: connector.clone(),
+                value,
+                origin: a.origin.clone(),
+            },
+        ));
+    }
+    Ok(bindings)
+}
+
+/// One start value per variable: the lowest level wins, then the latest binding; in binding
+/// order, each checked settable and coerced to the variable's type.
+fn choose_starts(lookup: &Lookup, ranked: Vec<Ranked>) -> Result<Vec<Start>> {
+    let mut chosen: HashMap<(String, String), Ranked> = HashMap::new();
+    for (level, order, s) in ranked {
         let key = (s.component.clone(), s.variable.clone());
         match chosen.get(&key) {
             Some((l, o, _)) if (*l, usize::MAX - *o) <= (level, usize::MAX - order) => {}
@@ -483,67 +575,66 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
                 chosen.insert(key, (level, order, s));
             }
         }
-    };
-    for (order, a) in system.assignments.iter().enumerate() {
-        if let Endpoint::Component {
-            component,
-            connector,
-        } = &a.target
-        {
-            let md = lookup.md(component)?;
-            if md.index_of(connector).is_none() {
-                unmatched.push(format!(
-                    "{component}.{connector} ({}): {} has no variable {connector}",
-                    a.origin, md.model_identifier
-                ));
-                continue;
-            }
-            let value = match (&a.unit, &a.value) {
-                (Some(u), Value::Real(r)) => {
-                    let c = convert_or_warn(
-                        Some(u),
-                        endpoint_unit(system, &lookup, component, connector)?.as_ref(),
-                        &format!("parameter {component}.{connector} ({})", a.origin),
-                    )?;
-                    Value::Real(c.map_or(*r, |c| c.apply(*r)))
-                }
-                _ => a.value.clone(),
-            };
-            consider(
-                a.level,
-                order,
-                Start {
-                    component: component.clone(),
-                    variable: connector.clone(),
-                    value,
-                    origin: a.origin.clone(),
-                },
-            );
-        }
     }
+    let mut starts: Vec<(usize, Start)> = chosen.into_values().map(|(_, o, s)| (o, s)).collect();
+    starts.sort_by(|a, b| {
+        (a.0, &a.1.component, &a.1.variable).cmp(&(b.0, &b.1.component, &b.1.variable))
+    });
+    starts
+        .into_iter()
+        .map(|(_, s)| {
+            let md = lookup.md(&s.component)?;
+            let v = lookup.variable(&s.component, &s.variable)?;
+            let what = || format!("`{}.{}` ({})", s.component, s.variable, s.origin);
+            check_settable(v).with_context(what)?;
+            let value = coerce(md, v, &s.value).with_context(what)?;
+            Ok(Start { value, ..s })
+        })
+        .collect()
+}
+
+/// Resolve `system` against its FMUs' model descriptions (in component order).
+pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Resolved> {
+    let names: Vec<String> = system.components.iter().map(|c| c.name.clone()).collect();
+    let lookup = Lookup { names: &names, mds };
+    check_connectors(system, &lookup)?;
+    // SSP 1.0 lets an importer ignore these; a misspelt name must not pass unnoticed.
+    let mut unmatched: Vec<String> = system
+        .unmatched
+        .iter()
+        .map(|u| {
+            format!(
+                "{} ({}) matches no variable or system connector",
+                u.name, u.origin
+            )
+        })
+        .collect();
+    let role = |e: &Endpoint| -> Option<(bool, bool)> {
+        match e {
+            Endpoint::Component {
+                component,
+                connector,
+            } => lookup
+                .variable(component, connector)
+                .ok()
+                .map(|v| (is_source(v), is_sink(v))),
+            Endpoint::System { .. } => None,
+        }
+    };
+    let (connections, propagated) = trace_sinks(system, &lookup, &role)?;
+    let mut ranked = component_bindings(system, &lookup, &mut unmatched)?;
     if !unmatched.is_empty() {
         bail!(
             "parameter values that match nothing (SSP would ignore them; cosim refuses them so that a misspelt name cannot pass unnoticed):\n  {}",
             unmatched.join("\n  ")
         );
     }
-    for (level, order, s) in propagated {
-        consider(level, order, s);
-    }
-    let mut starts: Vec<(usize, Start)> = chosen.into_values().map(|(_, o, s)| (o, s)).collect();
-    starts.sort_by(|a, b| {
-        (a.0, &a.1.component, &a.1.variable).cmp(&(b.0, &b.1.component, &b.1.variable))
-    });
-    for (_, s) in starts {
-        let md = lookup.md(&s.component)?;
-        let v = lookup.variable(&s.component, &s.variable)?;
-        check_settable(v)
-            .with_context(|| format!("`{}.{}` ({})", s.component, s.variable, s.origin))?;
-        let value = coerce(md, v, &s.value)
-            .with_context(|| format!("`{}.{}` ({})", s.component, s.variable, s.origin))?;
-        out.starts.push(Start { value, ..s });
-    }
-    Ok(out)
+    ranked.extend(propagated);
+    let starts = choose_starts(&lookup, ranked)?;
+    Ok(Resolved {
+        connections,
+        starts,
+    })
 }
 
 /// The ordering constraints of the connections: `to` reads after `from` where the destination
