@@ -281,6 +281,23 @@ type Roles<'a> = dyn Fn(&Endpoint) -> Option<(bool, bool)> + 'a;
 /// A start value with its precedence: (hierarchy level, binding order, value).
 type Ranked = (usize, usize, Start);
 
+/// `value` for `component.variable`, ranked as binding `a` (the `order`-th) is.
+fn ranked(
+    a: &Assignment,
+    order: usize,
+    (component, variable): (&str, &str),
+    value: Value,
+    origin: String,
+) -> Ranked {
+    let start = Start {
+        component: component.to_string(),
+        variable: variable.to_string(),
+        value,
+        origin,
+    };
+    (a.level, order, start)
+}
+
 /// The wires at each endpoint; every component end must name a variable of its FMU.
 fn wires_by_endpoint<'s>(
     system: &'s SystemStructure,
@@ -498,16 +515,8 @@ fn trace_sinks(
             Source::SystemValue(s) => {
                 let (order, a) = bound[s.as_str()];
                 let value = super::ssv::apply(&transform, a.value.clone(), &label)?;
-                propagated.push((
-                    a.level,
-                    order,
-                    Start {
-                        component: component.clone(),
-                        variable: connector.clone(),
-                        value,
-                        origin: format!("{} via system connector {s}", a.origin),
-                    },
-                ));
+                let origin = format!("{} via system connector {s}", a.origin);
+                propagated.push(ranked(a, order, (component, connector), value, origin));
             }
         }
     }
@@ -549,15 +558,12 @@ fn component_bindings(
             }
             _ => a.value.clone(),
         };
-        bindings.push((
-            a.level,
+        bindings.push(ranked(
+            a,
             order,
-            Start {
-                component: component.clone(),
-                variable: connector.clone(),
-                value,
-                origin: a.origin.clone(),
-            },
+            (component, connector),
+            value,
+            a.origin.clone(),
         ));
     }
     Ok(bindings)
