@@ -10,29 +10,30 @@ step() { printf '\n==> %s\n' "$*"; }
 installed() { [ "$(dpkg-query -W -f='${Status}' "$1" 2>/dev/null)" = "install ok installed" ]; }
 
 apt_updated=0
-# need_apt PACKAGE [COMMAND]: install a Debian package when it (or its command) is missing.
-need_apt() {
-    local package="$1" command="${2:-}"
-    if [ -n "$command" ] && command -v "$command" >/dev/null 2>&1; then return 0; fi
-    if installed "$package"; then return 0; fi
-    echo "installing $package (apt-get)"
-    if [ "$apt_updated" = 0 ]; then
-        $SUDO apt-get update -qq -o DPkg::Lock::Timeout=600
-        apt_updated=1
-    fi
-    # Wait for the dpkg lock: the background preparation may be installing at the same time.
-    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq -o DPkg::Lock::Timeout=600 "$package" >/dev/null
-}
-
-# need_apt_all PACKAGE...: the missing ones in one apt-get call, each named.
+# need_apt_all PACKAGE...: the missing ones in one apt-get call, each named. Waits for the dpkg
+# lock: the background preparation may be installing at the same time.
 need_apt_all() {
     local missing=() p
     for p in "$@"; do installed "$p" || missing+=("$p"); done
     [ "${#missing[@]}" -gt 0 ] || return 0
     echo "installing ${missing[*]} (apt-get)"
-    $SUDO apt-get update -qq -o DPkg::Lock::Timeout=600
+    if [ "$apt_updated" = 0 ]; then
+        $SUDO apt-get update -qq -o DPkg::Lock::Timeout=600
+        apt_updated=1
+    fi
     DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq -o DPkg::Lock::Timeout=600 "${missing[@]}" >/dev/null
 }
+
+# need_apt PACKAGE [COMMAND]: install a Debian package when it (or its command) is missing.
+need_apt() {
+    local package="$1" command="${2:-}"
+    if [ -n "$command" ] && command -v "$command" >/dev/null 2>&1; then return 0; fi
+    need_apt_all "$package"
+}
+
+# What the cross-platform tests run the binaries with: wine for win64 (tests/test_platforms.py),
+# a Debian 11 root by debootstrap for the linux64 binaries' old-glibc run.
+PLATFORM_TEST_PACKAGES=(wine64 debootstrap)
 
 # Preparation that does not compile runs in the background while the first compile does; `await`
 # shows its output (target/prepare/NAME.log) and fails when it failed.
@@ -63,7 +64,7 @@ await() {
 # (build-tools/debian-windows-packages.txt) and the platform tests' wine and debootstrap.
 debian_packages_ahead() {
     step "installing the Debian packages of the win64 build and the platform tests (background)"
-    need_apt_all $(grep -v '^#' "$ROOT/build-tools/debian-windows-packages.txt" | cut -f1) wine64 debootstrap
+    need_apt_all $(grep -v '^#' "$ROOT/build-tools/debian-windows-packages.txt" | cut -f1) "${PLATFORM_TEST_PACKAGES[@]}"
 }
 
 SUDO=""
@@ -82,10 +83,8 @@ ensure_rust() {
     need_apt gcc gcc            # the C importer of tests/c
 }
 
-# What the cross-platform tests run the binaries with: wine for win64, a Debian 11 root for old glibc.
 ensure_platform_tools() {
-    need_apt wine64             # runs the win64 DLLs (tests/test_platforms.py)
-    need_apt debootstrap        # a glibc 2.31 root for the linux64 binaries
+    need_apt_all "${PLATFORM_TEST_PACKAGES[@]}"
 }
 
 # The pinned Python test environment in .venv, rebuilt when tests/requirements.txt changes.
