@@ -67,14 +67,13 @@ def plan(work: pathlib.Path) -> tuple[pathlib.Path, list[str]]:
     return path, outputs
 
 
-def run_cosim(args: list[str], prefix: list[str] = []) -> str:
-    return subprocess.run(prefix + [str(COSIM), "run", str(SSP), *args], check=True, capture_output=True,
+def run_cosim(args: list[str]) -> str:
+    return subprocess.run([str(COSIM), "run", str(SSP), *args], check=True, capture_output=True, text=True).stdout
+
+
+def run_loop(plan_file: pathlib.Path, steps: int, h: float) -> str:
+    return subprocess.run([str(LOOP), str(plan_file), str(steps), repr(h)], check=True, capture_output=True,
                           text=True).stdout
-
-
-def run_loop(plan_file: pathlib.Path, steps: int, h: float, prefix: list[str] = []) -> str:
-    return subprocess.run(prefix + [str(LOOP), str(plan_file), str(steps), repr(h)], check=True,
-                          capture_output=True, text=True).stdout
 
 
 def ns(text: str) -> float:
@@ -123,23 +122,23 @@ def main() -> None:
         if a.check_only:
             print(f"the C loop ends on cosim's values bit for bit; the C FMUs end {worst:.1e} from ours")
             return
-        pin = ["taskset", "-c", "0"]
-        stop = a.steps * a.h
-        cosim_ns, loop_ns, floor_ns = [], [], []
-        for _ in range(a.rounds):
-            cosim_ns.append(ns(run_cosim(["--stop", repr(stop), "--step", repr(a.h), "-q"], pin)))
-            loop_ns.append(ns(run_loop(plan_file, a.steps, a.h, pin)))
-            floor_ns.append(ns(run_loop(floor_plan, a.steps, a.h, pin)))
-        short, long = 10_000, 20_000
-        per_step = {
-            "cosim": (instructions([str(COSIM), "run", str(SSP), "--stop", repr(long * a.h), "--step", repr(a.h), "-q"])
-                      - instructions([str(COSIM), "run", str(SSP), "--stop", repr(short * a.h), "--step", repr(a.h), "-q"]))
-            / (long - short),
-            "C loop": (instructions([str(LOOP), str(plan_file), str(long), repr(a.h)])
-                       - instructions([str(LOOP), str(plan_file), str(short), repr(a.h)])) / (long - short),
-            "floor": (instructions([str(LOOP), str(floor_plan), str(long), repr(a.h)])
-                      - instructions([str(LOOP), str(floor_plan), str(short), repr(a.h)])) / (long - short),
+        # Each loop as the command that runs `n` steps of h and prints its ns per step.
+        commands = {
+            "cosim": lambda n: [str(COSIM), "run", str(SSP), "--stop", repr(n * a.h), "--step", repr(a.h), "-q"],
+            "C loop": lambda n: [str(LOOP), str(plan_file), str(n), repr(a.h)],
+            "floor": lambda n: [str(LOOP), str(floor_plan), str(n), repr(a.h)],
         }
+        pin = ["taskset", "-c", "0"]
+        timings = {key: [] for key in commands}
+        for _ in range(a.rounds):
+            for key, command in commands.items():
+                out = subprocess.run(pin + command(a.steps), check=True, capture_output=True, text=True).stdout
+                timings[key].append(ns(out))
+        # Instructions per step: the difference of two run lengths, so that loading cancels.
+        short, long = 10_000, 20_000
+        per_step = {key: (instructions(command(long)) - instructions(command(short))) / (long - short)
+                    for key, command in commands.items()}
+    cosim_ns, loop_ns, floor_ns = timings["cosim"], timings["C loop"], timings["floor"]
     c, l, f = (statistics.median(x) for x in (cosim_ns, loop_ns, floor_ns))
     print(f"circle loop, h = {a.h} s, {a.steps} steps, {a.rounds} rounds round robin, each pinned to CPU 0; the C "
           f"loop on our FMUs ends on cosim's values bit for bit, on the C FMUs within {worst:.1e}.\n")

@@ -20,20 +20,15 @@
 #include <string.h>
 #include <time.h>
 
+#include "fmi2_types.h"
+
 typedef void *Component;
-typedef struct {
-    void (*logger)(void *, const char *, int, const char *, const char *, ...);
-    void *(*allocate)(size_t, size_t);
-    void (*free)(void *);
-    void (*step_finished)(void *, int);
-    void *environment;
-} Callbacks;
 
 typedef int (*GetReal)(Component, const unsigned *, size_t, double *);
 typedef int (*SetReal)(Component, const unsigned *, size_t, const double *);
 typedef int (*DoStep)(Component, double, double, int);
 
-enum { OK = 0, WARNING = 1, CO_SIMULATION = 1, MAX_FMUS = 8, MAX_VALUES = 64 };
+enum { MAX_FMUS = 8, MAX_VALUES = 64 };
 
 typedef struct {
     char name[64];

@@ -5,19 +5,9 @@
  * file, and defines model_defaults(), model_start(), model_outputs() (the outputs from the inputs
  * at the current time) and model_step() (which leaves the outputs of the new time or, for a model
  * whose outputs depend on its inputs, those of the sample taken, until new inputs arrive). */
-#include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
-
-typedef struct {
-    void (*logger)(void *, const char *, int, const char *, const char *, ...);
-    void *(*allocate)(size_t, size_t);
-    void (*free)(void *);
-    void (*step_finished)(void *, int);
-    void *environment;
-} Callbacks;
-
-enum { OK = 0, ERROR = 3 };
+#include "../fmi2_types.h"
 
 typedef struct {
     double real[N_REAL];
