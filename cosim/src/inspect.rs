@@ -218,7 +218,7 @@ fn describe_system(path: &Path, interfaces: &[(String, Choice)]) -> Result<Strin
 /// The text of `cosim inspect PATH`: an FMU, or a system's components, connections, step order and loops.
 pub fn inspect(path: &Path, interfaces: &[(String, Choice)]) -> Result<String> {
     match files::kind(path)? {
-        FileKind::Fmu => Ok(describe_fmu(&files::read_model_description(path)?)),
+        FileKind::Fmu => Ok(describe_fmu(&files::model_description_in(path)?)),
         FileKind::Ssp | FileKind::Ssd => describe_system(path, interfaces),
     }
 }

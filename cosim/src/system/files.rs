@@ -108,6 +108,11 @@ pub fn read_model_description(fmu: &Path) -> Result<ModelDescription> {
     if kind(fmu)? != FileKind::Fmu {
         bail!("{} is not an FMU", fmu.display());
     }
+    model_description_in(fmu)
+}
+
+/// The model description of a file already known to be an FMU.
+pub(crate) fn model_description_in(fmu: &Path) -> Result<ModelDescription> {
     let mut zip = zip::ZipArchive::new(std::fs::File::open(fmu)?)?;
     let mut text = String::new();
     zip.by_name("modelDescription.xml")?
@@ -131,7 +136,7 @@ pub fn load(path: &Path) -> Result<Loaded> {
             single: None,
         });
     }
-    let md = read_model_description(path)?;
+    let md = model_description_in(path)?;
     let instance = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
