@@ -44,8 +44,6 @@ pub(super) struct Member {
     pub(super) reads: Reads,
     /// (variable index, value) in the order they are set.
     start_values: Vec<(usize, Value)>,
-    /// Some connection ends at one of its inputs.
-    pub(super) receives_inputs: bool,
 }
 
 impl Member {
@@ -56,7 +54,6 @@ impl Member {
             slave,
             reads: Reads::default(),
             start_values: Vec::new(),
-            receives_inputs: false,
         }
     }
 

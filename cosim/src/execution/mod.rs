@@ -163,7 +163,9 @@ impl Execution {
         let texts = vec![String::new(); kinds.iter().filter(|k| **k == ColumnKind::String).count()];
         let mut execution = Execution {
             receiving: (0..members.len())
-                .filter(|&i| members[i].receives_inputs && members[i].slave.inputs_are_events())
+                .filter(|&i| {
+                    links.iter().any(|l| l.dst == i) && members[i].slave.inputs_are_events()
+                })
                 .collect(),
             members,
             tolerances: options.tolerances,

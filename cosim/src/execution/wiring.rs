@@ -96,9 +96,6 @@ pub(super) fn links(resolved: &Resolved, members: &mut [Member]) -> Result<Vec<L
         let link = link(k, members, &links).with_context(|| format!("connection {}", k.label()))?;
         links.push(link);
     }
-    for l in &links {
-        members[l.dst].receives_inputs = true;
-    }
     Ok(links)
 }
 
