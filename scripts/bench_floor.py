@@ -2,11 +2,11 @@
 """cosim against the C floor: the circle loop of target/fmu/SphereRobot.ssp stepped three ways, in one
 run, round robin, each pinned to CPU 0: `cosim run` on our FMUs; cosim/benches/c_loop.c (a C master
 making the same calls and nothing else) on our FMUs; the same C loop on C FMUs of the same model
-(cosim/benches/c_fmus/), the floor. Then callgrind instructions per coupled step of each. Checks
+(cosim/benches/c_fmus/), the floor; and the C loop with one C FMU swapped in at a time. Then callgrind instructions per coupled step of each. Checks
 first that the C loop ends on cosim's values bit for bit, and the C FMUs on ours to 1e-9. Prints a
 Markdown section.
 
-Usage: python3 scripts/bench_floor.py [--rounds 5] [--steps 300000] [--h 0.001]
+Usage: python3 scripts/bench_floor.py [--rounds 5] [--steps 3000000] [--h 0.001]
 (after `cargo run --release -p build-tools -- package` and `cargo build --release -p experiments`)."""
 import argparse
 import pathlib
@@ -67,6 +67,16 @@ def plan(work: pathlib.Path) -> tuple[pathlib.Path, list[str]]:
     return path, outputs
 
 
+def with_c_fmus(plan_file: pathlib.Path, instances: set[str], name: str) -> pathlib.Path:
+    """`plan_file` with the C FMU's library for each of `instances`."""
+    out = plan_file.with_name(f"{name}.txt")
+    out.write_text("".join(
+        f"fmu {w[1]} {LOOP.parent / (w[1] + '_c.so')} {w[3]} {w[4]}\n"
+        if (w := line.split())[0] == "fmu" and w[1] in instances else line + "\n"
+        for line in plan_file.read_text().splitlines()))
+    return out
+
+
 def run_cosim(args: list[str]) -> str:
     return subprocess.run([str(COSIM), "run", str(SSP), *args], check=True, capture_output=True, text=True).stdout
 
@@ -90,7 +100,8 @@ def instructions(command: list[str]) -> int:
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--rounds", type=int, default=5)
-    parser.add_argument("--steps", type=int, default=300_000)
+    # Runs of about half a second each: shorter ones (0.06 s) swung by 50 % between rounds.
+    parser.add_argument("--steps", type=int, default=3_000_000)
     parser.add_argument("--h", type=float, default=0.001)
     parser.add_argument("--check-only", action="store_true", help="the agreement checks alone (tests/test_floor.py)")
     a = parser.parse_args()
@@ -101,11 +112,10 @@ def main() -> None:
                         str(ROOT / "cosim/benches/c_fmus" / f"{source}.c"), "-lm"], check=True)
     with tempfile.TemporaryDirectory() as tmp:
         plan_file, outputs = plan(pathlib.Path(tmp))
-        # The floor: the same plan with the C FMUs' libraries.
-        floor_plan = pathlib.Path(tmp) / "floor.txt"
-        floor_plan.write_text("".join(
-            f"fmu {w[1]} {LOOP.parent / (w[1] + '_c.so')} {w[3]} {w[4]}\n" if (w := line.split())[0] == "fmu"
-            else line + "\n" for line in plan_file.read_text().splitlines()))
+        # The floor: the same plan with the C FMUs' libraries; and with one of them swapped in at a time,
+        # to see which FMU carries a difference.
+        floor_plan = with_c_fmus(plan_file, set(C_FMUS), "floor")
+        swapped = {instance: with_c_fmus(plan_file, {instance}, f"c_{instance}") for instance in C_FMUS}
         # The same calls give the same numbers: the C loop's last values against cosim's last row.
         stop = 30000 * 0.01
         last = run_loop(plan_file, 30000, 0.01).splitlines()[1:]
@@ -127,6 +137,8 @@ def main() -> None:
             "cosim": lambda n: [str(COSIM), "run", str(SSP), "--stop", repr(n * a.h), "--step", repr(a.h), "-q"],
             "C loop": lambda n: [str(LOOP), str(plan_file), str(n), repr(a.h)],
             "floor": lambda n: [str(LOOP), str(floor_plan), str(n), repr(a.h)],
+            **{f"C {instance}": (lambda n, f=swapped[instance]: [str(LOOP), str(f), str(n), repr(a.h)])
+               for instance in C_FMUS},
         }
         pin = ["taskset", "-c", "0"]
         timings = {key: [] for key in commands}
@@ -146,6 +158,8 @@ def main() -> None:
     print("|---|---:|---|---:|")
     rows = [("cosim, ours", c, cosim_ns, "cosim"), ("C loop, ours", l, loop_ns, "C loop"),
             ("C loop, C FMUs (the floor)", f, floor_ns, "floor")]
+    rows += [(f"C loop, C {i}, our {other}", statistics.median(timings[f"C {i}"]), timings[f"C {i}"], f"C {i}")
+             for i, other in (("plant", "controller"), ("controller", "plant"))]
     for name, median, runs, key in rows:
         print(f"| {name} | {median:.0f} | {', '.join(f'{x:.0f}' for x in runs)} | {per_step[key]:.0f} |")
     i = per_step

@@ -24,7 +24,18 @@ impl Slave for CoSimulation2 {
 
     #[inline]
     fn step(&mut self, t: f64, h: f64) -> Result<()> {
-        let r = self.fmu.instance.do_step(t, h);
+        match self.fmu.instance.do_step(t, h) {
+            Status::Ok => Ok(()),
+            other => self.step_not_ok(t, other),
+        }
+    }
+}
+
+impl CoSimulation2 {
+    /// Out of line, so that the step above saves no registers for what seldom happens.
+    #[cold]
+    #[inline(never)]
+    fn step_not_ok(&mut self, t: f64, r: Status) -> Result<()> {
         // fmi2Discard with fmi2Terminated set: the FMU ends the simulation (FMI 2.0, 4.2.3).
         if r == Status::Discard
             && let Some((true, last)) = self.fmu.instance.terminated()

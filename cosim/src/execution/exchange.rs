@@ -69,6 +69,13 @@ enum Call {
         vrs: Vec<u32>,
         start: usize,
     },
+    /// fmi2SetReal of inputs of `slave` straight from `bus.real[start..start + vrs.len()]`: the
+    /// common case, where the sources were read in the order of the inputs they feed.
+    SetRealFromBus {
+        slave: usize,
+        vrs: Vec<u32>,
+        start: usize,
+    },
     /// fmi2SetReal of inputs of `slave`, `values[j]` copied from `bus.real[sources[j]]` first.
     SetReal {
         slave: usize,
@@ -232,12 +239,21 @@ impl Exchange {
                 chosen.into_iter().partition(|l| l.plain_real());
             let mut calls = Vec::new();
             if !plain.is_empty() {
-                calls.push(Call::SetReal {
-                    slave,
-                    vrs: plain.iter().map(|l| l.vr).collect(),
-                    values: vec![0.0; plain.len()],
-                    sources: plain.iter().map(|l| l.from.index).collect(),
-                });
+                let vrs = plain.iter().map(|l| l.vr).collect();
+                let sources: Vec<usize> = plain.iter().map(|l| l.from.index).collect();
+                let start = sources[0];
+                calls.push(
+                    if sources.iter().enumerate().all(|(j, &i)| i == start + j) {
+                        Call::SetRealFromBus { slave, vrs, start }
+                    } else {
+                        Call::SetReal {
+                            slave,
+                            vrs,
+                            values: vec![0.0; plain.len()],
+                            sources,
+                        }
+                    },
+                );
             }
             calls.extend(converted.into_iter().map(|l| Call::SetConverted {
                 slave,
@@ -359,6 +375,10 @@ fn run_calls(
                 vrs,
                 start,
             } => read(&mut slaves[*slave], *ty, vrs, *start, bus, time)?,
+            Call::SetRealFromBus { slave, vrs, start } => {
+                let values = &bus.real[*start..*start + vrs.len()];
+                slaves[*slave].slave.set_real(vrs, values, time)?;
+            }
             Call::SetReal {
                 slave,
                 vrs,

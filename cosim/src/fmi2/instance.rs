@@ -123,8 +123,7 @@ macro_rules! get_set {
             );
             // SAFETY: both slices hold vrs.len() elements.
             Status::from_raw(unsafe {
-                self.binding
-                    .$fget(self.component, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
+                (self.per_step.$get)(self.component, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
             })
         }
 
@@ -137,16 +136,54 @@ macro_rules! get_set {
             );
             // SAFETY: both slices hold vrs.len() elements.
             Status::from_raw(unsafe {
-                self.binding
-                    .$fset(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
+                (self.per_step.$set)(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
             })
         }
     };
 }
 
+/// The functions called at every communication step, copied out of the binding once: a call is
+/// then one indirect jump, without the binding's per-call check that the symbol was found.
+struct PerStep {
+    get_real: Get<f64>,
+    set_real: Set<f64>,
+    get_integer: Get<i32>,
+    set_integer: Set<i32>,
+    get_boolean: Get<i32>,
+    set_boolean: Set<i32>,
+    do_step: DoStep,
+}
+
+type Component = binding::fmi2Component;
+type Get<T> = unsafe extern "C" fn(Component, *const u32, usize, *mut T) -> binding::fmi2Status;
+type Set<T> = unsafe extern "C" fn(Component, *const u32, usize, *const T) -> binding::fmi2Status;
+type DoStep = unsafe extern "C" fn(Component, f64, f64, i32) -> binding::fmi2Status;
+
+/// fmi2DoStep of a Model Exchange FMU, which need not export one: never called by the slaves,
+/// and an error if it were.
+unsafe extern "C" fn no_do_step(_: Component, _: f64, _: f64, _: i32) -> binding::fmi2Status {
+    binding::fmi2Status_fmi2Error
+}
+
+impl PerStep {
+    /// `None` where the binding lacks one of them (`missing_symbols` says which).
+    fn of(b: &binding::Fmi2Binding) -> Option<PerStep> {
+        Some(PerStep {
+            get_real: *b.fmi2GetReal.as_ref().ok()?,
+            set_real: *b.fmi2SetReal.as_ref().ok()?,
+            get_integer: *b.fmi2GetInteger.as_ref().ok()?,
+            set_integer: *b.fmi2SetInteger.as_ref().ok()?,
+            get_boolean: *b.fmi2GetBoolean.as_ref().ok()?,
+            set_boolean: *b.fmi2SetBoolean.as_ref().ok()?,
+            do_step: b.fmi2DoStep.as_ref().map_or(no_do_step as DoStep, |f| *f),
+        })
+    }
+}
+
 pub struct Instance {
     pub(super) binding: binding::Fmi2Binding,
     pub(super) component: binding::fmi2Component,
+    per_step: PerStep,
     /// fmi2Instantiate keeps a pointer to these for the instance's life.
     _callbacks: Box<binding::fmi2CallbackFunctions>,
 }
@@ -169,13 +206,14 @@ impl Instance {
         let binding = unsafe { binding::Fmi2Binding::new(library) }
             .map_err(|e| anyhow!("cannot load {}: {e}", library.display()))?;
         let missing = missing_symbols(&binding, interface);
-        if !missing.is_empty() {
+        let per_step = PerStep::of(&binding);
+        let (true, Some(per_step)) = (missing.is_empty(), per_step) else {
             bail!(
                 "{} does not export {}",
                 library.display(),
                 missing.join(", ")
             );
-        }
+        };
         let callbacks = Box::new(binding::fmi2CallbackFunctions {
             logger: Some(cosim_fmi2_logger),
             allocateMemory: Some(libc_calloc),
@@ -208,6 +246,7 @@ impl Instance {
         Ok(Instance {
             binding,
             component,
+            per_step,
             _callbacks: callbacks,
         })
     }
@@ -249,7 +288,7 @@ impl Instance {
     #[inline]
     pub fn do_step(&mut self, time: f64, h: f64) -> Status {
         // SAFETY: a live component.
-        Status::from_raw(unsafe { self.binding.fmi2DoStep(self.component, time, h, 1) })
+        Status::from_raw(unsafe { (self.per_step.do_step)(self.component, time, h, 1) })
     }
 
     /// After fmi2Discard from fmi2DoStep: does the FMU ask to end the simulation, and when did its
