@@ -9,8 +9,10 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 FMU_DIR = ROOT / "target" / "fmu"
 
 
-def fmu_path(model_identifier: str) -> pathlib.Path:
-    path = FMU_DIR / f"{model_identifier}.fmu"
+def fmu_path(model_identifier: str, fmi_version: str = "2.0") -> pathlib.Path:
+    """A packaged FMU: FMI 2.0 under target/fmu, FMI 3.0 under target/fmu/fmi3."""
+    folder = FMU_DIR / "fmi3" if fmi_version.startswith("3") else FMU_DIR
+    path = folder / f"{model_identifier}.fmu"
     if not path.exists():
         subprocess.run(["cargo", "run", "--release", "-q", "-p", "build-tools", "--", "package"],
                        cwd=ROOT, check=True)
@@ -25,6 +27,22 @@ def plant_fmu() -> str:
 @pytest.fixture(scope="session")
 def controller_fmu() -> str:
     return str(fmu_path("SphereController"))
+
+
+@pytest.fixture(scope="session")
+def plant3_fmu() -> str:
+    return str(fmu_path("SpherePlant", "3.0"))
+
+
+@pytest.fixture(scope="session")
+def controller3_fmu() -> str:
+    return str(fmu_path("SphereController", "3.0"))
+
+
+@pytest.fixture(scope="session", params=["2.0", "3.0"])
+def plant_either(request) -> str:
+    """The plant as FMI 2.0 and as FMI 3.0: tests that hold for both versions."""
+    return str(fmu_path("SpherePlant", request.param))
 
 
 @pytest.fixture(scope="session")

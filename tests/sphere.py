@@ -44,22 +44,66 @@ def capturing_callbacks(messages):
     return callbacks
 
 
+class Fmi3Slave:
+    """FMPy's FMU3Slave under the FMI 2.0 names the loops here use, so that one loop drives both
+    versions with the same calls in the same order."""
+
+    def __init__(self, fmu):
+        self.fmu = fmu
+
+    def getReal(self, vrs):
+        return self.fmu.getFloat64(vrs)
+
+    def setReal(self, vrs, values):
+        self.fmu.setFloat64(vrs, values)
+
+    def setInteger(self, vrs, values):
+        self.fmu.setInt32(vrs, values)
+
+    def setupExperiment(self, startTime):
+        self.start = startTime
+
+    def enterInitializationMode(self):
+        self.fmu.enterInitializationMode(startTime=self.start)
+
+    def exitInitializationMode(self):
+        self.fmu.exitInitializationMode()
+
+    def doStep(self, currentCommunicationPoint, communicationStepSize):
+        self.fmu.doStep(currentCommunicationPoint=currentCommunicationPoint,
+                        communicationStepSize=communicationStepSize)
+
+    def terminate(self):
+        self.fmu.terminate()
+
+    def freeInstance(self):
+        self.fmu.freeInstance()
+
+
 def open_slave(fmu_path, directory, model_identifier, name, messages=None):
-    """Unzip and instantiate an FMU as FMPy's FMU2Slave; returns (fmu, value references by name)."""
+    """Unzip and instantiate an FMU as FMPy's FMU2Slave, or FMU3Slave (wrapped in Fmi3Slave) for an
+    FMI 3.0 FMU; returns (fmu, value references by name)."""
     import zipfile
     from fmpy import read_model_description
     from fmpy.fmi2 import FMU2Slave
+    from fmpy.fmi3 import FMU3Slave
 
     md = read_model_description(fmu_path)
     unzipdir = directory / name
     with zipfile.ZipFile(fmu_path) as z:
         z.extractall(unzipdir)
+    vrs = {v.name: v.valueReference for v in md.modelVariables}
+    if md.fmiVersion.startswith("3."):
+        fmu = FMU3Slave(guid=md.guid, unzipDirectory=str(unzipdir), modelIdentifier=model_identifier,
+                        instanceName=name)
+        fmu.instantiate(loggingOn=False)
+        return Fmi3Slave(fmu), vrs
     fmu = FMU2Slave(guid=md.guid, unzipDirectory=str(unzipdir), modelIdentifier=model_identifier,
                     instanceName=name)
     callbacks = capturing_callbacks(messages) if messages is not None else None
     fmu.instantiate(callbacks=callbacks, loggingOn=messages is not None)
     fmu._keep_callbacks = callbacks  # the C side holds a pointer to them
-    return fmu, {v.name: v.valueReference for v in md.modelVariables}
+    return fmu, vrs
 
 
 # The paper's scenarios as start values (SPEC section 6).
@@ -83,7 +127,7 @@ def set_start(fmu, fmu_path, values):
     kinds = {v.name: (v.type, v.valueReference) for v in md.modelVariables}
     for name, value in values.items():
         kind, vr = kinds[name]
-        if kind == "Integer":
+        if kind in ("Integer", "Int32"):
             fmu.setInteger([vr], [int(value)])
         else:
             fmu.setReal([vr], [float(value)])

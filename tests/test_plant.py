@@ -16,10 +16,10 @@ from sphere import capturing_callbacks, constant_inputs_closed_form, open_slave
 OUTPUTS = ["x", "y", "psi", "beta", "phi"]
 
 
-def test_validates_with_no_problems(plant_fmu):
-    assert validate_fmu(plant_fmu) == []
-    # Schema validation against the FMI 2.0 XSD that FMPy ships.
-    md = read_model_description(plant_fmu, validate=True)
+def test_validates_with_no_problems(plant_either):
+    assert validate_fmu(plant_either) == []
+    # Schema validation against the FMI 2.0 or 3.0 XSD that FMPy ships.
+    md = read_model_description(plant_either, validate=True)
     assert md.coSimulation.modelIdentifier == "SpherePlant"
     assert md.coSimulation.canHandleVariableCommunicationStepSize
     assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
@@ -40,17 +40,21 @@ def test_variables_and_defaults_follow_the_spec(plant_fmu):
     assert v["motor1_speed"].unit == "rad/s" and v["x"].unit == "m"
 
 
-def test_archive_layout_and_exports(plant_fmu, tmp_path):
-    with zipfile.ZipFile(plant_fmu) as z:
+def test_archive_layout_and_exports(plant_either, tmp_path):
+    fmi3 = read_model_description(plant_either).fmiVersion == "3.0"
+    binary = f"binaries/{'x86_64-linux' if fmi3 else 'linux64'}/SpherePlant.so"
+    with zipfile.ZipFile(plant_either) as z:
         names = set(z.namelist())
-        assert {"modelDescription.xml", "binaries/linux64/SpherePlant.so", "documentation/index.html"} <= names
+        assert {"modelDescription.xml", binary, "documentation/index.html"} <= names
         z.extractall(tmp_path)
         assert "J(p)" in z.read("documentation/index.html").decode()
     if shutil.which("nm"):
-        out = subprocess.run(["nm", "-D", "--defined-only", str(tmp_path / "binaries/linux64/SpherePlant.so")],
+        out = subprocess.run(["nm", "-D", "--defined-only", str(tmp_path / binary)],
                              capture_output=True, text=True, check=True).stdout
         symbols = {line.split()[2] for line in out.splitlines() if len(line.split()) == 3}
-        assert len(symbols) == 44 and all(s.startswith("fmi2") for s in symbols)
+        # One binary serves both versions: every FMI 2.0 and every FMI 3.0 function, nothing else.
+        assert sum(s.startswith("fmi2") for s in symbols) == 44
+        assert sum(s.startswith("fmi3") for s in symbols) == 75 and len(symbols) == 44 + 75
 
 
 @pytest.mark.parametrize("u1,u2,beta0", [(1.0, 0.0, 0.3), (2.0, 0.0, 0.0), (1.5, 0.05, -0.2)])
@@ -168,10 +172,10 @@ def test_model_exchange_is_declared_with_derivatives_and_event_indicators(plant_
 
 
 @pytest.mark.parametrize("u1,u2,beta0", [(1.0, 0.0, 0.3), (2.0, 0.0, 0.0), (1.5, 0.05, -0.2)])
-def test_model_exchange_with_cvode_matches_the_closed_form(plant_fmu, u1, u2, beta0):
+def test_model_exchange_with_cvode_matches_the_closed_form(plant_either, u1, u2, beta0):
     stop = 10.0
     start = dict(psi0=0.4, beta0=beta0, x0=1.0, y0=-1.0, motor1_speed=u1, motor2_speed=u2)
-    result = simulate_fmu(plant_fmu, fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-10,
+    result = simulate_fmu(plant_either, fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-10,
                           stop_time=stop, output_interval=0.1, start_values=start, output=OUTPUTS)
     geometry = {k: v for k, v in start.items() if not k.startswith("motor")}
     for row in result[::10]:
@@ -181,14 +185,14 @@ def test_model_exchange_with_cvode_matches_the_closed_form(plant_fmu, u1, u2, be
                 assert row[name] == pytest.approx(expected[name], abs=1e-7), (name, row["time"])
 
 
-def test_model_exchange_reaches_and_leaves_the_stop_as_the_exact_step_does(plant_fmu):
+def test_model_exchange_reaches_and_leaves_the_stop_as_the_exact_step_does(plant_either):
     # Lean from 1.0 at 0.2 rad/s: the stop (1.2) at t = 1 s, held, left when the drive reverses at 3 s.
     signals = np.array([(0.0, 1.5, 0.2), (3.0, 1.5, 0.2), (3.0, 1.5, -0.3), (6.0, 1.5, -0.3)],
                        dtype=[("time", np.float64), ("motor1_speed", np.float64), ("motor2_speed", np.float64)])
     common = dict(stop_time=6.0, output_interval=0.01, input=signals, output=OUTPUTS,
                   start_values=dict(beta0=1.0, psi0=0.3))
-    me = simulate_fmu(plant_fmu, fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-10, **common)
-    cs = simulate_fmu(plant_fmu, fmi_type="CoSimulation", step_size=0.01, **common)
+    me = simulate_fmu(plant_either, fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-10, **common)
+    cs = simulate_fmu(plant_either, fmi_type="CoSimulation", step_size=0.01, **common)
     at = lambda r, t: r[np.argmin(abs(r["time"] - t))]
     assert at(me, 0.5)["beta"] == pytest.approx(1.1, abs=1e-9)
     assert at(me, 2.0)["beta"] == 1.2 and at(me, 2.99)["beta"] == 1.2, "held at the stop, no chattering"

@@ -87,15 +87,17 @@ def test_linux_binaries_need_at_most_glibc_2_17(fmu_dirs):
         assert versions and max(versions) <= GLIBC_FLOOR, f"{name} needs glibc {max(versions)}"
 
 
-def test_windows_binaries_export_the_44_functions_and_import_only_system_dlls(fmu_dirs):
+def test_windows_binaries_export_the_fmi2_and_fmi3_functions_and_import_only_system_dlls(fmu_dirs):
     for name, d in fmu_dirs.items():
         dump = subprocess.run(["x86_64-w64-mingw32-objdump", "-p", str(d / "binaries/win64" / f"{name}.dll")],
                               capture_output=True, text=True, check=True).stdout
         imports = {m.lower() for m in re.findall(r"DLL Name: (\S+)", dump)}
         assert imports and imports <= SYSTEM_DLLS, f"{name} imports {imports - SYSTEM_DLLS}"
         table = dump.split("[Ordinal/Name Pointer] Table")[1].split("\n\n")[0]
-        exports = set(re.findall(r"\]\s+(fmi2\w+)", table))
-        assert len(exports) == 44 and len(re.findall(r"\]\s+\S+", table)) == 44
+        # One DLL serves the FMI 2.0 and the FMI 3.0 FMU: 44 + 75 functions, nothing else.
+        fmi2 = set(re.findall(r"\]\s+(fmi2\w+)", table))
+        fmi3 = set(re.findall(r"\]\s+(fmi3\w+)", table))
+        assert len(fmi2) == 44 and len(fmi3) == 75 and len(re.findall(r"\]\s+\S+", table)) == 44 + 75
 
 
 def test_circle_through_the_dlls_equals_the_linux_run_bit_for_bit(fmu_dirs, wine_env, tmp_path):

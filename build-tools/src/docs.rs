@@ -6,20 +6,45 @@ fn escape(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
-pub fn index_html(doc: &roxmltree::Document, fragment: &str, platforms: &str) -> String {
+use crate::fmu::Standard;
+
+/// One variable of either version: FMI 2.0 wraps the typed element in a ScalarVariable, FMI 3.0
+/// names the element by its type. (variable, typed element)
+fn variables<'a>(
+    doc: &'a roxmltree::Document,
+    standard: Standard,
+) -> Vec<(roxmltree::Node<'a, 'a>, roxmltree::Node<'a, 'a>)> {
+    let model_variables = doc
+        .root_element()
+        .children()
+        .find(|n| n.has_tag_name("ModelVariables"));
+    let elements = model_variables
+        .into_iter()
+        .flat_map(|m| m.children())
+        .filter(|n| n.is_element());
+    match standard {
+        Standard::Fmi2 => elements
+            .filter_map(|v| Some((v, v.children().find(|c| c.is_element())?)))
+            .collect(),
+        Standard::Fmi3 => elements.map(|v| (v, v)).collect(),
+    }
+}
+
+pub fn index_html(
+    doc: &roxmltree::Document,
+    standard: Standard,
+    fragment: &str,
+    platforms: &str,
+) -> String {
     let root = doc.root_element();
     let name = root.attribute("modelName").unwrap_or("FMU");
     let mut rows = String::new();
-    for v in root
-        .descendants()
-        .filter(|n| n.has_tag_name("ScalarVariable"))
-    {
-        let typed = v.children().find(|c| c.is_element());
-        let attr = |k: &str| typed.and_then(|t| t.attribute(k)).unwrap_or("");
+    for (v, typed) in variables(doc, standard) {
+        let attr = |k: &str| typed.attribute(k).unwrap_or("");
         rows.push_str(&format!(
             "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
             escape(v.attribute("name").unwrap_or("")),
-            typed.map(|t| t.tag_name().name()).unwrap_or(""),
+            typed.tag_name().name(),
             v.attribute("causality").unwrap_or("local"),
             v.attribute("variability").unwrap_or("continuous"),
             escape(attr("start")),
@@ -34,7 +59,7 @@ pub fn index_html(doc: &roxmltree::Document, fragment: &str, platforms: &str) ->
 </head><body>
 <h1>{name}</h1>
 <p>{description}</p>
-<p>FMI 2.0 Co-Simulation, GUID <code>{guid}</code>. Binaries: {platforms}.</p>
+<p>{label} {interfaces}, {token_name} <code>{guid}</code>. Binaries: {platforms}.</p>
 {fragment}
 <h2>Variables</h2>
 <table><tr><th>name</th><th>type</th><th>causality</th><th>variability</th><th>start</th><th>unit</th><th>description</th></tr>
@@ -42,6 +67,19 @@ pub fn index_html(doc: &roxmltree::Document, fragment: &str, platforms: &str) ->
 </body></html>
 "#,
         description = escape(root.attribute("description").unwrap_or("")),
-        guid = root.attribute("guid").unwrap_or(""),
+        guid = root
+            .attribute("guid")
+            .or(root.attribute("instantiationToken"))
+            .unwrap_or(""),
+        label = standard.label(),
+        token_name = match standard {
+            Standard::Fmi2 => "GUID",
+            Standard::Fmi3 => "instantiation token",
+        },
+        interfaces = if root.children().any(|n| n.has_tag_name("ModelExchange")) {
+            "Co-Simulation and Model Exchange"
+        } else {
+            "Co-Simulation"
+        },
     )
 }

@@ -3,6 +3,10 @@
 use crate::toolchain::Platform;
 use anyhow::{Context, Result, bail, ensure};
 use fmi2_slave::ffi::{fmi2CoSimulation, fmi2Component, fmi2False, fmi2String, fmi2Type};
+use fmi2_slave::ffi3::{
+    fmi3Boolean, fmi3False, fmi3Instance, fmi3InstanceEnvironment, fmi3IntermediateUpdateCallback,
+    fmi3LogMessageCallback, fmi3String,
+};
 use std::collections::BTreeSet;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -34,18 +38,68 @@ fn run(program: &str, args: &[&str]) -> Result<String> {
     Ok(String::from_utf8_lossy(&out.stdout).into_owned())
 }
 
-/// Exactly the 44 fmi2 functions, and nothing else of ours, in the dynamic symbol table.
+/// The FMI version an archive is packaged for; both come from one binary.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Standard {
+    Fmi2,
+    Fmi3,
+}
+
+impl Standard {
+    /// The committed (generated, test-checked) model description.
+    pub fn model_description(self, root: &Path, id: &str) -> PathBuf {
+        match self {
+            Standard::Fmi2 => root.join(format!("modelDescription/{id}.xml")),
+            Standard::Fmi3 => root.join(format!("modelDescription/fmi3/{id}.xml")),
+        }
+    }
+
+    /// The attribute the binary checks at instantiation.
+    fn token_attribute(self) -> &'static str {
+        match self {
+            Standard::Fmi2 => "guid",
+            Standard::Fmi3 => "instantiationToken",
+        }
+    }
+
+    /// The platform folder under binaries/ (FMI 3.0 names them by architecture and system).
+    fn binary_folder(self, platform: Platform) -> &'static str {
+        match (self, platform) {
+            (Standard::Fmi2, Platform::Linux64) => "linux64",
+            (Standard::Fmi2, Platform::Win64) => "win64",
+            (Standard::Fmi3, Platform::Linux64) => "x86_64-linux",
+            (Standard::Fmi3, Platform::Win64) => "x86_64-windows",
+        }
+    }
+
+    pub fn label(self) -> &'static str {
+        match self {
+            Standard::Fmi2 => "FMI 2.0",
+            Standard::Fmi3 => "FMI 3.0",
+        }
+    }
+}
+
+/// Every function a binary of ours exports: all of FMI 2.0 and all of FMI 3.0.
+fn exports() -> usize {
+    fmi2_slave::ffi::FMI2_FUNCTIONS.len() + fmi2_slave::ffi3::FMI3_FUNCTIONS.len()
+}
+
+/// Exactly the 44 fmi2 and 75 fmi3 functions, and nothing else of ours, in the dynamic symbol table.
 pub fn check_exports(lib: &Path) -> Result<()> {
     let table = run("nm", &["-D", "--defined-only", &lib.to_string_lossy()])?;
     let defined: BTreeSet<&str> = table
         .lines()
         .filter_map(|l| l.split_whitespace().nth(2))
         .collect();
-    exactly_the_fmi2_functions(lib, &defined)
+    exactly_the_fmi_functions(lib, &defined)
 }
 
-fn exactly_the_fmi2_functions(lib: &Path, exported: &BTreeSet<&str>) -> Result<()> {
-    let expected: BTreeSet<&str> = fmi2_slave::ffi::FMI2_FUNCTIONS.into_iter().collect();
+fn exactly_the_fmi_functions(lib: &Path, exported: &BTreeSet<&str>) -> Result<()> {
+    let expected: BTreeSet<&str> = fmi2_slave::ffi::FMI2_FUNCTIONS
+        .into_iter()
+        .chain(fmi2_slave::ffi3::FMI3_FUNCTIONS)
+        .collect();
     let missing: Vec<_> = expected.difference(exported).collect();
     let extra: Vec<_> = exported.difference(&expected).collect();
     ensure!(
@@ -96,8 +150,12 @@ type Instantiate = unsafe extern "C" fn(
 ) -> fmi2Component;
 type Free = unsafe extern "C" fn(fmi2Component);
 
-/// The binary accepts the GUID its modelDescription.xml states: both come from one build.
-pub fn check_guid(lib: &Path, guid: &str) -> Result<()> {
+/// The binary accepts the GUID (FMI 2.0) or instantiation token (FMI 3.0) its
+/// modelDescription.xml states: both come from one build.
+pub fn check_guid(lib: &Path, standard: Standard, guid: &str) -> Result<()> {
+    if standard == Standard::Fmi3 {
+        return check_token(lib, guid);
+    }
     let sink = Box::new(fmi2_slave::testkit::LogSink::default());
     let callbacks = fmi2_slave::testkit::callbacks(&sink);
     let guid_c = std::ffi::CString::new(guid)?;
@@ -131,6 +189,55 @@ pub fn check_guid(lib: &Path, guid: &str) -> Result<()> {
     Ok(())
 }
 
+type Instantiate3 = unsafe extern "C" fn(
+    fmi3String,
+    fmi3String,
+    fmi3String,
+    fmi3Boolean,
+    fmi3Boolean,
+    fmi3Boolean,
+    fmi3Boolean,
+    *const u32,
+    usize,
+    fmi3InstanceEnvironment,
+    fmi3LogMessageCallback,
+    fmi3IntermediateUpdateCallback,
+) -> fmi3Instance;
+
+/// fmi3InstantiateCoSimulation with `token` succeeds (the reason goes to stderr if not: no
+/// logMessage is given).
+fn check_token(lib: &Path, token: &str) -> Result<()> {
+    let token_c = std::ffi::CString::new(token)?;
+    // SAFETY: loading our own freshly built FMU library and calling its documented entry points.
+    unsafe {
+        let library = libloading::Library::new(lib)?;
+        let instantiate: libloading::Symbol<Instantiate3> =
+            library.get(b"fmi3InstantiateCoSimulation")?;
+        let free: libloading::Symbol<Free> = library.get(b"fmi3FreeInstance")?;
+        let c = instantiate(
+            c"check".as_ptr(),
+            token_c.as_ptr(),
+            std::ptr::null(),
+            fmi3False,
+            fmi3False,
+            fmi3False,
+            fmi3False,
+            std::ptr::null(),
+            0,
+            std::ptr::null_mut(),
+            None,
+            None,
+        );
+        ensure!(
+            !c.is_null(),
+            "{} refuses the instantiation token of its modelDescription.xml",
+            lib.display()
+        );
+        free(c);
+    }
+    Ok(())
+}
+
 /// System DLLs every Windows since 7 has; a DLL of ours may import these and nothing else (no
 /// `libgcc_s_seh-1.dll`, no `libwinpthread-1.dll`).
 const WINDOWS_SYSTEM_DLLS: [&str; 8] = [
@@ -144,7 +251,7 @@ const WINDOWS_SYSTEM_DLLS: [&str; 8] = [
     "bcryptprimitives.dll",
 ];
 
-/// A win64 DLL: exactly the 44 fmi2 exports, only system DLLs imported. Returns the imports.
+/// A win64 DLL: exactly the fmi2 and fmi3 exports, only system DLLs imported. Returns the imports.
 pub fn check_dll(lib: &Path) -> Result<Vec<String>> {
     let dump = run(
         crate::toolchain::MINGW_OBJDUMP,
@@ -177,7 +284,7 @@ pub fn check_dll(lib: &Path) -> Result<Vec<String>> {
         .take_while(|l| !l.trim().is_empty())
         .filter_map(|l| l.rsplit(']').next().map(str::trim))
         .collect();
-    exactly_the_fmi2_functions(lib, &exported)?;
+    exactly_the_fmi_functions(lib, &exported)?;
     Ok(imports)
 }
 
@@ -208,16 +315,22 @@ pub struct Binary {
     pub path: PathBuf,
 }
 
-pub fn package(root: &Path, id: &str, binaries: &[Binary], out_dir: &Path) -> Result<PathBuf> {
-    let xml_path = root.join(format!("modelDescription/{id}.xml"));
+pub fn package(
+    root: &Path,
+    standard: Standard,
+    id: &str,
+    binaries: &[Binary],
+    out_dir: &Path,
+) -> Result<PathBuf> {
+    let xml_path = standard.model_description(root, id);
     let xml = std::fs::read_to_string(&xml_path)
         .with_context(|| format!("reading {}", xml_path.display()))?;
     let doc = roxmltree::Document::parse(&xml)
         .with_context(|| format!("parsing {}", xml_path.display()))?;
     let root_el = doc.root_element();
     let guid = root_el
-        .attribute("guid")
-        .context("modelDescription has no guid")?;
+        .attribute(standard.token_attribute())
+        .with_context(|| format!("modelDescription has no {}", standard.token_attribute()))?;
     let model_id = root_el
         .children()
         .find(|n| n.has_tag_name("CoSimulation"))
@@ -236,15 +349,18 @@ pub fn package(root: &Path, id: &str, binaries: &[Binary], out_dir: &Path) -> Re
             Platform::Linux64 => {
                 check_exports(lib)?;
                 check_dependencies(lib)?;
-                check_guid(lib, guid)?;
+                check_guid(lib, standard, guid)?;
                 let glibc = check_glibc(lib)?;
                 let floor = crate::toolchain::GLIBC_FLOOR;
                 platforms.push(format!("linux64 (x86_64, glibc &gt;= {floor})"));
                 (
-                    format!("binaries/linux64/{id}.so"),
+                    format!(
+                        "binaries/{}/{id}.so",
+                        standard.binary_folder(binary.platform)
+                    ),
                     format!(
                         "linux64: {} exports, glibc and libgcc_s only, needs glibc {glibc}",
-                        fmi2_slave::ffi::FMI2_FUNCTIONS.len()
+                        exports()
                     ),
                 )
             }
@@ -252,10 +368,13 @@ pub fn package(root: &Path, id: &str, binaries: &[Binary], out_dir: &Path) -> Re
                 let imports = check_dll(lib)?;
                 platforms.push("win64 (x86_64, Windows 7 and later)".to_string());
                 (
-                    format!("binaries/win64/{id}.dll"),
+                    format!(
+                        "binaries/{}/{id}.dll",
+                        standard.binary_folder(binary.platform)
+                    ),
                     format!(
                         "win64: {} exports, imports {}",
-                        fmi2_slave::ffi::FMI2_FUNCTIONS.len(),
+                        exports(),
                         imports.join(" ")
                     ),
                 )
@@ -268,7 +387,7 @@ pub fn package(root: &Path, id: &str, binaries: &[Binary], out_dir: &Path) -> Re
     let fragment_path = root.join(format!("modelDescription/{id}.doc.html"));
     let fragment = std::fs::read_to_string(&fragment_path)
         .with_context(|| format!("reading {}", fragment_path.display()))?;
-    let html = crate::docs::index_html(&doc, &fragment, &platforms.join(", "));
+    let html = crate::docs::index_html(&doc, standard, &fragment, &platforms.join(", "));
 
     let path = out_dir.join(format!("{id}.fmu"));
     let file = std::fs::File::create(&path)?;
@@ -284,7 +403,7 @@ pub fn package(root: &Path, id: &str, binaries: &[Binary], out_dir: &Path) -> Re
     zip.start_file("documentation/index.html", options)?;
     zip.write_all(html.as_bytes())?;
     zip.finish()?;
-    println!("  {id}: GUID {guid}");
+    println!("  {id}: {} {guid}", standard.token_attribute());
     Ok(path)
 }
 

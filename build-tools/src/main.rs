@@ -69,26 +69,34 @@ fn main() -> Result<()> {
             for platform in &platforms {
                 folders.push((*platform, platform.build(&root, &packages)?));
             }
-            std::fs::create_dir_all(&out_dir)?;
-            for &(package, id) in &available {
-                let binaries: Vec<fmu::Binary> = folders
-                    .iter()
-                    .map(|(platform, folder)| fmu::Binary {
-                        platform: *platform,
-                        path: folder.join(platform.library(package)),
-                    })
-                    .collect();
-                let path = fmu::package(&root, id, &binaries, &out_dir)?;
-                println!("wrote {}", path.display());
-            }
-            if available.len() == FMUS.len() {
-                let circle =
-                    sphere_math::scenario::scenario("circle").expect("the circle scenario");
-                let path = ssp::write_archive(&root, &out_dir, &circle)?;
-                println!(
-                    "wrote {} (both FMUs, connections, the circle scenario's start values)",
-                    path.display()
-                );
+            // One binary per model and platform serves both versions; FMI 3.0 under fmi3/.
+            for standard in [fmu::Standard::Fmi2, fmu::Standard::Fmi3] {
+                let dir = match standard {
+                    fmu::Standard::Fmi2 => out_dir.clone(),
+                    fmu::Standard::Fmi3 => out_dir.join("fmi3"),
+                };
+                std::fs::create_dir_all(&dir)?;
+                for &(package, id) in &available {
+                    let binaries: Vec<fmu::Binary> = folders
+                        .iter()
+                        .map(|(platform, folder)| fmu::Binary {
+                            platform: *platform,
+                            path: folder.join(platform.library(package)),
+                        })
+                        .collect();
+                    let path = fmu::package(&root, standard, id, &binaries, &dir)?;
+                    println!("wrote {}", path.display());
+                }
+                if available.len() == FMUS.len() {
+                    let circle =
+                        sphere_math::scenario::scenario("circle").expect("the circle scenario");
+                    let path = ssp::write_archive(&root, standard, &dir, &circle)?;
+                    println!(
+                        "wrote {} ({} FMUs, connections, the circle scenario's start values)",
+                        path.display(),
+                        standard.label()
+                    );
+                }
             }
             Ok(())
         }

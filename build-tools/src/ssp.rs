@@ -1,6 +1,8 @@
 //! SphereRobot.ssp: both FMUs, their connections and a scenario's start values, in SSP 1.0
-//! (no Enumerations: some third-party masters abort on them).
+//! (no Enumerations: some third-party masters abort on them). The same system for the FMI 2.0 and
+//! the FMI 3.0 FMUs: SSP 1.0 takes either.
 
+use crate::fmu::Standard;
 use anyhow::{Context, Result};
 use sphere_math::scenario::{CONNECTIONS, Scenario, StartValue, settings};
 use std::io::Write;
@@ -10,19 +12,32 @@ use std::path::{Path, PathBuf};
 pub const COMPONENTS: [(&str, &str); 2] =
     [("plant", "SpherePlant"), ("controller", "SphereController")];
 
-/// name -> (causality, type) from a modelDescription.xml.
-fn variables(xml: &str) -> Result<Vec<(String, String, String)>> {
+/// The SSP 1.0 connector type of a model description's type element.
+fn connector_type(element: &str) -> &str {
+    match element {
+        "Float64" | "Float32" => "Real",
+        "Int32" => "Integer",
+        other => other,
+    }
+}
+
+/// name -> (causality, SSP type) from a modelDescription.xml of either version.
+fn variables(xml: &str, standard: Standard) -> Result<Vec<(String, String, String)>> {
     let doc = roxmltree::Document::parse(xml)?;
-    Ok(doc
-        .descendants()
-        .filter(|n| n.has_tag_name("ScalarVariable"))
+    let model_variables = doc
+        .root_element()
+        .children()
+        .find(|n| n.has_tag_name("ModelVariables"))
+        .context("no ModelVariables")?;
+    Ok(model_variables
+        .children()
+        .filter(|n| n.is_element())
         .filter_map(|v| {
-            let ty = v
-                .children()
-                .find(|c| c.is_element())?
-                .tag_name()
-                .name()
-                .to_string();
+            let typed = match standard {
+                Standard::Fmi2 => v.children().find(|c| c.is_element())?,
+                Standard::Fmi3 => v,
+            };
+            let ty = connector_type(typed.tag_name().name()).to_string();
             Some((
                 v.attribute("name")?.to_string(),
                 v.attribute("causality").unwrap_or("local").to_string(),
@@ -32,7 +47,7 @@ fn variables(xml: &str) -> Result<Vec<(String, String, String)>> {
         .collect())
 }
 
-pub fn system_description(root: &Path, scenario: &Scenario) -> Result<String> {
+pub fn system_description(root: &Path, standard: Standard, scenario: &Scenario) -> Result<String> {
     let values = settings(scenario);
     let mut s = String::new();
     s.push_str(r#"<?xml version="1.0" encoding="UTF-8"?>
@@ -41,10 +56,10 @@ pub fn system_description(root: &Path, scenario: &Scenario) -> Result<String> {
     <ssd:Elements>
 "#);
     for (instance, id) in COMPONENTS {
-        let xml_path = root.join(format!("modelDescription/{id}.xml"));
+        let xml_path = standard.model_description(root, id);
         let xml = std::fs::read_to_string(&xml_path)
             .with_context(|| format!("reading {}", xml_path.display()))?;
-        let vars = variables(&xml)?;
+        let vars = variables(&xml, standard)?;
         let find = |name: &str| {
             vars.iter()
                 .find(|v| v.0 == name)
@@ -97,8 +112,13 @@ pub fn system_description(root: &Path, scenario: &Scenario) -> Result<String> {
 }
 
 /// The archive: SystemStructure.ssd at the root, the FMUs under resources/.
-pub fn write_archive(root: &Path, fmu_dir: &Path, scenario: &Scenario) -> Result<PathBuf> {
-    let ssd = system_description(root, scenario)?;
+pub fn write_archive(
+    root: &Path,
+    standard: Standard,
+    fmu_dir: &Path,
+    scenario: &Scenario,
+) -> Result<PathBuf> {
+    let ssd = system_description(root, standard, scenario)?;
     let path = fmu_dir.join("SphereRobot.ssp");
     let mut zip = zip::ZipWriter::new(std::fs::File::create(&path)?);
     let options = zip::write::SimpleFileOptions::default()

@@ -11,7 +11,7 @@ use std::any::Any;
 use std::ffi::{CStr, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-fn panic_text(payload: &(dyn Any + Send)) -> String {
+pub(crate) fn panic_text(payload: &(dyn Any + Send)) -> String {
     if let Some(s) = payload.downcast_ref::<&str>() {
         (*s).to_string()
     } else if let Some(s) = payload.downcast_ref::<String>() {
@@ -26,7 +26,7 @@ fn panic_text(payload: &(dyn Any + Send)) -> String {
 unsafe fn instance<'a, M: Model>(c: fmi2Component, name: &str) -> Option<&'a mut Instance<M>> {
     if c.is_null() {
         eprintln!(
-            "{}: {name}: fmi2Component is NULL",
+            "{}: {name}: the instance pointer is NULL",
             M::info().model_identifier
         );
         return None;
@@ -36,7 +36,7 @@ unsafe fn instance<'a, M: Model>(c: fmi2Component, name: &str) -> Option<&'a mut
     let inst = unsafe { &mut *(c as *mut Instance<M>) };
     if !inst.is_genuine() {
         eprintln!(
-            "{}: {name}: fmi2Component is not a live instance of this FMU",
+            "{}: {name}: the instance pointer is not a live instance of this FMU",
             M::info().model_identifier
         );
         return None;
@@ -76,7 +76,7 @@ pub unsafe fn guarded<M: Model>(
 ///
 /// # Safety
 /// A non-NULL `p` points to `n` readable elements.
-unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
     if n == 0 {
         return Some(&[]);
     }
@@ -88,7 +88,7 @@ unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
 
 /// # Safety
 /// A non-NULL `p` points to `n` writable elements.
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     if n == 0 {
         return Some(&mut []);
     }
@@ -98,7 +98,12 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     Some(unsafe { std::slice::from_raw_parts_mut(p, n) })
 }
 
-fn null_array<M: Model>(inst: &Instance<M>, function: &str, what: &str, n: usize) -> fmi2Status {
+pub(crate) fn null_array<M: Model>(
+    inst: &Instance<M>,
+    function: &str,
+    what: &str,
+    n: usize,
+) -> fmi2Status {
     inst.error(&format!(
         "{function}: {what} is NULL (or too long) but nvr = {n}"
     ))
@@ -106,7 +111,7 @@ fn null_array<M: Model>(inst: &Instance<M>, function: &str, what: &str, n: usize
 
 /// # Safety
 /// A non-NULL `s` is a NUL-terminated string.
-unsafe fn c_str<'a>(s: fmi2String) -> Option<&'a CStr> {
+pub(crate) unsafe fn c_str<'a>(s: fmi2String) -> Option<&'a CStr> {
     if s.is_null() {
         None
     } else {
@@ -212,7 +217,12 @@ pub unsafe fn instantiate<M: Model>(
                 }
             },
         };
-        let inst = Box::new(Instance::<M>::new(logger, interface, layout, resource_dir));
+        let inst = Box::new(Instance::<M>::new(
+            logger,
+            (crate::api::Api::Fmi2, interface),
+            layout,
+            resource_dir,
+        ));
         Box::into_raw(inst) as fmi2Component
     });
     result.unwrap_or_else(|payload| {
@@ -227,17 +237,23 @@ pub unsafe fn instantiate<M: Model>(
 /// # Safety
 /// `c` is NULL or from `fmi2Instantiate`; it is not used afterwards.
 pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
+    unsafe { free_instance_as::<M>("fmi2FreeInstance", c) }
+}
+
+/// `fmi2FreeInstance` and `fmi3FreeInstance`, `name` the caller's.
+///
+/// # Safety
+/// As for [`free_instance`].
+pub(crate) unsafe fn free_instance_as<M: Model>(name: &str, c: fmi2Component) {
     let _ = catch_unwind(|| {
         if c.is_null() {
             return;
         }
-        let Some(inst) = (unsafe { instance::<M>(c, "fmi2FreeInstance") }) else {
+        let Some(inst) = (unsafe { instance::<M>(c, name) }) else {
             return;
         };
         // Freeing is the one call a fatal instance still takes.
-        if inst.machine != crate::state::Machine::Fatal
-            && !inst.allowed(Function::Reset, "fmi2FreeInstance")
-        {
+        if inst.machine != crate::state::Machine::Fatal && !inst.allowed(Function::Reset, name) {
             return;
         }
         inst.retire();
@@ -255,24 +271,41 @@ pub unsafe fn set_debug_logging<M: Model>(
     categories: *const fmi2String,
 ) -> fmi2Status {
     unsafe {
-        guarded::<M>(
-            c,
+        set_debug_logging_as::<M>(
             "fmi2SetDebugLogging",
-            Function::SetDebugLogging,
-            |inst| {
-                let Some(list) = slice(categories, n) else {
-                    return null_array(inst, "fmi2SetDebugLogging", "categories[]", n);
-                };
-                let mut names = Vec::with_capacity(n);
-                for &p in list {
-                    match c_str(p) {
-                        Some(s) => names.push(s.to_bytes()),
-                        None => return inst.error("fmi2SetDebugLogging: a category name is NULL"),
-                    }
-                }
-                inst.set_debug_logging(logging_on != fmi2False, &names)
-            },
+            c,
+            logging_on != fmi2False,
+            n,
+            categories,
         )
+    }
+}
+
+/// `fmi2SetDebugLogging` and `fmi3SetDebugLogging`, `name` the caller's.
+///
+/// # Safety
+/// As for [`set_debug_logging`].
+pub(crate) unsafe fn set_debug_logging_as<M: Model>(
+    name: &str,
+    c: fmi2Component,
+    logging_on: bool,
+    n: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
+    unsafe {
+        guarded::<M>(c, name, Function::SetDebugLogging, |inst| {
+            let Some(list) = slice(categories, n) else {
+                return null_array(inst, name, "categories[]", n);
+            };
+            let mut names = Vec::with_capacity(n);
+            for &p in list {
+                match c_str(p) {
+                    Some(s) => names.push(s.to_bytes()),
+                    None => return inst.error(&format!("{name}: a category name is NULL")),
+                }
+            }
+            inst.set_debug_logging(logging_on, &names)
+        })
     }
 }
 
@@ -441,17 +474,29 @@ fn snapshot<'a, M: Model>(
 /// # Safety
 /// FMI 2.0 contract.
 pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    unsafe { get_fmu_state_as::<M>("fmi2GetFMUstate", c, state) }
+}
+
+/// [`get_fmu_state`] for both versions, `name` the caller's.
+///
+/// # Safety
+/// As for [`get_fmu_state`].
+pub(crate) unsafe fn get_fmu_state_as<M: Model>(
+    name: &str,
+    c: fmi2Component,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
     unsafe {
-        guarded::<M>(c, "fmi2GetFMUstate", Function::FmuState, |inst| {
+        guarded::<M>(c, name, Function::FmuState, |inst| {
             if state.is_null() {
-                return inst.error("fmi2GetFMUstate: FMUstate pointer is NULL");
+                return inst.error(&format!("{name}: FMUstate pointer is NULL"));
             }
             if (*state).is_null() {
                 let snapshot = inst.snapshot();
                 *state = inst.adopt(snapshot) as fmi2FMUstate;
                 return fmi2OK;
             }
-            match snapshot::<M>(inst, *state, "fmi2GetFMUstate") {
+            match snapshot::<M>(inst, *state, name) {
                 Ok(s) => {
                     inst.overwrite_snapshot(s);
                     fmi2OK
@@ -465,31 +510,52 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
 /// # Safety
 /// FMI 2.0 contract.
 pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
+    unsafe { set_fmu_state_as::<M>("fmi2SetFMUstate", c, state) }
+}
+
+/// [`set_fmu_state`] for both versions, `name` the caller's.
+///
+/// # Safety
+/// As for [`set_fmu_state`].
+pub(crate) unsafe fn set_fmu_state_as<M: Model>(
+    name: &str,
+    c: fmi2Component,
+    state: fmi2FMUstate,
+) -> fmi2Status {
     unsafe {
-        guarded::<M>(
-            c,
-            "fmi2SetFMUstate",
-            Function::FmuState,
-            |inst| match snapshot::<M>(inst, state, "fmi2SetFMUstate") {
+        guarded::<M>(c, name, Function::FmuState, |inst| {
+            match snapshot::<M>(inst, state, name) {
                 Ok(s) => inst.restore(s),
                 Err(status) => status,
-            },
-        )
+            }
+        })
     }
 }
 
 /// # Safety
 /// FMI 2.0 contract.
 pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    unsafe { free_fmu_state_as::<M>("fmi2FreeFMUstate", c, state) }
+}
+
+/// [`free_fmu_state`] for both versions, `name` the caller's.
+///
+/// # Safety
+/// As for [`free_fmu_state`].
+pub(crate) unsafe fn free_fmu_state_as<M: Model>(
+    name: &str,
+    c: fmi2Component,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
     unsafe {
-        guarded::<M>(c, "fmi2FreeFMUstate", Function::FmuState, |inst| {
+        guarded::<M>(c, name, Function::FmuState, |inst| {
             if state.is_null() {
-                return inst.error("fmi2FreeFMUstate: FMUstate pointer is NULL");
+                return inst.error(&format!("{name}: FMUstate pointer is NULL"));
             }
             if (*state).is_null() {
                 return fmi2OK;
             }
-            match snapshot::<M>(inst, *state, "fmi2FreeFMUstate") {
+            match snapshot::<M>(inst, *state, name) {
                 Ok(s) => {
                     inst.release(s);
                     *state = std::ptr::null_mut();
@@ -508,24 +574,32 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
     state: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
+    unsafe { serialized_fmu_state_size_as::<M>("fmi2SerializedFMUstateSize", c, state, size) }
+}
+
+/// [`serialized_fmu_state_size`] for both versions, `name` the caller's.
+///
+/// # Safety
+/// As for [`serialized_fmu_state_size`].
+pub(crate) unsafe fn serialized_fmu_state_size_as<M: Model>(
+    name: &str,
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    size: *mut usize,
+) -> fmi2Status {
     unsafe {
-        guarded::<M>(
-            c,
-            "fmi2SerializedFMUstateSize",
-            Function::FmuState,
-            |inst| {
-                if size.is_null() {
-                    return inst.error("fmi2SerializedFMUstateSize: size pointer is NULL");
+        guarded::<M>(c, name, Function::FmuState, |inst| {
+            if size.is_null() {
+                return inst.error(&format!("{name}: size pointer is NULL"));
+            }
+            match snapshot::<M>(inst, state, name) {
+                Ok(s) => {
+                    *size = inst.serialize(s).len();
+                    fmi2OK
                 }
-                match snapshot::<M>(inst, state, "fmi2SerializedFMUstateSize") {
-                    Ok(s) => {
-                        *size = inst.serialize(s).len();
-                        fmi2OK
-                    }
-                    Err(status) => status,
-                }
-            },
-        )
+                Err(status) => status,
+            }
+        })
     }
 }
 
@@ -537,21 +611,36 @@ pub unsafe fn serialize_fmu_state<M: Model>(
     bytes: *mut fmi2Byte,
     size: usize,
 ) -> fmi2Status {
+    unsafe { serialize_fmu_state_as::<M>("fmi2SerializeFMUstate", c, state, bytes, size) }
+}
+
+/// [`serialize_fmu_state`] for both versions, `name` the caller's.
+///
+/// # Safety
+/// As for [`serialize_fmu_state`].
+pub(crate) unsafe fn serialize_fmu_state_as<M: Model>(
+    name: &str,
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    bytes: *mut fmi2Byte,
+    size: usize,
+) -> fmi2Status {
     unsafe {
-        guarded::<M>(c, "fmi2SerializeFMUstate", Function::FmuState, |inst| {
-            let s = match snapshot::<M>(inst, state, "fmi2SerializeFMUstate") {
+        guarded::<M>(c, name, Function::FmuState, |inst| {
+            let s = match snapshot::<M>(inst, state, name) {
                 Ok(s) => s,
                 Err(status) => return status,
             };
             let data = inst.serialize(s);
             if size != data.len() {
+                let size_function = name.replace("SerializeFMU", "SerializedFMU") + "Size";
                 return inst.error(&format!(
-                    "fmi2SerializeFMUstate: size is {size}, fmi2SerializedFMUstateSize says {}",
+                    "{name}: size is {size}, {size_function} says {}",
                     data.len()
                 ));
             }
             let Some(out) = slice_mut(bytes as *mut u8, size) else {
-                return inst.error("fmi2SerializeFMUstate: serializedState is NULL");
+                return inst.error(&format!("{name}: serializedState is NULL"));
             };
             out.copy_from_slice(&data);
             fmi2OK
@@ -567,23 +656,37 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
     size: usize,
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
+    unsafe { deserialize_fmu_state_as::<M>("fmi2DeSerializeFMUstate", c, bytes, size, state) }
+}
+
+/// [`deserialize_fmu_state`] for both versions, `name` the caller's.
+///
+/// # Safety
+/// As for [`deserialize_fmu_state`].
+pub(crate) unsafe fn deserialize_fmu_state_as<M: Model>(
+    name: &str,
+    c: fmi2Component,
+    bytes: *const fmi2Byte,
+    size: usize,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
     unsafe {
-        guarded::<M>(c, "fmi2DeSerializeFMUstate", Function::FmuState, |inst| {
+        guarded::<M>(c, name, Function::FmuState, |inst| {
             if state.is_null() {
-                return inst.error("fmi2DeSerializeFMUstate: FMUstate pointer is NULL");
+                return inst.error(&format!("{name}: FMUstate pointer is NULL"));
             }
             let Some(data) = slice(bytes as *const u8, size) else {
-                return inst.error("fmi2DeSerializeFMUstate: serializedState is NULL");
+                return inst.error(&format!("{name}: serializedState is NULL"));
             };
             let decoded = match inst.deserialize(data) {
                 Ok(d) => d,
-                Err(e) => return inst.error(&format!("fmi2DeSerializeFMUstate: {e}")),
+                Err(e) => return inst.error(&format!("{name}: {e}")),
             };
             if (*state).is_null() {
                 *state = inst.adopt(decoded) as fmi2FMUstate;
                 return fmi2OK;
             }
-            match snapshot::<M>(inst, *state, "fmi2DeSerializeFMUstate") {
+            match snapshot::<M>(inst, *state, name) {
                 Ok(s) => {
                     *s = *decoded;
                     fmi2OK

@@ -1,6 +1,7 @@
 //! One FMU instance: the state machine, argument checks and the calls into the model, in safe
 //! Rust. `export.rs` turns the C arguments into the slices and values used here.
 
+use crate::api::{Api, Call};
 use crate::codec::{self, DecodeError, Decoder, Encoder};
 use crate::ffi::fmi2Status::{self, *};
 use crate::logging::{Category, Logger};
@@ -70,6 +71,8 @@ pub struct Instance<M: Model> {
     pub(crate) machine: Machine,
     pub(crate) logger: Logger,
     pub(crate) interface: Interface,
+    /// The FMI version it was instantiated through: the names in its messages.
+    pub(crate) api: Api,
     layout: Layout,
     resource_dir: Option<PathBuf>,
     core: Core<M>,
@@ -103,7 +106,7 @@ impl<M: Model> Core<M> {
 impl<M: Model> Instance<M> {
     pub fn new(
         logger: Logger,
-        interface: Interface,
+        (api, interface): (Api, Interface),
         layout: Layout,
         resource_dir: Option<PathBuf>,
     ) -> Self {
@@ -114,6 +117,7 @@ impl<M: Model> Instance<M> {
             machine: Machine::Live(State::Instantiated),
             logger,
             interface,
+            api,
             layout,
             resource_dir,
             core,
@@ -158,7 +162,10 @@ impl<M: Model> Instance<M> {
     #[cold]
     #[inline(never)]
     fn illegal_call(&self, name: &str) -> bool {
-        self.error(&format!("{name}: illegal call in state {}", self.machine));
+        self.error(&format!(
+            "{name}: illegal call in state {}",
+            self.api.state_name(self.machine)
+        ));
         false
     }
 
@@ -177,21 +184,23 @@ impl<M: Model> Instance<M> {
     pub fn set_debug_logging(&mut self, on: bool, categories: &[&[u8]]) -> fmi2Status {
         match self.logger.configure(on, categories) {
             Ok(()) => fmi2OK,
-            Err(e) => self.error(&format!("fmi2SetDebugLogging: {e}")),
+            Err(e) => self.error(&format!("{}: {e}", self.api.name(Call::SetDebugLogging))),
         }
     }
 
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> fmi2Status {
         if !start.is_finite() {
             return self.error(&format!(
-                "fmi2SetupExperiment: startTime {start} is not finite"
+                "{}: startTime {start} is not finite",
+                self.api.name(Call::SetupExperiment)
             ));
         }
         if let Some(stop) = stop
             && (stop.is_nan() || stop < start)
         {
             return self.error(&format!(
-                "fmi2SetupExperiment: stopTime {stop} is before startTime {start}"
+                "{}: stopTime {stop} is before startTime {start}",
+                self.api.name(Call::SetupExperiment)
             ));
         }
         self.core.start_time = start;
@@ -253,7 +262,10 @@ impl<M: Model> Instance<M> {
         if let Err(e) = self.refresh_outputs(true) {
             // Stay in initialization mode: the caller can correct the parameter and try again.
             self.core.model = None;
-            return self.error(&format!("fmi2ExitInitializationMode: {e}"));
+            return self.error(&format!(
+                "{}: {e}",
+                self.api.name(Call::ExitInitializationMode)
+            ));
         }
         // Model Exchange goes on in event mode, where the importer runs the initial event iteration.
         self.enter(match self.interface {
@@ -309,15 +321,17 @@ impl<M: Model> Instance<M> {
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> fmi2Status {
         if self.layout.derivative_range.is_some()
             && vrs.iter().any(|vr| self.layout.is_derivative(*vr))
-            && let Err(status) = self.refresh_derivatives("fmi2GetReal")
+            && let Err(status) = self.refresh_derivatives(self.api.name(Call::GetReal))
         {
             return status;
         }
-        self.read(|v| &v.real, (vrs, out), "fmi2GetReal", "Real")
+        let (function, type_name) = (self.api.name(Call::GetReal), self.api.real());
+        self.read(|v| &v.real, (vrs, out), function, type_name)
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> fmi2Status {
-        self.read(|v| &v.integer, (vrs, out), "fmi2GetInteger", "Integer")
+        let (function, type_name) = (self.api.name(Call::GetInteger), self.api.integer());
+        self.read(|v| &v.integer, (vrs, out), function, type_name)
     }
 
     /// This FMU has no Boolean or String variables: any value reference is unknown.
@@ -340,7 +354,7 @@ impl<M: Model> Instance<M> {
         };
         let reason = match v.causality {
             Causality::Output | Causality::Local => "it is computed by the FMU".to_string(),
-            _ => format!("not allowed in state {}", self.machine),
+            _ => format!("not allowed in state {}", self.api.state_name(self.machine)),
         };
         self.error(&format!("{function}: {what} cannot be set: {reason}"))
     }
@@ -349,8 +363,11 @@ impl<M: Model> Instance<M> {
     #[inline(never)]
     fn not_finite(&self, v: &Variable, value: f64) -> fmi2Status {
         self.error(&format!(
-            "fmi2SetReal: `{}` = {value} rejected: the value must be finite; `{}` keeps {}",
-            v.name, v.name, self.core.values.real[v.value_reference as usize]
+            "{}: `{}` = {value} rejected: the value must be finite; `{}` keeps {}",
+            self.api.name(Call::SetReal),
+            v.name,
+            v.name,
+            self.core.values.real[v.value_reference as usize]
         ))
     }
 
@@ -414,9 +431,10 @@ impl<M: Model> Instance<M> {
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> fmi2Status {
         let mut any_parameter = false;
+        let (function, type_name) = (self.api.name(Call::SetReal), self.api.real());
         for (vr, value) in vrs.iter().zip(values) {
             let table = (&self.layout.real_settable[..], &self.layout.real[..]);
-            match self.check_set(table, *vr, "fmi2SetReal", "Real") {
+            match self.check_set(table, *vr, function, type_name) {
                 Ok(parameter) => any_parameter |= parameter,
                 Err(s) => return s,
             }
@@ -428,8 +446,7 @@ impl<M: Model> Instance<M> {
         // stays free of calls.
         let table = (&self.layout.real_settable[..], &self.layout.real[..]);
         if any_parameter
-            && let Err(s) =
-                self.check_parameters(table, (vrs, values), M::check_real, "fmi2SetReal")
+            && let Err(s) = self.check_parameters(table, (vrs, values), M::check_real, function)
         {
             return s;
         }
@@ -444,17 +461,17 @@ impl<M: Model> Instance<M> {
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> fmi2Status {
         let mut any_parameter = false;
+        let (function, type_name) = (self.api.name(Call::SetInteger), self.api.integer());
         for vr in vrs {
             let table = (&self.layout.integer_settable[..], &self.layout.integer[..]);
-            match self.check_set(table, *vr, "fmi2SetInteger", "Integer") {
+            match self.check_set(table, *vr, function, type_name) {
                 Ok(parameter) => any_parameter |= parameter,
                 Err(s) => return s,
             }
         }
         let table = (&self.layout.integer_settable[..], &self.layout.integer[..]);
         if any_parameter
-            && let Err(s) =
-                self.check_parameters(table, (vrs, values), M::check_integer, "fmi2SetInteger")
+            && let Err(s) = self.check_parameters(table, (vrs, values), M::check_integer, function)
         {
             return s;
         }
@@ -469,24 +486,26 @@ impl<M: Model> Instance<M> {
 
     pub fn do_step(&mut self, point: f64, h: f64) -> fmi2Status {
         let time = self.core.time;
+        let name = self.api.name(Call::DoStep);
         // Plain comparisons (NaN fails them): this runs at every step.
         if !(h > 0.0 && h < f64::INFINITY) {
             return self.error(&format!(
-                "fmi2DoStep: communicationStepSize must be positive and finite, got {h}"
+                "{name}: communicationStepSize must be positive and finite, got {h}"
             ));
         }
         let off = (point - time).abs();
         if off.is_nan() || off > time_tolerance(time, h) {
             return self.error(&format!(
-                "fmi2DoStep: currentCommunicationPoint {point} does not match the instance's time {time}"
+                "{name}: currentCommunicationPoint {point} does not match the instance's time {time}"
             ));
         }
         if let Some(stop) = self.core.stop_time
             && point + h > stop + time_tolerance(stop, h)
         {
             return self.error(&format!(
-                    "fmi2DoStep: step from {point} by {h} would pass the stop time {stop} set in fmi2SetupExperiment"
-                ));
+                "{name}: step from {point} by {h} would pass the stop time {stop} set in {}",
+                self.api.name(Call::SetupExperiment)
+            ));
         }
         // The model steps from the instance's own time: outputs were sampled at it, and the
         // caller's point may differ from it by rounding.
@@ -508,13 +527,17 @@ impl<M: Model> Instance<M> {
             }
             Err(e) => {
                 self.enter(State::Error);
-                self.error(&format!("fmi2DoStep at t = {point}, h = {h}: {e}"))
+                self.error(&format!("{name} at t = {point}, h = {h}: {e}"))
             }
         }
     }
 
     pub fn time(&self) -> f64 {
         self.core.time
+    }
+
+    pub fn layout(&self) -> &Layout {
+        &self.layout
     }
 
     pub fn snapshot(&self) -> Box<Snapshot<M>> {

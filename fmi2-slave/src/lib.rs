@@ -4,9 +4,12 @@
 //! mask per function, argument checks, logging, FMU state (de)serialization and the
 //! modelDescription.xml that matches the binary.
 
+pub mod api;
 pub mod codec;
 pub mod export;
 pub mod ffi;
+pub mod ffi3;
+pub mod fmi3;
 mod instance;
 pub mod logging;
 mod macros;
@@ -17,9 +20,10 @@ mod values;
 pub mod variables;
 pub mod xml;
 
-pub use instance::{Instance, Snapshot, decode_finite_array};
+pub use instance::{Instance, Interface, Snapshot, decode_finite_array};
 pub use model::{EventUpdate, Model, ModelInfo, Notes};
 pub use state::State;
 pub use values::{Values, all_finite};
 pub use variables::{Causality, Depends, Layout, Start, Type, Variability, Variable};
 pub mod testkit;
+pub mod testkit3;

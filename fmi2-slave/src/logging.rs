@@ -1,6 +1,7 @@
 //! Logging through the importer's callback, with the categories declared in modelDescription.xml.
 
 use crate::ffi::{fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status};
+use crate::ffi3::{fmi3InstanceEnvironment, fmi3LogMessageCallback};
 use std::ffi::{CStr, CString};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -51,9 +52,15 @@ impl Category {
     }
 }
 
+/// The importer's logging function: FMI 2.0's variadic logger with the instance name, or FMI
+/// 3.0's `logMessage`.
+enum Sink {
+    Fmi2(fmi2CallbackLogger, fmi2ComponentEnvironment),
+    Fmi3(fmi3LogMessageCallback, fmi3InstanceEnvironment),
+}
+
 pub struct Logger {
-    callback: fmi2CallbackLogger,
-    environment: fmi2ComponentEnvironment,
+    sink: Sink,
     instance_name: CString,
     enabled: [bool; 4],
 }
@@ -66,8 +73,21 @@ impl Logger {
         logging_on: bool,
     ) -> Logger {
         Logger {
-            callback,
-            environment,
+            sink: Sink::Fmi2(callback, environment),
+            instance_name,
+            enabled: [logging_on; 4],
+        }
+    }
+
+    /// A logger writing through FMI 3.0's `logMessage` (which may be NULL: then nothing is logged).
+    pub fn fmi3(
+        callback: fmi3LogMessageCallback,
+        environment: fmi3InstanceEnvironment,
+        instance_name: CString,
+        logging_on: bool,
+    ) -> Logger {
+        Logger {
+            sink: Sink::Fmi3(callback, environment),
             instance_name,
             enabled: [logging_on; 4],
         }
@@ -112,21 +132,31 @@ impl Logger {
         if !always && !self.enabled[category.index()] {
             return;
         }
-        let Some(callback) = self.callback else {
-            return;
-        };
         let text = CString::new(message.replace('\0', " ")).unwrap_or_default();
-        // SAFETY: the importer promised a valid logger for the instance's lifetime; the message
-        // goes in as the argument of a constant "%s" format, never as the format itself.
-        unsafe {
-            callback(
-                self.environment,
-                self.instance_name.as_ptr(),
-                category.status(),
-                CATEGORIES[category.index()].0.as_ptr(),
-                c"%s".as_ptr(),
-                text.as_ptr(),
-            );
+        let category_name = CATEGORIES[category.index()].0.as_ptr();
+        match self.sink {
+            // SAFETY: the importer promised a valid logger for the instance's lifetime; the
+            // message goes in as the argument of a constant "%s" format, never as the format.
+            Sink::Fmi2(Some(callback), environment) => unsafe {
+                callback(
+                    environment,
+                    self.instance_name.as_ptr(),
+                    category.status(),
+                    category_name,
+                    c"%s".as_ptr(),
+                    text.as_ptr(),
+                );
+            },
+            // SAFETY: as above; FMI 3.0's message is plain text, not a format.
+            Sink::Fmi3(Some(callback), environment) => unsafe {
+                callback(
+                    environment,
+                    category.status() as i32,
+                    category_name,
+                    text.as_ptr(),
+                );
+            },
+            Sink::Fmi2(None, _) | Sink::Fmi3(None, _) => {}
         }
     }
 }

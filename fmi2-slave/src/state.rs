@@ -107,6 +107,14 @@ pub enum Function {
     GetContinuousStates,
     GetDerivatives,
     GetNominalsOfContinuousStates,
+    /// FMI 3.0: getters, also in the instantiated state (the start values).
+    GetValueFmi3,
+    /// FMI 3.0: fmi3EnterEventMode, from Continuous-Time Mode only (no Event Mode in
+    /// Co-Simulation is offered).
+    EnterEventModeFmi3,
+    /// Calls allowed in every state: structural questions, and the functions an FMU declares it
+    /// does not provide (refused with a reason wherever they are called).
+    Any,
 }
 
 const ANY_BUT_IN_PROGRESS: u16 = mask(&[
@@ -176,6 +184,9 @@ impl Function {
             }
             Function::GetEventIndicators | Function::GetContinuousStates => ME_READABLE,
             Function::GetDerivatives => mask(&[EventMode, ContinuousTimeMode, Terminated, Error]),
+            Function::GetValueFmi3 => READABLE | Instantiated as u16,
+            Function::EnterEventModeFmi3 => ContinuousTimeMode as u16,
+            Function::Any => ANY_BUT_IN_PROGRESS,
             Function::GetNominalsOfContinuousStates => mask(&[
                 Instantiated,
                 EventMode,

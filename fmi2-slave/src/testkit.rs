@@ -717,7 +717,20 @@ pub fn check_state_machine<M: Model>() -> Vec<String> {
 /// The committed modelDescription.xml must be what the variable table generates; with
 /// `UPDATE_MODEL_DESCRIPTION` set it is rewritten first.
 pub fn check_committed_model_description(info: &'static crate::ModelInfo, path: &str) {
-    let generated = crate::xml::model_description(info);
+    check_committed(info, path, crate::xml::model_description);
+}
+
+/// The same for the FMI 3.0 modelDescription.xml.
+pub fn check_committed_fmi3_model_description(info: &'static crate::ModelInfo, path: &str) {
+    check_committed(info, path, crate::fmi3::xml::model_description);
+}
+
+fn check_committed(
+    info: &'static crate::ModelInfo,
+    path: &str,
+    render: fn(&'static crate::ModelInfo) -> String,
+) {
+    let generated = render(info);
     if std::env::var_os("UPDATE_MODEL_DESCRIPTION").is_some() {
         std::fs::write(path, &generated).expect("writing modelDescription.xml");
     }

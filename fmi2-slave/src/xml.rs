@@ -5,7 +5,7 @@ use crate::variables::{Causality, Depends, Start, Variability};
 use crate::{ModelInfo, Variable};
 use std::fmt::Write;
 
-fn escape(text: &str) -> String {
+pub(crate) fn escape(text: &str) -> String {
     text.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
@@ -14,7 +14,7 @@ fn escape(text: &str) -> String {
 }
 
 /// SI base-unit exponents of the units our models use.
-fn base_unit(unit: &str) -> &'static str {
+pub(crate) fn base_unit(unit: &str) -> &'static str {
     match unit {
         "m" => r#"m="1""#,
         "rad" => r#"rad="1""#,

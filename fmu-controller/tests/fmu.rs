@@ -36,6 +36,17 @@ fn model_description_is_generated_from_the_variable_table() {
     );
 }
 
+#[test]
+fn fmi3_model_description_is_generated_from_the_variable_table() {
+    fmi2_slave::testkit::check_committed_fmi3_model_description(
+        &fmu_controller::variables::INFO,
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../modelDescription/fmi3/SphereController.xml"
+        ),
+    );
+}
+
 /// An external reference rate near f64::MAX makes the control law overflow: fmi2DoStep fails
 /// and the instance is in the Error state.
 fn failed_step() -> C {

@@ -29,6 +29,17 @@ fn model_description_is_generated_from_the_variable_table() {
     );
 }
 
+#[test]
+fn fmi3_model_description_is_generated_from_the_variable_table() {
+    fmi2_slave::testkit::check_committed_fmi3_model_description(
+        &fmu_plant::model::INFO,
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../modelDescription/fmi3/SpherePlant.xml"
+        ),
+    );
+}
+
 /// Motor speeds that would overflow the configuration make fmi2DoStep fail: the Error state.
 fn failed_step() -> S {
     let s = S::new("p");

@@ -4,6 +4,7 @@
 
 use super::{Instance, Outputs};
 use crate::EventUpdate;
+use crate::api::Call;
 use crate::ffi::fmi2Status::{self, *};
 use crate::state::State;
 use crate::variables::Causality;
@@ -80,7 +81,8 @@ impl<M: Model> Instance<M> {
     /// `newDiscreteStatesNeeded` is always false.
     pub fn new_discrete_states(&mut self) -> Result<EventUpdate, fmi2Status> {
         let time = self.core.time;
-        let (model, values) = self.ready_model("fmi2NewDiscreteStates")?;
+        let name = self.api.name(Call::NewDiscreteStates);
+        let (model, values) = self.ready_model(name)?;
         match model.event_update(values, time) {
             Ok(update) => {
                 self.core.outputs = Outputs::Stale;
@@ -91,7 +93,7 @@ impl<M: Model> Instance<M> {
             }
             Err(e) => {
                 self.enter(State::Error);
-                Err(self.error(&format!("fmi2NewDiscreteStates at t = {time}: {e}")))
+                Err(self.error(&format!("{name} at t = {time}: {e}")))
             }
         }
     }
@@ -103,7 +105,10 @@ impl<M: Model> Instance<M> {
 
     pub fn set_time(&mut self, time: f64) -> fmi2Status {
         if !time.is_finite() {
-            return self.error(&format!("fmi2SetTime: time {time} is not finite"));
+            return self.error(&format!(
+                "{}: time {time} is not finite",
+                self.api.name(Call::SetTime)
+            ));
         }
         self.core.time = time;
         self.core.outputs = Outputs::Stale;
@@ -112,17 +117,18 @@ impl<M: Model> Instance<M> {
 
     pub fn set_continuous_states(&mut self, x: &[f64]) -> fmi2Status {
         let n = self.layout.states.len();
-        if let Err(s) = self.check_length("fmi2SetContinuousStates", "nx", x.len(), n) {
+        let function = self.api.name(Call::SetContinuousStates);
+        if let Err(s) = self.check_length(function, "nx", x.len(), n) {
             return s;
         }
         if let Some(i) = x.iter().position(|v| !v.is_finite()) {
             let name = self.layout.real[self.layout.states[i] as usize].name;
             return self.error(&format!(
-                "fmi2SetContinuousStates: x[{i}] (`{name}`) = {} is not finite; the states are unchanged",
+                "{function}: x[{i}] (`{name}`) = {} is not finite; the states are unchanged",
                 x[i]
             ));
         }
-        let (model, values) = match self.ready_model("fmi2SetContinuousStates") {
+        let (model, values) = match self.ready_model(function) {
             Ok(parts) => parts,
             Err(s) => return s,
         };
@@ -133,10 +139,11 @@ impl<M: Model> Instance<M> {
 
     pub fn get_continuous_states(&mut self, out: &mut [f64]) -> fmi2Status {
         let n = self.layout.states.len();
-        if let Err(s) = self.check_length("fmi2GetContinuousStates", "nx", out.len(), n) {
+        let function = self.api.name(Call::GetContinuousStates);
+        if let Err(s) = self.check_length(function, "nx", out.len(), n) {
             return s;
         }
-        match self.ready_model("fmi2GetContinuousStates") {
+        match self.ready_model(function) {
             Ok((model, _)) => {
                 model.continuous_states(out);
                 fmi2OK
@@ -147,10 +154,11 @@ impl<M: Model> Instance<M> {
 
     pub fn get_derivatives(&mut self, out: &mut [f64]) -> fmi2Status {
         let n = self.layout.derivatives.len();
-        if let Err(s) = self.check_length("fmi2GetDerivatives", "nx", out.len(), n) {
+        let function = self.api.name(Call::GetDerivatives);
+        if let Err(s) = self.check_length(function, "nx", out.len(), n) {
             return s;
         }
-        match self.derivatives_into("fmi2GetDerivatives", out) {
+        match self.derivatives_into(function, out) {
             Ok(()) => fmi2OK,
             Err(s) => s,
         }
@@ -158,11 +166,12 @@ impl<M: Model> Instance<M> {
 
     pub fn get_event_indicators(&mut self, out: &mut [f64]) -> fmi2Status {
         let n = M::info().event_indicators;
-        if let Err(s) = self.check_length("fmi2GetEventIndicators", "ni", out.len(), n) {
+        let function = self.api.name(Call::GetEventIndicators);
+        if let Err(s) = self.check_length(function, "ni", out.len(), n) {
             return s;
         }
         let time = self.core.time;
-        match self.ready_model("fmi2GetEventIndicators") {
+        match self.ready_model(function) {
             Ok((model, values)) => {
                 model.event_indicators(values, time, out);
                 fmi2OK
@@ -173,7 +182,8 @@ impl<M: Model> Instance<M> {
 
     pub fn get_nominals(&self, out: &mut [f64]) -> fmi2Status {
         let n = self.layout.states.len();
-        if let Err(s) = self.check_length("fmi2GetNominalsOfContinuousStates", "nx", out.len(), n) {
+        let function = self.api.name(Call::GetNominals);
+        if let Err(s) = self.check_length(function, "nx", out.len(), n) {
             return s;
         }
         for (slot, vr) in out.iter_mut().zip(&self.layout.states) {
@@ -189,47 +199,82 @@ impl<M: Model> Instance<M> {
         seed: &[f64],
         out: &mut [f64],
     ) -> fmi2Status {
-        const NAME: &str = "fmi2GetDirectionalDerivative";
+        match self.jacobian((unknowns, knowns), seed, "dvKnown") {
+            Ok(jacobian) => {
+                for (i, slot) in out.iter_mut().enumerate() {
+                    let row = &jacobian[i * knowns.len()..(i + 1) * knowns.len()];
+                    *slot = row.iter().zip(seed).map(|(a, b)| a * b).sum();
+                }
+                fmi2OK
+            }
+            Err(s) => s,
+        }
+    }
+
+    /// FMI 3.0's adjoint: `sensitivity = seed^T (d unknown / d known)`, one value per known.
+    pub fn get_adjoint_derivative(
+        &mut self,
+        (unknowns, knowns): (&[u32], &[u32]),
+        seed: &[f64],
+        out: &mut [f64],
+    ) -> fmi2Status {
+        match self.jacobian((unknowns, knowns), seed, "seed") {
+            Ok(jacobian) => {
+                for (j, slot) in out.iter_mut().enumerate() {
+                    *slot = (0..unknowns.len())
+                        .map(|i| seed[i] * jacobian[i * knowns.len() + j])
+                        .sum();
+                }
+                fmi2OK
+            }
+            Err(s) => s,
+        }
+    }
+
+    /// The checked block `d unknowns / d knowns`, row-major.
+    fn jacobian(
+        &mut self,
+        (unknowns, knowns): (&[u32], &[u32]),
+        seed: &[f64],
+        seed_name: &str,
+    ) -> Result<Vec<f64>, fmi2Status> {
+        let name = self.api.name(Call::GetDirectionalDerivative);
         let real = &self.layout.real;
         for vr in unknowns {
             match real.get(*vr as usize) {
                 Some(v) if v.causality == Causality::Output || v.derivative_of.is_some() => {}
                 Some(v) => {
-                    return self.error(&format!(
-                        "{NAME}: unknown `{}` (value reference {vr}) is neither an output nor a state derivative",
+                    return Err(self.error(&format!(
+                        "{name}: unknown `{}` (value reference {vr}) is neither an output nor a state derivative",
                         v.name
-                    ));
+                    )));
                 }
-                None => return self.unknown_reference(real.len(), *vr, NAME, "Real"),
+                None => return Err(self.unknown_reference(real.len(), *vr, name, self.api.real())),
             }
         }
         for vr in knowns {
             match real.get(*vr as usize) {
                 Some(v) if v.causality == Causality::Input || self.layout.states.contains(vr) => {}
                 Some(v) => {
-                    return self.error(&format!(
-                        "{NAME}: known `{}` (value reference {vr}) is neither an input nor a continuous state",
+                    return Err(self.error(&format!(
+                        "{name}: known `{}` (value reference {vr}) is neither an input nor a continuous state",
                         v.name
-                    ));
+                    )));
                 }
-                None => return self.unknown_reference(real.len(), *vr, NAME, "Real"),
+                None => return Err(self.unknown_reference(real.len(), *vr, name, self.api.real())),
             }
         }
         if let Some(i) = seed.iter().position(|v| !v.is_finite()) {
-            return self.error(&format!("{NAME}: dvKnown[{i}] = {} is not finite", seed[i]));
+            return Err(self.error(&format!(
+                "{name}: {seed_name}[{i}] = {} is not finite",
+                seed[i]
+            )));
         }
         let mut jacobian = vec![0.0; unknowns.len() * knowns.len()];
-        let (model, values) = match self.ready_model(NAME) {
-            Ok(parts) => parts,
-            Err(s) => return s,
-        };
+        let (model, values) = self.ready_model(name)?;
         if let Err(e) = model.jacobian(values, unknowns, knowns, &mut jacobian) {
-            return self.error(&format!("{NAME}: {e}"));
+            return Err(self.error(&format!("{name}: {e}")));
         }
-        for (i, slot) in out.iter_mut().enumerate() {
-            let row = &jacobian[i * knowns.len()..(i + 1) * knowns.len()];
-            *slot = row.iter().zip(seed).map(|(a, b)| a * b).sum();
-        }
-        fmi2OK
+        Ok(jacobian)
     }
 }
