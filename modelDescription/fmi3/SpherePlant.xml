@@ -8,6 +8,14 @@
     <Unit name="rad"><BaseUnit rad="1"/></Unit>
     <Unit name="rad/s"><BaseUnit s="-1" rad="1"/></Unit>
   </UnitDefinitions>
+  <TypeDefinitions>
+    <Float64Type name="m" unit="m"/>
+    <Float64Type name="m, nominal 1" unit="m" nominal="1"/>
+    <Float64Type name="m/s" unit="m/s"/>
+    <Float64Type name="rad" unit="rad"/>
+    <Float64Type name="rad, nominal 1" unit="rad" nominal="1"/>
+    <Float64Type name="rad/s" unit="rad/s"/>
+  </TypeDefinitions>
   <LogCategories>
     <Category name="logStatusWarning" description="Warnings: questionable parameters, e.g. an unstable gain combination"/>
     <Category name="logStatusError" description="Errors: illegal call sequences, bad arguments, rejected values (always reported)"/>
@@ -18,27 +26,27 @@
   <DefaultExperiment startTime="0" stopTime="60" stepSize="0.01"/>
   <ModelVariables>
     <Float64 name="time" valueReference="21" causality="independent" variability="continuous" description="Simulation time"/>
-    <Float64 name="R" valueReference="0" description="Radius of the spherical shell (&gt; 0)" causality="parameter" variability="fixed" initial="exact" start="0.3" unit="m"/>
-    <Float64 name="beta_max" valueReference="1" description="Mechanical stop of the lean angle, 0 &lt; beta_max &lt; pi/2" causality="parameter" variability="fixed" initial="exact" start="1.2" unit="rad"/>
-    <Float64 name="x0" valueReference="2" description="Initial x of the sphere&apos;s centre" causality="parameter" variability="fixed" initial="exact" start="0" unit="m"/>
-    <Float64 name="y0" valueReference="3" description="Initial y of the sphere&apos;s centre" causality="parameter" variability="fixed" initial="exact" start="0" unit="m"/>
-    <Float64 name="psi0" valueReference="4" description="Initial yaw (heading) psi" causality="parameter" variability="fixed" initial="exact" start="0" unit="rad"/>
-    <Float64 name="beta0" valueReference="5" description="Initial lean beta, |beta0| &lt;= beta_max" causality="parameter" variability="fixed" initial="exact" start="0" unit="rad"/>
-    <Float64 name="phi0" valueReference="6" description="Initial roll phi" causality="parameter" variability="fixed" initial="exact" start="0" unit="rad"/>
-    <Float64 name="motor1_speed" valueReference="7" description="u1 = phi_dot: drive motor speed (rolls the shell)" causality="input" variability="continuous" start="0" unit="rad/s"/>
-    <Float64 name="motor2_speed" valueReference="8" description="u2 = beta_dot: steer motor speed (leans the shell)" causality="input" variability="continuous" start="0" unit="rad/s"/>
-    <Float64 name="slip_vx" valueReference="9" description="Ground drift added to x_dot" causality="input" variability="continuous" start="0" unit="m/s"/>
-    <Float64 name="slip_vy" valueReference="10" description="Ground drift added to y_dot" causality="input" variability="continuous" start="0" unit="m/s"/>
-    <Float64 name="x" valueReference="11" description="x of the sphere&apos;s centre" causality="output" variability="continuous" initial="calculated" unit="m" nominal="1"/>
-    <Float64 name="y" valueReference="12" description="y of the sphere&apos;s centre" causality="output" variability="continuous" initial="calculated" unit="m" nominal="1"/>
-    <Float64 name="psi" valueReference="13" description="Yaw psi (not wrapped)" causality="output" variability="continuous" initial="calculated" unit="rad" nominal="1"/>
-    <Float64 name="beta" valueReference="14" description="Lean beta" causality="output" variability="continuous" initial="calculated" unit="rad" nominal="1"/>
-    <Float64 name="phi" valueReference="15" description="Roll phi" causality="output" variability="continuous" initial="calculated" unit="rad" nominal="1"/>
-    <Float64 name="der(x)" valueReference="16" description="x_dot" causality="local" variability="continuous" initial="calculated" unit="m/s" derivative="11"/>
-    <Float64 name="der(y)" valueReference="17" description="y_dot" causality="local" variability="continuous" initial="calculated" unit="m/s" derivative="12"/>
-    <Float64 name="der(psi)" valueReference="18" description="psi_dot" causality="local" variability="continuous" initial="calculated" unit="rad/s" derivative="13"/>
-    <Float64 name="der(beta)" valueReference="19" description="beta_dot: motor2_speed, or 0 while the lean is held at a stop" causality="local" variability="continuous" initial="calculated" unit="rad/s" derivative="14"/>
-    <Float64 name="der(phi)" valueReference="20" description="phi_dot" causality="local" variability="continuous" initial="calculated" unit="rad/s" derivative="15"/>
+    <Float64 name="R" valueReference="0" description="Radius of the spherical shell (&gt; 0)" causality="parameter" variability="fixed" initial="exact" start="0.3" declaredType="m"/>
+    <Float64 name="beta_max" valueReference="1" description="Mechanical stop of the lean angle, 0 &lt; beta_max &lt; pi/2" causality="parameter" variability="fixed" initial="exact" start="1.2" declaredType="rad"/>
+    <Float64 name="x0" valueReference="2" description="Initial x of the sphere&apos;s centre" causality="parameter" variability="fixed" initial="exact" start="0" declaredType="m"/>
+    <Float64 name="y0" valueReference="3" description="Initial y of the sphere&apos;s centre" causality="parameter" variability="fixed" initial="exact" start="0" declaredType="m"/>
+    <Float64 name="psi0" valueReference="4" description="Initial yaw (heading) psi" causality="parameter" variability="fixed" initial="exact" start="0" declaredType="rad"/>
+    <Float64 name="beta0" valueReference="5" description="Initial lean beta, |beta0| &lt;= beta_max" causality="parameter" variability="fixed" initial="exact" start="0" declaredType="rad"/>
+    <Float64 name="phi0" valueReference="6" description="Initial roll phi" causality="parameter" variability="fixed" initial="exact" start="0" declaredType="rad"/>
+    <Float64 name="motor1_speed" valueReference="7" description="u1 = phi_dot: drive motor speed (rolls the shell)" causality="input" variability="continuous" start="0" declaredType="rad/s"/>
+    <Float64 name="motor2_speed" valueReference="8" description="u2 = beta_dot: steer motor speed (leans the shell)" causality="input" variability="continuous" start="0" declaredType="rad/s"/>
+    <Float64 name="slip_vx" valueReference="9" description="Ground drift added to x_dot" causality="input" variability="continuous" start="0" declaredType="m/s"/>
+    <Float64 name="slip_vy" valueReference="10" description="Ground drift added to y_dot" causality="input" variability="continuous" start="0" declaredType="m/s"/>
+    <Float64 name="x" valueReference="11" description="x of the sphere&apos;s centre" causality="output" variability="continuous" initial="calculated" declaredType="m, nominal 1"/>
+    <Float64 name="y" valueReference="12" description="y of the sphere&apos;s centre" causality="output" variability="continuous" initial="calculated" declaredType="m, nominal 1"/>
+    <Float64 name="psi" valueReference="13" description="Yaw psi (not wrapped)" causality="output" variability="continuous" initial="calculated" declaredType="rad, nominal 1"/>
+    <Float64 name="beta" valueReference="14" description="Lean beta" causality="output" variability="continuous" initial="calculated" declaredType="rad, nominal 1"/>
+    <Float64 name="phi" valueReference="15" description="Roll phi" causality="output" variability="continuous" initial="calculated" declaredType="rad, nominal 1"/>
+    <Float64 name="der(x)" valueReference="16" description="x_dot" causality="local" variability="continuous" initial="calculated" declaredType="m/s" derivative="11"/>
+    <Float64 name="der(y)" valueReference="17" description="y_dot" causality="local" variability="continuous" initial="calculated" declaredType="m/s" derivative="12"/>
+    <Float64 name="der(psi)" valueReference="18" description="psi_dot" causality="local" variability="continuous" initial="calculated" declaredType="rad/s" derivative="13"/>
+    <Float64 name="der(beta)" valueReference="19" description="beta_dot: motor2_speed, or 0 while the lean is held at a stop" causality="local" variability="continuous" initial="calculated" declaredType="rad/s" derivative="14"/>
+    <Float64 name="der(phi)" valueReference="20" description="phi_dot" causality="local" variability="continuous" initial="calculated" declaredType="rad/s" derivative="15"/>
     <Float64 name="eventIndicator0" valueReference="22" causality="local" variability="continuous" initial="calculated" description="Event indicator 0: an event where it crosses zero"/>
     <Float64 name="eventIndicator1" valueReference="23" causality="local" variability="continuous" initial="calculated" description="Event indicator 1: an event where it crosses zero"/>
   </ModelVariables>

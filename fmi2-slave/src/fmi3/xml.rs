@@ -1,5 +1,7 @@
 //! The FMI 3.0 modelDescription.xml, from the same variable table as the FMI 2.0 one. The
-//! instantiation token is the FMI 2.0 GUID: both are a hash of the table.
+//! instantiation token is the FMI 2.0 GUID: both are a hash of the table. Units and nominal values
+//! are given through declared types (`Float64Type`), which every importer reads; some (rust-fmi's
+//! strict reader) refuse them as attributes of the variable, although the schema allows both.
 
 use super::references::References;
 use crate::logging::CATEGORIES;
@@ -58,6 +60,44 @@ fn interfaces(w: &mut String, info: &ModelInfo) {
     );
 }
 
+/// The declared type carrying a Float64 variable's unit and nominal value, by name.
+fn declared_type(v: &Variable) -> Option<String> {
+    if v.value_type() != Type::Real {
+        return None;
+    }
+    match (v.unit, v.nominal) {
+        (None, None) => None,
+        (Some(u), None) => Some(u.to_string()),
+        (Some(u), Some(n)) => Some(format!("{u}, nominal {n}")),
+        (None, Some(n)) => Some(format!("nominal {n}")),
+    }
+}
+
+fn type_definitions(w: &mut String, info: &ModelInfo) {
+    let mut types: Vec<(String, &Variable)> = info
+        .variables
+        .iter()
+        .filter_map(|v| Some((declared_type(v)?, v)))
+        .collect();
+    types.sort_by(|a, b| a.0.cmp(&b.0));
+    types.dedup_by(|a, b| a.0 == b.0);
+    if types.is_empty() {
+        return;
+    }
+    let _ = writeln!(w, "  <TypeDefinitions>");
+    for (name, v) in types {
+        let mut attrs = format!(r#"name="{}""#, escape(&name));
+        if let Some(u) = v.unit {
+            let _ = write!(attrs, r#" unit="{}""#, escape(u));
+        }
+        if let Some(n) = v.nominal {
+            let _ = write!(attrs, r#" nominal="{n}""#);
+        }
+        let _ = writeln!(w, "    <Float64Type {attrs}/>");
+    }
+    let _ = writeln!(w, "  </TypeDefinitions>");
+}
+
 fn units_and_categories(w: &mut String, info: &ModelInfo) {
     let mut units: Vec<&str> = info.variables.iter().filter_map(|v| v.unit).collect();
     units.sort_unstable();
@@ -74,6 +114,7 @@ fn units_and_categories(w: &mut String, info: &ModelInfo) {
         }
         let _ = writeln!(w, "  </UnitDefinitions>");
     }
+    type_definitions(w, info);
     let _ = writeln!(w, "  <LogCategories>");
     for (name, description) in CATEGORIES {
         let _ = writeln!(
@@ -107,17 +148,14 @@ fn variable(w: &mut String, info: &ModelInfo, refs: &References, v: &Variable) {
         }
         Start::RealCalculated => {}
     }
-    if let Some(u) = v.unit {
-        let _ = write!(attrs, r#" unit="{}""#, escape(u));
+    if let Some(t) = declared_type(v) {
+        let _ = write!(attrs, r#" declaredType="{}""#, escape(&t));
     }
     if let Some(state) = v
         .derivative_of
         .and_then(|s| info.variables.iter().find(|x| x.name == s))
     {
         let _ = write!(attrs, r#" derivative="{}""#, refs.of_variable(state));
-    }
-    if let Some(n) = v.nominal {
-        let _ = write!(attrs, r#" nominal="{n}""#);
     }
     let integer = v.value_type() == Type::Integer;
     for (key, value) in [("min", v.min), ("max", v.max)] {
