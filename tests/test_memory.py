@@ -1,4 +1,5 @@
-"""Memory: the FMU binaries, loaded with dlopen by a small C importer (tests/c/cycles.c), run
+"""Memory: the FMU binaries, loaded with dlopen by small C importers (tests/c/cycles.c for the
+FMI 2.0 functions, cycles3.c for the FMI 3.0 ones, Model Exchange included where offered), run
 1,000 instantiate/initialise/step/free cycles and 1,000 get/serialize/deserialize/restore/free
 state cycles under valgrind memcheck, then dlclose: no invalid access and no byte left allocated."""
 import pathlib
@@ -14,28 +15,39 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 CYCLES = 1000
 
 
-@pytest.fixture(scope="module")
-def cycles(tmp_path_factory) -> str:
+def build(tmp_path_factory, source: str) -> str:
     gcc = shutil.which("gcc")
     assert gcc, "gcc is needed to build the C importer"
-    exe = tmp_path_factory.mktemp("c") / "cycles"
+    exe = tmp_path_factory.mktemp("c") / source.removesuffix(".c")
     subprocess.run([gcc, "-O1", "-g", "-Wall", "-Wextra", "-Werror", "-o", str(exe),
-                    str(ROOT / "tests" / "c" / "cycles.c"), "-ldl"], check=True)
+                    str(ROOT / "tests" / "c" / source), "-ldl"], check=True)
     return str(exe)
 
 
-@pytest.mark.parametrize("fmu", ["plant_fmu", "controller_fmu"])
-def test_cycles_under_valgrind_leave_nothing_behind(fmu, cycles, request, tmp_path):
+@pytest.fixture(scope="module")
+def importers(tmp_path_factory) -> dict:
+    return {"2.0": build(tmp_path_factory, "cycles.c"), "3.0": build(tmp_path_factory, "cycles3.c")}
+
+
+@pytest.mark.parametrize("fmu", ["plant_fmu", "controller_fmu", "plant3_fmu", "controller3_fmu"])
+def test_cycles_under_valgrind_leave_nothing_behind(fmu, importers, request, tmp_path):
     valgrind = shutil.which("valgrind")
     assert valgrind, "valgrind is needed (Debian package valgrind)"
     path = request.getfixturevalue(fmu)
     md = read_model_description(path)
     with zipfile.ZipFile(path) as z:
         z.extractall(tmp_path)
-    binary = tmp_path / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so"
-    resources = tmp_path.as_uri()
+    identifier = md.coSimulation.modelIdentifier
+    if md.fmiVersion == "3.0":
+        # FMI 3.0: a native resource path; the number of states for the Model Exchange cycles.
+        binary = tmp_path / "binaries" / "x86_64-linux" / f"{identifier}.so"
+        arguments = [str(binary), md.guid, f"{tmp_path / 'resources'}/", str(CYCLES),
+                     str(len(md.derivatives) if md.modelExchange else 0)]
+    else:
+        binary = tmp_path / "binaries" / "linux64" / f"{identifier}.so"
+        arguments = [str(binary), md.guid, tmp_path.as_uri(), str(CYCLES)]
     run = subprocess.run([valgrind, "--error-exitcode=99", "--leak-check=full", "--show-leak-kinds=all",
-                          "--errors-for-leak-kinds=all", cycles, str(binary), md.guid, resources, str(CYCLES)],
+                          "--errors-for-leak-kinds=all", importers[md.fmiVersion], *arguments],
                          capture_output=True, text=True, timeout=600)
     report = run.stderr
     assert run.returncode == 0, report[-4000:]
