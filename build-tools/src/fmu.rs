@@ -3,10 +3,7 @@
 use crate::toolchain::Platform;
 use anyhow::{Context, Result, bail, ensure};
 use fmi2_slave::ffi::{fmi2CoSimulation, fmi2Component, fmi2False, fmi2String, fmi2Type};
-use fmi2_slave::ffi3::{
-    fmi3Boolean, fmi3False, fmi3Instance, fmi3InstanceEnvironment, fmi3IntermediateUpdateCallback,
-    fmi3LogMessageCallback, fmi3String,
-};
+use fmi2_slave::ffi3::{fmi3False, fmi3InstantiateCoSimulationTYPE};
 use std::collections::BTreeSet;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -189,21 +186,6 @@ pub fn check_guid(lib: &Path, standard: Standard, guid: &str) -> Result<()> {
     Ok(())
 }
 
-type Instantiate3 = unsafe extern "C" fn(
-    fmi3String,
-    fmi3String,
-    fmi3String,
-    fmi3Boolean,
-    fmi3Boolean,
-    fmi3Boolean,
-    fmi3Boolean,
-    *const u32,
-    usize,
-    fmi3InstanceEnvironment,
-    fmi3LogMessageCallback,
-    fmi3IntermediateUpdateCallback,
-) -> fmi3Instance;
-
 /// fmi3InstantiateCoSimulation with `token` succeeds (the reason goes to stderr if not: no
 /// logMessage is given).
 fn check_token(lib: &Path, token: &str) -> Result<()> {
@@ -211,7 +193,7 @@ fn check_token(lib: &Path, token: &str) -> Result<()> {
     // SAFETY: loading our own freshly built FMU library and calling its documented entry points.
     unsafe {
         let library = libloading::Library::new(lib)?;
-        let instantiate: libloading::Symbol<Instantiate3> =
+        let instantiate: libloading::Symbol<fmi3InstantiateCoSimulationTYPE> =
             library.get(b"fmi3InstantiateCoSimulation")?;
         let free: libloading::Symbol<Free> = library.get(b"fmi3FreeInstance")?;
         let c = instantiate(

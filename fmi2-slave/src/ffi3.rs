@@ -54,6 +54,33 @@ pub type fmi3UnlockPreemptionCallback = Option<unsafe extern "C" fn()>;
 
 pub const FMI3_VERSION: &std::ffi::CStr = c"3.0";
 
+/// `fmi3InstantiateCoSimulation` as an importer loads it.
+pub type fmi3InstantiateCoSimulationTYPE = unsafe extern "C" fn(
+    fmi3String,
+    fmi3String,
+    fmi3String,
+    fmi3Boolean,
+    fmi3Boolean,
+    fmi3Boolean,
+    fmi3Boolean,
+    *const fmi3ValueReference,
+    usize,
+    fmi3InstanceEnvironment,
+    fmi3LogMessageCallback,
+    fmi3IntermediateUpdateCallback,
+) -> fmi3Instance;
+
+/// `fmi3InstantiateModelExchange` as an importer loads it.
+pub type fmi3InstantiateModelExchangeTYPE = unsafe extern "C" fn(
+    fmi3String,
+    fmi3String,
+    fmi3String,
+    fmi3Boolean,
+    fmi3Boolean,
+    fmi3InstanceEnvironment,
+    fmi3LogMessageCallback,
+) -> fmi3Instance;
+
 /// Every function of fmi3Functions.h: what an FMU of ours exports for FMI 3.0.
 pub const FMI3_FUNCTIONS: [&str; 75] = [
     "fmi3GetVersion",

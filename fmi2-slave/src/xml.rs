@@ -26,7 +26,7 @@ pub(crate) fn base_unit(unit: &str) -> &'static str {
     }
 }
 
-fn causality(v: &Variable) -> &'static str {
+pub(crate) fn causality(v: &Variable) -> &'static str {
     match v.causality {
         Causality::Parameter => "parameter",
         Causality::Input => "input",
@@ -35,7 +35,7 @@ fn causality(v: &Variable) -> &'static str {
     }
 }
 
-fn variability(v: &Variable) -> &'static str {
+pub(crate) fn variability(v: &Variable) -> &'static str {
     match v.variability {
         Variability::Fixed => "fixed",
         Variability::Tunable => "tunable",

@@ -7,6 +7,7 @@
 //! - nothing crashes, hangs or (under a sanitizer or valgrind) touches memory it should not.
 
 mod api;
+pub mod fmi3;
 pub mod loaders;
 mod ops;
 
@@ -61,11 +62,11 @@ struct Harness<'a> {
     resource_uri: CString,
 }
 
-fn cstring(text: &str) -> CString {
+pub(crate) fn cstring(text: &str) -> CString {
     CString::new(text.replace('\0', "")).expect("NULs removed")
 }
 
-fn texts(list: &[Text]) -> (Vec<Option<CString>>, Vec<fmi2String>) {
+pub(crate) fn texts(list: &[Text]) -> (Vec<Option<CString>>, Vec<fmi2String>) {
     let owned: Vec<Option<CString>> = list
         .iter()
         .map(|t| match t {
@@ -81,22 +82,22 @@ fn texts(list: &[Text]) -> (Vec<Option<CString>>, Vec<fmi2String>) {
 }
 
 /// The `vr` argument: its count, and a pointer that may be NULL whatever the count.
-struct VrArray {
-    vrs: Vec<u32>,
-    null: bool,
+pub(crate) struct VrArray {
+    pub(crate) vrs: Vec<u32>,
+    pub(crate) null: bool,
 }
 
 impl VrArray {
-    fn len(&self) -> usize {
+    pub(crate) fn len(&self) -> usize {
         self.vrs.len()
     }
-    fn ptr(&self) -> *const u32 {
+    pub(crate) fn ptr(&self) -> *const u32 {
         if self.null { null() } else { self.vrs.as_ptr() }
     }
 }
 
 /// `n` values taken from `values` in turn (`default` when it is empty).
-fn cycled<T: Copy>(values: &[T], n: usize, default: T) -> Vec<T> {
+pub(crate) fn cycled<T: Copy>(values: &[T], n: usize, default: T) -> Vec<T> {
     (0..n)
         .map(|k| {
             values
@@ -108,11 +109,11 @@ fn cycled<T: Copy>(values: &[T], n: usize, default: T) -> Vec<T> {
 }
 
 /// An output array's pointer, or NULL.
-fn out_ptr<T>(out: &mut [T], null: bool) -> *mut T {
+pub(crate) fn out_ptr<T>(out: &mut [T], null: bool) -> *mut T {
     if null { null_mut() } else { out.as_mut_ptr() }
 }
 
-fn pick<T: Copy>(list: &[T], i: u8) -> Option<T> {
+pub(crate) fn pick<T: Copy>(list: &[T], i: u8) -> Option<T> {
     (!list.is_empty()).then(|| list[usize::from(i) % list.len()])
 }
 
@@ -556,27 +557,8 @@ impl<'a> Harness<'a> {
                 }
             }
             Op::Deserialize { slot, blob, into } => {
-                let (bytes, changed, null_bytes) = match blob {
-                    Blob::Saved { index, flips, cut } => {
-                        let Some(i) = pick(&(0..self.blobs.len()).collect::<Vec<_>>(), index)
-                        else {
-                            return;
-                        };
-                        let mut bytes = self.blobs[i].clone();
-                        for (at, mask) in flips {
-                            if !bytes.is_empty() {
-                                let n = bytes.len();
-                                bytes[usize::from(at) % n] ^= mask;
-                            }
-                        }
-                        if let Some(cut) = cut {
-                            bytes.truncate(usize::from(cut));
-                        }
-                        let changed = bytes != self.blobs[i];
-                        (bytes, changed, false)
-                    }
-                    Blob::Raw(bytes) => (bytes, false, false),
-                    Blob::Null(n) => (vec![0; usize::from(n)], false, true),
+                let Some((bytes, changed, null_bytes)) = blob_bytes(&self.blobs, blob) else {
+                    return;
                 };
                 let mut state = into
                     .and_then(|i| pick(self.states(slot), i))
@@ -710,35 +692,72 @@ impl Drop for Harness<'_> {
     }
 }
 
-/// Run one fuzz input: up to `MAX_OPS` calls, then free whatever is left.
-pub fn run(api: &Api, data: &[u8]) -> Reached {
+/// Decode up to `MAX_OPS` calls from one fuzz input and apply each.
+pub(crate) fn each_op<'a, O: Arbitrary<'a>>(data: &'a [u8], mut apply: impl FnMut(O)) {
     let mut input = Unstructured::new(data);
-    let mut harness = Harness::new(api);
     for _ in 0..MAX_OPS {
-        match Op::arbitrary(&mut input) {
-            Ok(op) => harness.apply(op),
+        match O::arbitrary(&mut input) {
+            Ok(op) => apply(op),
             Err(_) => break,
         }
         if input.is_empty() {
             break;
         }
     }
+}
+
+/// Run one fuzz input: up to `MAX_OPS` calls, then free whatever is left.
+pub fn run(api: &Api, data: &[u8]) -> Reached {
+    let mut harness = Harness::new(api);
+    each_op(data, |op: Op| harness.apply(op));
     let reached = harness.reached;
     drop(harness);
     reached
 }
 
-/// Replay every input of a corpus directory; returns the total reached and the input count.
-pub fn replay(api: &Api, dir: &std::path::Path) -> (Reached, usize) {
+/// Replay every input of a corpus directory through `run`; the total reached and the input count.
+pub(crate) fn replay_with(
+    dir: &std::path::Path,
+    run: impl Fn(&[u8]) -> Reached,
+) -> (Reached, usize) {
     let mut total = Reached::default();
     let mut inputs = 0;
     let entries = std::fs::read_dir(dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
     for entry in entries {
         let data = std::fs::read(entry.expect("corpus entry").path()).expect("corpus file");
-        total += run(api, &data);
+        total += run(&data);
         inputs += 1;
     }
     (total, inputs)
+}
+
+/// Replay every input of a corpus directory; returns the total reached and the input count.
+pub fn replay(api: &Api, dir: &std::path::Path) -> (Reached, usize) {
+    replay_with(dir, |data| run(api, data))
+}
+
+/// The bytes a `Blob` stands for: (bytes, changed from a saved blob, passed as NULL). `None` when
+/// it names a saved blob and there is none.
+pub(crate) fn blob_bytes(saved: &[Vec<u8>], blob: Blob) -> Option<(Vec<u8>, bool, bool)> {
+    Some(match blob {
+        Blob::Saved { index, flips, cut } => {
+            let i = pick(&(0..saved.len()).collect::<Vec<_>>(), index)?;
+            let mut bytes = saved[i].clone();
+            for (at, mask) in flips {
+                if !bytes.is_empty() {
+                    let n = bytes.len();
+                    bytes[usize::from(at) % n] ^= mask;
+                }
+            }
+            if let Some(cut) = cut {
+                bytes.truncate(usize::from(cut));
+            }
+            let changed = bytes != saved[i];
+            (bytes, changed, false)
+        }
+        Blob::Raw(bytes) => (bytes, false, false),
+        Blob::Null(n) => (vec![0; usize::from(n)], false, true),
+    })
 }
 
 /// `corpus_test!(exports_module, ModelType, "dir")`: a test that replays `corpus/dir` (one test

@@ -2,10 +2,10 @@
  *   instantiate / initialise / step / free    and    get / serialize / restore / free state
  * cycles. tests/test_memory.py runs it under valgrind memcheck: no leak, no invalid access.
  * The few FMI 2.0 types are declared here so the program needs no headers. */
-#include <dlfcn.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include "dl.h"
 
 typedef void *Component;
 typedef void *State;
@@ -31,14 +31,6 @@ static void logger(void *env, const char *name, int status, const char *category
     va_end(args);
 }
 
-static void *library;
-static void *symbol(const char *name) {
-    void *f = dlsym(library, name);
-    if (!f) { fprintf(stderr, "missing %s\n", name); exit(2); }
-    return f;
-}
-#define BIND(ret, name, args) ret(*name) args = (ret(*) args)symbol(#name)
-#define CHECK(call) do { if ((call) != OK) { fprintf(stderr, "%s failed (line %d)\n", #call, __LINE__); exit(3); } } while (0)
 
 int main(int argc, char **argv) {
     if (argc != 5) {

@@ -3,10 +3,10 @@
  *   integrate / free    and    get / serialize / restore / free state
  * cycles, with refused calls among them. tests/test_memory.py runs it under valgrind memcheck.
  * The few FMI 3.0 types are declared here so the program needs no headers. */
-#include <dlfcn.h>
 #include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include "dl.h"
 #include <string.h>
 
 typedef void *Instance;
@@ -23,14 +23,6 @@ static void log_message(void *env, int status, const char *category, const char 
     if (strlen(message) == 0) exit(6); /* every message says something */
 }
 
-static void *library;
-static void *symbol(const char *name) {
-    void *f = dlsym(library, name);
-    if (!f) { fprintf(stderr, "missing %s\n", name); exit(2); }
-    return f;
-}
-#define BIND(ret, name, args) ret(*name) args = (ret(*) args)symbol(#name)
-#define CHECK(call) do { if ((call) != OK) { fprintf(stderr, "%s failed (line %d)\n", #call, __LINE__); exit(3); } } while (0)
 
 int main(int argc, char **argv) {
     if (argc != 6) {

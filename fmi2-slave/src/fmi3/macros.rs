@@ -231,45 +231,30 @@ macro_rules! export_fmi3 {
                 let call = ("fmi3SetBinary", "Binary");
                 unsafe { x::no_variables::<M>(c, call, F::SetOther, (vr, nvr), Some(n)) }
             }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetClock(
-                c: fmi3Instance,
-                vr: Vr,
-                nvr: usize,
-                _v: *mut fmi3Clock,
-            ) -> fmi3Status {
-                unsafe { x::no_clocks::<M>(c, "fmi3GetClock", vr, nvr) }
+            const DEPENDENCIES: &str =
+                "the dependencies are in modelDescription.xml (providesPerElementDependencies=\"false\")";
+            const STEP_MODE: &str = "this FMU has no Event Mode in Co-Simulation (hasEventMode=\"false\"): it is in Step Mode from fmi3ExitInitializationMode on";
+            $crate::fmi3_no_clocks! {
+                fmi3GetClock(_v: *mut fmi3Clock);
+                fmi3SetClock(_v: *const fmi3Clock);
+                fmi3GetIntervalDecimal(_intervals: *mut fmi3Float64, _qualifiers: *mut fmi3IntervalQualifier);
+                fmi3GetIntervalFraction(_counters: *mut u64, _resolutions: *mut u64, _qualifiers: *mut fmi3IntervalQualifier);
+                fmi3GetShiftDecimal(_shifts: *mut fmi3Float64);
+                fmi3GetShiftFraction(_counters: *mut u64, _resolutions: *mut u64);
+                fmi3SetIntervalDecimal(_intervals: *const fmi3Float64);
+                fmi3SetIntervalFraction(_counters: *const u64, _resolutions: *const u64);
+                fmi3SetShiftDecimal(_shifts: *const fmi3Float64);
+                fmi3SetShiftFraction(_counters: *const u64, _resolutions: *const u64);
             }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetClock(
-                c: fmi3Instance,
-                vr: Vr,
-                nvr: usize,
-                _v: *const fmi3Clock,
-            ) -> fmi3Status {
-                unsafe { x::no_clocks::<M>(c, "fmi3SetClock", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetNumberOfVariableDependencies(
-                c: fmi3Instance,
-                _vr: fmi3ValueReference,
-                _n: *mut usize,
-            ) -> fmi3Status {
-                let reason = "the dependencies are in modelDescription.xml (providesPerElementDependencies=\"false\")";
-                unsafe { x::unsupported::<M>(c, "fmi3GetNumberOfVariableDependencies", reason) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetVariableDependencies(
-                c: fmi3Instance,
-                _dependent: fmi3ValueReference,
-                _element_of_dependent: *mut usize,
-                _independents: *mut fmi3ValueReference,
-                _element_of_independents: *mut usize,
-                _kinds: *mut fmi3DependencyKind,
-                _n: usize,
-            ) -> fmi3Status {
-                let reason = "the dependencies are in modelDescription.xml (providesPerElementDependencies=\"false\")";
-                unsafe { x::unsupported::<M>(c, "fmi3GetVariableDependencies", reason) }
+            $crate::fmi3_unsupported! {
+                fmi3GetNumberOfVariableDependencies(_vr: fmi3ValueReference, _n: *mut usize) => DEPENDENCIES;
+                fmi3GetVariableDependencies(_dependent: fmi3ValueReference, _element_of_dependent: *mut usize, _independents: *mut fmi3ValueReference, _element_of_independents: *mut usize, _kinds: *mut fmi3DependencyKind, _n: usize) => DEPENDENCIES;
+                fmi3EnterConfigurationMode() => "this FMU has no structural parameters";
+                fmi3ExitConfigurationMode() => "this FMU has no structural parameters";
+                fmi3EvaluateDiscreteStates() => "this FMU has no clocks (providesEvaluateDiscreteStates=\"false\")";
+                fmi3EnterStepMode() => STEP_MODE;
+                fmi3GetOutputDerivatives(_vr: Vr, _nvr: usize, _orders: *const fmi3Int32, _v: *mut fmi3Float64, _n: usize) => "this FMU declares maxOutputDerivativeOrder=\"0\"";
+                fmi3ActivateModelPartition(_clock: fmi3ValueReference, _time: fmi3Float64) => "this FMU does not offer Scheduled Execution";
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetFMUState(c: fmi3Instance, s: *mut fmi3FMUState) -> fmi3Status {
@@ -340,99 +325,6 @@ macro_rules! export_fmi3 {
                 let (u, k) = ((unknowns, n_unknowns), (knowns, n_knowns));
                 let (s, out) = ((seed, n_seed), (sensitivity, n_sensitivity));
                 unsafe { x::derivative::<M>(c, true, u, k, s, out) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3EnterConfigurationMode(c: fmi3Instance) -> fmi3Status {
-                let reason = "this FMU has no structural parameters";
-                unsafe { x::unsupported::<M>(c, "fmi3EnterConfigurationMode", reason) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3ExitConfigurationMode(c: fmi3Instance) -> fmi3Status {
-                let reason = "this FMU has no structural parameters";
-                unsafe { x::unsupported::<M>(c, "fmi3ExitConfigurationMode", reason) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetIntervalDecimal(
-                c: fmi3Instance,
-                vr: Vr,
-                nvr: usize,
-                _intervals: *mut fmi3Float64,
-                _qualifiers: *mut fmi3IntervalQualifier,
-            ) -> fmi3Status {
-                unsafe { x::no_clocks::<M>(c, "fmi3GetIntervalDecimal", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetIntervalFraction(
-                c: fmi3Instance,
-                vr: Vr,
-                nvr: usize,
-                _counters: *mut u64,
-                _resolutions: *mut u64,
-                _qualifiers: *mut fmi3IntervalQualifier,
-            ) -> fmi3Status {
-                unsafe { x::no_clocks::<M>(c, "fmi3GetIntervalFraction", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetShiftDecimal(
-                c: fmi3Instance,
-                vr: Vr,
-                nvr: usize,
-                _shifts: *mut fmi3Float64,
-            ) -> fmi3Status {
-                unsafe { x::no_clocks::<M>(c, "fmi3GetShiftDecimal", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetShiftFraction(
-                c: fmi3Instance,
-                vr: Vr,
-                nvr: usize,
-                _counters: *mut u64,
-                _resolutions: *mut u64,
-            ) -> fmi3Status {
-                unsafe { x::no_clocks::<M>(c, "fmi3GetShiftFraction", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetIntervalDecimal(
-                c: fmi3Instance,
-                vr: Vr,
-                nvr: usize,
-                _intervals: *const fmi3Float64,
-            ) -> fmi3Status {
-                unsafe { x::no_clocks::<M>(c, "fmi3SetIntervalDecimal", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetIntervalFraction(
-                c: fmi3Instance,
-                vr: Vr,
-                nvr: usize,
-                _counters: *const u64,
-                _resolutions: *const u64,
-            ) -> fmi3Status {
-                unsafe { x::no_clocks::<M>(c, "fmi3SetIntervalFraction", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetShiftDecimal(
-                c: fmi3Instance,
-                vr: Vr,
-                nvr: usize,
-                _shifts: *const fmi3Float64,
-            ) -> fmi3Status {
-                unsafe { x::no_clocks::<M>(c, "fmi3SetShiftDecimal", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetShiftFraction(
-                c: fmi3Instance,
-                vr: Vr,
-                nvr: usize,
-                _counters: *const u64,
-                _resolutions: *const u64,
-            ) -> fmi3Status {
-                unsafe { x::no_clocks::<M>(c, "fmi3SetShiftFraction", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3EvaluateDiscreteStates(c: fmi3Instance) -> fmi3Status {
-                let reason = "this FMU has no clocks (providesEvaluateDiscreteStates=\"false\")";
-                unsafe { x::unsupported::<M>(c, "fmi3EvaluateDiscreteStates", reason) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
@@ -521,23 +413,6 @@ macro_rules! export_fmi3 {
                 unsafe { x::get_number::<M>(c, name, n, x::continuous_state_count::<M>) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3EnterStepMode(c: fmi3Instance) -> fmi3Status {
-                let reason = "this FMU has no Event Mode in Co-Simulation (hasEventMode=\"false\"): it is in Step Mode from fmi3ExitInitializationMode on";
-                unsafe { x::unsupported::<M>(c, "fmi3EnterStepMode", reason) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetOutputDerivatives(
-                c: fmi3Instance,
-                _vr: Vr,
-                _nvr: usize,
-                _orders: *const fmi3Int32,
-                _v: *mut fmi3Float64,
-                _n: usize,
-            ) -> fmi3Status {
-                let reason = "this FMU declares maxOutputDerivativeOrder=\"0\"";
-                unsafe { x::unsupported::<M>(c, "fmi3GetOutputDerivatives", reason) }
-            }
-            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3DoStep(
                 c: fmi3Instance,
                 point: fmi3Float64,
@@ -561,17 +436,32 @@ macro_rules! export_fmi3 {
                     )
                 }
             }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3ActivateModelPartition(
-                c: fmi3Instance,
-                _clock: fmi3ValueReference,
-                _time: fmi3Float64,
-            ) -> fmi3Status {
-                let reason = "this FMU does not offer Scheduled Execution";
-                unsafe { x::unsupported::<M>(c, "fmi3ActivateModelPartition", reason) }
-            }
         }
     };
+}
+
+/// The clock functions of a model without clocks (used by `export_fmi3!`).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! fmi3_no_clocks {
+    ($($name:ident($($arg:ident: $t:ty),*);)*) => {$(
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn $name(c: fmi3Instance, vr: Vr, nvr: usize, $($arg: $t),*) -> fmi3Status {
+            unsafe { x::no_clocks::<M>(c, stringify!($name), vr, nvr) }
+        }
+    )*};
+}
+
+/// The functions a model does not provide, each refused with its reason (used by `export_fmi3!`).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! fmi3_unsupported {
+    ($($name:ident($($arg:ident: $t:ty),*) => $reason:expr;)*) => {$(
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn $name(c: fmi3Instance, $($arg: $t),*) -> fmi3Status {
+            unsafe { x::unsupported::<M>(c, stringify!($name), $reason) }
+        }
+    )*};
 }
 
 /// The getters and setters of the types a model has no variables of (used by `export_fmi3!`).

@@ -114,6 +114,58 @@ fn integer_references<M: Model>(
         .collect()
 }
 
+/// The checks every scalar getter makes (arrays, `nValues`) before `body` reads into the values.
+///
+/// # Safety
+/// FMI 3.0 contract: `vr` holds `nvr` and `values` `n_values` elements.
+unsafe fn getter<M: Model, T>(
+    (c, name): (fmi3Instance, &str),
+    (vr, nvr): (*const fmi3ValueReference, usize),
+    (values, n_values): (*mut T, usize),
+    body: impl FnOnce(&mut Instance<M>, &[u32], &mut [T]) -> fmi2Status,
+) -> fmi3Status {
+    unsafe {
+        guarded3::<M>(c, name, Function::GetValueFmi3, |inst| {
+            let Some(vrs) = slice(vr, nvr) else {
+                return null_array(inst, name, "valueReferences[]", nvr);
+            };
+            if check_count(inst, name, nvr, n_values) != fmi2OK {
+                return fmi2Error;
+            }
+            let Some(out) = slice_mut(values, nvr) else {
+                return null_array(inst, name, "values[]", nvr);
+            };
+            body(inst, vrs, out)
+        })
+    }
+}
+
+/// The checks every scalar setter makes before `body` writes the values.
+///
+/// # Safety
+/// FMI 3.0 contract: `vr` holds `nvr` and `values` `n_values` elements.
+unsafe fn setter<M: Model, T>(
+    (c, name, function): (fmi3Instance, &str, Function),
+    (vr, nvr): (*const fmi3ValueReference, usize),
+    (values, n_values): (*const T, usize),
+    body: impl FnOnce(&mut Instance<M>, &[u32], &[T]) -> fmi2Status,
+) -> fmi3Status {
+    unsafe {
+        guarded3::<M>(c, name, function, |inst| {
+            let Some(vrs) = slice(vr, nvr) else {
+                return null_array(inst, name, "valueReferences[]", nvr);
+            };
+            if check_count(inst, name, nvr, n_values) != fmi2OK {
+                return fmi2Error;
+            }
+            let Some(vals) = slice(values, nvr) else {
+                return null_array(inst, name, "values[]", nvr);
+            };
+            body(inst, vrs, vals)
+        })
+    }
+}
+
 /// # Safety
 /// FMI 3.0 contract: `vr` holds `nvr` and `values` `n_values` elements.
 pub unsafe fn get_float64<M: Model>(
@@ -123,21 +175,8 @@ pub unsafe fn get_float64<M: Model>(
     values: *mut fmi3Float64,
     n_values: usize,
 ) -> fmi3Status {
-    const NAME: &str = "fmi3GetFloat64";
-    unsafe {
-        guarded3::<M>(c, NAME, Function::GetValueFmi3, |inst| {
-            let Some(vrs) = slice(vr, nvr) else {
-                return null_array(inst, NAME, "valueReferences[]", nvr);
-            };
-            if check_count(inst, NAME, nvr, n_values) != fmi2OK {
-                return fmi2Error;
-            }
-            let Some(out) = slice_mut(values, nvr) else {
-                return null_array(inst, NAME, "values[]", nvr);
-            };
-            get_float64_values(inst, vrs, out)
-        })
-    }
+    let call = (c, "fmi3GetFloat64");
+    unsafe { getter::<M, _>(call, (vr, nvr), (values, n_values), get_float64_values) }
 }
 
 /// # Safety
@@ -150,17 +189,9 @@ pub unsafe fn set_float64<M: Model>(
     n_values: usize,
 ) -> fmi3Status {
     const NAME: &str = "fmi3SetFloat64";
+    let call = (c, NAME, Function::SetReal);
     unsafe {
-        guarded3::<M>(c, NAME, Function::SetReal, |inst| {
-            let Some(vrs) = slice(vr, nvr) else {
-                return null_array(inst, NAME, "valueReferences[]", nvr);
-            };
-            if check_count(inst, NAME, nvr, n_values) != fmi2OK {
-                return fmi2Error;
-            }
-            let Some(vals) = slice(values, nvr) else {
-                return null_array(inst, NAME, "values[]", nvr);
-            };
+        setter::<M, _>(call, (vr, nvr), (values, n_values), |inst, vrs, vals| {
             let first_not_real = references(inst).first_not_real();
             if let Some(vr) = vrs.iter().find(|vr| **vr >= first_not_real) {
                 return wrong_type(inst, NAME, "settable Float64", *vr);
@@ -181,21 +212,15 @@ pub unsafe fn get_int32<M: Model>(
 ) -> fmi3Status {
     const NAME: &str = "fmi3GetInt32";
     unsafe {
-        guarded3::<M>(c, NAME, Function::GetValueFmi3, |inst| {
-            let Some(vrs) = slice(vr, nvr) else {
-                return null_array(inst, NAME, "valueReferences[]", nvr);
-            };
-            if check_count(inst, NAME, nvr, n_values) != fmi2OK {
-                return fmi2Error;
-            }
-            let Some(out) = slice_mut(values, nvr) else {
-                return null_array(inst, NAME, "values[]", nvr);
-            };
-            match integer_references(inst, NAME, vrs) {
+        getter::<M, _>(
+            (c, NAME),
+            (vr, nvr),
+            (values, n_values),
+            |inst, vrs, out| match integer_references(inst, NAME, vrs) {
                 Ok(mapped) => inst.get_integer(&mapped, out),
                 Err(s) => s,
-            }
-        })
+            },
+        )
     }
 }
 
@@ -209,17 +234,9 @@ pub unsafe fn set_int32<M: Model>(
     n_values: usize,
 ) -> fmi3Status {
     const NAME: &str = "fmi3SetInt32";
+    let call = (c, NAME, Function::SetOther);
     unsafe {
-        guarded3::<M>(c, NAME, Function::SetOther, |inst| {
-            let Some(vrs) = slice(vr, nvr) else {
-                return null_array(inst, NAME, "valueReferences[]", nvr);
-            };
-            if check_count(inst, NAME, nvr, n_values) != fmi2OK {
-                return fmi2Error;
-            }
-            let Some(vals) = slice(values, nvr) else {
-                return null_array(inst, NAME, "values[]", nvr);
-            };
+        setter::<M, _>(call, (vr, nvr), (values, n_values), |inst, vrs, vals| {
             match integer_references(inst, NAME, vrs) {
                 Ok(mapped) => inst.set_integer(&mapped, vals),
                 Err(s) => s,

@@ -5,28 +5,10 @@
 
 use super::references::References;
 use crate::logging::CATEGORIES;
-use crate::variables::{Causality, Depends, Start, Type, Variability};
-use crate::xml::{base_unit, escape};
+use crate::variables::{Causality, Depends, Start, Type};
+use crate::xml::{base_unit, causality, escape, variability};
 use crate::{ModelInfo, Variable};
 use std::fmt::Write;
-
-fn causality(v: &Variable) -> &'static str {
-    match v.causality {
-        Causality::Parameter => "parameter",
-        Causality::Input => "input",
-        Causality::Output => "output",
-        Causality::Local => "local",
-    }
-}
-
-fn variability(v: &Variable) -> &'static str {
-    match v.variability {
-        Variability::Fixed => "fixed",
-        Variability::Tunable => "tunable",
-        Variability::Continuous => "continuous",
-        Variability::Discrete => "discrete",
-    }
-}
 
 /// FMI 3.0 value references of the variables named, ascending.
 fn dependencies(info: &ModelInfo, refs: &References, depends: Depends) -> String {
