@@ -16,6 +16,9 @@ pub struct Api {
     /// The FMU offers Model Exchange as well, so fmi2Instantiate may accept that kind.
     pub model_exchange: bool,
     pub value_references: Vec<u32>,
+    /// The Reals a successful step guarantees finite: all but the state derivatives, which can
+    /// overflow where the configuration stays finite (the exact step is a closed form, the rate a
+    /// product of inputs and parameters); such a read is refused with the reason.
     pub real_references: Vec<u32>,
     pub types_platform: extern "C" fn() -> *const c_char,
     pub version: extern "C" fn() -> *const c_char,
@@ -96,7 +99,7 @@ macro_rules! api {
             real_references: info
                 .variables
                 .iter()
-                .filter(|v| v.value_type() == fmi2_slave::Type::Real)
+                .filter(|v| v.value_type() == fmi2_slave::Type::Real && v.derivative_of.is_none())
                 .map(|v| v.value_reference)
                 .collect(),
             types_platform: $e::fmi2GetTypesPlatform,

@@ -238,7 +238,11 @@ impl<'a> Harness<'a> {
         let status = self.call(slot, "fmi2GetReal(all)", |c| unsafe {
             get(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
         });
-        assert_eq!(status, fmi2OK, "all Reals readable after a step");
+        let log = self.slots[Self::index(slot)]
+            .as_ref()
+            .map(|l| l.sink.messages())
+            .unwrap_or_default();
+        assert_eq!(status, fmi2OK, "all Reals readable after a step: {log:?}");
         assert!(
             out.iter().all(|v| v.is_finite()),
             "non-finite value {out:?}"

@@ -19,7 +19,8 @@ pub struct Api3 {
     pub model_exchange: bool,
     /// FMI 3.0 value references of every variable (time and the event indicators included).
     pub value_references: Vec<u32>,
-    /// Those of the Float64 variables that are read with fmi3OK after any step.
+    /// Those of the Float64 variables a successful step guarantees finite (all but the state
+    /// derivatives, as for FMI 2.0).
     pub float64_references: Vec<u32>,
     pub states: usize,
     pub event_indicators: usize,
@@ -101,7 +102,7 @@ macro_rules! api3 {
             float64_references: info
                 .variables
                 .iter()
-                .filter(|v| v.value_type() == fmi2_slave::Type::Real)
+                .filter(|v| v.value_type() == fmi2_slave::Type::Real && v.derivative_of.is_none())
                 .map(|v| refs.of_variable(v))
                 .collect(),
             value_references,
