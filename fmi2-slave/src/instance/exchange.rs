@@ -205,9 +205,21 @@ impl<M: Model> Instance<M> {
                     let row = &jacobian[i * knowns.len()..(i + 1) * knowns.len()];
                     *slot = row.iter().zip(seed).map(|(a, b)| a * b).sum();
                 }
-                fmi2OK
+                self.finite_sensitivity(out)
             }
             Err(s) => s,
+        }
+    }
+
+    /// Nothing non-finite is published: a product that overflows is refused with the reason.
+    fn finite_sensitivity(&self, out: &[f64]) -> fmi2Status {
+        match out.iter().position(|v| !v.is_finite()) {
+            None => fmi2OK,
+            Some(i) => self.error(&format!(
+                "{}: sensitivity[{i}] = {} is not finite (the seed times the partial derivatives overflows)",
+                self.api.name(Call::GetDirectionalDerivative),
+                out[i]
+            )),
         }
     }
 
@@ -225,7 +237,7 @@ impl<M: Model> Instance<M> {
                         .map(|i| seed[i] * jacobian[i * knowns.len() + j])
                         .sum();
                 }
-                fmi2OK
+                self.finite_sensitivity(out)
             }
             Err(s) => s,
         }

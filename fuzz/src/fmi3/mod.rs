@@ -576,10 +576,10 @@ impl<'a> Harness<'a> {
                         n_out,
                     )
                 });
-                if status == fmi3OK && v.iter().all(|x| x.abs() < 1e100) {
+                if status == fmi3OK {
                     assert!(
-                        out[..results].iter().all(|x| !x.is_nan()),
-                        "a NaN derivative {out:?}"
+                        out[..results].iter().all(|x| x.is_finite()),
+                        "a non-finite derivative {out:?}"
                     );
                 }
             }
