@@ -493,6 +493,13 @@ impl<M: Model> Instance<M> {
                 "{name}: communicationStepSize must be positive and finite, got {h}"
             ));
         }
+        // The time reached must be a number too: a step from near f64::MAX would overflow it.
+        if !(point + h).is_finite() {
+            return self.error(&format!(
+                "{name}: a step from {point} by {h} ends at {}: the time overflows",
+                point + h
+            ));
+        }
         let off = (point - time).abs();
         if off.is_nan() || off > time_tolerance(time, h) {
             return self.error(&format!(

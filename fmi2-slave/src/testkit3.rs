@@ -232,6 +232,11 @@ fn hostile<M: Model>() -> Vec<Call<M>> {
             let (mut a, mut b, mut c, mut t) = (0u8, 0u8, 0u8, 0.0);
             x::do_step::<M>(s.c, 0.0, f64::NAN, 0, &mut a, &mut b, &mut c, &mut t)
         }),
+        ("fmi3DoStep, the time overflows", |s| unsafe {
+            let (mut a, mut b, mut c, mut t) = (0u8, 0u8, 0u8, 0.0);
+            x::do_step::<M>(s.c, 0.0, f64::MAX, 0, &mut a, &mut b, &mut c, &mut t);
+            x::do_step::<M>(s.c, t, f64::MAX, 0, &mut a, &mut b, &mut c, &mut t)
+        }),
         ("fmi3UpdateDiscreteStates, NULL", |s| unsafe {
             x::update_discrete_states::<M>(s.c, [null_mut(); 5], null_mut())
         }),

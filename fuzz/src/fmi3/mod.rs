@@ -388,7 +388,8 @@ impl<'a> Harness<'a> {
                 if status == fmi3OK {
                     assert!(
                         out[..vr.len()].iter().all(|v| v.is_finite()),
-                        "fmi3GetFloat64 gave {out:?}"
+                        "fmi3GetFloat64 of {:?} gave {out:?}",
+                        vr.vrs
                     );
                 }
             }
