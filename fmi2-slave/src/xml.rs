@@ -73,6 +73,39 @@ fn indices(info: &ModelInfo, depends: Depends) -> String {
         .join(" ")
 }
 
+/// UnitDefinitions of the units the variables use (FMI 2.0 and 3.0 write them alike).
+pub(crate) fn unit_definitions(w: &mut String, info: &ModelInfo) {
+    let mut units: Vec<&str> = info.variables.iter().filter_map(|v| v.unit).collect();
+    units.sort_unstable();
+    units.dedup();
+    if !units.is_empty() {
+        let _ = writeln!(w, "  <UnitDefinitions>");
+        for u in units {
+            let _ = writeln!(
+                w,
+                r#"    <Unit name="{}"><BaseUnit {}/></Unit>"#,
+                escape(u),
+                base_unit(u)
+            );
+        }
+        let _ = writeln!(w, "  </UnitDefinitions>");
+    }
+}
+
+/// LogCategories, the same for both versions.
+pub(crate) fn log_categories(w: &mut String) {
+    let _ = writeln!(w, "  <LogCategories>");
+    for (name, description) in CATEGORIES {
+        let _ = writeln!(
+            w,
+            r#"    <Category name="{}" description="{}"/>"#,
+            name.to_str().unwrap_or(""),
+            escape(description)
+        );
+    }
+    let _ = writeln!(w, "  </LogCategories>");
+}
+
 fn render(info: &ModelInfo, guid: &str) -> String {
     let mut x = String::new();
     let w = &mut x;
@@ -99,31 +132,8 @@ fn render(info: &ModelInfo, guid: &str) -> String {
         w,
         r#"  <CoSimulation {common} canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false"/>"#
     );
-    let mut units: Vec<&str> = info.variables.iter().filter_map(|v| v.unit).collect();
-    units.sort_unstable();
-    units.dedup();
-    if !units.is_empty() {
-        let _ = writeln!(w, "  <UnitDefinitions>");
-        for u in units {
-            let _ = writeln!(
-                w,
-                r#"    <Unit name="{}"><BaseUnit {}/></Unit>"#,
-                escape(u),
-                base_unit(u)
-            );
-        }
-        let _ = writeln!(w, "  </UnitDefinitions>");
-    }
-    let _ = writeln!(w, "  <LogCategories>");
-    for (name, description) in CATEGORIES {
-        let _ = writeln!(
-            w,
-            r#"    <Category name="{}" description="{}"/>"#,
-            name.to_str().unwrap_or(""),
-            escape(description)
-        );
-    }
-    let _ = writeln!(w, "  </LogCategories>");
+    unit_definitions(w, info);
+    log_categories(w);
     let _ = writeln!(
         w,
         r#"  <DefaultExperiment startTime="0" stopTime="{}" stepSize="{}"/>"#,

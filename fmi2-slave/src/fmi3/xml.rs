@@ -4,9 +4,8 @@
 //! strict reader) refuse them as attributes of the variable, although the schema allows both.
 
 use super::references::References;
-use crate::logging::CATEGORIES;
 use crate::variables::{Causality, Depends, Start, Type};
-use crate::xml::{base_unit, causality, escape, variability};
+use crate::xml::{causality, escape, log_categories, unit_definitions, variability};
 use crate::{ModelInfo, Variable};
 use std::fmt::Write;
 
@@ -81,32 +80,9 @@ fn type_definitions(w: &mut String, info: &ModelInfo) {
 }
 
 fn units_and_categories(w: &mut String, info: &ModelInfo) {
-    let mut units: Vec<&str> = info.variables.iter().filter_map(|v| v.unit).collect();
-    units.sort_unstable();
-    units.dedup();
-    if !units.is_empty() {
-        let _ = writeln!(w, "  <UnitDefinitions>");
-        for u in units {
-            let _ = writeln!(
-                w,
-                r#"    <Unit name="{}"><BaseUnit {}/></Unit>"#,
-                escape(u),
-                base_unit(u)
-            );
-        }
-        let _ = writeln!(w, "  </UnitDefinitions>");
-    }
+    unit_definitions(w, info);
     type_definitions(w, info);
-    let _ = writeln!(w, "  <LogCategories>");
-    for (name, description) in CATEGORIES {
-        let _ = writeln!(
-            w,
-            r#"    <Category name="{}" description="{}"/>"#,
-            name.to_str().unwrap_or(""),
-            escape(description)
-        );
-    }
-    let _ = writeln!(w, "  </LogCategories>");
+    log_categories(w);
 }
 
 fn variable(w: &mut String, info: &ModelInfo, refs: &References, v: &Variable) {
