@@ -35,7 +35,7 @@ limit="-max_total_time=$seconds"
 # The loaders also start from the third-party FMUs' model descriptions (read, not copied in).
 mkdir -p target/fuzz-corpus/loaders
 "${PYTHON:-python3}" scripts/loader_seeds.py --thirdparty target/fuzz-corpus/loaders
-for target in plant controller plant3 controller3 loaders; do
+for target in plant controller plant3 controller3 controller_clocked3 loaders; do
     step "fuzzing $target ($sanitizer sanitizer, ${runs:-$seconds s})"
     mkdir -p "target/fuzz-corpus/$target"
     log="target/fuzz-$target.log"

@@ -39,6 +39,12 @@ def controller3_fmu() -> str:
     return str(fmu_path("SphereController", "3.0"))
 
 
+@pytest.fixture(scope="session")
+def clocked3_fmu() -> str:
+    """The controller sampling at the ticks of its clock: FMI 3.0 Model Exchange only."""
+    return str(fmu_path("SphereControllerClocked", "3.0"))
+
+
 @pytest.fixture(scope="session", params=["2.0", "3.0"])
 def plant_either(request) -> str:
     """The plant as FMI 2.0 and as FMI 3.0: tests that hold for both versions."""

@@ -79,6 +79,25 @@ def test_each_fmu_carries_both_binaries(plant_fmu, controller_fmu):
         assert {f"binaries/linux64/{name}.so", f"binaries/win64/{name}.dll"} <= names
 
 
+def test_the_clocked_controller_carries_both_binaries_with_the_fmi3_functions_only(clocked3_fmu, tmp_path):
+    name = "SphereControllerClocked"
+    with zipfile.ZipFile(clocked3_fmu) as z:
+        assert {f"binaries/x86_64-linux/{name}.so", f"binaries/x86_64-windows/{name}.dll"} <= set(z.namelist())
+        z.extractall(tmp_path)
+    table = subprocess.run(["objdump", "-T", str(tmp_path / "binaries/x86_64-linux" / f"{name}.so")],
+                           capture_output=True, text=True, check=True).stdout
+    versions = {tuple(int(p) for p in v.split(".")) for v in re.findall(r"GLIBC_([0-9.]+)", table)}
+    assert versions and max(versions) <= GLIBC_FLOOR
+    dump = subprocess.run(["x86_64-w64-mingw32-objdump", "-p", str(tmp_path / "binaries/x86_64-windows" / f"{name}.dll")],
+                          capture_output=True, text=True, check=True).stdout
+    imports = {m.lower() for m in re.findall(r"DLL Name: (\S+)", dump)}
+    assert imports and imports <= SYSTEM_DLLS
+    exports = dump.split("[Ordinal/Name Pointer] Table")[1].split("\n\n")[0]
+    # Clocks are FMI 3.0 only: no fmi2 function in this binary.
+    assert len(set(re.findall(r"\]\s+(fmi3\w+)", exports))) == 75
+    assert len(re.findall(r"\]\s+\S+", exports)) == 75
+
+
 def test_linux_binaries_need_at_most_glibc_2_17(fmu_dirs):
     for name, d in fmu_dirs.items():
         table = subprocess.run(["objdump", "-T", str(d / "binaries/linux64" / f"{name}.so")],

@@ -76,10 +76,13 @@ pub fn index_html(
             Standard::Fmi2 => "GUID",
             Standard::Fmi3 => "instantiation token",
         },
-        interfaces = if root.children().any(|n| n.has_tag_name("ModelExchange")) {
-            "Co-Simulation and Model Exchange"
-        } else {
-            "Co-Simulation"
+        interfaces = match (
+            root.children().any(|n| n.has_tag_name("CoSimulation")),
+            root.children().any(|n| n.has_tag_name("ModelExchange")),
+        ) {
+            (true, true) => "Co-Simulation and Model Exchange",
+            (false, true) => "Model Exchange",
+            _ => "Co-Simulation",
         },
     )
 }

@@ -3,7 +3,9 @@
 use crate::toolchain::Platform;
 use anyhow::{Context, Result, bail, ensure};
 use fmi2_slave::ffi::{fmi2CoSimulation, fmi2Component, fmi2False, fmi2String, fmi2Type};
-use fmi2_slave::ffi3::{fmi3False, fmi3InstantiateCoSimulationTYPE};
+use fmi2_slave::ffi3::{
+    fmi3False, fmi3InstantiateCoSimulationTYPE, fmi3InstantiateModelExchangeTYPE,
+};
 use std::collections::BTreeSet;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -42,7 +44,18 @@ pub enum Standard {
     Fmi3,
 }
 
+/// The FMUs built for both versions from one binary.
+pub const BOTH: &[Standard] = &[Standard::Fmi2, Standard::Fmi3];
+
 impl Standard {
+    /// The C functions of this version.
+    fn functions(self) -> &'static [&'static str] {
+        match self {
+            Standard::Fmi2 => &fmi2_slave::ffi::FMI2_FUNCTIONS,
+            Standard::Fmi3 => &fmi2_slave::ffi3::FMI3_FUNCTIONS,
+        }
+    }
+
     /// The committed (generated, test-checked) model description.
     pub fn model_description(self, root: &Path, id: &str) -> PathBuf {
         match self {
@@ -77,25 +90,30 @@ impl Standard {
     }
 }
 
-/// Every function a binary of ours exports: all of FMI 2.0 and all of FMI 3.0.
-fn exports() -> usize {
-    fmi2_slave::ffi::FMI2_FUNCTIONS.len() + fmi2_slave::ffi3::FMI3_FUNCTIONS.len()
+/// Every function a binary of ours exports: all of each FMI version it is built for.
+fn exports(standards: &[Standard]) -> usize {
+    standards.iter().map(|s| s.functions().len()).sum()
 }
 
-/// Exactly the 44 fmi2 and 75 fmi3 functions, and nothing else of ours, in the dynamic symbol table.
-pub fn check_exports(lib: &Path) -> Result<()> {
+/// Exactly the 44 fmi2 and/or 75 fmi3 functions of `standards`, and nothing else of ours, in the
+/// dynamic symbol table.
+pub fn check_exports(lib: &Path, standards: &[Standard]) -> Result<()> {
     let table = run("nm", &["-D", "--defined-only", &lib.to_string_lossy()])?;
     let defined: BTreeSet<&str> = table
         .lines()
         .filter_map(|l| l.split_whitespace().nth(2))
         .collect();
-    exactly_the_fmi_functions(lib, &defined)
+    exactly_the_fmi_functions(lib, standards, &defined)
 }
 
-fn exactly_the_fmi_functions(lib: &Path, exported: &BTreeSet<&str>) -> Result<()> {
-    let expected: BTreeSet<&str> = fmi2_slave::ffi::FMI2_FUNCTIONS
-        .into_iter()
-        .chain(fmi2_slave::ffi3::FMI3_FUNCTIONS)
+fn exactly_the_fmi_functions(
+    lib: &Path,
+    standards: &[Standard],
+    exported: &BTreeSet<&str>,
+) -> Result<()> {
+    let expected: BTreeSet<&str> = standards
+        .iter()
+        .flat_map(|s| s.functions().iter().copied())
         .collect();
     let missing: Vec<_> = expected.difference(exported).collect();
     let extra: Vec<_> = exported.difference(&expected).collect();
@@ -149,9 +167,9 @@ type Free = unsafe extern "C" fn(fmi2Component);
 
 /// The binary accepts the GUID (FMI 2.0) or instantiation token (FMI 3.0) its
 /// modelDescription.xml states: both come from one build.
-pub fn check_guid(lib: &Path, standard: Standard, guid: &str) -> Result<()> {
+pub fn check_guid(lib: &Path, standard: Standard, guid: &str, cs: bool) -> Result<()> {
     if standard == Standard::Fmi3 {
-        return check_token(lib, guid);
+        return check_token(lib, guid, cs);
     }
     let sink = Box::new(fmi2_slave::testkit::LogSink::default());
     let callbacks = fmi2_slave::testkit::callbacks(&sink);
@@ -186,30 +204,49 @@ pub fn check_guid(lib: &Path, standard: Standard, guid: &str) -> Result<()> {
     Ok(())
 }
 
-/// fmi3InstantiateCoSimulation with `token` succeeds (the reason goes to stderr if not: no
-/// logMessage is given).
-fn check_token(lib: &Path, token: &str) -> Result<()> {
-    let token_c = std::ffi::CString::new(token)?;
+/// fmi3InstantiateCoSimulation (`cs`, else fmi3InstantiateModelExchange) with `token` succeeds
+/// (the reason goes to stderr if not: no logMessage is given).
+fn check_token(lib: &Path, token: &str, cs: bool) -> Result<()> {
+    let token = std::ffi::CString::new(token)?;
+    let (name, null) = (c"check".as_ptr(), std::ptr::null());
     // SAFETY: loading our own freshly built FMU library and calling its documented entry points.
     unsafe {
         let library = libloading::Library::new(lib)?;
-        let instantiate: libloading::Symbol<fmi3InstantiateCoSimulationTYPE> =
-            library.get(b"fmi3InstantiateCoSimulation")?;
         let free: libloading::Symbol<Free> = library.get(b"fmi3FreeInstance")?;
-        let c = instantiate(
-            c"check".as_ptr(),
-            token_c.as_ptr(),
-            std::ptr::null(),
-            fmi3False,
-            fmi3False,
-            fmi3False,
-            fmi3False,
-            std::ptr::null(),
-            0,
-            std::ptr::null_mut(),
-            None,
-            None,
-        );
+        let c = if cs {
+            let instantiate: libloading::Symbol<fmi3InstantiateCoSimulationTYPE> =
+                library.get(b"fmi3InstantiateCoSimulation")?;
+            let no = fmi3False;
+            let env = std::ptr::null_mut();
+            let required = std::ptr::null();
+            instantiate(
+                name,
+                token.as_ptr(),
+                null,
+                no,
+                no,
+                no,
+                no,
+                required,
+                0,
+                env,
+                None,
+                None,
+            )
+        } else {
+            let instantiate: libloading::Symbol<fmi3InstantiateModelExchangeTYPE> =
+                library.get(b"fmi3InstantiateModelExchange")?;
+            let no = fmi3False;
+            instantiate(
+                name,
+                token.as_ptr(),
+                null,
+                no,
+                no,
+                std::ptr::null_mut(),
+                None,
+            )
+        };
         ensure!(
             !c.is_null(),
             "{} refuses the instantiation token of its modelDescription.xml",
@@ -234,7 +271,7 @@ const WINDOWS_SYSTEM_DLLS: [&str; 8] = [
 ];
 
 /// A win64 DLL: exactly the fmi2 and fmi3 exports, only system DLLs imported. Returns the imports.
-pub fn check_dll(lib: &Path) -> Result<Vec<String>> {
+pub fn check_dll(lib: &Path, standards: &[Standard]) -> Result<Vec<String>> {
     let dump = run(
         crate::toolchain::MINGW_OBJDUMP,
         &["-p", &lib.to_string_lossy()],
@@ -266,7 +303,7 @@ pub fn check_dll(lib: &Path) -> Result<Vec<String>> {
         .take_while(|l| !l.trim().is_empty())
         .filter_map(|l| l.rsplit(']').next().map(str::trim))
         .collect();
-    exactly_the_fmi_functions(lib, &exported)?;
+    exactly_the_fmi_functions(lib, standards, &exported)?;
     Ok(imports)
 }
 
@@ -299,7 +336,7 @@ pub struct Binary {
 
 pub fn package(
     root: &Path,
-    standard: Standard,
+    (standard, standards): (Standard, &[Standard]),
     id: &str,
     binaries: &[Binary],
     out_dir: &Path,
@@ -313,11 +350,12 @@ pub fn package(
     let guid = root_el
         .attribute(standard.token_attribute())
         .with_context(|| format!("modelDescription has no {}", standard.token_attribute()))?;
+    let cs = root_el.children().any(|n| n.has_tag_name("CoSimulation"));
     let model_id = root_el
         .children()
-        .find(|n| n.has_tag_name("CoSimulation"))
+        .find(|n| n.has_tag_name("CoSimulation") || n.has_tag_name("ModelExchange"))
         .and_then(|n| n.attribute("modelIdentifier"))
-        .context("modelDescription has no CoSimulation modelIdentifier")?;
+        .context("modelDescription has no CoSimulation or ModelExchange modelIdentifier")?;
     ensure!(
         model_id == id,
         "{}: modelIdentifier {model_id}, expected {id}",
@@ -329,9 +367,9 @@ pub fn package(
         let lib = &binary.path;
         let (file, summary) = match binary.platform {
             Platform::Linux64 => {
-                check_exports(lib)?;
+                check_exports(lib, standards)?;
                 check_dependencies(lib)?;
-                check_guid(lib, standard, guid)?;
+                check_guid(lib, standard, guid, cs)?;
                 let glibc = check_glibc(lib)?;
                 let floor = crate::toolchain::GLIBC_FLOOR;
                 platforms.push(format!("linux64 (x86_64, glibc &gt;= {floor})"));
@@ -342,12 +380,12 @@ pub fn package(
                     ),
                     format!(
                         "linux64: {} exports, glibc and libgcc_s only, needs glibc {glibc}",
-                        exports()
+                        exports(standards)
                     ),
                 )
             }
             Platform::Win64 => {
-                let imports = check_dll(lib)?;
+                let imports = check_dll(lib, standards)?;
                 platforms.push("win64 (x86_64, Windows 7 and later)".to_string());
                 (
                     format!(
@@ -356,7 +394,7 @@ pub fn package(
                     ),
                     format!(
                         "win64: {} exports, imports {}",
-                        exports(),
+                        exports(standards),
                         imports.join(" ")
                     ),
                 )

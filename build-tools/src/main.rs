@@ -10,10 +10,16 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use toolchain::Platform;
 
-/// The FMUs of this workspace: (cargo package, modelIdentifier).
-pub const FMUS: &[(&str, &str)] = &[
-    ("fmu-plant", "SpherePlant"),
-    ("fmu-controller", "SphereController"),
+/// The FMUs of this workspace: (cargo package, modelIdentifier, the FMI versions it is for).
+pub const FMUS: &[(&str, &str, &[fmu::Standard])] = &[
+    ("fmu-plant", "SpherePlant", fmu::BOTH),
+    ("fmu-controller", "SphereController", fmu::BOTH),
+    // Clocks exist in FMI 3.0 only.
+    (
+        "fmu-controller-clocked",
+        "SphereControllerClocked",
+        &[fmu::Standard::Fmi3],
+    ),
 ];
 
 #[derive(Parser)]
@@ -59,10 +65,14 @@ fn main() -> Result<()> {
             } else {
                 root.join(out_dir)
             };
-            let available: Vec<(&str, &str)> = FMUS
+            let available: Vec<(&str, &str, &[fmu::Standard])> = FMUS
                 .iter()
                 .copied()
-                .filter(|(_, id)| root.join(format!("modelDescription/{id}.xml")).exists())
+                .filter(|(_, id, standards)| {
+                    standards
+                        .iter()
+                        .all(|s| s.model_description(&root, id).exists())
+                })
                 .collect();
             let packages: Vec<&str> = available.iter().map(|f| f.0).collect();
             let mut folders = Vec::new();
@@ -76,7 +86,10 @@ fn main() -> Result<()> {
                     fmu::Standard::Fmi3 => out_dir.join("fmi3"),
                 };
                 std::fs::create_dir_all(&dir)?;
-                for &(package, id) in &available {
+                for &(package, id, standards) in &available {
+                    if !standards.contains(&standard) {
+                        continue;
+                    }
                     let binaries: Vec<fmu::Binary> = folders
                         .iter()
                         .map(|(platform, folder)| fmu::Binary {
@@ -84,10 +97,11 @@ fn main() -> Result<()> {
                             path: folder.join(platform.library(package)),
                         })
                         .collect();
-                    let path = fmu::package(&root, standard, id, &binaries, &dir)?;
+                    let path = fmu::package(&root, (standard, standards), id, &binaries, &dir)?;
                     println!("wrote {}", path.display());
                 }
-                if available.len() == FMUS.len() {
+                let in_loop = |id: &str| available.iter().any(|f| f.1 == id);
+                if in_loop("SpherePlant") && in_loop("SphereController") {
                     let circle =
                         sphere_math::scenario::scenario("circle").expect("the circle scenario");
                     let path = ssp::write_archive(&root, standard, &dir, &circle)?;

@@ -33,6 +33,9 @@ pub const fmi3Fatal: fmi3Status = 4;
 pub type fmi3DependencyKind = c_int;
 /// `fmi3IntervalQualifier`.
 pub type fmi3IntervalQualifier = c_int;
+pub const fmi3IntervalNotYetKnown: fmi3IntervalQualifier = 0;
+pub const fmi3IntervalUnchanged: fmi3IntervalQualifier = 1;
+pub const fmi3IntervalChanged: fmi3IntervalQualifier = 2;
 
 pub type fmi3LogMessageCallback =
     Option<unsafe extern "C" fn(fmi3InstanceEnvironment, fmi3Status, fmi3String, fmi3String)>;

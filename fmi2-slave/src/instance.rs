@@ -12,6 +12,7 @@ use crate::{Layout, Model, Notes, Values, Variable};
 use std::any::TypeId;
 use std::path::PathBuf;
 
+mod clock;
 mod exchange;
 
 const INSTANCE_TAG: u64 = 0x5346_4d55_2d49_4e53;
@@ -56,6 +57,8 @@ struct Core<M> {
     start_time: f64,
     stop_time: Option<f64>,
     outputs: Outputs,
+    /// FMI 3.0 sample clock: activated in Event Mode, until the tick is committed.
+    clock_ticking: bool,
 }
 
 /// An FMU state handed out by `fmi2GetFMUstate`. The instance that made it owns it until
@@ -99,6 +102,7 @@ impl<M: Model> Core<M> {
             start_time: 0.0,
             stop_time: None,
             outputs: Outputs::Stale,
+            clock_ticking: false,
         }
     }
 }
@@ -609,6 +613,9 @@ impl<M: Model> Instance<M> {
             }
             None => e.u8(0),
         }
+        if M::info().sample_clock.is_some() {
+            e.u8(u8::from(c.clock_ticking));
+        }
         codec::frame(M::info().guid(), e)
     }
 
@@ -654,6 +661,17 @@ impl<M: Model> Instance<M> {
             1 => Some(M::decode(&mut d, &values)?),
             _ => return Err(bad("model flag")),
         };
+        let clock_ticking = match M::info().sample_clock {
+            None => false,
+            Some(_) => match d.u8()? {
+                0 => false,
+                1 => true,
+                _ => return Err(bad("clock flag")),
+            },
+        };
+        if clock_ticking && state != State::EventMode {
+            return Err(bad("a clock ticks outside Event Mode"));
+        }
         if !d.is_empty() {
             return Err(bad("trailing bytes after the model state"));
         }
@@ -666,6 +684,7 @@ impl<M: Model> Instance<M> {
                 start_time,
                 stop_time: has_stop.then_some(stop),
                 outputs,
+                clock_ticking,
             },
         }))
     }

@@ -21,7 +21,7 @@ pub mod variables;
 pub mod xml;
 
 pub use instance::{Instance, Interface, Snapshot, decode_finite_array};
-pub use model::{EventUpdate, Model, ModelInfo, Notes};
+pub use model::{EventUpdate, Model, ModelInfo, Notes, SampleClock};
 pub use state::State;
 pub use values::{Values, all_finite};
 pub use variables::{Causality, Depends, Layout, Start, Type, Variability, Variable};

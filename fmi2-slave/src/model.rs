@@ -19,6 +19,8 @@ pub struct ModelInfo {
     pub event_indicators: usize,
     /// The model implements [`Model::jacobian`].
     pub directional_derivatives: bool,
+    /// FMI 3.0: the samples are taken at the ticks of this input clock (Model Exchange only).
+    pub sample_clock: Option<SampleClock>,
     /// Cached without a heap allocation: a library's statics are never dropped, and what they
     /// point to would be lost at every `dlclose`.
     guid: OnceLock<GuidText>,
@@ -47,6 +49,7 @@ impl ModelInfo {
             model_exchange: false,
             event_indicators: 0,
             directional_derivatives: false,
+            sample_clock: None,
             guid: OnceLock::new(),
         }
     }
@@ -63,11 +66,26 @@ impl ModelInfo {
         self
     }
 
+    /// A sampled-data model (one sample per [`Model::do_step`]) whose samples are taken at the
+    /// ticks of an input clock: an FMI 3.0 Model Exchange FMU without continuous states, whose
+    /// inputs and outputs are clocked. Clocked variables can be accessed only while their clock
+    /// ticks (FMI 3.0 chapter 2.2.9), so such an FMU cannot serve Co-Simulation without Event
+    /// Mode, nor FMI 2.0: it is a second FMU beside the model's Co-Simulation one.
+    pub const fn with_sample_clock(mut self, clock: SampleClock) -> ModelInfo {
+        self.model_exchange = true;
+        self.sample_clock = Some(clock);
+        self
+    }
+
     /// The checked value-reference layout (each instance keeps its own); an inconsistent table is
     /// a programming error that the model's own tests catch, and `fmi2Instantiate` reports
     /// instead of panicking.
     pub fn layout(&'static self) -> Result<Layout, String> {
-        Layout::new(self.variables)
+        let layout = Layout::new(self.variables)?;
+        if let Some(clock) = &self.sample_clock {
+            clock.interval_reference(self)?;
+        }
+        Ok(layout)
     }
 
     /// The GUID is a hash of everything else the model description says, so it changes exactly
@@ -83,6 +101,44 @@ impl ModelInfo {
 
     pub fn variable(&'static self, name: &str) -> Option<&'static Variable> {
         self.variables.iter().find(|v| v.name == name)
+    }
+}
+
+/// A time-based, periodic input clock whose interval is a fixed Real parameter of the model
+/// (`intervalVariability="fixed"`, no `intervalDecimal`: the importer asks for it in
+/// Initialization Mode). The first tick is at the start time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SampleClock {
+    pub name: &'static str,
+    pub description: &'static str,
+    /// The name of the Real parameter holding the interval.
+    pub interval: &'static str,
+}
+
+impl SampleClock {
+    /// The Real value reference of the interval parameter, or why the table has none.
+    pub fn interval_reference(&self, info: &'static ModelInfo) -> Result<u32, String> {
+        match info.variable(self.interval) {
+            Some(v)
+                if v.value_type() == crate::Type::Real
+                    && v.causality == crate::Causality::Parameter
+                    && v.variability == crate::Variability::Fixed =>
+            {
+                Ok(v.value_reference)
+            }
+            _ => Err(format!(
+                "the interval of clock `{}` must be a fixed Real parameter `{}`",
+                self.name, self.interval
+            )),
+        }
+    }
+
+    /// Inputs and outputs tick with the clock; parameters and locals do not.
+    pub fn clocks(&self, v: &crate::Variable) -> bool {
+        matches!(
+            v.causality,
+            crate::Causality::Input | crate::Causality::Output
+        )
     }
 }
 

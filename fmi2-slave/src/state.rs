@@ -112,6 +112,8 @@ pub enum Function {
     /// FMI 3.0: fmi3EnterEventMode, from Continuous-Time Mode only (no Event Mode in
     /// Co-Simulation is offered).
     EnterEventModeFmi3,
+    /// FMI 3.0: fmi3GetIntervalDecimal and fmi3GetShiftDecimal of a sample clock.
+    ClockTiming,
     /// Calls allowed in every state: structural questions, and the functions an FMU declares it
     /// does not provide (refused with a reason wherever they are called).
     Any,
@@ -186,6 +188,7 @@ impl Function {
             Function::GetDerivatives => mask(&[EventMode, ContinuousTimeMode, Terminated, Error]),
             Function::GetValueFmi3 => READABLE | Instantiated as u16,
             Function::EnterEventModeFmi3 => ContinuousTimeMode as u16,
+            Function::ClockTiming => mask(&[InitializationMode, EventMode]),
             Function::Any => ANY_BUT_IN_PROGRESS,
             Function::GetNominalsOfContinuousStates => mask(&[
                 Instantiated,

@@ -166,6 +166,27 @@ impl<M: Model> Drop for Slave3<M> {
     }
 }
 
+/// Whether an instantiation for `interface` with the right token is refused (NULL): for an
+/// interface the model does not offer. No logMessage: the reason goes to stderr.
+pub fn instantiation_refused<M: Model>(interface: Interface) -> bool {
+    let token = CString::new(M::info().guid()).expect("ASCII");
+    let request = x::Request {
+        function: "test",
+        interface,
+        instance_name: c"refused".as_ptr(),
+        token: token.as_ptr(),
+        resource_path: null(),
+        logging_on: fmi3False,
+        environment: null_mut(),
+        log: None,
+    };
+    let c = unsafe { x::instantiate::<M>(request, None) };
+    if !c.is_null() {
+        unsafe { x::free_instance::<M>(c) };
+    }
+    c.is_null()
+}
+
 type Call<M> = (&'static str, fn(&Slave3<M>) -> fmi3Status);
 
 /// Calls every one of which is wrong in any state: each must return fmi3Error and log why.
@@ -286,8 +307,17 @@ fn hostile<M: Model>() -> Vec<Call<M>> {
         ("fmi3SetDebugLogging, categories NULL", |s| unsafe {
             x::set_debug_logging::<M>(s.c, fmi3True, 2, null())
         }),
-        ("fmi3GetIntervalDecimal, a vr", |s| unsafe {
-            x::no_clocks::<M>(s.c, "fmi3GetIntervalDecimal", [0u32].as_ptr(), 1)
+        ("fmi3GetIntervalDecimal of a Float64", |s| unsafe {
+            let (mut interval, mut qualifier) = ([0.0], [0]);
+            let (t, q) = (interval.as_mut_ptr(), qualifier.as_mut_ptr());
+            x::clocks::get_interval_decimal::<M>(s.c, [0u32].as_ptr(), 1, t, q)
+        }),
+        ("fmi3SetClock of a Float64", |s| unsafe {
+            x::clocks::set_clock::<M>(s.c, [0u32].as_ptr(), 1, [fmi3True].as_ptr())
+        }),
+        ("fmi3SetShiftFraction, a vr", |s| unsafe {
+            let call = ("fmi3SetShiftFraction", x::clocks::FRACTIONS);
+            x::clocks::not_offered::<M>(s.c, call, [0u32].as_ptr(), 1)
         }),
         ("fmi3GetNumberOfContinuousStates, NULL", |s| unsafe {
             let count = x::continuous_state_count::<M>;
@@ -359,11 +389,25 @@ pub fn check_hostile_calls<M: Model>(interface: Interface) -> Vec<String> {
 }
 
 /// The calls whose legal states the standard fixes, with valid arguments: fmi3OK in exactly the
-/// states listed, elsewhere fmi3Error with "illegal call in state ..." logged.
+/// states listed, elsewhere fmi3Error with "illegal call in state ..." logged. A model with a
+/// sample clock takes inputs only before Event Mode (and during ticks, which no state here is):
+/// elsewhere the refusal names the clock; and it takes fmi3SetClock in Event Mode.
 pub fn check_state_machine<M: Model>(interface: Interface) -> Vec<String> {
     use Reach::*;
     type Legal<M> = (&'static str, &'static [Reach], fn(&Slave3<M>) -> fmi3Status);
-    let calls: [Legal<M>; 8] = [
+    let clocked = M::info().sample_clock.is_some();
+    let inputs_settable: &'static [Reach] = if clocked {
+        &[Instantiated, InitializationMode]
+    } else {
+        &[
+            Instantiated,
+            InitializationMode,
+            StepMode,
+            EventMode,
+            ContinuousTimeMode,
+        ]
+    };
+    let mut calls: Vec<Legal<M>> = vec![
         ("fmi3EnterInitializationMode", &[Instantiated], |s| unsafe {
             x::enter_initialization_mode::<M>(s.c, 0, 0.0, 0.0, 0, 0.0)
         }),
@@ -397,25 +441,21 @@ pub fn check_state_machine<M: Model>(interface: Interface) -> Vec<String> {
                 x::get_float64::<M>(s.c, [0u32].as_ptr(), 1, v.as_mut_ptr(), 1)
             },
         ),
-        (
-            "fmi3SetFloat64 of an input",
-            &[
-                Instantiated,
-                InitializationMode,
-                StepMode,
-                EventMode,
-                ContinuousTimeMode,
-            ],
-            |s| unsafe {
-                x::set_float64::<M>(s.c, [first_input::<M>()].as_ptr(), 1, [0.5].as_ptr(), 1)
-            },
-        ),
+        ("fmi3SetFloat64 of an input", inputs_settable, |s| unsafe {
+            x::set_float64::<M>(s.c, [first_input::<M>()].as_ptr(), 1, [0.5].as_ptr(), 1)
+        }),
         (
             "fmi3Terminate",
             &[StepMode, EventMode, ContinuousTimeMode],
             |s| unsafe { x::terminate::<M>(s.c) },
         ),
     ];
+    if clocked {
+        calls.push(("fmi3SetClock", &[EventMode], |s| unsafe {
+            let clock = crate::fmi3::references::References::of(M::info()).clock();
+            x::clocks::set_clock::<M>(s.c, [clock].as_ptr(), 1, [fmi3False].as_ptr())
+        }));
+    }
     let states: &[Reach] = match interface {
         Interface::CoSimulation => &Reach::CO_SIMULATION,
         Interface::ModelExchange => &Reach::MODEL_EXCHANGE,
@@ -433,7 +473,14 @@ pub fn check_state_machine<M: Model>(interface: Interface) -> Vec<String> {
                     s.log.messages()
                 ));
             }
-            let refusal = format!("illegal call in state {}", state.name());
+            let refusal = if clocked
+                && *name == "fmi3SetFloat64 of an input"
+                && matches!(state, EventMode | ContinuousTimeMode)
+            {
+                "is clocked by".to_string()
+            } else {
+                format!("illegal call in state {}", state.name())
+            };
             if !allowed
                 && (status != fmi3Error || !s.log.messages().iter().any(|m| m.contains(&refusal)))
             {

@@ -332,3 +332,19 @@ impl Layout {
         }
     }
 }
+
+/// `a` followed by `b`, at compile time: tables and name lists built from shared parts.
+pub const fn concat<T: Copy, const A: usize, const B: usize, const N: usize>(
+    a: [T; A],
+    b: [T; B],
+) -> [T; N] {
+    assert!(A + B == N && N > 0);
+    let first = if A > 0 { a[0] } else { b[0] };
+    let mut out = [first; N];
+    let mut i = 0;
+    while i < N {
+        out[i] = if i < A { a[i] } else { b[i - A] };
+        i += 1;
+    }
+    out
+}

@@ -242,7 +242,11 @@ fn render(info: &ModelInfo, guid: &str) -> String {
 }
 
 pub(crate) fn guid_of(info: &ModelInfo) -> String {
-    let body = render(info, "");
+    // The FMI 2.0 text does not show a clock: it is hashed beside it.
+    let mut body = render(info, "");
+    if let Some(clock) = &info.sample_clock {
+        body.push_str(&format!("{clock:?}"));
+    }
     let bytes = body.as_bytes();
     let hi = crate::codec::fnv1a(bytes, crate::codec::FNV_OFFSET);
     let lo = crate::codec::fnv1a(bytes, hi ^ 0x9e37_79b9_7f4a_7c15);

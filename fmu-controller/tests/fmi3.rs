@@ -5,7 +5,9 @@ use fmi2_slave::Interface;
 use fmi2_slave::ffi3::*;
 use fmi2_slave::fmi3 as x;
 use fmi2_slave::testkit::Slave;
-use fmi2_slave::testkit3::{Reach, Slave3, check_hostile_calls, check_state_machine};
+use fmi2_slave::testkit3::{
+    Reach, Slave3, check_hostile_calls, check_state_machine, instantiation_refused,
+};
 use fmu_controller::SphereController;
 
 #[test]
@@ -22,18 +24,9 @@ fn every_call_with_a_fixed_state_chart_is_legal_exactly_where_fmi3_says() {
 
 #[test]
 fn model_exchange_is_refused_with_a_reason() {
-    let token = std::ffi::CString::new(fmu_controller::variables::INFO.guid()).unwrap();
-    let request = x::Request {
-        function: "fmi3InstantiateModelExchange",
-        interface: Interface::ModelExchange,
-        instance_name: c"c".as_ptr(),
-        token: token.as_ptr(),
-        resource_path: std::ptr::null(),
-        logging_on: fmi3False,
-        environment: std::ptr::null_mut(),
-        log: None,
-    };
-    assert!(unsafe { x::instantiate::<SphereController>(request, None) }.is_null());
+    assert!(instantiation_refused::<SphereController>(
+        Interface::ModelExchange
+    ));
 }
 
 #[test]

@@ -39,6 +39,8 @@ pub struct Reached {
     pub deserialized: u32,
     pub refused_blobs: u32,
     pub errors: u32,
+    /// Completed ticks of a sample clock (FMI 3.0).
+    pub ticks: u32,
 }
 
 impl std::ops::AddAssign for Reached {
@@ -47,6 +49,7 @@ impl std::ops::AddAssign for Reached {
         self.steps += o.steps;
         self.restores += o.restores;
         self.deserialized += o.deserialized;
+        self.ticks += o.ticks;
         self.refused_blobs += o.refused_blobs;
         self.errors += o.errors;
     }
@@ -705,6 +708,28 @@ pub(crate) fn each_op<'a, O: Arbitrary<'a>>(data: &'a [u8], mut apply: impl FnMu
             Err(_) => break,
         }
         if input.is_empty() {
+            break;
+        }
+    }
+}
+
+/// As [`each_op`], with a second kind of op where the next byte is `marker`: a target with extra
+/// ops decodes the corpora of the others (almost) as they do, so that they seed it.
+pub(crate) fn each_op_or<'a, O: Arbitrary<'a>, E: Arbitrary<'a>>(
+    data: &'a [u8],
+    marker: u8,
+    mut apply: impl FnMut(O),
+    mut apply_extra: impl FnMut(E),
+) {
+    let mut input = Unstructured::new(data);
+    for _ in 0..MAX_OPS {
+        let decoded = if input.peek_bytes(1) == Some(&[marker]) {
+            let _ = input.bytes(1);
+            E::arbitrary(&mut input).map(&mut apply_extra)
+        } else {
+            O::arbitrary(&mut input).map(&mut apply)
+        };
+        if decoded.is_err() || input.is_empty() {
             break;
         }
     }

@@ -2,27 +2,12 @@
  *   instantiate (Co-Simulation, and Model Exchange where offered) / initialise / step or
  *   integrate / free    and    get / serialize / restore / free state
  * cycles, with refused calls among them. tests/test_memory.py runs it under valgrind memcheck.
- * The few FMI 3.0 types are declared here so the program needs no headers. */
+ * The few FMI 3.0 types it uses are in fmi3.h, so the program needs no FMI headers. */
 #include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include "dl.h"
-#include <string.h>
-
-typedef void *Instance;
-typedef void *State;
-typedef void (*LogMessage)(void *, int, const char *, const char *);
-
-enum { OK = 0, ERROR = 3 };
-
-static int logged_errors;
-
-static void log_message(void *env, int status, const char *category, const char *message) {
-    (void)env; (void)category;
-    if (status >= ERROR) logged_errors++;
-    if (strlen(message) == 0) exit(6); /* every message says something */
-}
-
+#include "fmi3.h"
 
 int main(int argc, char **argv) {
     if (argc != 6) {

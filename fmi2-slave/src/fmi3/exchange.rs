@@ -4,7 +4,7 @@
 use super::{all_writable, guarded3, references::References};
 use crate::Model;
 use crate::export::{self, null_array, slice, slice_mut};
-use crate::ffi::fmi2Status::{self, *};
+use crate::ffi::fmi2Status::*;
 use crate::ffi3::*;
 use crate::instance::Instance;
 use crate::state::Function;
@@ -290,27 +290,4 @@ pub unsafe fn set_debug_logging<M: Model>(
 /// `c` is NULL or from an `fmi3Instantiate...` of this library; not used afterwards.
 pub unsafe fn free_instance<M: Model>(c: fmi3Instance) {
     unsafe { export::free_instance_as::<M>("fmi3FreeInstance", c) }
-}
-
-/// A clock function of an FMU without clocks: fine for no value references, else refused.
-///
-/// # Safety
-/// FMI 3.0 contract: `vr` holds `nvr` elements.
-pub unsafe fn no_clocks<M: Model>(
-    c: fmi3Instance,
-    name: &str,
-    vr: *const fmi3ValueReference,
-    nvr: usize,
-) -> fmi3Status {
-    unsafe {
-        guarded3::<M>(c, name, Function::Any, |inst| -> fmi2Status {
-            match slice(vr, nvr) {
-                None => null_array(inst, name, "valueReferences[]", nvr),
-                Some([]) => fmi2OK,
-                Some([vr, ..]) => inst.error(&format!(
-                    "{name}: value reference {vr} is no clock: this FMU has no clocks"
-                )),
-            }
-        })
-    }
 }

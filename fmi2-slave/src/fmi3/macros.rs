@@ -234,17 +234,35 @@ macro_rules! export_fmi3 {
             const DEPENDENCIES: &str =
                 "the dependencies are in modelDescription.xml (providesPerElementDependencies=\"false\")";
             const STEP_MODE: &str = "this FMU has no Event Mode in Co-Simulation (hasEventMode=\"false\"): it is in Step Mode from fmi3ExitInitializationMode on";
-            $crate::fmi3_no_clocks! {
-                fmi3GetClock(_v: *mut fmi3Clock);
-                fmi3SetClock(_v: *const fmi3Clock);
-                fmi3GetIntervalDecimal(_intervals: *mut fmi3Float64, _qualifiers: *mut fmi3IntervalQualifier);
-                fmi3GetIntervalFraction(_counters: *mut u64, _resolutions: *mut u64, _qualifiers: *mut fmi3IntervalQualifier);
-                fmi3GetShiftDecimal(_shifts: *mut fmi3Float64);
-                fmi3GetShiftFraction(_counters: *mut u64, _resolutions: *mut u64);
-                fmi3SetIntervalDecimal(_intervals: *const fmi3Float64);
-                fmi3SetIntervalFraction(_counters: *const u64, _resolutions: *const u64);
-                fmi3SetShiftDecimal(_shifts: *const fmi3Float64);
-                fmi3SetShiftFraction(_counters: *const u64, _resolutions: *const u64);
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetClock(c: fmi3Instance, vr: Vr, nvr: usize, v: *mut fmi3Clock) -> fmi3Status {
+                unsafe { x::clocks::get_clock::<M>(c, vr, nvr, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetClock(c: fmi3Instance, vr: Vr, nvr: usize, v: *const fmi3Clock) -> fmi3Status {
+                unsafe { x::clocks::set_clock::<M>(c, vr, nvr, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetIntervalDecimal(
+                c: fmi3Instance,
+                vr: Vr,
+                nvr: usize,
+                intervals: *mut fmi3Float64,
+                qualifiers: *mut fmi3IntervalQualifier,
+            ) -> fmi3Status {
+                unsafe { x::clocks::get_interval_decimal::<M>(c, vr, nvr, intervals, qualifiers) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetShiftDecimal(c: fmi3Instance, vr: Vr, nvr: usize, shifts: *mut fmi3Float64) -> fmi3Status {
+                unsafe { x::clocks::get_shift_decimal::<M>(c, vr, nvr, shifts) }
+            }
+            $crate::fmi3_clock_not_offered! {
+                fmi3GetIntervalFraction(_counters: *mut u64, _resolutions: *mut u64, _qualifiers: *mut fmi3IntervalQualifier) => FRACTIONS;
+                fmi3GetShiftFraction(_counters: *mut u64, _resolutions: *mut u64) => FRACTIONS;
+                fmi3SetIntervalDecimal(_intervals: *const fmi3Float64) => SET_INTERVAL;
+                fmi3SetIntervalFraction(_counters: *const u64, _resolutions: *const u64) => FRACTIONS;
+                fmi3SetShiftDecimal(_shifts: *const fmi3Float64) => SET_SHIFT;
+                fmi3SetShiftFraction(_counters: *const u64, _resolutions: *const u64) => FRACTIONS;
             }
             $crate::fmi3_unsupported! {
                 fmi3GetNumberOfVariableDependencies(_vr: fmi3ValueReference, _n: *mut usize) => DEPENDENCIES;
@@ -440,14 +458,16 @@ macro_rules! export_fmi3 {
     };
 }
 
-/// The clock functions of a model without clocks (used by `export_fmi3!`).
+/// The clock functions no clock of ours offers, each refused with its reason (used by
+/// `export_fmi3!`).
 #[doc(hidden)]
 #[macro_export]
-macro_rules! fmi3_no_clocks {
-    ($($name:ident($($arg:ident: $t:ty),*);)*) => {$(
+macro_rules! fmi3_clock_not_offered {
+    ($($name:ident($($arg:ident: $t:ty),*) => $reason:ident;)*) => {$(
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $name(c: fmi3Instance, vr: Vr, nvr: usize, $($arg: $t),*) -> fmi3Status {
-            unsafe { x::no_clocks::<M>(c, stringify!($name), vr, nvr) }
+            let call = (stringify!($name), x::clocks::$reason);
+            unsafe { x::clocks::not_offered::<M>(c, call, vr, nvr) }
         }
     )*};
 }

@@ -14,6 +14,7 @@ use std::ffi::CStr;
 use std::panic::catch_unwind;
 use std::path::PathBuf;
 
+pub mod clocks;
 mod exchange;
 pub mod macros;
 pub mod references;
@@ -101,6 +102,14 @@ pub unsafe fn instantiate<M: Model>(r: Request, refusal: Option<String>) -> fmi3
         if r.interface == Interface::ModelExchange && !M::info().model_exchange {
             return refuse(format!(
                 "{id} is a Co-Simulation FMU only: it is a sampled system without continuous states"
+            ));
+        }
+        if r.interface == Interface::CoSimulation
+            && let Some(clock) = &M::info().sample_clock
+        {
+            return refuse(format!(
+                "{id} is a Model Exchange FMU only: its inputs and outputs are clocked by `{}`, which ticks in Event Mode only",
+                clock.name
             ));
         }
         if let Some(reason) = refusal {

@@ -1,7 +1,8 @@
 //! FMI 3.0 value references. FMI 2.0 numbers each type apart (Real 0.., Integer 0..); FMI 3.0
 //! wants one number per variable. Derived from the variable table, never written by hand:
 //! Float64 variables keep their FMI 2.0 value references, Int32 ones follow them, then come the
-//! independent variable `time` and the event indicators (variables of their own in FMI 3.0).
+//! independent variable `time`, the event indicators (variables of their own in FMI 3.0) and
+//! the sample clock, if the model has one.
 
 use crate::variables::Type;
 use crate::{ModelInfo, Variable};
@@ -11,6 +12,7 @@ pub struct References {
     real: u32,
     integer: u32,
     indicators: u32,
+    clock: bool,
 }
 
 /// What an FMI 3.0 value reference names.
@@ -23,6 +25,7 @@ pub enum Named {
     Time,
     /// Event indicator `i` (0-based).
     Indicator(usize),
+    Clock,
     Nothing,
 }
 
@@ -39,6 +42,7 @@ impl References {
             count(Type::Integer),
             info.event_indicators,
         )
+        .with_clock(info.sample_clock.is_some())
     }
 
     /// From the counts of a checked layout (whose value references are dense per type).
@@ -47,7 +51,13 @@ impl References {
             real: real as u32,
             integer: integer as u32,
             indicators: indicators as u32,
+            clock: false,
         }
+    }
+
+    pub fn with_clock(mut self, clock: bool) -> References {
+        self.clock = clock;
+        self
     }
 
     pub fn of_variable(&self, v: &Variable) -> u32 {
@@ -65,6 +75,11 @@ impl References {
         self.time() + 1 + i as u32
     }
 
+    /// The sample clock's value reference (meaningful when the model has one).
+    pub fn clock(&self) -> u32 {
+        self.indicator(self.indicators as usize)
+    }
+
     /// Every value reference at or above this one is not a Real variable.
     pub fn first_not_real(&self) -> u32 {
         self.real
@@ -79,6 +94,8 @@ impl References {
             Named::Time
         } else if vr - self.time() - 1 < self.indicators {
             Named::Indicator((vr - self.time() - 1) as usize)
+        } else if self.clock && vr == self.clock() {
+            Named::Clock
         } else {
             Named::Nothing
         }

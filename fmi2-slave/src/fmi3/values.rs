@@ -9,7 +9,7 @@ use crate::ffi::fmi2Status::{self, *};
 use crate::ffi3::*;
 use crate::instance::Instance;
 use crate::state::Function;
-use crate::{Model, ModelInfo};
+use crate::{Model, ModelInfo, Type};
 
 fn references<M: Model>(inst: &Instance<M>) -> References {
     let layout = inst.layout();
@@ -18,10 +18,11 @@ fn references<M: Model>(inst: &Instance<M>) -> References {
         layout.integer.len(),
         M::info().event_indicators,
     )
+    .with_clock(M::info().sample_clock.is_some())
 }
 
 /// What a value reference names, for a refusal.
-fn what_is(info: &ModelInfo, refs: &References, vr: u32) -> String {
+pub(super) fn what_is(info: &ModelInfo, refs: &References, vr: u32) -> String {
     let variable = |ty, fmi2_vr| {
         info.variables
             .iter()
@@ -29,10 +30,11 @@ fn what_is(info: &ModelInfo, refs: &References, vr: u32) -> String {
             .map_or(String::new(), |v| format!(" `{}`", v.name))
     };
     match refs.name(vr) {
-        Named::Real(r) => format!("the Float64 variable{}", variable(crate::Type::Real, r)),
-        Named::Integer(i) => format!("the Int32 variable{}", variable(crate::Type::Integer, i)),
+        Named::Real(r) => format!("the Float64 variable{}", variable(Type::Real, r)),
+        Named::Integer(i) => format!("the Int32 variable{}", variable(Type::Integer, i)),
         Named::Time => "the Float64 variable `time`".into(),
         Named::Indicator(i) => format!("the Float64 variable `eventIndicator{i}`"),
+        Named::Clock => format!("the Clock `{}`", info.sample_clock.map_or("", |c| c.name)),
         Named::Nothing => "no variable of this FMU".into(),
     }
 }
@@ -64,6 +66,29 @@ fn indicators<M: Model>(inst: &mut Instance<M>) -> Result<Vec<f64>, fmi2Status> 
     }
 }
 
+/// A model with a sample clock: whether each of `vrs` (FMI 2.0 value references of `ty`) can be
+/// accessed now; clocked inputs and outputs only while the clock ticks.
+fn clocked_access<M: Model>(
+    inst: &Instance<M>,
+    function: &str,
+    ty: Type,
+    vrs: &[u32],
+) -> fmi2Status {
+    if M::info().sample_clock.is_none() {
+        return fmi2OK;
+    }
+    let table = match ty {
+        Type::Real => &inst.layout().real,
+        Type::Integer => &inst.layout().integer,
+    };
+    for v in vrs.iter().filter_map(|vr| table.get(*vr as usize)) {
+        if let Err(s) = inst.check_clocked_access(v, function) {
+            return s;
+        }
+    }
+    fmi2OK
+}
+
 /// Float64 reads: the model's Real variables in one call where that is all they are (every
 /// step), else one by one with `time` and the event indicators.
 fn get_float64_values<M: Model>(
@@ -73,6 +98,17 @@ fn get_float64_values<M: Model>(
 ) -> fmi2Status {
     const NAME: &str = "fmi3GetFloat64";
     let refs = references(inst);
+    let reals: Vec<u32> = match M::info().sample_clock {
+        Some(_) => vrs
+            .iter()
+            .copied()
+            .filter(|vr| *vr < refs.first_not_real())
+            .collect(),
+        None => Vec::new(),
+    };
+    if clocked_access(inst, NAME, Type::Real, &reals) != fmi2OK {
+        return fmi2Error;
+    }
     if vrs.iter().all(|vr| *vr < refs.first_not_real()) {
         return inst.get_real(vrs, out);
     }
@@ -93,7 +129,9 @@ fn get_float64_values<M: Model>(
                 }
                 *slot = event_indicators.as_ref().map_or(0.0, |z| z[i]);
             }
-            Named::Integer(_) | Named::Nothing => return wrong_type(inst, NAME, "Float64", *vr),
+            Named::Integer(_) | Named::Clock | Named::Nothing => {
+                return wrong_type(inst, NAME, "Float64", *vr);
+            }
         }
     }
     fmi2OK
@@ -196,7 +234,10 @@ pub unsafe fn set_float64<M: Model>(
             if let Some(vr) = vrs.iter().find(|vr| **vr >= first_not_real) {
                 return wrong_type(inst, NAME, "settable Float64", *vr);
             }
-            inst.set_real(vrs, vals)
+            match clocked_access(inst, NAME, Type::Real, vrs) {
+                fmi2OK => inst.set_real(vrs, vals),
+                refused => refused,
+            }
         })
     }
 }
@@ -217,7 +258,10 @@ pub unsafe fn get_int32<M: Model>(
             (vr, nvr),
             (values, n_values),
             |inst, vrs, out| match integer_references(inst, NAME, vrs) {
-                Ok(mapped) => inst.get_integer(&mapped, out),
+                Ok(mapped) => match clocked_access(inst, NAME, Type::Integer, &mapped) {
+                    fmi2OK => inst.get_integer(&mapped, out),
+                    refused => refused,
+                },
                 Err(s) => s,
             },
         )
@@ -238,7 +282,10 @@ pub unsafe fn set_int32<M: Model>(
     unsafe {
         setter::<M, _>(call, (vr, nvr), (values, n_values), |inst, vrs, vals| {
             match integer_references(inst, NAME, vrs) {
-                Ok(mapped) => inst.set_integer(&mapped, vals),
+                Ok(mapped) => match clocked_access(inst, NAME, Type::Integer, &mapped) {
+                    fmi2OK => inst.set_integer(&mapped, vals),
+                    refused => refused,
+                },
                 Err(s) => s,
             }
         })

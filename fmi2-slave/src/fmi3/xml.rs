@@ -35,6 +35,10 @@ fn interfaces(w: &mut String, info: &ModelInfo) {
             r#"  <ModelExchange {common} needsCompletedIntegratorStep="false" providesEvaluateDiscreteStates="false"/>"#
         );
     }
+    // Clocked variables are inaccessible in Step Mode: no Co-Simulation for a clocked model.
+    if info.sample_clock.is_some() {
+        return;
+    }
     let _ = writeln!(
         w,
         r#"  <CoSimulation {common} canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="false" providesEvaluateDiscreteStates="false"/>"#
@@ -86,14 +90,18 @@ fn units_and_categories(w: &mut String, info: &ModelInfo) {
 }
 
 fn variable(w: &mut String, info: &ModelInfo, refs: &References, v: &Variable) {
+    let clocked = info.sample_clock.is_some_and(|c| c.clocks(v));
     let mut attrs = format!(
         r#"name="{}" valueReference="{}" description="{}" causality="{}" variability="{}""#,
         escape(v.name),
         refs.of_variable(v),
         escape(v.description),
         causality(v),
-        variability(v)
+        if clocked { "discrete" } else { variability(v) }
     );
+    if clocked {
+        let _ = write!(attrs, r#" clocks="{}""#, refs.clock());
+    }
     if !v.initial().is_empty() {
         let _ = write!(attrs, r#" initial="{}""#, v.initial());
     }
@@ -133,11 +141,15 @@ fn variable(w: &mut String, info: &ModelInfo, refs: &References, v: &Variable) {
 
 fn model_structure(w: &mut String, info: &ModelInfo, refs: &References) {
     let unknown = |w: &mut String, element: &str, v: &Variable, depends: Depends| {
+        let mut list = dependencies(info, refs, depends);
+        // A clocked output is computed at the ticks of its clock.
+        if element == "Output" && info.sample_clock.is_some_and(|c| c.clocks(v)) {
+            list = format!("{list} {}", refs.clock()).trim_start().to_string();
+        }
         let _ = writeln!(
             w,
-            r#"    <{element} valueReference="{}" dependencies="{}"/>"#,
-            refs.of_variable(v),
-            dependencies(info, refs, depends)
+            r#"    <{element} valueReference="{}" dependencies="{list}"/>"#,
+            refs.of_variable(v)
         );
     };
     let _ = writeln!(w, "  <ModelStructure>");
@@ -157,8 +169,10 @@ fn model_structure(w: &mut String, info: &ModelInfo, refs: &References) {
         .iter()
         .filter_map(|v| v.derivative_of)
         .collect();
+    // Clocked outputs get their values at the first tick (FMI 3.0 makes them optional here).
     for v in info.variables.iter().filter(|v| {
         v.initial() == "calculated"
+            && !info.sample_clock.is_some_and(|c| c.clocks(v))
             && (v.causality == Causality::Output
                 || v.derivative_of.is_some()
                 || states.contains(&v.name))
@@ -211,6 +225,15 @@ pub fn model_description(info: &'static ModelInfo) -> String {
             w,
             r#"    <Float64 name="eventIndicator{i}" valueReference="{}" causality="local" variability="continuous" initial="calculated" description="Event indicator {i}: an event where it crosses zero"/>"#,
             refs.indicator(i)
+        );
+    }
+    if let Some(clock) = &info.sample_clock {
+        let _ = writeln!(
+            w,
+            r#"    <Clock name="{}" valueReference="{}" description="{}" causality="input" intervalVariability="fixed"/>"#,
+            escape(clock.name),
+            refs.clock(),
+            escape(clock.description)
         );
     }
     let _ = writeln!(w, "  </ModelVariables>");

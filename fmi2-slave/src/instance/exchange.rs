@@ -55,6 +55,10 @@ impl<M: Model> Instance<M> {
     }
 
     fn derivatives_into(&mut self, function: &str, dx: &mut [f64]) -> Result<(), fmi2Status> {
+        // Without continuous states (a sampled-data model) there is nothing to ask the model.
+        if dx.is_empty() && self.layout.derivatives.is_empty() {
+            return Ok(());
+        }
         let time = self.core.time;
         let (model, values) = self.ready_model(function)?;
         let result = model.derivatives(values, time, dx);
@@ -80,6 +84,11 @@ impl<M: Model> Instance<M> {
     /// One round of the event iteration. The model settles its discrete state in one call, so
     /// `newDiscreteStatesNeeded` is always false.
     pub fn new_discrete_states(&mut self) -> Result<EventUpdate, fmi2Status> {
+        if let Some(clock) = &M::info().sample_clock
+            && self.core.clock_ticking
+        {
+            return self.commit_tick(clock).map(|()| EventUpdate::default());
+        }
         let time = self.core.time;
         let name = self.api.name(Call::NewDiscreteStates);
         let (model, values) = self.ready_model(name)?;
@@ -99,6 +108,9 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn enter_continuous_time_mode(&mut self) -> fmi2Status {
+        if let Err(s) = self.refuse_open_tick("fmi3EnterContinuousTimeMode") {
+            return s;
+        }
         self.enter(State::ContinuousTimeMode);
         fmi2OK
     }

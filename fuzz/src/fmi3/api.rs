@@ -13,6 +13,10 @@ pub type Vector = unsafe extern "C" fn(I, *mut f64, usize) -> fmi3Status;
 pub type Derivative =
     unsafe extern "C" fn(I, Vr, usize, Vr, usize, *const f64, usize, *mut f64, usize) -> fmi3Status;
 pub type Clock = unsafe extern "C" fn(I, Vr, usize, *mut fmi3Clock) -> fmi3Status;
+pub type SetClock = unsafe extern "C" fn(I, Vr, usize, *const fmi3Clock) -> fmi3Status;
+pub type Interval =
+    unsafe extern "C" fn(I, Vr, usize, *mut f64, *mut fmi3IntervalQualifier) -> fmi3Status;
+pub type Shift = unsafe extern "C" fn(I, Vr, usize, *mut f64) -> fmi3Status;
 
 pub struct Api3 {
     pub token: &'static str,
@@ -24,6 +28,9 @@ pub struct Api3 {
     pub float64_references: Vec<u32>,
     pub states: usize,
     pub event_indicators: usize,
+    /// The sample clock's value reference, and those of the inputs it clocks.
+    pub clock: Option<u32>,
+    pub clocked_inputs: Vec<u32>,
     pub version: extern "C" fn() -> *const c_char,
     pub set_debug_logging:
         unsafe extern "C" fn(I, fmi3Boolean, usize, *const fmi3String) -> fmi3Status,
@@ -43,6 +50,9 @@ pub struct Api3 {
     pub get_boolean: Get<fmi3Boolean>,
     pub set_uint64: Set<u64>,
     pub get_clock: Clock,
+    pub set_clock: SetClock,
+    pub get_interval_decimal: Interval,
+    pub get_shift_decimal: Shift,
     pub get_fmu_state: unsafe extern "C" fn(I, *mut fmi3FMUState) -> fmi3Status,
     pub set_fmu_state: unsafe extern "C" fn(I, fmi3FMUState) -> fmi3Status,
     pub free_fmu_state: unsafe extern "C" fn(I, *mut fmi3FMUState) -> fmi3Status,
@@ -96,6 +106,8 @@ macro_rules! api3 {
         let mut value_references: Vec<u32> = info.variables.iter().map(|v| refs.of_variable(v)).collect();
         value_references.push(refs.time());
         value_references.extend((0..info.event_indicators).map(|i| refs.indicator(i)));
+        let clock = info.sample_clock.map(|_| refs.clock());
+        value_references.extend(clock);
         $crate::fmi3::Api3 {
             token: info.guid(),
             model_exchange: info.model_exchange,
@@ -108,6 +120,13 @@ macro_rules! api3 {
             value_references,
             states: layout.states.len(),
             event_indicators: info.event_indicators,
+            clock,
+            clocked_inputs: info
+                .variables
+                .iter()
+                .filter(|v| v.causality == fmi2_slave::Causality::Input && clock.is_some())
+                .map(|v| refs.of_variable(v))
+                .collect(),
             version: $e::fmi3GetVersion,
             set_debug_logging: $e::fmi3SetDebugLogging,
             instantiate_cs: $e::fmi3InstantiateCoSimulation,
@@ -125,6 +144,9 @@ macro_rules! api3 {
             get_boolean: $e::fmi3GetBoolean,
             set_uint64: $e::fmi3SetUInt64,
             get_clock: $e::fmi3GetClock,
+            set_clock: $e::fmi3SetClock,
+            get_interval_decimal: $e::fmi3GetIntervalDecimal,
+            get_shift_decimal: $e::fmi3GetShiftDecimal,
             get_fmu_state: $e::fmi3GetFMUState,
             set_fmu_state: $e::fmi3SetFMUState,
             free_fmu_state: $e::fmi3FreeFMUState,

@@ -12,16 +12,19 @@ mod ops;
 
 use crate::ops::{Blob, Guid, Point, Real, Refs, Slot, StateRef, Text};
 use crate::{
-    Reached, VrArray, blob_bytes, cstring, cycled, each_op, out_ptr, pick, replay_with, texts,
+    Reached, VrArray, blob_bytes, cstring, cycled, each_op, each_op_or, out_ptr, pick, replay_with,
+    texts,
 };
 pub use api::Api3;
 use fmi2_slave::ffi3::*;
-use ops::Op3;
+use ops::{ClockOp3, Op3};
 use std::ffi::{CStr, c_char};
 use std::ptr::{null, null_mut};
 use std::sync::Mutex;
 
 const MAX_BLOBS: usize = 8;
+/// The input byte before a clock op (`ClockOp3`).
+const CLOCK_OP_MARKER: u8 = 0xC1;
 
 #[derive(Default)]
 struct Log {
@@ -282,6 +285,10 @@ impl<'a> Harness<'a> {
             "a Co-Simulation-only FMU instantiated for Model Exchange"
         );
         assert!(
+            model_exchange || api.clock.is_none(),
+            "a clocked FMU instantiated for Co-Simulation"
+        );
+        assert!(
             model_exchange || (!event_mode_used && required_vrs.is_empty()),
             "accepted what it cannot honour"
         );
@@ -441,8 +448,9 @@ impl<'a> Harness<'a> {
                         _ => (api.get_clock)(c, vr.ptr(), n, vec![0u8; n].as_mut_ptr()),
                     }
                 });
+                let clocked = which % 3 == 2 && api.clock.is_some();
                 assert!(
-                    status != fmi3OK || n == 0,
+                    status != fmi3OK || n == 0 || clocked,
                     "a value of a type the model has none of"
                 );
             }
@@ -739,6 +747,101 @@ impl<'a> Harness<'a> {
         }
     }
 
+    fn clock(&mut self, slot: Slot, refs: &Refs, which: u8, active: bool) {
+        let api = self.api;
+        let vr = self.refs(refs);
+        let n = vr.len();
+        let (mut values, mut qualifiers) = (vec![0.0; n], vec![-1; n]);
+        let status = self.call(slot, "a clock function", |c| unsafe {
+            match which % 4 {
+                0 => (api.set_clock)(c, vr.ptr(), n, vec![u8::from(active); n].as_ptr()),
+                1 => (api.get_clock)(c, vr.ptr(), n, vec![0u8; n].as_mut_ptr()),
+                2 => (api.get_interval_decimal)(
+                    c,
+                    vr.ptr(),
+                    n,
+                    values.as_mut_ptr(),
+                    qualifiers.as_mut_ptr(),
+                ),
+                _ => (api.get_shift_decimal)(c, vr.ptr(), n, values.as_mut_ptr()),
+            }
+        });
+        if status == fmi3OK && n > 0 {
+            assert!(api.clock.is_some(), "a clock call accepted without clocks");
+            assert!(
+                values.iter().all(|v| v.is_finite() && *v >= 0.0),
+                "an interval or shift {values:?}"
+            );
+            if which % 4 == 2 {
+                assert!(
+                    qualifiers
+                        .iter()
+                        .all(|q| [fmi3IntervalChanged, fmi3IntervalUnchanged].contains(q)),
+                    "qualifiers {qualifiers:?}"
+                );
+                assert!(values.iter().all(|v| *v > 0.0), "a zero interval");
+            }
+        }
+    }
+
+    /// One tick as a Model Exchange master makes it: a refused call ends it (the harness's other
+    /// checks still apply); a completed tick reads finite outputs and asks for nothing more.
+    fn tick(&mut self, slot: Slot, h: f64, inputs: &[Real]) {
+        let api = self.api;
+        let Some(clock) = api.clock else { return };
+        let t = self.time(slot) + h;
+        let vrs = api.clocked_inputs.clone();
+        let given: Vec<f64> = inputs.iter().map(|r| r.value()).collect();
+        let values = cycled(&given, vrs.len(), 0.0);
+        let ok = |h: &mut Self, name: &str, body: &dyn Fn(fmi3Instance) -> fmi3Status| {
+            h.call(slot, name, body) == fmi3OK
+        };
+        let entered = ok(self, "fmi3SetTime", &|c| unsafe { (api.set_time)(c, t) })
+            && ok(self, "fmi3EnterEventMode", &|c| unsafe {
+                (api.enter_event_mode)(c)
+            })
+            && ok(self, "fmi3SetClock", &|c| unsafe {
+                (api.set_clock)(c, [clock].as_ptr(), 1, [fmi3True].as_ptr())
+            })
+            && ok(self, "fmi3SetFloat64(inputs)", &|c| unsafe {
+                (api.set_float64)(c, vrs.as_ptr(), vrs.len(), values.as_ptr(), values.len())
+            });
+        if !entered {
+            return;
+        }
+        let outputs = api.float64_references.clone();
+        let mut out = vec![f64::NAN; outputs.len()];
+        let read = self.call(slot, "fmi3GetFloat64(all)", |c| unsafe {
+            (api.get_float64)(
+                c,
+                outputs.as_ptr(),
+                outputs.len(),
+                out.as_mut_ptr(),
+                out.len(),
+            )
+        });
+        if read == fmi3OK {
+            assert!(
+                out.iter().all(|v| v.is_finite()),
+                "non-finite sample {out:?}"
+            );
+        }
+        let (mut flags, mut next) = ([0u8; 5], 0.0);
+        let p = flags.each_mut().map(|f| f as *mut u8);
+        let update = self.call(slot, "fmi3UpdateDiscreteStates", |c| unsafe {
+            (api.update_discrete_states)(c, p[0], p[1], p[2], p[3], p[4], &mut next)
+        });
+        if update != fmi3OK {
+            return;
+        }
+        assert_eq!(flags, [0; 5], "a tick asks for nothing more");
+        self.reached.steps += 1;
+        self.reached.ticks += 1;
+        self.call(slot, "fmi3EnterContinuousTimeMode", |c| unsafe {
+            (api.enter_continuous_time_mode)(c)
+        });
+    }
+
     /// Explicit Euler over the state vector, as a fixed-step solver drives Model Exchange.
     fn integrate(&mut self, slot: Slot, h: f64, steps: u8) {
         let api = self.api;
@@ -778,7 +881,33 @@ impl Drop for Harness<'_> {
 /// Run one fuzz input: up to `MAX_OPS` calls, then free whatever is left.
 pub fn run(api: &Api3, data: &[u8]) -> Reached {
     let mut harness = Harness::new(api);
-    each_op(data, |op: Op3| harness.apply(op));
+    match api.clock {
+        None => each_op(data, |op: Op3| harness.apply(op)),
+        Some(_) => {
+            // Both closures need the harness: the ops are queued and applied in input order.
+            let ops = std::cell::RefCell::new(Vec::new());
+            each_op_or(
+                data,
+                CLOCK_OP_MARKER,
+                |op: Op3| ops.borrow_mut().push(Ok(op)),
+                |op: ClockOp3| ops.borrow_mut().push(Err(op)),
+            );
+            for op in ops.into_inner() {
+                match op {
+                    Ok(op) => harness.apply(op),
+                    Err(ClockOp3::Clock {
+                        slot,
+                        refs,
+                        which,
+                        active,
+                    }) => harness.clock(slot, &refs, which, active),
+                    Err(ClockOp3::Tick { slot, h, inputs }) => {
+                        harness.tick(slot, h.value(), &inputs)
+                    }
+                }
+            }
+        }
+    }
     let reached = harness.reached;
     drop(harness);
     reached
@@ -803,6 +932,7 @@ macro_rules! corpus_test3 {
             assert!(reached.instances > 0 && reached.steps > 0, "{reached:?}");
             assert!(reached.restores > 0 && reached.deserialized > 0, "{reached:?}");
             assert!(reached.refused_blobs > 0, "{reached:?}");
+            assert!(api.clock.is_none() || reached.ticks > 0, "{reached:?}");
         }
     };
 }

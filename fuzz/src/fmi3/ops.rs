@@ -137,3 +137,24 @@ pub enum Op3 {
     Unsupported(Slot, u8),
     Version,
 }
+
+/// The clock's ops, for a model with a sample clock, beside those of every model (`Op3`). A type
+/// of its own, marked by a byte in the input: adding variants to `Op3` would renumber them, and
+/// the committed corpora of the other targets would decode differently.
+#[derive(Arbitrary, Debug, Clone)]
+pub enum ClockOp3 {
+    /// fmi3SetClock, fmi3GetClock, fmi3GetIntervalDecimal or fmi3GetShiftDecimal (`which`).
+    Clock {
+        slot: Slot,
+        refs: Refs,
+        which: u8,
+        active: bool,
+    },
+    /// A whole tick of the sample clock as a Model Exchange master makes it, from Continuous-Time
+    /// Mode to the next time: the clocked inputs set, the outputs read, the sample committed.
+    Tick {
+        slot: Slot,
+        h: Real,
+        inputs: Vec<Real>,
+    },
+}
