@@ -8,7 +8,7 @@ use crate::logging::{Category, Logger};
 use crate::state::{Function, Machine, State};
 use crate::variables::Causality;
 use crate::variables::Settable;
-use crate::{Layout, Model, Notes, Values, Variable};
+use crate::{Layout, Model, Notes, Type, Values, Variable};
 use std::any::TypeId;
 use std::path::PathBuf;
 
@@ -16,6 +16,9 @@ mod clock;
 mod exchange;
 
 const INSTANCE_TAG: u64 = 0x5346_4d55_2d49_4e53;
+
+/// A get or set as its messages name it: the call and the value type.
+type Access = (Call, Type);
 
 /// Whether the feedthrough outputs reflect the inputs currently set.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -301,27 +304,43 @@ impl<M: Model> Instance<M> {
         ))
     }
 
+    /// The names of a call and its value type, for a message: looked up only when one is written.
+    fn names(&self, (call, ty): Access) -> (&'static str, &'static str) {
+        let type_name = match ty {
+            Type::Real => self.api.real(),
+            Type::Integer => self.api.integer(),
+        };
+        (self.api.name(call), type_name)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn unknown_in(&self, n: usize, vr: u32, access: Access) -> fmi2Status {
+        let (function, type_name) = self.names(access);
+        self.unknown_reference(n, vr, function, type_name)
+    }
+
     /// Copy the values at `vrs` into `out`, once the outputs are up to date.
     fn read<T: Copy>(
         &mut self,
         of_type: fn(&Values) -> &[T],
         (vrs, out): (&[u32], &mut [T]),
-        function: &str,
-        type_name: &str,
+        access: Access,
     ) -> fmi2Status {
         if let Err(e) = self.refresh_outputs(false) {
-            return self.error(&format!("{function}: {e}"));
+            return self.error(&format!("{}: {e}", self.names(access).0));
         }
         let values = of_type(&self.core.values);
         for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
             match values.get(*vr as usize) {
                 Some(v) => *slot = *v,
-                None => return self.unknown_reference(values.len(), *vr, function, type_name),
+                None => return self.unknown_in(values.len(), *vr, access),
             }
         }
         fmi2OK
     }
 
+    #[inline(always)]
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> fmi2Status {
         if self.layout.derivative_range.is_some()
             && vrs.iter().any(|vr| self.layout.is_derivative(*vr))
@@ -329,13 +348,15 @@ impl<M: Model> Instance<M> {
         {
             return status;
         }
-        let (function, type_name) = (self.api.name(Call::GetReal), self.api.real());
-        self.read(|v| &v.real, (vrs, out), function, type_name)
+        self.read(|v| &v.real, (vrs, out), (Call::GetReal, Type::Real))
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> fmi2Status {
-        let (function, type_name) = (self.api.name(Call::GetInteger), self.api.integer());
-        self.read(|v| &v.integer, (vrs, out), function, type_name)
+        self.read(
+            |v| &v.integer,
+            (vrs, out),
+            (Call::GetInteger, Type::Integer),
+        )
     }
 
     /// This FMU has no Boolean or String variables: any value reference is unknown.
@@ -400,14 +421,13 @@ impl<M: Model> Instance<M> {
         &self,
         (table, variables): (&[Settable], &[&'static Variable]),
         vr: u32,
-        function: &str,
-        type_name: &str,
+        access: Access,
     ) -> Result<bool, fmi2Status> {
         let Some(slot) = table.get(vr as usize) else {
-            return Err(self.unknown_reference(table.len(), vr, function, type_name));
+            return Err(self.unknown_in(table.len(), vr, access));
         };
         if slot.states & self.live_state() as u16 == 0 {
-            return Err(self.not_settable(variables[vr as usize], function));
+            return Err(self.not_settable(variables[vr as usize], self.names(access).0));
         }
         Ok(slot.parameter)
     }
@@ -420,8 +440,9 @@ impl<M: Model> Instance<M> {
         (table, variables): (&[Settable], &[&'static Variable]),
         (vrs, values): (&[u32], &[T]),
         check: fn(u32, T, &Values) -> Result<(), String>,
-        function: &str,
+        access: Access,
     ) -> Result<(), fmi2Status> {
+        let function = self.names(access).0;
         for (vr, value) in vrs.iter().zip(values) {
             if table[*vr as usize].parameter
                 && let Err(e) = check(*vr, *value, &self.core.values)
@@ -433,12 +454,13 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
+    #[inline(always)]
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> fmi2Status {
         let mut any_parameter = false;
-        let (function, type_name) = (self.api.name(Call::SetReal), self.api.real());
+        let access = (Call::SetReal, Type::Real);
         for (vr, value) in vrs.iter().zip(values) {
             let table = (&self.layout.real_settable[..], &self.layout.real[..]);
-            match self.check_set(table, *vr, function, type_name) {
+            match self.check_set(table, *vr, access) {
                 Ok(parameter) => any_parameter |= parameter,
                 Err(s) => return s,
             }
@@ -450,7 +472,7 @@ impl<M: Model> Instance<M> {
         // stays free of calls.
         let table = (&self.layout.real_settable[..], &self.layout.real[..]);
         if any_parameter
-            && let Err(s) = self.check_parameters(table, (vrs, values), M::check_real, function)
+            && let Err(s) = self.check_parameters(table, (vrs, values), M::check_real, access)
         {
             return s;
         }
@@ -465,17 +487,17 @@ impl<M: Model> Instance<M> {
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> fmi2Status {
         let mut any_parameter = false;
-        let (function, type_name) = (self.api.name(Call::SetInteger), self.api.integer());
+        let access = (Call::SetInteger, Type::Integer);
         for vr in vrs {
             let table = (&self.layout.integer_settable[..], &self.layout.integer[..]);
-            match self.check_set(table, *vr, function, type_name) {
+            match self.check_set(table, *vr, access) {
                 Ok(parameter) => any_parameter |= parameter,
                 Err(s) => return s,
             }
         }
         let table = (&self.layout.integer_settable[..], &self.layout.integer[..]);
         if any_parameter
-            && let Err(s) = self.check_parameters(table, (vrs, values), M::check_integer, function)
+            && let Err(s) = self.check_parameters(table, (vrs, values), M::check_integer, access)
         {
             return s;
         }
@@ -488,33 +510,40 @@ impl<M: Model> Instance<M> {
         fmi2OK
     }
 
+    #[inline(always)]
     pub fn do_step(&mut self, point: f64, h: f64) -> fmi2Status {
         let time = self.core.time;
-        let name = self.api.name(Call::DoStep);
+        // Named only in a message: this runs at every step.
+        let api = self.api;
+        let name = || api.name(Call::DoStep);
         // Plain comparisons (NaN fails them): this runs at every step.
         if !(h > 0.0 && h < f64::INFINITY) {
             return self.error(&format!(
-                "{name}: communicationStepSize must be positive and finite, got {h}"
+                "{}: communicationStepSize must be positive and finite, got {h}",
+                name()
             ));
         }
         // The time reached must be a number too: a step from near f64::MAX would overflow it.
         if !(point + h).is_finite() {
             return self.error(&format!(
-                "{name}: a step from {point} by {h} ends at {}: the time overflows",
+                "{}: a step from {point} by {h} ends at {}: the time overflows",
+                name(),
                 point + h
             ));
         }
         let off = (point - time).abs();
         if off.is_nan() || off > time_tolerance(time, h) {
             return self.error(&format!(
-                "{name}: currentCommunicationPoint {point} does not match the instance's time {time}"
+                "{}: currentCommunicationPoint {point} does not match the instance's time {time}",
+                name()
             ));
         }
         if let Some(stop) = self.core.stop_time
             && point + h > stop + time_tolerance(stop, h)
         {
             return self.error(&format!(
-                "{name}: step from {point} by {h} would pass the stop time {stop} set in {}",
+                "{}: step from {point} by {h} would pass the stop time {stop} set in {}",
+                name(),
                 self.api.name(Call::SetupExperiment)
             ));
         }
@@ -538,7 +567,7 @@ impl<M: Model> Instance<M> {
             }
             Err(e) => {
                 self.enter(State::Error);
-                self.error(&format!("{name} at t = {point}, h = {h}: {e}"))
+                self.error(&format!("{} at t = {point}, h = {h}: {e}", name()))
             }
         }
     }

@@ -240,17 +240,24 @@ impl Model for SpherePlant {
 
     fn do_step(&mut self, values: &mut Values, _time: f64, h: f64) -> Result<(), String> {
         let hold = SpherePlant::hold(values);
-        let mut next = self.configuration;
-        advance(&mut next, &hold, values.r(vr::R), values.r(vr::BETA_MAX), h);
-        let p = next.value();
-        // Refused before anything is published: the outputs keep the last finite configuration.
+        let before = self.configuration;
+        advance(
+            &mut self.configuration,
+            &hold,
+            values.r(vr::R),
+            values.r(vr::BETA_MAX),
+            h,
+        );
+        let p = self.configuration.value();
+        // Refused before anything is published: the state and outputs keep the last finite
+        // configuration.
         if !all_finite(p.as_slice()) {
+            self.configuration = before;
             return Err(format!(
                 "the configuration would become non-finite with motor speeds ({}, {}) over h = {h}",
                 hold.u1, hold.u2
             ));
         }
-        self.configuration = next;
         SpherePlant::publish(&p, values);
         Ok(())
     }
