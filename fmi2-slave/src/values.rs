@@ -29,11 +29,12 @@ impl Values {
     }
 }
 
-/// True when no value is infinite or NaN, without a branch per value: `v * 0` is zero exactly
-/// for finite `v`.
+/// True when no value is infinite or NaN, without a branch per value and without a chain of
+/// floating-point additions (a sum `v * 0` over the values costs an addition's latency per value):
+/// each value's test is independent, and combining them is one integer `and`.
 #[inline]
 pub fn all_finite(values: &[f64]) -> bool {
-    values.iter().fold(0.0, |sum, v| sum + v * 0.0) == 0.0
+    values.iter().fold(true, |ok, v| ok & v.is_finite())
 }
 
 #[cfg(test)]
