@@ -699,18 +699,29 @@ impl Drop for Harness<'_> {
     }
 }
 
-/// Decode up to `MAX_OPS` calls from one fuzz input and apply each.
-pub(crate) fn each_op<'a, O: Arbitrary<'a>>(data: &'a [u8], mut apply: impl FnMut(O)) {
+/// Decode up to `MAX_OPS` ops from one fuzz input with `next` (which applies each), stopping at
+/// the first that does not decode or when the input is used up.
+fn decode_ops<'a>(
+    data: &'a [u8],
+    mut next: impl FnMut(&mut Unstructured<'a>) -> arbitrary::Result<()>,
+) {
     let mut input = Unstructured::new(data);
     for _ in 0..MAX_OPS {
-        match O::arbitrary(&mut input) {
-            Ok(op) => apply(op),
-            Err(_) => break,
-        }
-        if input.is_empty() {
+        if next(&mut input).is_err() || input.is_empty() {
             break;
         }
     }
+}
+
+/// Decode up to `MAX_OPS` calls from one fuzz input and apply each.
+pub(crate) fn each_op<'a, O: Arbitrary<'a>>(data: &'a [u8], mut apply: impl FnMut(O)) {
+    decode_ops(data, |input| O::arbitrary(input).map(&mut apply));
+}
+
+/// An op of a target with extra ops ([`each_op_or`]): one of every target's, or an extra one.
+pub(crate) enum OneOf<O, E> {
+    Common(O),
+    Extra(E),
 }
 
 /// As [`each_op`], with a second kind of op where the next byte is `marker`: a target with extra
@@ -718,21 +729,16 @@ pub(crate) fn each_op<'a, O: Arbitrary<'a>>(data: &'a [u8], mut apply: impl FnMu
 pub(crate) fn each_op_or<'a, O: Arbitrary<'a>, E: Arbitrary<'a>>(
     data: &'a [u8],
     marker: u8,
-    mut apply: impl FnMut(O),
-    mut apply_extra: impl FnMut(E),
+    mut apply: impl FnMut(OneOf<O, E>),
 ) {
-    let mut input = Unstructured::new(data);
-    for _ in 0..MAX_OPS {
-        let decoded = if input.peek_bytes(1) == Some(&[marker]) {
+    decode_ops(data, |input| {
+        if input.peek_bytes(1) == Some(&[marker]) {
             let _ = input.bytes(1);
-            E::arbitrary(&mut input).map(&mut apply_extra)
+            E::arbitrary(input).map(|op| apply(OneOf::Extra(op)))
         } else {
-            O::arbitrary(&mut input).map(&mut apply)
-        };
-        if decoded.is_err() || input.is_empty() {
-            break;
+            O::arbitrary(input).map(|op| apply(OneOf::Common(op)))
         }
-    }
+    });
 }
 
 /// Run one fuzz input: up to `MAX_OPS` calls, then free whatever is left.

@@ -5,8 +5,8 @@
 //! interval or shift set by the importer) is refused with the reason.
 
 use super::guarded3;
-use super::references::{Named, References};
-use super::values::what_is;
+use super::references::Named;
+use super::values::{references, what_is};
 use crate::export::{null_array, slice, slice_mut};
 use crate::ffi::fmi2Status::{self, *};
 use crate::ffi3::*;
@@ -29,7 +29,7 @@ fn the_clock<M: Model>(
             ))),
         };
     };
-    let refs = References::of(info);
+    let refs = references(inst);
     match vrs.iter().find(|vr| refs.name(**vr) != Named::Clock) {
         Some(vr) => Err(inst.error(&format!(
             "{name}: value reference {vr} is {}, not a Clock (the clock `{}` is {})",

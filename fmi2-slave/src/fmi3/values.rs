@@ -11,7 +11,7 @@ use crate::instance::Instance;
 use crate::state::Function;
 use crate::{Model, ModelInfo, Type};
 
-fn references<M: Model>(inst: &Instance<M>) -> References {
+pub(super) fn references<M: Model>(inst: &Instance<M>) -> References {
     let layout = inst.layout();
     References::from_counts(
         layout.real.len(),
@@ -66,8 +66,9 @@ fn indicators<M: Model>(inst: &mut Instance<M>) -> Result<Vec<f64>, fmi2Status> 
     }
 }
 
-/// A model with a sample clock: whether each of `vrs` (FMI 2.0 value references of `ty`) can be
-/// accessed now; clocked inputs and outputs only while the clock ticks.
+/// A model with a sample clock: whether each of `vrs` (FMI 2.0 value references of `ty`; those
+/// outside the type's table are skipped) can be accessed now; clocked inputs and outputs only
+/// while the clock ticks.
 fn clocked_access<M: Model>(
     inst: &Instance<M>,
     function: &str,
@@ -98,15 +99,8 @@ fn get_float64_values<M: Model>(
 ) -> fmi2Status {
     const NAME: &str = "fmi3GetFloat64";
     let refs = references(inst);
-    let reals: Vec<u32> = match M::info().sample_clock {
-        Some(_) => vrs
-            .iter()
-            .copied()
-            .filter(|vr| *vr < refs.first_not_real())
-            .collect(),
-        None => Vec::new(),
-    };
-    if clocked_access(inst, NAME, Type::Real, &reals) != fmi2OK {
+    // Value references past the Reals (time, event indicators) are no clocked variables.
+    if clocked_access(inst, NAME, Type::Real, vrs) != fmi2OK {
         return fmi2Error;
     }
     if vrs.iter().all(|vr| *vr < refs.first_not_real()) {

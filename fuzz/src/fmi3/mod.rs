@@ -12,8 +12,8 @@ mod ops;
 
 use crate::ops::{Blob, Guid, Point, Real, Refs, Slot, StateRef, Text};
 use crate::{
-    Reached, VrArray, blob_bytes, cstring, cycled, each_op, each_op_or, out_ptr, pick, replay_with,
-    texts,
+    OneOf, Reached, VrArray, blob_bytes, cstring, cycled, each_op, each_op_or, out_ptr, pick,
+    replay_with, texts,
 };
 pub use api::Api3;
 use fmi2_slave::ffi3::*;
@@ -883,30 +883,18 @@ pub fn run(api: &Api3, data: &[u8]) -> Reached {
     let mut harness = Harness::new(api);
     match api.clock {
         None => each_op(data, |op: Op3| harness.apply(op)),
-        Some(_) => {
-            // Both closures need the harness: the ops are queued and applied in input order.
-            let ops = std::cell::RefCell::new(Vec::new());
-            each_op_or(
-                data,
-                CLOCK_OP_MARKER,
-                |op: Op3| ops.borrow_mut().push(Ok(op)),
-                |op: ClockOp3| ops.borrow_mut().push(Err(op)),
-            );
-            for op in ops.into_inner() {
-                match op {
-                    Ok(op) => harness.apply(op),
-                    Err(ClockOp3::Clock {
-                        slot,
-                        refs,
-                        which,
-                        active,
-                    }) => harness.clock(slot, &refs, which, active),
-                    Err(ClockOp3::Tick { slot, h, inputs }) => {
-                        harness.tick(slot, h.value(), &inputs)
-                    }
-                }
+        Some(_) => each_op_or(data, CLOCK_OP_MARKER, |op: OneOf<Op3, ClockOp3>| match op {
+            OneOf::Common(op) => harness.apply(op),
+            OneOf::Extra(ClockOp3::Clock {
+                slot,
+                refs,
+                which,
+                active,
+            }) => harness.clock(slot, &refs, which, active),
+            OneOf::Extra(ClockOp3::Tick { slot, h, inputs }) => {
+                harness.tick(slot, h.value(), &inputs)
             }
-        }
+        }),
     }
     let reached = harness.reached;
     drop(harness);
