@@ -1,52 +1,51 @@
-//! FMU log messages (fmi2::instance forwards them to `log` with the instance name as target) go to
-//! the terminal through env_logger, filtered by -v/-q; the last lines of each instance are kept so
-//! that a failure report can quote what the FMU itself said.
+//! FMU log messages go to the terminal through env_logger (target: the instance name), filtered by
+//! -v/-q; each instance also keeps its own last lines (`FmuLog`, reached through the callback's
+//! environment pointer) so that a failure report can quote what that FMU itself said, whatever the
+//! terminal shows and however many simulations of the same system run in parallel (a sweep).
 
-use std::collections::{HashMap, VecDeque};
-use std::sync::{Mutex, OnceLock};
+use std::collections::VecDeque;
+use std::sync::Mutex;
 
 const KEPT_LINES: usize = 20;
-
-struct CapturingLogger {
-    terminal: env_logger::Logger,
-    recent: Mutex<HashMap<String, VecDeque<String>>>,
-}
-
-static LOGGER: OnceLock<&'static CapturingLogger> = OnceLock::new();
 
 /// FMU callback messages carry this module path (fmi2::instance sets it).
 pub const FMU_MESSAGES: &str = "logger";
 
-fn is_fmu_message(record: &log::Record) -> bool {
-    record.module_path() == Some(FMU_MESSAGES)
+/// The last lines one FMU instance logged. Owned by the instance; keyed by nothing global, so two
+/// instances of the same name in two threads never see each other's lines.
+#[derive(Debug, Default)]
+pub struct FmuLog {
+    lines: Mutex<VecDeque<String>>,
 }
 
-impl log::Log for CapturingLogger {
-    fn enabled(&self, metadata: &log::Metadata) -> bool {
-        metadata.level() <= log::max_level()
-    }
-
-    fn log(&self, record: &log::Record) {
-        if is_fmu_message(record)
-            && let Ok(mut recent) = self.recent.lock()
-        {
-            let lines = recent.entry(record.target().to_string()).or_default();
+impl FmuLog {
+    /// Keep one line, dropping the oldest beyond the last `KEPT_LINES`.
+    pub fn push(&self, level: log::Level, text: &str) {
+        if let Ok(mut lines) = self.lines.lock() {
             if lines.len() == KEPT_LINES {
                 lines.pop_front();
             }
-            lines.push_back(format!("[{}] {}", record.level(), record.args()));
-        }
-        if self.terminal.matches(record) {
-            self.terminal.log(record);
+            lines.push_back(format!("[{level}] {text}"));
         }
     }
 
-    fn flush(&self) {
-        log::Log::flush(&self.terminal);
+    /// The kept lines, oldest first.
+    pub fn recent(&self) -> Vec<String> {
+        self.lines
+            .lock()
+            .map(|l| l.iter().cloned().collect())
+            .unwrap_or_default()
+    }
+
+    /// Forget the kept lines (e.g. after fmi2Reset, between the runs of a sweep).
+    pub fn clear(&self) {
+        if let Ok(mut lines) = self.lines.lock() {
+            lines.clear();
+        }
     }
 }
 
-/// Verbosity: -1 errors only, 0 warnings, 1 info, 2 debug, 3 trace.
+/// Verbosity: -1 errors only, 0 warnings, 1 info, 2 debug, 3 trace; `COSIM_LOG` refines it.
 pub fn init(verbosity: i8) {
     let level = match verbosity {
         i8::MIN..=-1 => log::LevelFilter::Error,
@@ -55,41 +54,30 @@ pub fn init(verbosity: i8) {
         2 => log::LevelFilter::Debug,
         _ => log::LevelFilter::Trace,
     };
-    let terminal = env_logger::Builder::new()
+    let _ = env_logger::Builder::new()
         .filter_level(level)
         .format_timestamp(None)
         .parse_env("COSIM_LOG")
-        .build();
-    let logger: &'static CapturingLogger = Box::leak(Box::new(CapturingLogger {
-        terminal,
-        recent: Mutex::new(HashMap::new()),
-    }));
-    if log::set_logger(logger).is_ok() {
-        // FMU messages are captured even when the terminal shows fewer.
-        log::set_max_level(level.max(log::LevelFilter::Info));
-        let _ = LOGGER.set(logger);
-    }
+        .try_init();
 }
 
-/// The last lines an FMU instance logged, oldest first.
-pub fn recent(instance: &str) -> Vec<String> {
-    LOGGER
-        .get()
-        .and_then(|l| {
-            l.recent.lock().ok().map(|r| {
-                r.get(instance)
-                    .map(|v| v.iter().cloned().collect())
-                    .unwrap_or_default()
-            })
-        })
-        .unwrap_or_default()
-}
+#[cfg(test)]
+mod tests {
+    use super::*;
 
-/// Forget what an instance logged (e.g. between the runs of a sweep).
-pub fn clear(instance: &str) {
-    if let Some(l) = LOGGER.get()
-        && let Ok(mut r) = l.recent.lock()
-    {
-        r.remove(instance);
+    #[test]
+    fn keeps_the_last_lines_of_its_own_instance() {
+        let (a, b) = (FmuLog::default(), FmuLog::default());
+        for i in 0..KEPT_LINES + 3 {
+            a.push(log::Level::Info, &format!("line {i}"));
+        }
+        b.push(log::Level::Error, "other");
+        let lines = a.recent();
+        assert_eq!(lines.len(), KEPT_LINES);
+        assert_eq!(lines[0], "[INFO] line 3");
+        assert_eq!(b.recent(), ["[ERROR] other"]);
+        a.clear();
+        assert!(a.recent().is_empty());
+        assert_eq!(b.recent().len(), 1);
     }
 }

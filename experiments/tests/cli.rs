@@ -593,6 +593,55 @@ fn sweep_runs_cases_in_order_and_reports_each_outcome() {
     );
 }
 
+/// Parallel workers run instances of the same names; each failure must still quote what its own
+/// FMU logged (the kept lines were once keyed by instance name, and one worker's fresh instance
+/// cleared another's lines between the FMU's message and the report).
+#[test]
+fn parallel_failures_each_quote_their_own_fmu() {
+    let dir = tempfile::tempdir().unwrap();
+    let ssp = fmu_dir().join("SphereRobot.ssp");
+    let cases = dir.path().join("cases.csv");
+    let mut table = String::from("case,scenario,stop,controller.R\n");
+    // Many short cases: the old fault showed in about one run of three at this size.
+    for i in 0..600 {
+        match i % 2 {
+            0 => table += &format!("bad-{},line,0.01,-{}\n", i + 1, i + 1),
+            _ => table += &format!("good-{i},line,0.01,\n"),
+        }
+    }
+    std::fs::write(&cases, table).unwrap();
+    let out = dir.path().join("out.csv");
+    ok(&[
+        "sweep",
+        cases.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--jobs",
+        "8",
+        "--ssp",
+        ssp.to_str().unwrap(),
+    ]);
+    let mut reader = csv::Reader::from_path(&out).unwrap();
+    let rows: Vec<Vec<String>> = reader
+        .records()
+        .map(|r| r.unwrap().iter().map(String::from).collect())
+        .collect();
+    assert_eq!(rows.len(), 600);
+    for row in rows.iter().filter(|r| r[0].starts_with("bad-")) {
+        let value = row[0].trim_start_matches("bad");
+        assert_eq!(row[1], "error", "{row:?}");
+        assert!(
+            row[2].contains(&format!("`R` = {value} rejected: R must be > 0")),
+            "{row:?}"
+        );
+        assert_eq!(
+            row[2].matches("rejected").count(),
+            1,
+            "its own FMU only: {row:?}"
+        );
+    }
+}
+
 #[test]
 fn tune_finds_what_brute_force_finds_and_reports_unstable_candidates() {
     let dir = tempfile::tempdir().unwrap();

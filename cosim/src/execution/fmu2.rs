@@ -39,7 +39,7 @@ impl Fmu2 {
     }
 
     fn failure(&self, function: &str, time: f64, status: Status) -> anyhow::Error {
-        let lines = crate::logging::recent(&self.name);
+        let lines = self.instance.log().recent();
         let log = if lines.is_empty() {
             " (the FMU logged nothing)".to_string()
         } else {
@@ -75,7 +75,7 @@ impl Fmu2 {
     pub(super) fn reset(&mut self) -> Result<()> {
         let r = self.instance.reset();
         self.check("fmi2Reset", 0.0, r)?;
-        crate::logging::clear(&self.name);
+        self.instance.log().clear();
         Ok(())
     }
 
@@ -183,7 +183,6 @@ pub(super) fn open(
             md.model_identifier
         );
     }
-    crate::logging::clear(name);
     let instance = Instance::instantiate(
         &library,
         md.interface,
@@ -192,13 +191,7 @@ pub(super) fn open(
         &dir.path().join("resources"),
         logging,
     )
-    .map_err(|e| {
-        let lines = crate::logging::recent(name);
-        anyhow!(
-            "component {name} ({}): {e:#}; the FMU logged: {lines:?}",
-            md.model_identifier
-        )
-    })?;
+    .map_err(|e| anyhow!("component {name} ({}): {e:#}", md.model_identifier))?;
     let fmu = Fmu2 {
         name: name.to_string(),
         model_identifier: md.model_identifier.clone(),

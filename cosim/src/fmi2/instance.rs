@@ -4,6 +4,7 @@
 //! the crate's variadic logger callback here. Every function the master calls is looked up before
 //! the first call (a missing symbol would panic in the bindings), and every slice length is checked.
 
+use crate::logging::FmuLog;
 use crate::system::model_description::Interface;
 use anyhow::{Result, anyhow, bail};
 use fmi::fmi2::binding;
@@ -186,6 +187,8 @@ pub struct Instance {
     per_step: PerStep,
     /// fmi2Instantiate keeps a pointer to these for the instance's life.
     _callbacks: Box<binding::fmi2CallbackFunctions>,
+    /// What this instance logged; the callbacks' environment points here (boxed: a fixed address).
+    log: Box<FmuLog>,
 }
 
 // The instance is used by one thread at a time (the sweep workers each own theirs); FMI 2.0 asks
@@ -214,12 +217,13 @@ impl Instance {
                 missing.join(", ")
             );
         };
+        let log = Box::new(FmuLog::default());
         let callbacks = Box::new(binding::fmi2CallbackFunctions {
             logger: Some(cosim_fmi2_logger),
             allocateMemory: Some(libc_calloc),
             freeMemory: Some(libc_free),
             stepFinished: None,
-            componentEnvironment: std::ptr::null_mut(),
+            componentEnvironment: std::ptr::from_ref::<FmuLog>(&log).cast_mut().cast(),
         });
         let c_name = CString::new(name).map_err(|_| anyhow!("instance name contains NUL"))?;
         let c_guid = CString::new(guid).map_err(|_| anyhow!("the GUID contains NUL"))?;
@@ -241,14 +245,23 @@ impl Instance {
             )
         };
         if component.is_null() {
-            bail!("fmi2Instantiate returned NULL");
+            bail!(
+                "fmi2Instantiate returned NULL; the FMU logged: {:?}",
+                log.recent()
+            );
         }
         Ok(Instance {
             binding,
             component,
             per_step,
             _callbacks: callbacks,
+            log,
         })
+    }
+
+    /// The last lines this instance logged.
+    pub fn log(&self) -> &FmuLog {
+        &self.log
     }
 
     pub fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: f64) -> Status {
@@ -403,12 +416,12 @@ fn lossy(p: *const c_char) -> String {
     unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
 }
 
-/// An FMU's log message, to the `log` crate with the instance name as target (logging.rs keeps the
-/// last lines for failure reports). NULL strings and unknown statuses are tolerated; no panic may
-/// unwind into the FMU.
+/// An FMU's log message: kept by its instance's `FmuLog` (the environment we gave it) for failure
+/// reports, and to the `log` crate with the instance name as target. NULL strings and unknown
+/// statuses are tolerated; no panic may unwind into the FMU.
 #[unsafe(no_mangle)]
 extern "C" fn cosim_fmi2_log(
-    _environment: binding::fmi2ComponentEnvironment,
+    environment: binding::fmi2ComponentEnvironment,
     instance: binding::fmi2String,
     status: binding::fmi2Status,
     category: binding::fmi2String,
@@ -427,6 +440,11 @@ extern "C" fn cosim_fmi2_log(
         } else {
             format!("[{category}] {message}")
         };
+        // SAFETY: a non-NULL environment is the boxed FmuLog of a live instance (Instance owns it
+        // and frees the component first); an FMU that passes NULL is only shown, not kept.
+        if let Some(kept) = unsafe { environment.cast::<FmuLog>().as_ref() } {
+            kept.push(level, &text);
+        }
         log::logger().log(
             &log::Record::builder()
                 .args(format_args!("{text}"))
