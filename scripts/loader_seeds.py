@@ -80,7 +80,8 @@ def write(folder, data):
 
 
 def ours(folder):
-    descriptions = [p.read_bytes() for p in sorted((ROOT / "modelDescription").glob("*.xml"))]
+    folder_md = ROOT / "modelDescription"
+    descriptions = [p.read_bytes() for p in sorted(folder_md.glob("*.xml")) + sorted(folder_md.glob("fmi3/*.xml"))]
     for md in descriptions:
         write(folder, b"\x00" + md)
         for s in SYSTEMS[:4]:
@@ -93,11 +94,38 @@ def ours(folder):
     write(folder, b"\x02not a zip")
     write(folder, b"\x01<ssd:SystemStructureDescription")
     write(folder, b"\x00<fmiModelDescription fmiVersion=\"2.0\"/>")
+    write(folder, b"\x00<fmiModelDescription fmiVersion=\"3.0\" instantiationToken=\"t\"/>")
+    write(folder, b"\x00" + EVERY_FMI3_TYPE.encode())
+
+
+# FMI 3.0 as the Reference FMUs use it: every type, an alias, arrays sized by a structural
+# parameter, clocks and clocked variables, ModelStructure by value reference.
+EVERY_FMI3_TYPE = (
+    '<fmiModelDescription fmiVersion="3.0" modelName="M" instantiationToken="{t}">'
+    '<ModelExchange modelIdentifier="M"/><CoSimulation modelIdentifier="M" fixedInternalStepSize="0.1" hasEventMode="true"/>'
+    '<TypeDefinitions><Float64Type name="L" unit="m" nominal="2"/><EnumerationType name="O"><Item name="a" value="1"/>'
+    '</EnumerationType></TypeDefinitions><ModelVariables>'
+    '<Float64 name="time" valueReference="0" causality="independent" variability="continuous"/>'
+    '<Float32 name="f" valueReference="1" causality="input" start="0"/>'
+    '<Float64 name="x" valueReference="2" causality="output" declaredType="L"><Alias name="x2"/></Float64>'
+    '<Float64 name="der(x)" valueReference="3" derivative="2"/>'
+    '<Int8 name="i8" valueReference="4" causality="input" start="0"/><UInt64 name="u64" valueReference="5" causality="output"/>'
+    '<Boolean name="b" valueReference="6" causality="input" start="true"/>'
+    '<String name="s" valueReference="7" causality="input"><Start value="x"/></String>'
+    '<Binary name="bin" valueReference="8" causality="input"><Start value="0f"/></Binary>'
+    '<Enumeration name="e" valueReference="9" causality="input" declaredType="O" start="1"/>'
+    '<Clock name="c" valueReference="10" causality="input" intervalVariability="constant" intervalDecimal="1"/>'
+    '<Int32 name="k" valueReference="11" causality="output" clocks="10"/>'
+    '<UInt64 name="n" valueReference="12" causality="structuralParameter" variability="fixed" start="2"/>'
+    '<Float64 name="a" valueReference="13" causality="output"><Dimension valueReference="12"/><Dimension start="2"/></Float64>'
+    '</ModelVariables><ModelStructure><Output valueReference="2" dependencies="1 4"/><Output valueReference="5"/>'
+    '<ContinuousStateDerivative valueReference="3"/><InitialUnknown valueReference="2"/><EventIndicator valueReference="2"/>'
+    '</ModelStructure></fmiModelDescription>')
 
 
 def thirdparty(folder):
     import testdata
-    found = testdata.locate("reference-fmus", "osp-quarter-truck")
+    found = testdata.locate("reference-fmus", "reference-fmus-3", "osp-quarter-truck")
     for name, (path, why) in found.items():
         if path is None:
             print(f"loader seeds: {name} skipped: {why}")

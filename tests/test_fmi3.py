@@ -3,6 +3,7 @@ through FMU3Slave in cosim's order equals the FMI 2.0 loop bit for bit, FMU stat
 serialization, directional and adjoint derivatives agree with finite differences, and a careless
 importer gets an error with a reason, never a crash. (The plant as Model Exchange under CVode against
 its exact step: test_plant.py, for both versions.)"""
+import pathlib
 import zipfile
 
 import pytest
@@ -222,3 +223,42 @@ def test_careless_calls_return_errors_with_reasons_and_the_instance_stays_usable
     assert s.getFloat64([vr["time"]]) == [0.01]
     s.terminate()
     s.freeInstance()
+
+
+def swapped_ssp(ssp, replacements, out):
+    """`ssp` with some of its resources/*.fmu replaced (a system of FMI 2.0 and 3.0 FMUs)."""
+    with zipfile.ZipFile(ssp) as src, zipfile.ZipFile(out, "w") as dst:
+        for item in src.infolist():
+            name = item.filename
+            if name in replacements:
+                dst.write(replacements[name], name)
+            else:
+                dst.writestr(item, src.read(name))
+    return out
+
+
+@pytest.mark.parametrize("trajectory", [1, 2])
+def test_cosim_runs_the_fmi3_system_and_mixed_systems_as_the_fmi2_one(
+        cosim, plant_fmu, controller_fmu, plant3_fmu, controller3_fmu, tmp_path, trajectory):
+    """cosim imports FMI 3.0 Co-Simulation: fmi3/SphereRobot.ssp, and the FMI 2.0 system with one
+    of its FMUs swapped for the FMI 3.0 one (either way round), give the FMI 2.0 system's CSV byte
+    for byte (line and circle, 6,000 steps)."""
+    import subprocess
+    fmi2 = pathlib.Path(plant_fmu).parent / "SphereRobot.ssp"
+    systems = {
+        "fmi3": pathlib.Path(plant3_fmu).parent / "SphereRobot.ssp",
+        "plant3": swapped_ssp(fmi2, {"resources/SpherePlant.fmu": plant3_fmu}, tmp_path / "plant3.ssp"),
+        "controller3": swapped_ssp(fmi2, {"resources/SphereController.fmu": controller3_fmu},
+                                   tmp_path / "controller3.ssp"),
+    }
+
+    def run(ssp, name):
+        out = tmp_path / f"{name}.csv"
+        subprocess.run([cosim, "-q", "run", str(ssp), "--stop", "60", "--step", "0.01", "--out", str(out),
+                        "--set", f"controller.trajectory={trajectory}"], check=True, stdout=subprocess.DEVNULL)
+        return out.read_bytes()
+
+    expected = run(fmi2, "fmi2")
+    assert expected.count(b"\n") == 6002
+    for name, ssp in systems.items():
+        assert run(ssp, name) == expected, name

@@ -78,7 +78,7 @@ def test_the_model_tolerance_reaches_a_co_simulation_fmu_and_rtol_overrides_it(c
     (tmp_path / "none").mkdir()
     plain = tolerant_fmu(tolerant_library, tmp_path / "none")
     p = cosim_run(cosim, plain, "--out", tmp_path / "c.csv")
-    assert "Tolerant: no tolerance (none declared; fmi2SetupExperiment with toleranceDefined = false)" in p.stdout
+    assert "Tolerant: no tolerance (none declared; toleranceDefined = false: the FMU keeps its own)" in p.stdout
     _, c = read(tmp_path / "c.csv")
     assert np.all(c[:, 2] == 0.0)
     assert c[-1, 1] == pytest.approx(0.9 ** 10, rel=1e-12)

@@ -9,8 +9,9 @@ import pathlib
 import subprocess
 
 import pytest
-from fmpy import extract, read_model_description
+from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi3 import FMU3Slave
 
 from thirdparty_data import thirdparty
 
@@ -68,18 +69,31 @@ def write_ssd(path, components, connections):
 
 
 class Fmu:
-    """One FMU2Slave with typed access by variable name."""
+    """One FMU2Slave or FMU3Slave (by the FMU's fmiVersion) with typed access by variable name."""
 
     def __init__(self, path, name, tmp_path):
         self.md = read_model_description(path)
+        self.fmi3 = self.md.fmiVersion.startswith("3.")
         self.vars = {v.name: v for v in self.md.modelVariables}
-        self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=extract(path, unzipdir=str(tmp_path / name)),
-                               modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        unzipped = extract(path, unzipdir=str(tmp_path / name))
+        if self.fmi3:
+            self.slave = FMU3Slave(guid=self.md.instantiationToken, unzipDirectory=unzipped,
+                                   modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        else:
+            self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=unzipped,
+                                   modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
         self.slave.instantiate()
 
     def get(self, name):
         v = self.vars[name]
         vr = [v.valueReference]
+        if self.fmi3:
+            if v.type == "Enumeration":
+                return self.slave.getInt64(vr)[0]
+            if v.type == "Float32":
+                return float(self.slave.getFloat32(vr)[0])
+            value = getattr(self.slave, f"get{v.type}")(vr)[0]
+            return value.decode() if isinstance(value, bytes) else value
         if v.type == "Real":
             return self.slave.getReal(vr)[0]
         if v.type in ("Integer", "Enumeration"):
@@ -91,7 +105,11 @@ class Fmu:
     def set(self, name, value):
         v = self.vars[name]
         vr = [v.valueReference]
-        if v.type == "Real":
+        if self.fmi3:
+            kind = {"Enumeration": "Int64"}.get(v.type, v.type)
+            cast = {"Float32": float, "Float64": float, "Boolean": bool, "String": str}.get(kind, int)
+            getattr(self.slave, f"set{kind}")(vr, [cast(value)])
+        elif v.type == "Real":
             self.slave.setReal(vr, [float(value)])
         elif v.type in ("Integer", "Enumeration"):
             self.slave.setInteger(vr, [int(value)])
@@ -99,6 +117,21 @@ class Fmu:
             self.slave.setBoolean(vr, [bool(value)])
         else:
             self.slave.setString(vr, [value])
+
+    def setup(self, stop):
+        """FMI 2.0: fmi2SetupExperiment; FMI 3.0 takes the experiment at initialization."""
+        if not self.fmi3:
+            self.slave.setupExperiment(startTime=0.0, stopTime=stop)
+        self.stop = stop
+
+    def enter_initialization(self):
+        if self.fmi3:
+            self.slave.enterInitializationMode(startTime=0.0, stopTime=self.stop)
+        else:
+            self.slave.enterInitializationMode()
+
+    def do_step(self, t, h):
+        self.slave.doStep(currentCommunicationPoint=t, communicationStepSize=h)
 
 
 def fmpy_loop(tmp_path, components, connections, stages, record, stop, h):
@@ -134,10 +167,10 @@ def fmpy_loop(tmp_path, components, connections, stages, record, stop, h):
                 fmus[b].set(bv, values[(a, av)])
 
     for name, _, starts in components:
-        fmus[name].slave.setupExperiment(startTime=0.0, stopTime=stop)
+        fmus[name].setup(stop)
         for var, value in starts.items():
             fmus[name].set(var, value)
-        fmus[name].slave.enterInitializationMode()
+        fmus[name].enter_initialization()
     exchange()
     for f in fmus.values():
         f.slave.exitInitializationMode()
@@ -148,7 +181,7 @@ def fmpy_loop(tmp_path, components, connections, stages, record, stop, h):
         rows.append([t] + [fmus[i].get(v) for i, v in (r.split(".", 1) for r in record)])
         if k < len(steps):
             for f in fmus.values():
-                f.slave.doStep(currentCommunicationPoint=t, communicationStepSize=steps[k])
+                f.do_step(t, steps[k])
     for f in fmus.values():
         f.slave.terminate()
         f.slave.freeInstance()
@@ -382,3 +415,58 @@ def test_start_values_survive_an_fmu_that_resets_them_in_setup_experiment(cosim,
     assert f.get("gain") == 1.0
     f.slave.terminate()
     f.slave.freeInstance()
+
+
+# FMPy's columns cosim does not record: the FMI 3.0 types it does not exchange yet (README).
+FMI3_NOT_EXCHANGED = {"Feedthrough": {"UInt32_output", "Int64_output", "UInt64_output"}, "StateSpace": {"y"}}
+
+
+@pytest.mark.parametrize("name", ["BouncingBall", "Dahlquist", "VanDerPol", "Feedthrough", "Stair", "Resource",
+                                  "StateSpace"])
+def test_fmi3_reference_fmus_run_alone_equal_fmpy(cosim, tmp_path, name):
+    """`cosim run` of an FMI 3.0 Co-Simulation FMU as `fmpy simulate` runs it: the same output
+    interval (fixedInternalStepSize first), the same points, every recorded value bit for bit; Stair
+    ends where it asks to (terminateSimulation), its last point recorded, as FMPy does."""
+    fmu = thirdparty(f"reference-fmus-3/{name}.fmu")
+    out = tmp_path / f"{name}.csv"
+    subprocess.run([cosim, "-q", "run", fmu, "--out", out], check=True, stdout=subprocess.DEVNULL,
+                   stderr=subprocess.DEVNULL)
+    header, rows = read_csv(out)
+    theirs = simulate_fmu(fmu, fmi_type="CoSimulation")
+    assert len(rows) == len(theirs), (len(rows), len(theirs))
+    # FMPy records no String outputs; cosim records every exchanged output.
+    assert set(header) - set(theirs.dtype.names) <= {"String_output"}
+    assert set(theirs.dtype.names) - set(header) == FMI3_NOT_EXCHANGED.get(name, set())
+    for i, column in enumerate(header):
+        if column not in theirs.dtype.names:
+            continue
+        ours = [float(r[i]) for r in rows]
+        assert ours == [float(v) for v in theirs[column]], column
+
+
+def test_fmi2_fmi3_fmi2_feedthrough_chain_carries_every_exchanged_type(cosim, tmp_path):
+    """FMI 2.0 Feedthrough -> FMI 3.0 Feedthrough -> FMI 2.0 Feedthrough in one SSP, connected by
+    meaning (Real and Float64, Integer and Int32, Boolean, String, Enumeration), and the 3.0 FMU's
+    narrower types into the 2.0 FMU where lossless (Float32 and Int8 into Real and Integer); equal
+    to an FMPy FMU2Slave/FMU3Slave loop in cosim's order, bit for bit."""
+    ft2 = thirdparty("reference-fmus/Feedthrough.fmu")
+    ft3 = thirdparty("reference-fmus-3/Feedthrough.fmu")
+    starts = {"Float64_continuous_input": 0.1, "Float64_discrete_input": -3.5, "Int32_input": 12,
+              "Boolean_input": True, "String_input": "via FMI 3.0", "Enumeration_input": 2}
+    middle = {"Float32_discrete_input": 0.25, "Int8_input": -7, "UInt16_input": 65535}
+    components = [("a", ft2, starts), ("b", ft3, middle), ("c", ft2, {})]
+    connections = [("a", o, "b", i) for o, i in FEEDTHROUGH_TYPES]
+    narrower = {"Float64_discrete_output": "Float32_discrete_output", "Int32_output": "Int8_output"}
+    connections += [("b", narrower.get(o, o), "c", i) for o, i in FEEDTHROUGH_TYPES]
+    record = [f"{n}.{o}" for n in ("b", "c") for o, _ in FEEDTHROUGH_TYPES] + [
+        "b.Float32_discrete_output", "b.Int8_output", "b.UInt16_output"]
+    ssd = write_ssd(tmp_path / "chain.ssd", components, connections)
+    header, rows = run_cosim(cosim, ssd, tmp_path / "chain.csv", 1.0, 0.1, record)
+    assert header == ["time"] + record
+    python = fmpy_loop(tmp_path, components, connections, [["a"], ["b"], ["c"]], record, 1.0, 0.1)
+    assert_same(rows, python)
+    last = dict(zip(header, rows[-1]))
+    assert last["c.String_output"] == "via FMI 3.0"
+    assert last["c.Int32_output"] == "-7" and last["b.UInt16_output"] == "65535"
+    assert float(last["c.Float64_discrete_output"]) == 0.25
+    assert float(last["b.Float64_discrete_output"]) == -3.5

@@ -72,6 +72,7 @@
 pub mod algorithm;
 pub mod execution;
 mod fmi2;
+mod fmi3;
 pub mod inspect;
 pub mod logging;
 pub mod observer;

@@ -8,7 +8,7 @@ use std::sync::Mutex;
 
 const KEPT_LINES: usize = 20;
 
-/// FMU callback messages carry this module path (fmi2::instance sets it).
+/// FMU callback messages carry this module path (`fmu_message` sets it).
 pub const FMU_MESSAGES: &str = "logger";
 
 /// The last lines one FMU instance logged. Owned by the instance; keyed by nothing global, so two
@@ -43,6 +43,33 @@ impl FmuLog {
             lines.clear();
         }
     }
+}
+
+/// One message of an FMU's logger callback (either FMI version): kept by its instance's log
+/// where the FMU passed our environment back, and shown with the instance name as target.
+pub(crate) fn fmu_message(
+    kept: Option<&FmuLog>,
+    instance: &str,
+    level: log::Level,
+    category: &str,
+    message: &str,
+) {
+    let text = if category.is_empty() || category == "(NULL)" {
+        message.to_string()
+    } else {
+        format!("[{category}] {message}")
+    };
+    if let Some(kept) = kept {
+        kept.push(level, &text);
+    }
+    log::logger().log(
+        &log::Record::builder()
+            .args(format_args!("{text}"))
+            .level(level)
+            .module_path(Some(FMU_MESSAGES))
+            .target(instance)
+            .build(),
+    );
 }
 
 /// Verbosity: -1 errors only, 0 warnings, 1 info, 2 debug, 3 trace; `COSIM_LOG` refines it.

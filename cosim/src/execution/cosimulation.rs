@@ -43,6 +43,7 @@ impl CoSimulation2 {
             return Err(anyhow::Error::new(Terminated {
                 instance: self.fmu.name.clone(),
                 time: last.unwrap_or(t),
+                how: "fmi2Discard from fmi2DoStep, then fmi2Terminated",
             }));
         }
         self.fmu.check("fmi2DoStep", t, r)

@@ -2,8 +2,8 @@
 //! model description was narrowed to, and the status check of every call.
 
 use crate::fmi2::{Instance, Status};
-use crate::system::model_description::{Interface, ModelDescription};
-use anyhow::{Context, Result, anyhow, bail};
+use crate::system::model_description::ModelDescription;
+use anyhow::{Result, anyhow};
 use std::path::Path;
 
 /// One instantiated FMI 2.0 FMU.
@@ -39,20 +39,17 @@ impl Fmu2 {
     }
 
     fn failure(&self, function: &str, time: f64, status: Status) -> anyhow::Error {
-        let lines = self.instance.log().recent();
-        let log = if lines.is_empty() {
-            " (the FMU logged nothing)".to_string()
-        } else {
-            format!("; the FMU logged:\n    {}", lines.join("\n    "))
-        };
         let what = match status {
             Status::Pending => "fmi2Pending (asynchronous steps are not supported)".to_string(),
             other => other.name(),
         };
-        anyhow!(
-            "{} ({}): {function} at t = {time} failed: {what}{log}",
-            self.name,
-            self.model_identifier
+        super::slave::call_failed(
+            &self.name,
+            &self.model_identifier,
+            function,
+            time,
+            &what,
+            &self.instance.log().recent(),
         )
     }
 
@@ -144,47 +141,16 @@ macro_rules! fmi2_shared {
 }
 pub(super) use fmi2_shared;
 
-/// Unpack `fmu` (an FMI 2.0 archive), read its model description, narrow it to the interface
-/// asked for (`None`: the description's own choice) and instantiate it.
+/// Instantiate the FMI 2.0 binary `library` of the unpacked `dir` for `md`'s interface.
 pub(super) fn open(
     name: &str,
-    fmu: &Path,
+    library: &Path,
     dir: tempfile::TempDir,
-    mut md: ModelDescription,
-    interface: Option<Interface>,
+    md: &ModelDescription,
     logging: bool,
-) -> Result<(ModelDescription, Fmu2)> {
-    if let Some(interface) = interface {
-        md.select(interface)
-            .with_context(|| format!("component {name} ({})", fmu.display()))?;
-    }
-    let library = dir
-        .path()
-        .join("binaries")
-        .join(platform_folder())
-        .join(format!(
-            "{}{}",
-            md.model_identifier,
-            std::env::consts::DLL_SUFFIX
-        ));
-    if !library.exists() {
-        bail!(
-            "component {name}: {} has no binary for this platform ({})",
-            fmu.display(),
-            library
-                .strip_prefix(dir.path())
-                .unwrap_or(&library)
-                .display()
-        );
-    }
-    if md.capabilities.needs_execution_tool {
-        log::warn!(
-            "component {name} ({}): needsExecutionTool=\"true\": the FMU needs its exporting tool installed on this machine",
-            md.model_identifier
-        );
-    }
+) -> Result<Fmu2> {
     let instance = Instance::instantiate(
-        &library,
+        library,
         md.interface,
         name,
         &md.guid,
@@ -192,21 +158,10 @@ pub(super) fn open(
         logging,
     )
     .map_err(|e| anyhow!("component {name} ({}): {e:#}", md.model_identifier))?;
-    let fmu = Fmu2 {
+    Ok(Fmu2 {
         name: name.to_string(),
         model_identifier: md.model_identifier.clone(),
         instance,
         _unpacked: dir,
-    };
-    Ok((md, fmu))
-}
-
-fn platform_folder() -> &'static str {
-    match (std::env::consts::OS, std::env::consts::ARCH) {
-        ("windows", "x86") => "win32",
-        ("windows", _) => "win64",
-        ("macos", _) => "darwin64",
-        ("linux", "x86") => "linux32",
-        _ => "linux64",
-    }
+    })
 }

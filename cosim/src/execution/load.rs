@@ -2,14 +2,15 @@
 //! description read, and the implementation of [`Slave`] for its interface instantiated.
 
 use super::cosimulation::CoSimulation2;
+use super::cosimulation3::CoSimulation3;
 use super::fmu2;
 use super::model_exchange::ModelExchange2;
 use super::slave::{Choice, Slave};
 use crate::fmi2::archive;
 use crate::system::files::{self, FileKind};
-use crate::system::model_description::{Interface, ModelDescription};
+use crate::system::model_description::{FmiVersion, Interface, ModelDescription};
 use anyhow::{Context, Result, bail};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Component `name` from `fmu`, through the interface `choice` asks for (`any`: Co-Simulation
 /// where the FMU has it, the FMU's own solver, as FMPy and OMSimulator choose).
@@ -43,14 +44,73 @@ pub(super) fn load(
         })?;
     let md = ModelDescription::parse(&xml)
         .with_context(|| format!("component {name} ({})", fmu.display()))?;
-    let interface = match choice {
-        Choice::Any => None,
-        Choice::Only(interface) => Some(interface),
-    };
-    let (md, fmu) = fmu2::open(name, fmu, dir, md, interface, logging)?;
-    let slave: Box<dyn Slave> = match md.interface {
-        Interface::CoSimulation => Box::new(CoSimulation2::new(fmu)),
-        Interface::ModelExchange => Box::new(ModelExchange2::new(fmu, &md)),
+    let mut md = md;
+    if let Choice::Only(interface) = choice {
+        md.select(interface)
+            .with_context(|| format!("component {name} ({})", fmu.display()))?;
+    }
+    let library = binary(name, fmu, dir.path(), &md)?;
+    if md.capabilities.needs_execution_tool {
+        log::warn!(
+            "component {name} ({}): needsExecutionTool=\"true\": the FMU needs its exporting tool installed on this machine",
+            md.model_identifier
+        );
+    }
+    let slave: Box<dyn Slave> = match (md.fmi_version, md.interface) {
+        (FmiVersion::V2, Interface::CoSimulation) => Box::new(CoSimulation2::new(fmu2::open(
+            name, &library, dir, &md, logging,
+        )?)),
+        (FmiVersion::V2, Interface::ModelExchange) => {
+            let fmu = fmu2::open(name, &library, dir, &md, logging)?;
+            Box::new(ModelExchange2::new(fmu, &md))
+        }
+        (FmiVersion::V3, Interface::CoSimulation) => {
+            Box::new(CoSimulation3::open(name, &library, dir, &md, logging)?)
+        }
+        (FmiVersion::V3, Interface::ModelExchange) => bail!(
+            "component {name} ({}): cosim does not run FMI 3.0 Model Exchange yet; choose its Co-Simulation interface (--interface cs)",
+            md.model_identifier
+        ),
     };
     Ok((md, slave))
+}
+
+/// The binary of the unpacked FMU for this platform, in the folder its FMI version names.
+fn binary(name: &str, fmu: &Path, dir: &Path, md: &ModelDescription) -> Result<PathBuf> {
+    let folder = match md.fmi_version {
+        FmiVersion::V2 => platform_folder_fmi2().to_string(),
+        FmiVersion::V3 => platform_folder_fmi3(),
+    };
+    let library = dir.join("binaries").join(folder).join(format!(
+        "{}{}",
+        md.model_identifier,
+        std::env::consts::DLL_SUFFIX
+    ));
+    if !library.exists() {
+        bail!(
+            "component {name}: {} has no binary for this platform ({})",
+            fmu.display(),
+            library.strip_prefix(dir).unwrap_or(&library).display()
+        );
+    }
+    Ok(library)
+}
+
+fn platform_folder_fmi2() -> &'static str {
+    match (std::env::consts::OS, std::env::consts::ARCH) {
+        ("windows", "x86") => "win32",
+        ("windows", _) => "win64",
+        ("macos", _) => "darwin64",
+        ("linux", "x86") => "linux32",
+        _ => "linux64",
+    }
+}
+
+/// FMI 3.0's `<arch>-<os>` platform tuple.
+fn platform_folder_fmi3() -> String {
+    let os = match std::env::consts::OS {
+        "macos" => "darwin",
+        other => other,
+    };
+    format!("{}-{os}", std::env::consts::ARCH)
 }

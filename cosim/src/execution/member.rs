@@ -58,16 +58,9 @@ impl Member {
     }
 
     pub(super) fn variable(&self, name: &str) -> Result<usize> {
-        self.md.index_of(name).ok_or_else(|| {
-            let mut known: Vec<&str> = self.md.variables.iter().map(|v| v.name.as_str()).collect();
-            known.sort_unstable();
-            anyhow!(
-                "unknown variable `{}.{name}` ({} has: {})",
-                self.name,
-                self.md.model_identifier,
-                known.join(", ")
-            )
-        })
+        self.md
+            .index_of(name)
+            .ok_or_else(|| self.md.unknown_variable(&self.name, name))
     }
 
     /// `instance.variable` of a value reference of a type (several variables may share one).

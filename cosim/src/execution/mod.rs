@@ -4,6 +4,7 @@
 //! is stepped through one slave interface (`slave.rs`), whatever its FMI interface.
 
 mod cosimulation;
+mod cosimulation3;
 mod exchange;
 mod fmu2;
 mod load;

@@ -169,6 +169,7 @@ fn event_iteration(me: &mut ModelExchange2, c: &mut Continuous, t: f64) -> Resul
             return Err(anyhow::Error::new(Terminated {
                 instance: me.fmu.name.clone(),
                 time: t,
+                how: "terminateSimulation from fmi2NewDiscreteStates",
             }));
         }
         c.next_time_event = info.next_time_event;
@@ -283,6 +284,7 @@ impl Continuous {
                 return Err(anyhow::Error::new(Terminated {
                     instance: me.fmu.name.clone(),
                     time: t,
+                    how: "terminateSimulation from fmi2CompletedIntegratorStep",
                 }));
             }
             let time_event = self.next_time_event.is_some_and(|te| t >= te);

@@ -56,24 +56,46 @@ pub(super) trait Slave: Send {
     }
 }
 
-/// An FMU ended the simulation (fmi2Discard, then fmi2Terminated): the run stops there, cleanly.
+/// An FMU ended the simulation: the run stops there, cleanly.
 #[derive(Debug)]
 pub struct Terminated {
     pub instance: String,
     pub time: f64,
+    /// How the FMU said so (the call and its flag).
+    pub how: &'static str,
 }
 
 impl std::fmt::Display for Terminated {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "{} asked to terminate the simulation at t = {} (fmi2Discard, then fmi2Terminated)",
-            self.instance, self.time
+            "{} asked to terminate the simulation at t = {} ({})",
+            self.instance, self.time, self.how
         )
     }
 }
 
 impl std::error::Error for Terminated {}
+
+/// A call that failed: the instance, its model, the call, the time, the status and what the FMU
+/// itself logged (both FMI versions report alike).
+pub(super) fn call_failed(
+    instance: &str,
+    model_identifier: &str,
+    function: &str,
+    time: f64,
+    status: &str,
+    logged: &[String],
+) -> anyhow::Error {
+    let log = if logged.is_empty() {
+        " (the FMU logged nothing)".to_string()
+    } else {
+        format!("; the FMU logged:\n    {}", logged.join("\n    "))
+    };
+    anyhow::anyhow!(
+        "{instance} ({model_identifier}): {function} at t = {time} failed: {status}{log}"
+    )
+}
 
 /// Which interface an instance is asked to use: the SSP `implementation` attribute, or the
 /// command line's `--interface`.

@@ -434,24 +434,15 @@ extern "C" fn cosim_fmi2_log(
             Status::Discard => log::Level::Trace,
             Status::Error | Status::Fatal | Status::Unknown(_) => log::Level::Error,
         };
-        let (instance, category, message) = (lossy(instance), lossy(category), lossy(message));
-        let text = if category.is_empty() || category == "(NULL)" {
-            message
-        } else {
-            format!("[{category}] {message}")
-        };
         // SAFETY: a non-NULL environment is the boxed FmuLog of a live instance (Instance owns it
         // and frees the component first); an FMU that passes NULL is only shown, not kept.
-        if let Some(kept) = unsafe { environment.cast::<FmuLog>().as_ref() } {
-            kept.push(level, &text);
-        }
-        log::logger().log(
-            &log::Record::builder()
-                .args(format_args!("{text}"))
-                .level(level)
-                .module_path(Some(crate::logging::FMU_MESSAGES))
-                .target(&instance)
-                .build(),
+        let kept = unsafe { environment.cast::<FmuLog>().as_ref() };
+        crate::logging::fmu_message(
+            kept,
+            &lossy(instance),
+            level,
+            &lossy(category),
+            &lossy(message),
         );
     });
 }

@@ -1,7 +1,7 @@
 //! What a file given to `cosim` is, told by its content rather than its name, and one FMU run on
 //! its own as a system of one component (as `fmpy simulate` runs it).
 
-use super::model_description::ModelDescription;
+use super::model_description::{Interface, ModelDescription};
 use super::{Component, SystemStructure, ssp};
 use anyhow::{Context, Result, bail};
 use std::io::Read;
@@ -161,11 +161,18 @@ pub fn load(path: &Path) -> Result<Loaded> {
 }
 
 /// The communication step for one FMU alone, as `fmpy simulate` picks its output interval where
-/// none is given: the model's `stepSize`, doubled while the run would take more than 1000 steps;
-/// without one, a round interval giving 500 to 1000 steps.
+/// none is given: for Co-Simulation the FMU's `fixedInternalStepSize` (FMI 3.0) or else the
+/// model's `stepSize`, doubled while the run would take more than 1000 steps; without either, a
+/// round interval giving 500 to 1000 steps.
 pub fn default_step(md: &ModelDescription, start: f64, stop: f64) -> f64 {
     let span = stop - start;
-    match md.default_experiment.step {
+    // FMPy's order for Co-Simulation: the FMU's fixed internal step, then the model's step.
+    let fixed = md
+        .co_simulation
+        .as_ref()
+        .filter(|_| md.interface == Interface::CoSimulation)
+        .and_then(|cs| cs.capabilities.fixed_internal_step_size);
+    match fixed.or(md.default_experiment.step) {
         Some(step) if step > 0.0 && step.is_finite() => {
             let mut h = step;
             while span / h > 1000.0 {

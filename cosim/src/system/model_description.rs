@@ -112,6 +112,25 @@ pub struct ScalarVariable {
     pub derivative: Option<usize>,
     /// Real `nominal` attribute.
     pub nominal: Option<f64>,
+    /// FMI 3.0: the exact type (the bus class above is the one its values travel in).
+    pub fmi3_type: Option<Fmi3Type>,
+}
+
+/// The FMI version a model description speaks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FmiVersion {
+    #[default]
+    V2,
+    V3,
+}
+
+impl FmiVersion {
+    pub fn name(self) -> &'static str {
+        match self {
+            FmiVersion::V2 => "FMI 2.0",
+            FmiVersion::V3 => "FMI 3.0",
+        }
+    }
 }
 
 /// An enumeration type of TypeDefinitions.
@@ -130,6 +149,8 @@ pub struct Capabilities {
     pub can_get_and_set_state: bool,
     pub can_interpolate_inputs: bool,
     pub max_output_derivative_order: u32,
+    /// FMI 3.0 Co-Simulation: the FMU's own fixed step, which FMPy samples at by default.
+    pub fixed_internal_step_size: Option<f64>,
 }
 
 /// The FMI 2.0 interface an instance is driven through.
@@ -159,6 +180,7 @@ pub struct InterfaceInfo {
 /// What cosim reads of an FMI 2.0 modelDescription.xml, narrowed to one interface.
 #[derive(Debug, Clone)]
 pub struct ModelDescription {
+    pub fmi_version: FmiVersion,
     pub model_name: String,
     pub model_identifier: String,
     pub guid: String,
@@ -180,6 +202,9 @@ pub struct ModelDescription {
     pub default_experiment: DefaultExperiment,
     /// FMI 2.0 rules the description breaks whose meaning is clear (warnings; `--strict`: errors).
     pub violations: Vec<Violation>,
+    /// FMI 3.0 variables cosim reads but does not exchange yet: (name, what it is). Naming one
+    /// (connection, `--set`, `--record`) is refused with this reason; loading warns once.
+    pub not_exchanged: Vec<(String, String)>,
 }
 
 /// `<DefaultExperiment>`: what the exporter suggests, each attribute where given.
@@ -286,11 +311,13 @@ impl ModelDescription {
                 root.tag_name().name()
             );
         }
-        if root.attribute("fmiVersion").map(str::trim) != Some("2.0") {
-            bail!(
-                "only FMI 2.0 is supported; this FMU says fmiVersion=\"{}\"",
-                root.attribute("fmiVersion").unwrap_or("")
-            );
+        match root.attribute("fmiVersion").map(str::trim) {
+            Some("2.0") => {}
+            Some(v) if v.starts_with("3.") => return fmi3::parse(root),
+            other => bail!(
+                "cosim reads FMI 2.0 and 3.0; this FMU says fmiVersion=\"{}\"",
+                other.unwrap_or("")
+            ),
         }
         let co_simulation = element(root, "CoSimulation")
             .map(|n| interface_info(n, "<CoSimulation>"))
@@ -331,19 +358,9 @@ impl ModelDescription {
         let variables = parse_variables(root, &enumerations, &type_units)?;
         let (outputs, unlisted_outputs) = parse_outputs(root, &variables)?;
         let states = parse_states(root, &variables)?;
-        let default_experiment = match element(root, "DefaultExperiment") {
-            Some(d) => {
-                let what = "<DefaultExperiment>";
-                DefaultExperiment {
-                    start: number(d, "startTime", what)?,
-                    stop: number(d, "stopTime", what)?,
-                    step: number(d, "stepSize", what)?,
-                    tolerance: number(d, "tolerance", what)?,
-                }
-            }
-            None => DefaultExperiment::default(),
-        };
+        let default_experiment = parse_default_experiment(root)?;
         let mut md = ModelDescription {
+            fmi_version: FmiVersion::V2,
             model_name: root.attribute("modelName").unwrap_or("").to_string(),
             model_identifier: chosen.model_identifier,
             guid,
@@ -361,6 +378,7 @@ impl ModelDescription {
             outputs,
             default_experiment,
             violations: Vec::new(),
+            not_exchanged: Vec::new(),
         };
         let (clear, unclear): (Vec<_>, Vec<_>) = rules::check(&md, &unlisted_outputs)
             .into_iter()
@@ -412,6 +430,24 @@ impl ModelDescription {
             .iter()
             .find(|(o, _)| *o == output)
             .map_or(&[], |(_, d)| d.as_slice())
+    }
+
+    /// Why `instance.name` cannot be used: a variable cosim reads but does not exchange (with the
+    /// reason), or no variable at all (with the ones there are).
+    pub fn unknown_variable(&self, instance: &str, name: &str) -> anyhow::Error {
+        if let Some((_, why)) = self.not_exchanged.iter().find(|(n, _)| n == name) {
+            return anyhow::anyhow!(
+                "`{instance}.{name}` ({}) is {why}: it cannot be connected, set or recorded",
+                self.model_identifier
+            );
+        }
+        let mut known: Vec<&str> = self.variables.iter().map(|v| v.name.as_str()).collect();
+        known.sort_unstable();
+        anyhow::anyhow!(
+            "unknown variable `{instance}.{name}` ({} has: {})",
+            self.model_identifier,
+            known.join(", ")
+        )
     }
 
     /// A declared enumeration type by name.
@@ -522,6 +558,7 @@ fn parse_variables(
                 })
                 .transpose()?,
             nominal: number(typed, "nominal", &what)?,
+            fmi3_type: None,
         });
     }
     for v in &variables {
@@ -539,6 +576,21 @@ fn parse_variables(
     Ok(variables)
 }
 
+/// `<DefaultExperiment>` (the same in FMI 2.0 and 3.0).
+fn parse_default_experiment(root: Node) -> Result<DefaultExperiment> {
+    let Some(d) = element(root, "DefaultExperiment") else {
+        return Ok(DefaultExperiment::default());
+    };
+    let what = "<DefaultExperiment>";
+    Ok(DefaultExperiment {
+        start: number(d, "startTime", what)?,
+        stop: number(d, "stopTime", what)?,
+        step: number(d, "stepSize", what)?,
+        tolerance: number(d, "tolerance", what)?,
+    })
+}
+
+/// An interface element's flags; FMI 3.0 spells one of them `canGetAndSetFMUState`.
 fn interface_info(node: Node, what: &str) -> Result<InterfaceInfo> {
     let model_identifier = node
         .attribute("modelIdentifier")
@@ -554,9 +606,11 @@ fn interface_info(node: Node, what: &str) -> Result<InterfaceInfo> {
             "canBeInstantiatedOnlyOncePerProcess",
         )?,
         needs_execution_tool: flag(node, "needsExecutionTool")?,
-        can_get_and_set_state: flag(node, "canGetAndSetFMUstate")?,
+        can_get_and_set_state: flag(node, "canGetAndSetFMUstate")?
+            || flag(node, "canGetAndSetFMUState")?,
         can_interpolate_inputs: flag(node, "canInterpolateInputs")?,
         max_output_derivative_order: number(node, "maxOutputDerivativeOrder", what)?.unwrap_or(0),
+        fixed_internal_step_size: number(node, "fixedInternalStepSize", what)?,
     };
     Ok(InterfaceInfo {
         model_identifier,
@@ -672,7 +726,9 @@ fn parse_outputs(root: Node, variables: &[ScalarVariable]) -> Result<(Outputs, V
     Ok((outputs, unlisted))
 }
 
+mod fmi3;
 mod rules;
+pub use fmi3::Fmi3Type;
 pub use rules::Violation;
 
 #[cfg(test)]

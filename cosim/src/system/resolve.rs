@@ -189,15 +189,7 @@ impl<'a> Lookup<'a> {
         let md = self.md(component)?;
         md.index_of(name)
             .map(|i| &md.variables[i])
-            .with_context(|| {
-                let mut known: Vec<&str> = md.variables.iter().map(|v| v.name.as_str()).collect();
-                known.sort_unstable();
-                format!(
-                    "unknown variable `{component}.{name}` ({} has: {})",
-                    md.model_identifier,
-                    known.join(", ")
-                )
-            })
+            .ok_or_else(|| md.unknown_variable(component, name))
     }
 }
 
@@ -541,10 +533,11 @@ fn component_bindings(
         };
         let md = lookup.md(component)?;
         if md.index_of(connector).is_none() {
-            unmatched.push(format!(
-                "{component}.{connector} ({}): {} has no variable {connector}",
-                a.origin, md.model_identifier
-            ));
+            let why = match md.not_exchanged.iter().find(|(n, _)| n == connector) {
+                Some((_, why)) => format!("{connector} is {why}"),
+                None => format!("{} has no variable {connector}", md.model_identifier),
+            };
+            unmatched.push(format!("{component}.{connector} ({}): {why}", a.origin));
             continue;
         }
         let value = match (&a.unit, &a.value) {

@@ -208,8 +208,8 @@ fn refuses_what_is_broken_naming_it() {
             "names a, which has no derivative attribute",
         ),
         (
-            XML.replace(r#"fmiVersion="2.0""#, r#"fmiVersion="3.0""#),
-            "only FMI 2.0",
+            XML.replace(r#"fmiVersion="2.0""#, r#"fmiVersion="1.0""#),
+            "cosim reads FMI 2.0 and 3.0; this FMU says fmiVersion=\"1.0\"",
         ),
         (
             XML.replace(r#"name="u" valueReference="0""#, r#"name="u""#),

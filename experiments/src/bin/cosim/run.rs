@@ -74,7 +74,7 @@ pub fn run(
         match tolerance {
             Some(t) => println!("{name}: relative tolerance {t} ({})", origin.describe()),
             None => println!(
-                "{name}: no tolerance ({}; fmi2SetupExperiment with toleranceDefined = false)",
+                "{name}: no tolerance ({}; toleranceDefined = false: the FMU keeps its own)",
                 origin.describe()
             ),
         }

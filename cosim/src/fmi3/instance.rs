@@ -1,0 +1,426 @@
+//! One FMI 3.0 instance over the `fmi` crate's raw bindings: instantiation for Co-Simulation
+//! (without Event Mode: the FMU handles its events inside `fmi3DoStep`, as FMPy's default does),
+//! the initialization calls, typed getters and setters, and the step with its out-flags. Every
+//! call returns the FMU's status; the slave decides what it means.
+
+use crate::logging::FmuLog;
+use anyhow::{Result, anyhow, bail};
+use fmi::fmi3::binding;
+use std::ffi::{CStr, CString, c_char};
+use std::path::Path;
+
+/// The status of one call, as FMI 3.0 names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    Ok,
+    Warning,
+    Discard,
+    Error,
+    Fatal,
+    /// A value outside the standard's enumeration.
+    Unknown(u32),
+}
+
+impl Status {
+    #[inline]
+    fn from_raw(s: binding::fmi3Status) -> Status {
+        match s {
+            binding::fmi3Status_fmi3OK => Status::Ok,
+            binding::fmi3Status_fmi3Warning => Status::Warning,
+            binding::fmi3Status_fmi3Discard => Status::Discard,
+            binding::fmi3Status_fmi3Error => Status::Error,
+            binding::fmi3Status_fmi3Fatal => Status::Fatal,
+            other => Status::Unknown(other),
+        }
+    }
+
+    pub fn name(self) -> String {
+        match self {
+            Status::Ok => "fmi3OK".into(),
+            Status::Warning => "fmi3Warning".into(),
+            Status::Discard => "fmi3Discard".into(),
+            Status::Error => "fmi3Error".into(),
+            Status::Fatal => "fmi3Fatal".into(),
+            Status::Unknown(v) => format!("an unknown status {v}"),
+        }
+    }
+}
+
+/// What `fmi3DoStep` reports besides its status.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepOutcome {
+    pub status: Status,
+    pub event_handling_needed: bool,
+    pub terminate: bool,
+    pub early_return: bool,
+    pub last_successful_time: f64,
+}
+
+/// The FMI 3.0 functions a Co-Simulation importer calls that `binding` lacks.
+fn missing_symbols(b: &binding::Fmi3Binding) -> Vec<&'static str> {
+    let mut missing = Vec::new();
+    macro_rules! need {
+        ($($f:ident),*) => {
+            $(if b.$f.is_err() {
+                missing.push(stringify!($f));
+            })*
+        };
+    }
+    need!(
+        fmi3InstantiateCoSimulation,
+        fmi3FreeInstance,
+        fmi3EnterInitializationMode,
+        fmi3ExitInitializationMode,
+        fmi3Terminate,
+        fmi3Reset,
+        fmi3DoStep,
+        fmi3GetFloat32,
+        fmi3GetFloat64,
+        fmi3GetInt8,
+        fmi3GetUInt8,
+        fmi3GetInt16,
+        fmi3GetUInt16,
+        fmi3GetInt32,
+        fmi3GetInt64,
+        fmi3GetBoolean,
+        fmi3GetString,
+        fmi3SetFloat32,
+        fmi3SetFloat64,
+        fmi3SetInt8,
+        fmi3SetUInt8,
+        fmi3SetInt16,
+        fmi3SetUInt16,
+        fmi3SetInt32,
+        fmi3SetInt64,
+        fmi3SetBoolean,
+        fmi3SetString
+    );
+    missing
+}
+
+pub struct Instance {
+    binding: binding::Fmi3Binding,
+    instance: binding::fmi3Instance,
+    /// What this instance logged; the environment pointer given to the FMU (boxed: fixed address).
+    log: Box<Logged>,
+}
+
+/// The instance's name (FMI 3.0's logger callback does not pass it) and its kept lines.
+struct Logged {
+    name: String,
+    lines: FmuLog,
+}
+
+// Used by one thread at a time, as FMI asks of an importer.
+unsafe impl Send for Instance {}
+
+/// A typed pair of getter and setter over the binding, lengths checked by the caller's slices.
+macro_rules! typed {
+    ($get:ident, $set:ident, $t:ty, $fget:ident, $fset:ident) => {
+        pub fn $get(&mut self, vrs: &[u32], out: &mut [$t]) -> Status {
+            assert_eq!(
+                vrs.len(),
+                out.len(),
+                concat!(stringify!($fget), ": lengths differ")
+            );
+            // SAFETY: a live instance whose binding has the function (checked at instantiation);
+            // both arrays hold vrs.len() scalars.
+            Status::from_raw(unsafe {
+                self.binding.$fget(
+                    self.instance,
+                    vrs.as_ptr(),
+                    vrs.len(),
+                    out.as_mut_ptr(),
+                    out.len(),
+                )
+            })
+        }
+        pub fn $set(&mut self, vrs: &[u32], values: &[$t]) -> Status {
+            assert_eq!(
+                vrs.len(),
+                values.len(),
+                concat!(stringify!($fset), ": lengths differ")
+            );
+            // SAFETY: as above.
+            Status::from_raw(unsafe {
+                self.binding.$fset(
+                    self.instance,
+                    vrs.as_ptr(),
+                    vrs.len(),
+                    values.as_ptr(),
+                    values.len(),
+                )
+            })
+        }
+    };
+}
+
+impl Instance {
+    /// Load the library and instantiate it for Co-Simulation without Event Mode.
+    pub fn instantiate_co_simulation(
+        library: &Path,
+        name: &str,
+        token: &str,
+        resources: &Path,
+        logging: bool,
+    ) -> Result<Instance> {
+        // SAFETY: loading a shared library runs its initializers; that is what importing an FMU is.
+        let binding = unsafe { binding::Fmi3Binding::new(library) }
+            .map_err(|e| anyhow!("cannot load {}: {e}", library.display()))?;
+        let missing = missing_symbols(&binding);
+        if !missing.is_empty() {
+            bail!(
+                "{} does not export {}",
+                library.display(),
+                missing.join(", ")
+            );
+        }
+        let log = Box::new(Logged {
+            name: name.to_string(),
+            lines: FmuLog::default(),
+        });
+        let c_name = CString::new(name).map_err(|_| anyhow!("instance name contains NUL"))?;
+        let c_token =
+            CString::new(token).map_err(|_| anyhow!("the instantiationToken contains NUL"))?;
+        // FMI 3.0 passes the resources as a native path ending in a separator.
+        let mut resources = resources.to_string_lossy().into_owned();
+        resources.push(std::path::MAIN_SEPARATOR);
+        let c_resources =
+            CString::new(resources).map_err(|_| anyhow!("the resource path contains NUL"))?;
+        // SAFETY: valid C strings; the environment (the boxed log) outlives the instance.
+        let instance = unsafe {
+            binding.fmi3InstantiateCoSimulation(
+                c_name.as_ptr(),
+                c_token.as_ptr(),
+                c_resources.as_ptr(),
+                false,
+                logging,
+                false,
+                false,
+                std::ptr::null(),
+                0,
+                std::ptr::from_ref::<Logged>(&log).cast_mut().cast(),
+                Some(log_message),
+                None,
+            )
+        };
+        if instance.is_null() {
+            bail!(
+                "fmi3InstantiateCoSimulation returned NULL; the FMU logged: {:?}",
+                log.lines.recent()
+            );
+        }
+        Ok(Instance {
+            binding,
+            instance,
+            log,
+        })
+    }
+
+    /// The last lines this instance logged.
+    pub fn log(&self) -> &FmuLog {
+        &self.log.lines
+    }
+
+    pub fn enter_initialization_mode(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    ) -> Status {
+        // SAFETY: a live instance.
+        Status::from_raw(unsafe {
+            self.binding.fmi3EnterInitializationMode(
+                self.instance,
+                tolerance.is_some(),
+                tolerance.unwrap_or(0.0),
+                start,
+                stop.is_some(),
+                stop.unwrap_or(0.0),
+            )
+        })
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> Status {
+        // SAFETY: a live instance.
+        Status::from_raw(unsafe { self.binding.fmi3ExitInitializationMode(self.instance) })
+    }
+
+    pub fn terminate(&mut self) -> Status {
+        // SAFETY: a live instance.
+        Status::from_raw(unsafe { self.binding.fmi3Terminate(self.instance) })
+    }
+
+    pub fn reset(&mut self) -> Status {
+        // SAFETY: a live instance.
+        Status::from_raw(unsafe { self.binding.fmi3Reset(self.instance) })
+    }
+
+    #[inline]
+    pub fn do_step(&mut self, time: f64, h: f64) -> StepOutcome {
+        let (mut event, mut terminate, mut early) = (false, false, false);
+        let mut last = time;
+        // SAFETY: a live instance; the out-pointers are valid for the call.
+        let status = Status::from_raw(unsafe {
+            self.binding.fmi3DoStep(
+                self.instance,
+                time,
+                h,
+                true,
+                &mut event,
+                &mut terminate,
+                &mut early,
+                &mut last,
+            )
+        });
+        StepOutcome {
+            status,
+            event_handling_needed: event,
+            terminate,
+            early_return: early,
+            last_successful_time: last,
+        }
+    }
+
+    typed!(
+        get_float64,
+        set_float64,
+        f64,
+        fmi3GetFloat64,
+        fmi3SetFloat64
+    );
+    typed!(
+        get_float32,
+        set_float32,
+        f32,
+        fmi3GetFloat32,
+        fmi3SetFloat32
+    );
+    typed!(get_int8, set_int8, i8, fmi3GetInt8, fmi3SetInt8);
+    typed!(get_uint8, set_uint8, u8, fmi3GetUInt8, fmi3SetUInt8);
+    typed!(get_int16, set_int16, i16, fmi3GetInt16, fmi3SetInt16);
+    typed!(get_uint16, set_uint16, u16, fmi3GetUInt16, fmi3SetUInt16);
+    typed!(get_int32, set_int32, i32, fmi3GetInt32, fmi3SetInt32);
+    typed!(get_int64, set_int64, i64, fmi3GetInt64, fmi3SetInt64);
+
+    /// Booleans as bytes: an FMU that writes something other than 0 or 1 cannot make an invalid
+    /// Rust `bool`.
+    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [u8]) -> Status {
+        assert_eq!(vrs.len(), out.len(), "fmi3GetBoolean: lengths differ");
+        // SAFETY: a live instance; `out` holds vrs.len() bytes, read back as bytes only.
+        Status::from_raw(unsafe {
+            self.binding.fmi3GetBoolean(
+                self.instance,
+                vrs.as_ptr(),
+                vrs.len(),
+                out.as_mut_ptr().cast::<bool>(),
+                out.len(),
+            )
+        })
+    }
+
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Status {
+        assert_eq!(vrs.len(), values.len(), "fmi3SetBoolean: lengths differ");
+        // SAFETY: as above.
+        Status::from_raw(unsafe {
+            self.binding.fmi3SetBoolean(
+                self.instance,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_ptr(),
+                values.len(),
+            )
+        })
+    }
+
+    /// Strings are copied out at once: the FMU's pointers live only until its next call.
+    pub fn get_string(&mut self, vrs: &[u32], out: &mut [String]) -> Status {
+        assert_eq!(vrs.len(), out.len(), "fmi3GetString: lengths differ");
+        let mut raw: Vec<*const c_char> = vec![std::ptr::null(); vrs.len()];
+        // SAFETY: a live instance; `raw` holds vrs.len() pointers.
+        let s = Status::from_raw(unsafe {
+            self.binding.fmi3GetString(
+                self.instance,
+                vrs.as_ptr(),
+                vrs.len(),
+                raw.as_mut_ptr(),
+                raw.len(),
+            )
+        });
+        if matches!(s, Status::Ok | Status::Warning) {
+            for (o, p) in out.iter_mut().zip(raw) {
+                o.clear();
+                if !p.is_null() {
+                    // SAFETY: the FMU returned a NUL-terminated string, valid until its next call.
+                    o.push_str(&unsafe { CStr::from_ptr(p) }.to_string_lossy());
+                }
+            }
+        }
+        s
+    }
+
+    pub fn set_string(&mut self, vrs: &[u32], values: &[String]) -> Result<Status> {
+        assert_eq!(vrs.len(), values.len(), "fmi3SetString: lengths differ");
+        let owned = values
+            .iter()
+            .map(|v| CString::new(v.as_str()))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|_| anyhow!("a String value contains a NUL character"))?;
+        let ptrs: Vec<*const c_char> = owned.iter().map(|c| c.as_ptr()).collect();
+        // SAFETY: both arrays hold vrs.len() elements; the strings live across the call.
+        Ok(Status::from_raw(unsafe {
+            self.binding.fmi3SetString(
+                self.instance,
+                vrs.as_ptr(),
+                vrs.len(),
+                ptrs.as_ptr(),
+                ptrs.len(),
+            )
+        }))
+    }
+}
+
+impl Drop for Instance {
+    fn drop(&mut self) {
+        // SAFETY: the instance is live and freed once; the log it may write to is freed after.
+        unsafe { self.binding.fmi3FreeInstance(self.instance) }
+    }
+}
+
+fn lossy(p: *const c_char) -> String {
+    if p.is_null() {
+        return "(NULL)".to_string();
+    }
+    // SAFETY: a NUL-terminated string from the FMU, alive for this call.
+    unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+}
+
+/// FMI 3.0's logger: kept by the instance's log and shown with its name as target. NULL strings
+/// and unknown statuses are tolerated; no panic may unwind into the FMU.
+unsafe extern "C" fn log_message(
+    environment: binding::fmi3InstanceEnvironment,
+    status: binding::fmi3Status,
+    category: binding::fmi3String,
+    message: binding::fmi3String,
+) {
+    let _ = std::panic::catch_unwind(|| {
+        // SAFETY: the environment is the boxed `Logged` of a live instance (freed after the
+        // instance); an FMU that passes NULL is ignored.
+        let Some(logged) = (unsafe { environment.cast::<Logged>().as_ref() }) else {
+            return;
+        };
+        let level = match Status::from_raw(status) {
+            Status::Ok => log::Level::Info,
+            Status::Warning => log::Level::Warn,
+            Status::Discard => log::Level::Trace,
+            Status::Error | Status::Fatal | Status::Unknown(_) => log::Level::Error,
+        };
+        crate::logging::fmu_message(
+            Some(&logged.lines),
+            &logged.name,
+            level,
+            &lossy(category),
+            &lossy(message),
+        );
+    });
+}

@@ -1,0 +1,512 @@
+//! FMI 3.0 model descriptions, read into the same [`ModelDescription`] as FMI 2.0's so that the
+//! system, the wiring and the observers need no version branches: every FMI 3.0 variable type is
+//! read, and each scalar one travels in the bus class that holds it losslessly (Float32 and Float64
+//! as Real; Int8 to Int32 as Integer; Enumeration; Boolean; String). What cosim does not exchange
+//! yet (Int64, UInt32, UInt64, Binary, clocks, clocked variables, arrays, structural parameters)
+//! is listed in `not_exchanged` with the reason, never dropped in silence. Value references are
+//! unique across all types in FMI 3.0 and are checked to be.
+
+use super::{
+    Causality, EnumerationType, FmiVersion, Interface, ModelDescription, ScalarVariable, VarType,
+    Variability, element, elements, interface_info, number, parse_default_experiment,
+    parse_enumeration, parse_units,
+};
+use anyhow::{Context, Result, bail};
+use roxmltree::Node;
+use std::collections::{HashMap, HashSet};
+
+/// The type elements of FMI 3.0's ModelVariables.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Fmi3Type {
+    Float32,
+    Float64,
+    Int8,
+    UInt8,
+    Int16,
+    UInt16,
+    Int32,
+    UInt32,
+    Int64,
+    UInt64,
+    Boolean,
+    String,
+    Binary,
+    Enumeration,
+    Clock,
+}
+
+impl Fmi3Type {
+    const ALL: [Fmi3Type; 15] = [
+        Fmi3Type::Float32,
+        Fmi3Type::Float64,
+        Fmi3Type::Int8,
+        Fmi3Type::UInt8,
+        Fmi3Type::Int16,
+        Fmi3Type::UInt16,
+        Fmi3Type::Int32,
+        Fmi3Type::UInt32,
+        Fmi3Type::Int64,
+        Fmi3Type::UInt64,
+        Fmi3Type::Boolean,
+        Fmi3Type::String,
+        Fmi3Type::Binary,
+        Fmi3Type::Enumeration,
+        Fmi3Type::Clock,
+    ];
+
+    /// As FMI 3.0 writes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Fmi3Type::Float32 => "Float32",
+            Fmi3Type::Float64 => "Float64",
+            Fmi3Type::Int8 => "Int8",
+            Fmi3Type::UInt8 => "UInt8",
+            Fmi3Type::Int16 => "Int16",
+            Fmi3Type::UInt16 => "UInt16",
+            Fmi3Type::Int32 => "Int32",
+            Fmi3Type::UInt32 => "UInt32",
+            Fmi3Type::Int64 => "Int64",
+            Fmi3Type::UInt64 => "UInt64",
+            Fmi3Type::Boolean => "Boolean",
+            Fmi3Type::String => "String",
+            Fmi3Type::Binary => "Binary",
+            Fmi3Type::Enumeration => "Enumeration",
+            Fmi3Type::Clock => "Clock",
+        }
+    }
+
+    fn parse(tag: &str) -> Option<Fmi3Type> {
+        Fmi3Type::ALL.into_iter().find(|t| t.name() == tag)
+    }
+
+    /// The bus class whose values hold this type's losslessly, where cosim exchanges it.
+    pub fn class(self) -> Option<VarType> {
+        Some(match self {
+            Fmi3Type::Float32 | Fmi3Type::Float64 => VarType::Real,
+            Fmi3Type::Int8
+            | Fmi3Type::UInt8
+            | Fmi3Type::Int16
+            | Fmi3Type::UInt16
+            | Fmi3Type::Int32 => VarType::Integer,
+            Fmi3Type::Enumeration => VarType::Enumeration,
+            Fmi3Type::Boolean => VarType::Boolean,
+            Fmi3Type::String => VarType::String,
+            Fmi3Type::UInt32
+            | Fmi3Type::Int64
+            | Fmi3Type::UInt64
+            | Fmi3Type::Binary
+            | Fmi3Type::Clock => return None,
+        })
+    }
+
+    fn is_float(self) -> bool {
+        matches!(self, Fmi3Type::Float32 | Fmi3Type::Float64)
+    }
+}
+
+/// What a declared type (TypeDefinitions) gives its variables.
+#[derive(Default, Clone)]
+struct Declared {
+    unit: Option<String>,
+    nominal: Option<f64>,
+}
+
+/// One ModelVariables element before it is split into exchanged and not exchanged.
+struct Read<'a, 'i> {
+    node: Node<'a, 'i>,
+    name: String,
+    value_reference: u32,
+    ty: Fmi3Type,
+}
+
+pub(super) fn parse(root: Node) -> Result<ModelDescription> {
+    let co_simulation = element(root, "CoSimulation")
+        .map(|n| interface_info(n, "<CoSimulation>"))
+        .transpose()?;
+    let model_exchange = element(root, "ModelExchange")
+        .map(|n| interface_info(n, "<ModelExchange>"))
+        .transpose()?;
+    let (interface, chosen) = match (&co_simulation, &model_exchange) {
+        (Some(cs), _) => (Interface::CoSimulation, cs.clone()),
+        (None, Some(me)) => (Interface::ModelExchange, me.clone()),
+        (None, None) if element(root, "ScheduledExecution").is_some() => bail!(
+            "the FMU offers FMI 3.0 Scheduled Execution only, which cosim does not run (it runs Co-Simulation and Model Exchange)"
+        ),
+        (None, None) => bail!(
+            "the FMU has neither a <CoSimulation> nor a <ModelExchange> element: it offers no interface cosim runs"
+        ),
+    };
+    let token = root
+        .attribute("instantiationToken")
+        .context("<fmiModelDescription> has no instantiationToken attribute")?
+        .to_string();
+    let units = parse_units(element(root, "UnitDefinitions"))?;
+    let (enumerations, declared) = parse_type_definitions(root)?;
+    let read = read_variables(root)?;
+    let by_vr: HashMap<u32, usize> = read
+        .iter()
+        .enumerate()
+        .map(|(i, r)| (r.value_reference, i))
+        .collect();
+    let mut variables = Vec::new();
+    let mut not_exchanged = Vec::new();
+    // Index in `read` -> index in `variables`, for the exchanged ones.
+    let mut exchanged: HashMap<usize, usize> = HashMap::new();
+    for (i, r) in read.iter().enumerate() {
+        let aliases: Vec<Node> = elements(r.node, "Alias").collect();
+        match scalar(r, &read, &by_vr, &enumerations, &declared)? {
+            Ok(v) => {
+                exchanged.insert(i, variables.len());
+                // An <Alias> is the same value under another name (its displayUnit changes how
+                // a tool shows it, not the value), as FMI 2.0's aliases are.
+                let named: Vec<ScalarVariable> = aliases
+                    .iter()
+                    .map(|a| alias_of(&v, a))
+                    .collect::<Result<_>>()?;
+                variables.push(v);
+                variables.extend(named);
+            }
+            Err(why) => {
+                for a in &aliases {
+                    let alias = a.attribute("name").unwrap_or("");
+                    not_exchanged
+                        .push((alias.to_string(), format!("an alias of {}, {why}", r.name)));
+                }
+                not_exchanged.push((r.name.clone(), why));
+            }
+        }
+    }
+    // `derivative` was read as an index into `read`: the state's index in `variables`, or none
+    // where the state is not exchanged (the derivative's own entry says it had one).
+    let had_derivative: Vec<bool> = variables.iter().map(|v| v.derivative.is_some()).collect();
+    for v in &mut variables {
+        v.derivative = v.derivative.and_then(|r| exchanged.get(&r).copied());
+    }
+    let mut names = HashSet::new();
+    for n in variables
+        .iter()
+        .map(|v| &v.name)
+        .chain(not_exchanged.iter().map(|(n, _)| n))
+    {
+        if !names.insert(n) {
+            bail!("two variables (or aliases) are named {n}");
+        }
+    }
+    let index_of_vr = |vr: u32| by_vr.get(&vr).and_then(|i| exchanged.get(i)).copied();
+    let structure = element(root, "ModelStructure");
+    let outputs = parse_outputs(structure, &variables, &by_vr, &index_of_vr)?;
+    let mut states = Vec::new();
+    for u in structure
+        .into_iter()
+        .flat_map(|s| elements(s, "ContinuousStateDerivative"))
+    {
+        let vr = structure_vr(u, "ContinuousStateDerivative", &by_vr)?;
+        if let Some(d) = index_of_vr(vr) {
+            if !had_derivative[d] {
+                bail!(
+                    "ModelStructure/ContinuousStateDerivative valueReference=\"{vr}\" names {}, which has no derivative attribute",
+                    variables[d].name
+                );
+            }
+            if let Some(state) = variables[d].derivative {
+                states.push((state, d));
+            }
+        }
+    }
+    let number_of_event_indicators = structure
+        .into_iter()
+        .flat_map(|s| elements(s, "EventIndicator"))
+        .count();
+    Ok(ModelDescription {
+        fmi_version: FmiVersion::V3,
+        model_name: root.attribute("modelName").unwrap_or("").to_string(),
+        model_identifier: chosen.model_identifier,
+        guid: token,
+        generation_tool: root.attribute("generationTool").unwrap_or("").to_string(),
+        description: root.attribute("description").unwrap_or("").to_string(),
+        interface,
+        co_simulation,
+        model_exchange,
+        capabilities: chosen.capabilities,
+        number_of_event_indicators,
+        states,
+        variables,
+        enumerations,
+        units,
+        outputs,
+        default_experiment: parse_default_experiment(root)?,
+        violations: Vec::new(),
+        not_exchanged,
+    })
+}
+
+/// Enumeration types, and the unit and nominal of each Float32Type/Float64Type.
+fn parse_type_definitions(root: Node) -> Result<(Vec<EnumerationType>, HashMap<String, Declared>)> {
+    let mut enumerations = Vec::new();
+    let mut declared = HashMap::new();
+    for t in element(root, "TypeDefinitions")
+        .into_iter()
+        .flat_map(|d| d.children().filter(|n| n.is_element()))
+    {
+        let tag = t.tag_name().name();
+        let name = t
+            .attribute("name")
+            .with_context(|| format!("TypeDefinitions: a <{tag}> has no name"))?;
+        match tag {
+            "EnumerationType" => enumerations.push(parse_enumeration(t, name)?),
+            "Float32Type" | "Float64Type" => {
+                let what = format!("type {name}");
+                declared.insert(
+                    name.to_string(),
+                    Declared {
+                        unit: t.attribute("unit").map(str::to_string),
+                        nominal: number(t, "nominal", &what)?,
+                    },
+                );
+            }
+            _ => {}
+        }
+    }
+    Ok((enumerations, declared))
+}
+
+fn read_variables<'a, 'i>(root: Node<'a, 'i>) -> Result<Vec<Read<'a, 'i>>> {
+    let mut read = Vec::new();
+    let (mut names, mut vrs) = (HashSet::new(), HashMap::new());
+    for (i, node) in element(root, "ModelVariables")
+        .into_iter()
+        .flat_map(|l| l.children().filter(|n| n.is_element()))
+        .enumerate()
+    {
+        let tag = node.tag_name().name();
+        let name = node
+            .attribute("name")
+            .with_context(|| format!("variable number {} (<{tag}>) has no name", i + 1))?
+            .to_string();
+        let what = format!("variable {name}");
+        let ty = Fmi3Type::parse(tag).with_context(|| {
+            format!("{what}: <{tag}> is not an FMI 3.0 variable type (Float64, Int32, Boolean, String, Binary, Enumeration, Clock, ...)")
+        })?;
+        let value_reference = number::<u32>(node, "valueReference", &what)?
+            .with_context(|| format!("{what} has no valueReference attribute"))?;
+        if !names.insert(name.clone()) {
+            bail!("two variables are named {name}");
+        }
+        if let Some(other) = vrs.insert(value_reference, name.clone()) {
+            bail!(
+                "{what}: valueReference=\"{value_reference}\" is also {other}'s (FMI 3.0 value references are unique)"
+            );
+        }
+        read.push(Read {
+            node,
+            name,
+            value_reference,
+            ty,
+        });
+    }
+    Ok(read)
+}
+
+/// A variable cosim exchanges, or why it does not (yet).
+fn scalar(
+    r: &Read,
+    read: &[Read],
+    by_vr: &HashMap<u32, usize>,
+    enumerations: &[EnumerationType],
+    declared: &HashMap<String, Declared>,
+) -> Result<std::result::Result<ScalarVariable, String>> {
+    let node = r.node;
+    let what = format!("variable {}", r.name);
+    let causality = match node.attribute("causality").unwrap_or("local") {
+        "parameter" => Causality::Parameter,
+        "calculatedParameter" => Causality::CalculatedParameter,
+        "input" => Causality::Input,
+        "output" => Causality::Output,
+        "local" => Causality::Local,
+        "independent" => Causality::Independent,
+        "structuralParameter" => {
+            return Ok(Err(format!(
+                "a structural parameter ({}), set only in Configuration Mode, which cosim does not enter",
+                r.ty.name()
+            )));
+        }
+        other => bail!("{what}: causality=\"{other}\" is not an FMI 3.0 causality"),
+    };
+    let variability = match node.attribute("variability") {
+        Some("constant") => Variability::Constant,
+        Some("fixed") => Variability::Fixed,
+        Some("tunable") => Variability::Tunable,
+        Some("discrete") => Variability::Discrete,
+        Some("continuous") => Variability::Continuous,
+        None if r.ty.is_float() => Variability::Continuous,
+        None => Variability::Discrete,
+        Some(other) => bail!("{what}: variability=\"{other}\" is not an FMI 3.0 variability"),
+    };
+    let dimensions: Vec<Node> = elements(node, "Dimension").collect();
+    if !dimensions.is_empty() {
+        let shape: Vec<String> = dimensions
+            .iter()
+            .map(|d| dimension(d, read, by_vr, &what))
+            .collect::<Result<_>>()?;
+        return Ok(Err(format!(
+            "an array ({} [{}]); cosim does not exchange arrays yet",
+            r.ty.name(),
+            shape.join(", ")
+        )));
+    }
+    if let Some(clocks) = node.attribute("clocks") {
+        return Ok(Err(format!(
+            "a {} clocked by `{clocks}`; cosim does not activate clocks yet",
+            r.ty.name()
+        )));
+    }
+    let Some(class) = r.ty.class() else {
+        return Ok(Err(format!(
+            "type {}; cosim does not exchange {} values yet",
+            r.ty.name(),
+            r.ty.name()
+        )));
+    };
+    let declared_type = node.attribute("declaredType").map(str::to_string);
+    let from_type = declared_type
+        .as_ref()
+        .and_then(|t| declared.get(t))
+        .cloned()
+        .unwrap_or_default();
+    if class == VarType::Enumeration {
+        let t = declared_type
+            .as_deref()
+            .with_context(|| format!("{what}: <Enumeration> has no declaredType"))?;
+        if !enumerations.iter().any(|e| e.name == t) {
+            bail!("{what}: declaredType=\"{t}\" is not an EnumerationType in TypeDefinitions");
+        }
+    }
+    let start = match node.attribute("start") {
+        Some(s) => Some(s.to_string()),
+        None => element(node, "Start")
+            .and_then(|s| s.attribute("value"))
+            .map(str::to_string),
+    };
+    let derivative = match number::<u32>(node, "derivative", &what)? {
+        None => None,
+        Some(vr) => Some(*by_vr.get(&vr).with_context(|| {
+            format!("{what}: derivative=\"{vr}\" is no variable's valueReference")
+        })?),
+    };
+    Ok(Ok(ScalarVariable {
+        name: r.name.clone(),
+        value_reference: r.value_reference,
+        var_type: class,
+        causality,
+        variability,
+        initial: node.attribute("initial").map(str::to_string),
+        start,
+        unit: node
+            .attribute("unit")
+            .map(str::to_string)
+            .or(from_type.unit),
+        declared_type,
+        description: node.attribute("description").map(str::to_string),
+        // An index into `read` for now; `parse` makes it one into `variables`.
+        derivative,
+        nominal: number(node, "nominal", &what)?.or(from_type.nominal),
+        fmi3_type: Some(r.ty),
+    }))
+}
+
+fn alias_of(v: &ScalarVariable, a: &Node) -> Result<ScalarVariable> {
+    let name = a
+        .attribute("name")
+        .with_context(|| format!("variable {}: an <Alias> has no name", v.name))?;
+    Ok(ScalarVariable {
+        name: name.to_string(),
+        description: a.attribute("description").map(str::to_string),
+        ..v.clone()
+    })
+}
+
+/// A `<Dimension>`: its fixed size, or the structural parameter that sets it.
+fn dimension(d: &Node, read: &[Read], by_vr: &HashMap<u32, usize>, what: &str) -> Result<String> {
+    if let Some(n) = number::<u64>(*d, "start", what)? {
+        return Ok(n.to_string());
+    }
+    let vr = number::<u32>(*d, "valueReference", what)?
+        .with_context(|| format!("{what}: a <Dimension> has neither start nor valueReference"))?;
+    let i = by_vr.get(&vr).with_context(|| {
+        format!("{what}: <Dimension valueReference=\"{vr}\"> names no variable")
+    })?;
+    Ok(read[*i].name.clone())
+}
+
+fn structure_vr(u: Node, list: &str, by_vr: &HashMap<u32, usize>) -> Result<u32> {
+    let raw = u.attribute("valueReference").unwrap_or("");
+    raw.trim()
+        .parse::<u32>()
+        .ok()
+        .filter(|vr| by_vr.contains_key(vr))
+        .with_context(|| {
+            format!("ModelStructure/{list}: valueReference=\"{raw}\" names no variable")
+        })
+}
+
+/// ModelStructure Outputs with their dependencies (as variable indices of exchanged inputs); the
+/// outputs it leaves out depend on every input (the safe reading).
+fn parse_outputs(
+    structure: Option<Node>,
+    variables: &[ScalarVariable],
+    by_vr: &HashMap<u32, usize>,
+    index_of_vr: &dyn Fn(u32) -> Option<usize>,
+) -> Result<Vec<(usize, Vec<usize>)>> {
+    let inputs: Vec<usize> = (0..variables.len())
+        .filter(|&i| variables[i].causality == Causality::Input)
+        .collect();
+    let mut outputs = Vec::new();
+    for u in structure.into_iter().flat_map(|s| elements(s, "Output")) {
+        let vr = structure_vr(u, "Output", by_vr)?;
+        let Some(index) = index_of_vr(vr) else {
+            continue;
+        };
+        let v = &variables[index];
+        if v.causality != Causality::Output {
+            bail!(
+                "ModelStructure/Output valueReference=\"{vr}\" names {}, which is {}, not an output",
+                v.name,
+                v.causality.name()
+            );
+        }
+        let deps = match u.attribute("dependencies") {
+            None => inputs.clone(),
+            Some(list) => {
+                let mut deps = Vec::new();
+                for d in list.split_whitespace() {
+                    let dep = d
+                        .parse::<u32>()
+                        .ok()
+                        .filter(|d| by_vr.contains_key(d))
+                        .with_context(|| {
+                            format!(
+                                "ModelStructure/Output: output {} has dependencies=\"{list}\", and `{d}` names no variable",
+                                v.name
+                            )
+                        })?;
+                    if let Some(i) = index_of_vr(dep)
+                        && variables[i].causality == Causality::Input
+                    {
+                        deps.push(i);
+                    }
+                }
+                deps
+            }
+        };
+        outputs.push((index, deps));
+    }
+    for (i, v) in variables.iter().enumerate() {
+        if v.causality == Causality::Output && !outputs.iter().any(|(o, _)| *o == i) {
+            outputs.push((i, inputs.clone()));
+        }
+    }
+    Ok(outputs)
+}
+
+#[cfg(test)]
+mod tests;
