@@ -19,8 +19,12 @@ HEAD = ('<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1
         '<ssd:System name="T"><ssd:Elements>')
 
 
-def reference(name):
-    return thirdparty(f"reference-fmus/{name}.fmu")
+def reference(name, folder="reference-fmus"):
+    """A Reference FMU: `reference-fmus` holds the FMI 2.0 ones, `reference-fmus-3` the FMI 3.0 ones."""
+    return thirdparty(f"{folder}/{name}.fmu")
+
+
+BOTH = pytest.mark.parametrize("folder", ["reference-fmus", "reference-fmus-3"])
 
 
 def write_ssd(path, components, connections=""):
@@ -68,19 +72,21 @@ def on_grid(result, times):
 RTOL = 1e-8
 
 
+@BOTH
 @pytest.mark.parametrize("name,variables,stop", [
     ("Dahlquist", ["x"], 10.0),
     ("VanDerPol", ["x0", "x1"], 20.0),
     ("BouncingBall", ["h", "v"], 3.0),
 ])
-def test_reference_fmus_agree_with_fmpy_cvode(cosim, tmp_path, name, variables, stop):
-    ssd = write_ssd(tmp_path / "s.ssd", [("m", reference(name), "ModelExchange", {})])
+def test_reference_fmus_agree_with_fmpy_cvode(cosim, tmp_path, name, variables, stop, folder):
+    fmu = reference(name, folder)
+    ssd = write_ssd(tmp_path / "s.ssd", [("m", fmu, "ModelExchange", {})])
     p = run(cosim, ssd, tmp_path / "out.csv", stop, 0.1, "--rtol", repr(RTOL))
     assert "m: Model Exchange, Dormand-Prince 5(4)" in p.stdout
     ours = columns(tmp_path / "out.csv")
     # CVode's global error on these is 10^2..10^3 times its rtol (measured: VanDerPol at rtol 1e-8
     # is 6e-6 off), ours about 25 times: the reference runs at a tolerance 1000 times tighter.
-    theirs = simulate_fmu(reference(name), fmi_type="ModelExchange", solver="CVode",
+    theirs = simulate_fmu(fmu, fmi_type="ModelExchange", solver="CVode",
                           relative_tolerance=RTOL / 1000, stop_time=stop, output_interval=0.1, output=variables)
     rows = on_grid(theirs, ours["time"])
     for v in variables:
@@ -90,11 +96,13 @@ def test_reference_fmus_agree_with_fmpy_cvode(cosim, tmp_path, name, variables, 
         assert worst <= 1.0, f"{name}.{v}: {worst:.2f} of the bound 50 rtol"
 
 
-def test_bouncing_ball_bounces_when_fmpy_and_the_closed_form_say(cosim, tmp_path):
-    ssd = write_ssd(tmp_path / "s.ssd", [("ball", reference("BouncingBall"), "ModelExchange", {})])
+@BOTH
+def test_bouncing_ball_bounces_when_fmpy_and_the_closed_form_say(cosim, tmp_path, folder):
+    ball = reference("BouncingBall", folder)
+    ssd = write_ssd(tmp_path / "s.ssd", [("ball", ball, "ModelExchange", {})])
     p = run(cosim, ssd, tmp_path / "out.csv", 2.5, 0.1, "--rtol", "1e-8")
     ours = [float(t) for t in re.findall(r"ball: state event at t = (\S+)", p.stderr)]
-    theirs = simulate_fmu(reference("BouncingBall"), fmi_type="ModelExchange", solver="CVode",
+    theirs = simulate_fmu(ball, fmi_type="ModelExchange", solver="CVode",
                           relative_tolerance=1e-10, stop_time=2.5, output_interval=0.1, record_events=True)
     times = theirs["time"]
     events = sorted({times[i] for i in range(1, len(times)) if times[i] == times[i - 1]})
@@ -106,11 +114,13 @@ def test_bouncing_ball_bounces_when_fmpy_and_the_closed_form_say(cosim, tmp_path
     assert abs(ours[1] - (first + 2 * 0.7 * math.sqrt(2 * 9.81) / 9.81)) < 1e-8
 
 
-def test_stair_steps_exactly_at_its_time_events(cosim, tmp_path):
-    ssd = write_ssd(tmp_path / "s.ssd", [("s", reference("Stair"), "ModelExchange", {})])
+@BOTH
+def test_stair_steps_exactly_at_its_time_events(cosim, tmp_path, folder):
+    stair = reference("Stair", folder)
+    ssd = write_ssd(tmp_path / "s.ssd", [("s", stair, "ModelExchange", {})])
     run(cosim, ssd, tmp_path / "out.csv", 10.0, 0.25)
     ours = columns(tmp_path / "out.csv")
-    theirs = simulate_fmu(reference("Stair"), fmi_type="ModelExchange", stop_time=10.0, output_interval=0.25)
+    theirs = simulate_fmu(stair, fmi_type="ModelExchange", stop_time=10.0, output_interval=0.25)
     assert list(ours["s.counter"]) == [r["counter"] for r in on_grid(theirs, ours["time"])]
     # The counter steps at every whole second, exactly there.
     assert list(ours["s.counter"]) == [min(int(t) + 1, 10) for t in ours["time"]]
@@ -145,8 +155,10 @@ def test_the_plant_as_model_exchange_matches_its_exact_step(cosim, plant_fmu, tm
     assert beta[-1] == pytest.approx(0.7, abs=1e-9)
 
 
-def test_the_closed_loop_with_a_model_exchange_plant_equals_the_all_cs_loop(cosim, plant_fmu, tmp_path):
-    ssp = ROOT / "target" / "fmu" / "SphereRobot.ssp"
+@pytest.mark.parametrize("fmi", ["", "fmi3"])
+def test_the_closed_loop_with_a_model_exchange_plant_equals_the_all_cs_loop(cosim, plant_fmu, plant3_fmu, tmp_path,
+                                                                           fmi):
+    ssp = ROOT / "target" / "fmu" / fmi / "SphereRobot.ssp"
     common = ["--rtol", "1e-10"]
     run(cosim, ssp, tmp_path / "cs.csv", 60.0, 0.01, *common)
     p = run(cosim, ssp, tmp_path / "me.csv", 60.0, 0.01, "--interface", "plant=me", *common)

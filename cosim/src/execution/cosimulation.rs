@@ -1,6 +1,7 @@
 //! An FMI 2.0 Co-Simulation FMU as a slave: its own solver, one `fmi2DoStep` per communication step.
 
-use super::fmu2::{Fmu2, fmi2_shared};
+use super::fmu_calls::{FmuCalls, delegate_calls};
+use super::fmu2::Fmu2;
 use super::slave::{Slave, Terminated};
 use crate::fmi2::Status;
 use anyhow::Result;
@@ -16,7 +17,11 @@ impl CoSimulation2 {
 }
 
 impl Slave for CoSimulation2 {
-    fmi2_shared!();
+    delegate_calls!();
+
+    fn reset(&mut self) -> Result<()> {
+        self.fmu.reset()
+    }
 
     fn exit_initialization(&mut self, t0: f64, _: Option<f64>, _: Option<f64>) -> Result<()> {
         self.fmu.exit_initialization(t0)

@@ -1,6 +1,7 @@
 //! An FMI 2.0 instance as both FMI 2.0 slaves use it: unpacked, instantiated for the interface its
 //! model description was narrowed to, and the status check of every call.
 
+use super::fmu_calls::{DiscreteStates, FmuCalls, ModelExchangeCalls};
 use crate::fmi2::{Instance, Status};
 use crate::system::model_description::ModelDescription;
 use anyhow::{Result, anyhow};
@@ -52,94 +53,165 @@ impl Fmu2 {
             &self.instance.log().recent(),
         )
     }
+}
 
-    /// What both interfaces do the same way: the experiment, initialization mode, reset, terminate.
-    pub(super) fn setup(&mut self, tolerance: Option<f64>, t0: f64, stop: f64) -> Result<()> {
+impl FmuCalls for Fmu2 {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn model_identifier(&self) -> &str {
+        &self.model_identifier
+    }
+
+    #[inline]
+    fn get_real(&mut self, vrs: &[u32], out: &mut [f64], t: f64) -> Result<()> {
+        let r = self.instance.get_real(vrs, out);
+        self.check("fmi2GetReal", t, r)
+    }
+
+    #[inline]
+    fn get_integer(&mut self, vrs: &[u32], out: &mut [i32], t: f64) -> Result<()> {
+        let r = self.instance.get_integer(vrs, out);
+        self.check("fmi2GetInteger", t, r)
+    }
+
+    #[inline]
+    fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32], t: f64) -> Result<()> {
+        let r = self.instance.get_boolean(vrs, out);
+        self.check("fmi2GetBoolean", t, r)
+    }
+
+    fn get_string(&mut self, vrs: &[u32], out: &mut [String], t: f64) -> Result<()> {
+        let r = self.instance.get_string(vrs, out);
+        self.check("fmi2GetString", t, r)
+    }
+
+    #[inline]
+    fn set_real(&mut self, vrs: &[u32], values: &[f64], t: f64) -> Result<()> {
+        let r = self.instance.set_real(vrs, values);
+        self.check("fmi2SetReal", t, r)
+    }
+
+    #[inline]
+    fn set_integer(&mut self, vrs: &[u32], values: &[i32], t: f64) -> Result<()> {
+        let r = self.instance.set_integer(vrs, values);
+        self.check("fmi2SetInteger", t, r)
+    }
+
+    #[inline]
+    fn set_boolean(&mut self, vrs: &[u32], values: &[i32], t: f64) -> Result<()> {
+        let r = self.instance.set_boolean(vrs, values);
+        self.check("fmi2SetBoolean", t, r)
+    }
+
+    fn set_string(&mut self, vrs: &[u32], values: &[String], t: f64) -> Result<()> {
+        let r = self.instance.set_string(vrs, values)?;
+        self.check("fmi2SetString", t, r)
+    }
+
+    fn setup(&mut self, tolerance: Option<f64>, t0: f64, stop: f64) -> Result<()> {
         let r = self.instance.setup_experiment(tolerance, t0, stop);
         self.check("fmi2SetupExperiment", t0, r)
     }
 
-    pub(super) fn enter_initialization(&mut self, t0: f64) -> Result<()> {
+    fn enter_initialization(&mut self, t0: f64) -> Result<()> {
         let r = self.instance.enter_initialization_mode();
         self.check("fmi2EnterInitializationMode", t0, r)
     }
 
-    pub(super) fn exit_initialization(&mut self, t0: f64) -> Result<()> {
+    fn exit_initialization(&mut self, t0: f64) -> Result<()> {
         let r = self.instance.exit_initialization_mode();
         self.check("fmi2ExitInitializationMode", t0, r)
     }
 
-    pub(super) fn reset(&mut self) -> Result<()> {
+    fn reset(&mut self) -> Result<()> {
         let r = self.instance.reset();
         self.check("fmi2Reset", 0.0, r)?;
         self.instance.log().clear();
         Ok(())
     }
 
-    pub(super) fn terminate(&mut self, t: f64) -> Result<()> {
+    fn terminate(&mut self, t: f64) -> Result<()> {
         let r = self.instance.terminate();
         self.check("fmi2Terminate", t, r)
     }
 }
 
-/// The `Slave` functions both FMI 2.0 interfaces share, for a slave whose `fmu` field is its
-/// [`Fmu2`]: one checked fmi2Get/fmi2Set call per value function, and the experiment,
-/// initialization mode, reset and terminate as [`Fmu2`] does them.
-macro_rules! fmi2_shared {
-    () => {
-        fn setup(&mut self, tolerance: Option<f64>, t0: f64, stop: f64) -> anyhow::Result<()> {
-            self.fmu.setup(tolerance, t0, stop)
-        }
-        fn enter_initialization(&mut self, t0: f64) -> anyhow::Result<()> {
-            self.fmu.enter_initialization(t0)
-        }
-        fn reset(&mut self) -> anyhow::Result<()> {
-            self.fmu.reset()
-        }
-        fn terminate(&mut self, t: f64) -> anyhow::Result<()> {
-            self.fmu.terminate(t)
-        }
-        #[inline]
-        fn get_real(&mut self, vrs: &[u32], out: &mut [f64], t: f64) -> anyhow::Result<()> {
-            let r = self.fmu.instance.get_real(vrs, out);
-            self.fmu.check("fmi2GetReal", t, r)
-        }
-        #[inline]
-        fn get_integer(&mut self, vrs: &[u32], out: &mut [i32], t: f64) -> anyhow::Result<()> {
-            let r = self.fmu.instance.get_integer(vrs, out);
-            self.fmu.check("fmi2GetInteger", t, r)
-        }
-        #[inline]
-        fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32], t: f64) -> anyhow::Result<()> {
-            let r = self.fmu.instance.get_boolean(vrs, out);
-            self.fmu.check("fmi2GetBoolean", t, r)
-        }
-        fn get_string(&mut self, vrs: &[u32], out: &mut [String], t: f64) -> anyhow::Result<()> {
-            let r = self.fmu.instance.get_string(vrs, out);
-            self.fmu.check("fmi2GetString", t, r)
-        }
-        #[inline]
-        fn set_real(&mut self, vrs: &[u32], values: &[f64], t: f64) -> anyhow::Result<()> {
-            let r = self.fmu.instance.set_real(vrs, values);
-            self.fmu.check("fmi2SetReal", t, r)
-        }
-        #[inline]
-        fn set_integer(&mut self, vrs: &[u32], values: &[i32], t: f64) -> anyhow::Result<()> {
-            let r = self.fmu.instance.set_integer(vrs, values);
-            self.fmu.check("fmi2SetInteger", t, r)
-        }
-        #[inline]
-        fn set_boolean(&mut self, vrs: &[u32], values: &[i32], t: f64) -> anyhow::Result<()> {
-            let r = self.fmu.instance.set_boolean(vrs, values);
-            self.fmu.check("fmi2SetBoolean", t, r)
-        }
-        fn set_string(&mut self, vrs: &[u32], values: &[String], t: f64) -> anyhow::Result<()> {
-            let r = self.fmu.instance.set_string(vrs, values)?;
-            self.fmu.check("fmi2SetString", t, r)
-        }
-    };
+impl ModelExchangeCalls for Fmu2 {
+    const GET_DERIVATIVES: &'static str = "fmi2GetDerivatives";
+    const UPDATE_DISCRETE_STATES: &'static str = "fmi2NewDiscreteStates";
+    const UPDATE_AGAIN_FLAG: &'static str = "newDiscreteStatesNeeded";
+    const TERMINATED_IN_UPDATE: &'static str = "terminateSimulation from fmi2NewDiscreteStates";
+    const TERMINATED_IN_COMPLETED_STEP: &'static str =
+        "terminateSimulation from fmi2CompletedIntegratorStep";
+
+    /// FMI 2.0 states them in the model description.
+    fn sizes(&mut self, declared: (usize, usize), _t: f64) -> Result<(usize, usize)> {
+        Ok(declared)
+    }
+
+    #[inline]
+    fn set_time(&mut self, t: f64) -> Result<()> {
+        let r = self.instance.set_time(t);
+        self.check("fmi2SetTime", t, r)
+    }
+
+    #[inline]
+    fn set_continuous_states(&mut self, x: &[f64], t: f64) -> Result<()> {
+        let r = self.instance.set_continuous_states(x);
+        self.check("fmi2SetContinuousStates", t, r)
+    }
+
+    fn get_continuous_states(&mut self, x: &mut [f64], t: f64) -> Result<()> {
+        let r = self.instance.get_continuous_states(x);
+        self.check("fmi2GetContinuousStates", t, r)
+    }
+
+    #[inline]
+    fn get_derivatives(&mut self, dx: &mut [f64], t: f64) -> Result<()> {
+        let r = self.instance.get_derivatives(dx);
+        self.check("fmi2GetDerivatives", t, r)
+    }
+
+    #[inline]
+    fn get_event_indicators(&mut self, z: &mut [f64], t: f64) -> Result<()> {
+        let r = self.instance.get_event_indicators(z);
+        self.check("fmi2GetEventIndicators", t, r)
+    }
+
+    fn get_nominals(&mut self, x: &mut [f64], t: f64) -> Result<()> {
+        let r = self.instance.get_nominals(x);
+        self.check("fmi2GetNominalsOfContinuousStates", t, r)
+    }
+
+    fn enter_event_mode(&mut self, t: f64) -> Result<()> {
+        let r = self.instance.enter_event_mode();
+        self.check("fmi2EnterEventMode", t, r)
+    }
+
+    fn update_discrete_states(&mut self, t: f64) -> Result<DiscreteStates> {
+        let (r, info) = self.instance.new_discrete_states();
+        self.check("fmi2NewDiscreteStates", t, r)?;
+        Ok(DiscreteStates {
+            again: info.again,
+            terminate: info.terminate,
+            nominals_changed: info.nominals_changed,
+            next_time_event: info.next_time_event,
+        })
+    }
+
+    fn enter_continuous_time_mode(&mut self, t: f64) -> Result<()> {
+        let r = self.instance.enter_continuous_time_mode();
+        self.check("fmi2EnterContinuousTimeMode", t, r)
+    }
+
+    fn completed_integrator_step(&mut self, t: f64) -> Result<(bool, bool)> {
+        let (r, event, terminate) = self.instance.completed_integrator_step();
+        self.check("fmi2CompletedIntegratorStep", t, r)?;
+        Ok((event, terminate))
+    }
 }
-pub(super) use fmi2_shared;
 
 /// Instantiate the FMI 2.0 binary `library` of the unpacked `dir` for `md`'s interface.
 pub(super) fn open(

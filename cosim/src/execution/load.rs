@@ -4,7 +4,8 @@
 use super::cosimulation::CoSimulation2;
 use super::cosimulation3::CoSimulation3;
 use super::fmu2;
-use super::model_exchange::ModelExchange2;
+use super::fmu3::Fmu3;
+use super::model_exchange::ModelExchange;
 use super::slave::{Choice, Slave};
 use crate::fmi2::archive;
 use crate::system::files::{self, FileKind};
@@ -62,15 +63,15 @@ pub(super) fn load(
         )?)),
         (FmiVersion::V2, Interface::ModelExchange) => {
             let fmu = fmu2::open(name, &library, dir, &md, logging)?;
-            Box::new(ModelExchange2::new(fmu, &md))
+            Box::new(ModelExchange::new(fmu, &md))
         }
-        (FmiVersion::V3, Interface::CoSimulation) => {
-            Box::new(CoSimulation3::open(name, &library, dir, &md, logging)?)
+        (FmiVersion::V3, Interface::CoSimulation) => Box::new(CoSimulation3::new(Fmu3::open(
+            name, &library, dir, &md, logging,
+        )?)),
+        (FmiVersion::V3, Interface::ModelExchange) => {
+            let fmu = Fmu3::open(name, &library, dir, &md, logging)?;
+            Box::new(ModelExchange::new(fmu, &md))
         }
-        (FmiVersion::V3, Interface::ModelExchange) => bail!(
-            "component {name} ({}): cosim does not run FMI 3.0 Model Exchange yet; choose its Co-Simulation interface (--interface cs)",
-            md.model_identifier
-        ),
     };
     Ok((md, slave))
 }

@@ -7,6 +7,8 @@ mod cosimulation;
 mod cosimulation3;
 mod exchange;
 mod fmu2;
+mod fmu3;
+mod fmu_calls;
 mod load;
 mod member;
 mod model_exchange;

@@ -1,30 +1,31 @@
-//! An FMI 2.0 Model Exchange FMU as a co-simulation slave: integrated by the embedded solver over
-//! each communication step with its inputs held, with state events (event-indicator sign changes
-//! located on the solver's dense output), time events (`nextEventTime`), step events (from
-//! `fmi2CompletedIntegratorStep`) and the event iteration, as FMI 2.0 chapter 3 describes.
+//! A Model Exchange FMU (FMI 2.0 or 3.0) as a co-simulation slave: integrated by the embedded
+//! solver over each communication step with its inputs held, with state events (event-indicator
+//! sign changes located on the solver's dense output), time events (`nextEventTime`), step events
+//! (from the completed-integrator-step call) and the event iteration, as chapter 3 of both
+//! standards describes.
 
-use super::fmu2::{Fmu2, fmi2_shared};
+use super::fmu_calls::{ModelExchangeCalls, delegate_calls};
 use super::slave::{Slave, Terminated};
 use super::tolerance::DEFAULT_ME_RTOL;
 use crate::solver::{Dopri5, Rhs, Stats};
 use crate::system::model_description::ModelDescription;
 use anyhow::{Result, anyhow, bail};
 
-/// Rounds of `fmi2NewDiscreteStates` before an event iteration counts as not settling.
+/// Rounds of the discrete-state update before an event iteration counts as not settling.
 const MAX_EVENT_ROUNDS: usize = 100;
 
 /// A Model Exchange instance and, from the end of its initialization on, its integration state.
-pub(super) struct ModelExchange2 {
-    fmu: Fmu2,
+pub(super) struct ModelExchange<F> {
+    fmu: F,
     /// The state derivatives' names, in the order of the state vector (for messages).
     derivative_names: Vec<String>,
     event_indicators: usize,
     continuous: Option<Continuous>,
 }
 
-impl ModelExchange2 {
-    pub(super) fn new(fmu: Fmu2, md: &ModelDescription) -> ModelExchange2 {
-        ModelExchange2 {
+impl<F: ModelExchangeCalls> ModelExchange<F> {
+    pub(super) fn new(fmu: F, md: &ModelDescription) -> ModelExchange<F> {
+        ModelExchange {
             fmu,
             derivative_names: md
                 .states
@@ -37,8 +38,12 @@ impl ModelExchange2 {
     }
 }
 
-impl Slave for ModelExchange2 {
-    fmi2_shared!();
+impl<F: ModelExchangeCalls> Slave for ModelExchange<F> {
+    delegate_calls!();
+
+    fn reset(&mut self) -> Result<()> {
+        self.fmu.reset()
+    }
 
     fn exit_initialization(
         &mut self,
@@ -48,7 +53,12 @@ impl Slave for ModelExchange2 {
     ) -> Result<()> {
         self.fmu.exit_initialization(t0)?;
         let rtol = tolerance.unwrap_or(DEFAULT_ME_RTOL);
-        let (nx, nz) = (self.derivative_names.len(), self.event_indicators);
+        let declared = (self.derivative_names.len(), self.event_indicators);
+        let (nx, nz) = self.fmu.sizes(declared, t0)?;
+        if nx != self.derivative_names.len() {
+            // Array states (FMI 3.0): the model description names fewer than the FMU has.
+            self.derivative_names = (0..nx).map(|i| format!("derivative [{i}]")).collect();
+        }
         self.continuous = Some(Continuous::start(self, nx, nz, t0, rtol, atol)?);
         Ok(())
     }
@@ -58,8 +68,7 @@ impl Slave for ModelExchange2 {
     }
 
     fn before_inputs(&mut self, t: f64) -> Result<()> {
-        let r = self.fmu.instance.enter_event_mode();
-        self.fmu.check("fmi2EnterEventMode", t, r)
+        self.fmu.enter_event_mode(t)
     }
 
     fn after_inputs(&mut self, t: f64) -> Result<()> {
@@ -76,19 +85,19 @@ impl Slave for ModelExchange2 {
     }
 }
 
-impl ModelExchange2 {
+impl<F: ModelExchangeCalls> ModelExchange<F> {
     /// `f` on the integration state and the instance, the state taken out for the call.
     #[inline]
     fn with_continuous(
         &mut self,
         t: f64,
-        f: impl FnOnce(&mut Continuous, &mut ModelExchange2) -> Result<()>,
+        f: impl FnOnce(&mut Continuous, &mut ModelExchange<F>) -> Result<()>,
     ) -> Result<()> {
         let Some(mut c) = self.continuous.take() else {
             bail!(
                 "{} ({}): internal: t = {t} before the end of initialization",
-                self.fmu.name,
-                self.fmu.model_identifier
+                self.fmu.name(),
+                self.fmu.model_identifier()
             );
         };
         let result = f(&mut c, self);
@@ -111,21 +120,21 @@ struct Continuous {
 }
 
 /// The FMU as the solver's right-hand side: set time and states, get the derivatives.
-struct FmuRhs<'a> {
-    me: &'a mut ModelExchange2,
+struct FmuRhs<'a, F> {
+    me: &'a mut ModelExchange<F>,
 }
 
-impl Rhs for FmuRhs<'_> {
+impl<F: ModelExchangeCalls> Rhs for FmuRhs<'_, F> {
     fn derivatives(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<()> {
         let me = &mut *self.me;
         put(me, t, x)?;
-        let r = me.fmu.instance.get_derivatives(dx);
-        me.fmu.check("fmi2GetDerivatives", t, r)?;
+        me.fmu.get_derivatives(dx, t)?;
         if let Some(i) = dx.iter().position(|d| !d.is_finite()) {
             bail!(
-                "{} ({}): fmi2GetDerivatives at t = {t} returned {} = {}: the derivatives must be finite",
-                me.fmu.name,
-                me.fmu.model_identifier,
+                "{} ({}): {} at t = {t} returned {} = {}: the derivatives must be finite",
+                me.fmu.name(),
+                me.fmu.model_identifier(),
+                F::GET_DERIVATIVES,
                 me.derivative_names[i],
                 dx[i]
             );
@@ -135,11 +144,9 @@ impl Rhs for FmuRhs<'_> {
 }
 
 /// Time and states into the FMU.
-fn put(me: &mut ModelExchange2, t: f64, x: &[f64]) -> Result<()> {
-    let r = me.fmu.instance.set_time(t);
-    me.fmu.check("fmi2SetTime", t, r)?;
-    let r = me.fmu.instance.set_continuous_states(x);
-    me.fmu.check("fmi2SetContinuousStates", t, r)
+fn put<F: ModelExchangeCalls>(me: &mut ModelExchange<F>, t: f64, x: &[f64]) -> Result<()> {
+    me.fmu.set_time(t)?;
+    me.fmu.set_continuous_states(x, t)
 }
 
 /// Did any indicator change its domain (z > 0 against z <= 0, as FMI 2.0 defines an event)? An
@@ -152,24 +159,29 @@ fn crossed(before: &[f64], after: &[f64]) -> bool {
         .any(|(a, b)| *a != 0.0 && (*a > 0.0) != (*b > 0.0))
 }
 
-fn read_states(me: &mut ModelExchange2, c: &mut Continuous, t: f64) -> Result<()> {
-    let r = me.fmu.instance.get_continuous_states(&mut c.x);
-    me.fmu.check("fmi2GetContinuousStates", t, r)?;
-    let r = me.fmu.instance.get_event_indicators(&mut c.z);
-    me.fmu.check("fmi2GetEventIndicators", t, r)
+fn read_states<F: ModelExchangeCalls>(
+    me: &mut ModelExchange<F>,
+    c: &mut Continuous,
+    t: f64,
+) -> Result<()> {
+    me.fmu.get_continuous_states(&mut c.x, t)?;
+    me.fmu.get_event_indicators(&mut c.z, t)
 }
 
-/// `fmi2NewDiscreteStates` until nothing more changes. Returns whether the states changed.
-fn event_iteration(me: &mut ModelExchange2, c: &mut Continuous, t: f64) -> Result<()> {
+/// The discrete-state update until nothing more changes.
+fn event_iteration<F: ModelExchangeCalls>(
+    me: &mut ModelExchange<F>,
+    c: &mut Continuous,
+    t: f64,
+) -> Result<()> {
     c.events += 1;
     for _ in 0..MAX_EVENT_ROUNDS {
-        let (r, info) = me.fmu.instance.new_discrete_states();
-        me.fmu.check("fmi2NewDiscreteStates", t, r)?;
+        let info = me.fmu.update_discrete_states(t)?;
         if info.terminate {
             return Err(anyhow::Error::new(Terminated {
-                instance: me.fmu.name.clone(),
+                instance: me.fmu.name().to_string(),
                 time: t,
-                how: "terminateSimulation from fmi2NewDiscreteStates",
+                how: F::TERMINATED_IN_UPDATE,
             }));
         }
         c.next_time_event = info.next_time_event;
@@ -181,17 +193,22 @@ fn event_iteration(me: &mut ModelExchange2, c: &mut Continuous, t: f64) -> Resul
         }
     }
     Err(anyhow!(
-        "{} ({}): fmi2NewDiscreteStates at t = {t}: the event iteration did not settle in {MAX_EVENT_ROUNDS} rounds (newDiscreteStatesNeeded stayed true)",
-        me.fmu.name,
-        me.fmu.model_identifier
+        "{} ({}): {} at t = {t}: the event iteration did not settle in {MAX_EVENT_ROUNDS} rounds ({} stayed true)",
+        me.fmu.name(),
+        me.fmu.model_identifier(),
+        F::UPDATE_DISCRETE_STATES,
+        F::UPDATE_AGAIN_FLAG
     ))
 }
 
-fn set_tolerances(me: &mut ModelExchange2, c: &mut Continuous, t: f64) -> Result<()> {
+fn set_tolerances<F: ModelExchangeCalls>(
+    me: &mut ModelExchange<F>,
+    c: &mut Continuous,
+    t: f64,
+) -> Result<()> {
     let mut nominals = vec![1.0; c.x.len()];
     if !nominals.is_empty() {
-        let r = me.fmu.instance.get_nominals(&mut nominals);
-        me.fmu.check("fmi2GetNominalsOfContinuousStates", t, r)?;
+        me.fmu.get_nominals(&mut nominals, t)?;
     }
     let atol = c.atol.unwrap_or(c.rtol);
     // A nonsensical nominal (zero, negative, NaN) falls back to 1.
@@ -203,19 +220,23 @@ fn set_tolerances(me: &mut ModelExchange2, c: &mut Continuous, t: f64) -> Result
 }
 
 /// Leave event mode: event iteration, continuous-time mode, the states and indicators re-read.
-fn finish_event(me: &mut ModelExchange2, c: &mut Continuous, t: f64) -> Result<()> {
+fn finish_event<F: ModelExchangeCalls>(
+    me: &mut ModelExchange<F>,
+    c: &mut Continuous,
+    t: f64,
+) -> Result<()> {
     event_iteration(me, c, t)?;
-    let r = me.fmu.instance.enter_continuous_time_mode();
-    me.fmu.check("fmi2EnterContinuousTimeMode", t, r)?;
+    me.fmu.enter_continuous_time_mode(t)?;
     read_states(me, c, t)?;
     c.solver.restart();
     Ok(())
 }
 
 impl Continuous {
-    /// After `fmi2ExitInitializationMode` (the FMU is in event mode): the initial event iteration.
-    fn start(
-        me: &mut ModelExchange2,
+    /// After the exit from initialization mode (the FMU is in event mode): the initial event
+    /// iteration.
+    fn start<F: ModelExchangeCalls>(
+        me: &mut ModelExchange<F>,
         nx: usize,
         nz: usize,
         t0: f64,
@@ -239,7 +260,12 @@ impl Continuous {
 
     /// Integrate from `t` to `t_end` with the inputs held, handling every event on the way. The
     /// FMU is left at `t_end` with the states there, so its outputs are read at `t_end`.
-    fn advance(&mut self, me: &mut ModelExchange2, t_start: f64, t_end: f64) -> Result<()> {
+    fn advance<F: ModelExchangeCalls>(
+        &mut self,
+        me: &mut ModelExchange<F>,
+        t_start: f64,
+        t_end: f64,
+    ) -> Result<()> {
         let mut t = t_start;
         while t < t_end {
             // A time event closer than the solver can step is taken where it is due.
@@ -249,7 +275,7 @@ impl Continuous {
             {
                 let at = te.max(t);
                 self.put(me, at)?;
-                log::debug!("{}: time event at t = {at}", me.fmu.name);
+                log::debug!("{}: time event at t = {at}", me.fmu.name());
                 self.handle_event(me, at)?;
                 t = at;
                 continue;
@@ -267,30 +293,28 @@ impl Continuous {
                     .map_err(|e| with_context(me, e, t))?
             };
             self.put(me, t_new)?;
-            let r = me.fmu.instance.get_event_indicators(&mut self.z_trial);
-            me.fmu.check("fmi2GetEventIndicators", t_new, r)?;
+            me.fmu.get_event_indicators(&mut self.z_trial, t_new)?;
             if crossed(&self.z, &self.z_trial) {
                 let at = self.locate(me, t, t_new)?;
-                log::info!("{}: state event at t = {at}", me.fmu.name);
+                log::info!("{}: state event at t = {at}", me.fmu.name());
                 self.handle_event(me, at)?;
                 t = at;
                 continue;
             }
             std::mem::swap(&mut self.z, &mut self.z_trial);
             t = t_new;
-            let (r, step_event, terminate) = me.fmu.instance.completed_integrator_step();
-            me.fmu.check("fmi2CompletedIntegratorStep", t, r)?;
+            let (step_event, terminate) = me.fmu.completed_integrator_step(t)?;
             if terminate {
                 return Err(anyhow::Error::new(Terminated {
-                    instance: me.fmu.name.clone(),
+                    instance: me.fmu.name().to_string(),
                     time: t,
-                    how: "terminateSimulation from fmi2CompletedIntegratorStep",
+                    how: F::TERMINATED_IN_COMPLETED_STEP,
                 }));
             }
             let time_event = self.next_time_event.is_some_and(|te| t >= te);
             if step_event || time_event {
                 let kind = if step_event { "step" } else { "time" };
-                log::debug!("{}: {kind} event at t = {t}", me.fmu.name);
+                log::debug!("{}: {kind} event at t = {t}", me.fmu.name());
                 self.handle_event(me, t)?;
             }
         }
@@ -299,13 +323,18 @@ impl Continuous {
 
     /// Time and states into the FMU (after an accepted step, the solver's last call may have been
     /// a rejected trial).
-    fn put(&mut self, me: &mut ModelExchange2, t: f64) -> Result<()> {
+    fn put<F: ModelExchangeCalls>(&mut self, me: &mut ModelExchange<F>, t: f64) -> Result<()> {
         put(me, t, &self.x)
     }
 
     /// The earliest domain change in `(lo, hi]` by bisection on the dense output; the FMU and
     /// `x` are left just after it (where the indicator has changed), as the event needs.
-    fn locate(&mut self, me: &mut ModelExchange2, lo: f64, hi: f64) -> Result<f64> {
+    fn locate<F: ModelExchangeCalls>(
+        &mut self,
+        me: &mut ModelExchange<F>,
+        lo: f64,
+        hi: f64,
+    ) -> Result<f64> {
         let (mut lo, mut hi) = (lo, hi);
         let width = 1e-13 * hi.abs().max(1.0);
         let interpolate = |solver: &Dopri5, t: f64, x: &mut [f64]| {
@@ -320,8 +349,7 @@ impl Continuous {
             }
             interpolate(&self.solver, mid, &mut self.x);
             self.put(me, mid)?;
-            let r = me.fmu.instance.get_event_indicators(&mut self.z_trial);
-            me.fmu.check("fmi2GetEventIndicators", mid, r)?;
+            me.fmu.get_event_indicators(&mut self.z_trial, mid)?;
             if crossed(&self.z, &self.z_trial) {
                 hi = mid;
             } else {
@@ -333,22 +361,29 @@ impl Continuous {
         Ok(hi)
     }
 
-    fn handle_event(&mut self, me: &mut ModelExchange2, t: f64) -> Result<()> {
-        let r = me.fmu.instance.enter_event_mode();
-        me.fmu.check("fmi2EnterEventMode", t, r)?;
+    fn handle_event<F: ModelExchangeCalls>(
+        &mut self,
+        me: &mut ModelExchange<F>,
+        t: f64,
+    ) -> Result<()> {
+        me.fmu.enter_event_mode(t)?;
         finish_event(me, self, t)
     }
 }
 
 /// A solver failure that is not already an FMU call's message names the FMU and the time.
-fn with_context(me: &ModelExchange2, e: anyhow::Error, t: f64) -> anyhow::Error {
-    if e.to_string().starts_with(&me.fmu.name) {
+fn with_context<F: ModelExchangeCalls>(
+    me: &ModelExchange<F>,
+    e: anyhow::Error,
+    t: f64,
+) -> anyhow::Error {
+    if e.to_string().starts_with(me.fmu.name()) {
         e
     } else {
         anyhow!(
             "{} ({}): integrating from t = {t}: {e:#}",
-            me.fmu.name,
-            me.fmu.model_identifier
+            me.fmu.name(),
+            me.fmu.model_identifier()
         )
     }
 }

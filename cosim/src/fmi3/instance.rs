@@ -1,9 +1,11 @@
 //! One FMI 3.0 instance over the `fmi` crate's raw bindings: instantiation for Co-Simulation
-//! (without Event Mode: the FMU handles its events inside `fmi3DoStep`, as FMPy's default does),
-//! the initialization calls, typed getters and setters, and the step with its out-flags. Every
-//! call returns the FMU's status; the slave decides what it means.
+//! (without Event Mode: the FMU handles its events inside `fmi3DoStep`, as FMPy's default does) or
+//! Model Exchange (its calls in `exchange.rs`), the initialization calls, typed getters and
+//! setters, and the step with its out-flags. Every call returns the FMU's status; the slave
+//! decides what it means.
 
 use crate::logging::FmuLog;
+use crate::system::model_description::Interface;
 use anyhow::{Result, anyhow, bail};
 use fmi::fmi3::binding;
 use std::ffi::{CStr, CString, c_char};
@@ -23,7 +25,7 @@ pub enum Status {
 
 impl Status {
     #[inline]
-    fn from_raw(s: binding::fmi3Status) -> Status {
+    pub(super) fn from_raw(s: binding::fmi3Status) -> Status {
         match s {
             binding::fmi3Status_fmi3OK => Status::Ok,
             binding::fmi3Status_fmi3Warning => Status::Warning,
@@ -56,24 +58,40 @@ pub struct StepOutcome {
     pub last_successful_time: f64,
 }
 
-/// The FMI 3.0 functions a Co-Simulation importer calls that `binding` lacks.
-fn missing_symbols(b: &binding::Fmi3Binding) -> Vec<&'static str> {
+/// The FMI 3.0 functions an importer of `interface` calls that `binding` lacks.
+fn missing_symbols(b: &binding::Fmi3Binding, interface: Interface) -> Vec<&'static str> {
     let mut missing = Vec::new();
     macro_rules! need {
         ($($f:ident),*) => {
-            $(if b.$f.is_err() {
+            {$(if b.$f.is_err() {
                 missing.push(stringify!($f));
-            })*
+            })*}
         };
     }
+    match interface {
+        Interface::CoSimulation => need!(fmi3InstantiateCoSimulation, fmi3DoStep),
+        Interface::ModelExchange => need!(
+            fmi3InstantiateModelExchange,
+            fmi3EnterEventMode,
+            fmi3UpdateDiscreteStates,
+            fmi3EnterContinuousTimeMode,
+            fmi3CompletedIntegratorStep,
+            fmi3SetTime,
+            fmi3SetContinuousStates,
+            fmi3GetContinuousStateDerivatives,
+            fmi3GetEventIndicators,
+            fmi3GetContinuousStates,
+            fmi3GetNominalsOfContinuousStates,
+            fmi3GetNumberOfContinuousStates,
+            fmi3GetNumberOfEventIndicators
+        ),
+    }
     need!(
-        fmi3InstantiateCoSimulation,
         fmi3FreeInstance,
         fmi3EnterInitializationMode,
         fmi3ExitInitializationMode,
         fmi3Terminate,
         fmi3Reset,
-        fmi3DoStep,
         fmi3GetFloat32,
         fmi3GetFloat64,
         fmi3GetInt8,
@@ -99,8 +117,8 @@ fn missing_symbols(b: &binding::Fmi3Binding) -> Vec<&'static str> {
 }
 
 pub struct Instance {
-    binding: binding::Fmi3Binding,
-    instance: binding::fmi3Instance,
+    pub(super) binding: binding::Fmi3Binding,
+    pub(super) instance: binding::fmi3Instance,
     /// What this instance logged; the environment pointer given to the FMU (boxed: fixed address).
     log: Box<Logged>,
 }
@@ -156,9 +174,10 @@ macro_rules! typed {
 }
 
 impl Instance {
-    /// Load the library and instantiate it for Co-Simulation without Event Mode.
-    pub fn instantiate_co_simulation(
+    /// Load the library and instantiate it for `interface` (Co-Simulation without Event Mode).
+    pub fn instantiate(
         library: &Path,
+        interface: Interface,
         name: &str,
         token: &str,
         resources: &Path,
@@ -167,7 +186,7 @@ impl Instance {
         // SAFETY: loading a shared library runs its initializers; that is what importing an FMU is.
         let binding = unsafe { binding::Fmi3Binding::new(library) }
             .map_err(|e| anyhow!("cannot load {}: {e}", library.display()))?;
-        let missing = missing_symbols(&binding);
+        let missing = missing_symbols(&binding, interface);
         if !missing.is_empty() {
             bail!(
                 "{} does not export {}",
@@ -187,26 +206,40 @@ impl Instance {
         resources.push(std::path::MAIN_SEPARATOR);
         let c_resources =
             CString::new(resources).map_err(|_| anyhow!("the resource path contains NUL"))?;
+        let environment: binding::fmi3InstanceEnvironment =
+            std::ptr::from_ref::<Logged>(&log).cast_mut().cast();
         // SAFETY: valid C strings; the environment (the boxed log) outlives the instance.
         let instance = unsafe {
-            binding.fmi3InstantiateCoSimulation(
-                c_name.as_ptr(),
-                c_token.as_ptr(),
-                c_resources.as_ptr(),
-                false,
-                logging,
-                false,
-                false,
-                std::ptr::null(),
-                0,
-                std::ptr::from_ref::<Logged>(&log).cast_mut().cast(),
-                Some(log_message),
-                None,
-            )
+            match interface {
+                Interface::CoSimulation => binding.fmi3InstantiateCoSimulation(
+                    c_name.as_ptr(),
+                    c_token.as_ptr(),
+                    c_resources.as_ptr(),
+                    false,
+                    logging,
+                    false,
+                    false,
+                    std::ptr::null(),
+                    0,
+                    environment,
+                    Some(log_message),
+                    None,
+                ),
+                Interface::ModelExchange => binding.fmi3InstantiateModelExchange(
+                    c_name.as_ptr(),
+                    c_token.as_ptr(),
+                    c_resources.as_ptr(),
+                    false,
+                    logging,
+                    environment,
+                    Some(log_message),
+                ),
+            }
         };
         if instance.is_null() {
             bail!(
-                "fmi3InstantiateCoSimulation returned NULL; the FMU logged: {:?}",
+                "fmi3Instantiate{} returned NULL; the FMU logged: {:?}",
+                interface.name(),
                 log.lines.recent()
             );
         }

@@ -2,6 +2,7 @@
 //! is unpacked as for FMI 2.0), every symbol the chosen interface needs checked before the first
 //! call.
 
+mod exchange;
 pub mod instance;
 
 pub use instance::{Instance, Status};

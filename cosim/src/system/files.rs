@@ -160,17 +160,17 @@ pub fn load(path: &Path) -> Result<Loaded> {
     })
 }
 
-/// The communication step for one FMU alone, as `fmpy simulate` picks its output interval where
-/// none is given: for Co-Simulation the FMU's `fixedInternalStepSize` (FMI 3.0) or else the
+/// The communication step for one FMU alone run through `interface`, as `fmpy simulate` picks its
+/// output interval where none is given: for Co-Simulation the FMU's `fixedInternalStepSize` (FMI 3.0) or else the
 /// model's `stepSize`, doubled while the run would take more than 1000 steps; without either, a
 /// round interval giving 500 to 1000 steps.
-pub fn default_step(md: &ModelDescription, start: f64, stop: f64) -> f64 {
+pub fn default_step(md: &ModelDescription, interface: Interface, start: f64, stop: f64) -> f64 {
     let span = stop - start;
     // FMPy's order for Co-Simulation: the FMU's fixed internal step, then the model's step.
     let fixed = md
         .co_simulation
         .as_ref()
-        .filter(|_| md.interface == Interface::CoSimulation)
+        .filter(|_| interface == Interface::CoSimulation)
         .and_then(|cs| cs.capabilities.fixed_internal_step_size);
     match fixed.or(md.default_experiment.step) {
         Some(step) if step > 0.0 && step.is_finite() => {
@@ -210,6 +210,8 @@ fn round_interval(span: f64) -> f64 {
 mod tests {
     use super::*;
 
+    const CS: Interface = Interface::CoSimulation;
+
     fn md(experiment: &str) -> ModelDescription {
         ModelDescription::parse(&format!(
             r#"<fmiModelDescription fmiVersion="2.0" modelName="m" guid="g"><CoSimulation modelIdentifier="m"/>{experiment}<ModelVariables/></fmiModelDescription>"#
@@ -221,14 +223,30 @@ mod tests {
     fn the_step_is_fmpys_output_interval() {
         // The model's step while it gives at most 1000 steps, doubled beyond.
         let bouncing = md(r#"<DefaultExperiment startTime="0" stopTime="3" stepSize="1e-2"/>"#);
-        assert_eq!(default_step(&bouncing, 0.0, 3.0), 0.01);
+        assert_eq!(default_step(&bouncing, CS, 0.0, 3.0), 0.01);
         let vdp = md(r#"<DefaultExperiment stopTime="20" stepSize="1e-2"/>"#);
-        assert_eq!(default_step(&vdp, 0.0, 20.0), 0.02);
+        assert_eq!(default_step(&vdp, CS, 0.0, 20.0), 0.02);
         // Without one: 500 to 1000 round steps (FMPy's auto_interval).
         let none = md("");
-        assert_eq!(default_step(&none, 0.0, 1.0), 0.002);
-        assert_eq!(default_step(&none, 0.0, 2.0), 0.004);
-        assert_eq!(default_step(&none, 0.0, 10.0), 0.02);
+        assert_eq!(default_step(&none, CS, 0.0, 1.0), 0.002);
+        assert_eq!(default_step(&none, CS, 0.0, 2.0), 0.004);
+        assert_eq!(default_step(&none, CS, 0.0, 10.0), 0.02);
         assert_eq!(none.default_experiment, Default::default());
+    }
+
+    #[test]
+    fn an_fmi3_fixed_internal_step_comes_first_for_co_simulation_only() {
+        let fixed = ModelDescription::parse(
+            r#"<fmiModelDescription fmiVersion="3.0" modelName="m" instantiationToken="t">
+            <ModelExchange modelIdentifier="m"/>
+            <CoSimulation modelIdentifier="m" fixedInternalStepSize="0.1"/>
+            <DefaultExperiment stopTime="2" stepSize="0.004"/><ModelVariables/></fmiModelDescription>"#,
+        )
+        .unwrap();
+        assert_eq!(default_step(&fixed, CS, 0.0, 2.0), 0.1);
+        assert_eq!(
+            default_step(&fixed, Interface::ModelExchange, 0.0, 2.0),
+            0.004
+        );
     }
 }

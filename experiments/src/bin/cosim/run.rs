@@ -4,7 +4,7 @@ use crate::args::{Coupling, options, parse_record};
 use crate::ui::progress_bar;
 use anyhow::{Context, Result, bail};
 use cosim::algorithm::Scheme;
-use cosim::execution::{Execution, Observer, Options};
+use cosim::execution::{Choice, Execution, Observer, Options};
 use cosim::observer::CsvObserver;
 use cosim::system::files;
 use sphere_math::scenario::STEP;
@@ -34,12 +34,19 @@ pub fn run(
             system.display()
         ),
     };
+    let opts = options(coupling, quiet, single)?;
     let step = match (step, &loaded.single) {
         (Some(h), _) => h,
-        (None, Some((_, md))) => files::default_step(md, structure.start_time, stop),
+        (None, Some((instance, md))) => {
+            // The interface it will run through, as --interface chooses it.
+            let interface = match opts.interfaces.iter().find(|(n, _)| n == instance) {
+                Some((_, Choice::Only(interface))) => *interface,
+                _ => md.interface,
+            };
+            files::default_step(md, interface, structure.start_time, stop)
+        }
         (None, None) => STEP,
     };
-    let opts = options(coupling, quiet, single)?;
     if out.is_none() && !record.is_empty() {
         bail!("--record needs --out (the file to record into)");
     }

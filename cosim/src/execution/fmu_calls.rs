@@ -1,0 +1,105 @@
+//! What the slaves call on an instance of either FMI version, each call checked (its error names
+//! the instance, the model, the call and the time): the values of the four bus classes and the
+//! run's phases (`FmuCalls`), and Model Exchange's calls (`ModelExchangeCalls`), so that the Model
+//! Exchange slave and its solver are written once for FMI 2.0 and 3.0.
+
+use anyhow::Result;
+
+pub(super) trait FmuCalls: Send {
+    fn name(&self) -> &str;
+    fn model_identifier(&self) -> &str;
+    fn get_real(&mut self, vrs: &[u32], out: &mut [f64], t: f64) -> Result<()>;
+    fn get_integer(&mut self, vrs: &[u32], out: &mut [i32], t: f64) -> Result<()>;
+    fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32], t: f64) -> Result<()>;
+    fn get_string(&mut self, vrs: &[u32], out: &mut [String], t: f64) -> Result<()>;
+    fn set_real(&mut self, vrs: &[u32], values: &[f64], t: f64) -> Result<()>;
+    fn set_integer(&mut self, vrs: &[u32], values: &[i32], t: f64) -> Result<()>;
+    fn set_boolean(&mut self, vrs: &[u32], values: &[i32], t: f64) -> Result<()>;
+    fn set_string(&mut self, vrs: &[u32], values: &[String], t: f64) -> Result<()>;
+    fn setup(&mut self, tolerance: Option<f64>, t0: f64, stop: f64) -> Result<()>;
+    fn enter_initialization(&mut self, t0: f64) -> Result<()>;
+    fn exit_initialization(&mut self, t0: f64) -> Result<()>;
+    fn reset(&mut self) -> Result<()>;
+    fn terminate(&mut self, t: f64) -> Result<()>;
+}
+
+/// What the event iteration's call reports, in either version.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct DiscreteStates {
+    pub again: bool,
+    pub terminate: bool,
+    pub nominals_changed: bool,
+    pub next_time_event: Option<f64>,
+}
+
+pub(super) trait ModelExchangeCalls: FmuCalls {
+    /// The names of the calls as this version has them, for messages.
+    const GET_DERIVATIVES: &'static str;
+    const UPDATE_DISCRETE_STATES: &'static str;
+    /// The update's flag that asks for another round.
+    const UPDATE_AGAIN_FLAG: &'static str;
+    const TERMINATED_IN_UPDATE: &'static str;
+    const TERMINATED_IN_COMPLETED_STEP: &'static str;
+
+    /// The numbers of continuous states and event indicators after initialization, given the
+    /// model description's (FMI 3.0 asks the FMU: arrays count by element).
+    fn sizes(&mut self, declared: (usize, usize), t: f64) -> Result<(usize, usize)>;
+    fn set_time(&mut self, t: f64) -> Result<()>;
+    fn set_continuous_states(&mut self, x: &[f64], t: f64) -> Result<()>;
+    fn get_continuous_states(&mut self, x: &mut [f64], t: f64) -> Result<()>;
+    fn get_derivatives(&mut self, dx: &mut [f64], t: f64) -> Result<()>;
+    fn get_event_indicators(&mut self, z: &mut [f64], t: f64) -> Result<()>;
+    fn get_nominals(&mut self, x: &mut [f64], t: f64) -> Result<()>;
+    fn enter_event_mode(&mut self, t: f64) -> Result<()>;
+    fn update_discrete_states(&mut self, t: f64) -> Result<DiscreteStates>;
+    fn enter_continuous_time_mode(&mut self, t: f64) -> Result<()>;
+    /// (enterEventMode, terminateSimulation).
+    fn completed_integrator_step(&mut self, t: f64) -> Result<(bool, bool)>;
+}
+
+/// The `Slave` functions a slave hands to its `fmu` field's [`FmuCalls`] as they are (all but
+/// `reset`, after which a slave may have its own state to forget).
+macro_rules! delegate_calls {
+    () => {
+        #[inline]
+        fn get_real(&mut self, vrs: &[u32], out: &mut [f64], t: f64) -> anyhow::Result<()> {
+            self.fmu.get_real(vrs, out, t)
+        }
+        #[inline]
+        fn get_integer(&mut self, vrs: &[u32], out: &mut [i32], t: f64) -> anyhow::Result<()> {
+            self.fmu.get_integer(vrs, out, t)
+        }
+        #[inline]
+        fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32], t: f64) -> anyhow::Result<()> {
+            self.fmu.get_boolean(vrs, out, t)
+        }
+        fn get_string(&mut self, vrs: &[u32], out: &mut [String], t: f64) -> anyhow::Result<()> {
+            self.fmu.get_string(vrs, out, t)
+        }
+        #[inline]
+        fn set_real(&mut self, vrs: &[u32], values: &[f64], t: f64) -> anyhow::Result<()> {
+            self.fmu.set_real(vrs, values, t)
+        }
+        #[inline]
+        fn set_integer(&mut self, vrs: &[u32], values: &[i32], t: f64) -> anyhow::Result<()> {
+            self.fmu.set_integer(vrs, values, t)
+        }
+        #[inline]
+        fn set_boolean(&mut self, vrs: &[u32], values: &[i32], t: f64) -> anyhow::Result<()> {
+            self.fmu.set_boolean(vrs, values, t)
+        }
+        fn set_string(&mut self, vrs: &[u32], values: &[String], t: f64) -> anyhow::Result<()> {
+            self.fmu.set_string(vrs, values, t)
+        }
+        fn setup(&mut self, tolerance: Option<f64>, t0: f64, stop: f64) -> anyhow::Result<()> {
+            self.fmu.setup(tolerance, t0, stop)
+        }
+        fn enter_initialization(&mut self, t0: f64) -> anyhow::Result<()> {
+            self.fmu.enter_initialization(t0)
+        }
+        fn terminate(&mut self, t: f64) -> anyhow::Result<()> {
+            self.fmu.terminate(t)
+        }
+    };
+}
+pub(super) use delegate_calls;

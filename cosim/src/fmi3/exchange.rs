@@ -1,0 +1,137 @@
+//! The Model Exchange calls of an FMI 3.0 [`Instance`]; each slice length is the caller's
+//! vector length.
+
+use super::instance::{Instance, Status};
+
+/// What `fmi3UpdateDiscreteStates` reports.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DiscreteUpdate {
+    pub again: bool,
+    pub terminate: bool,
+    pub nominals_changed: bool,
+    pub states_changed: bool,
+    pub next_time_event: Option<f64>,
+}
+
+impl Instance {
+    /// (status, number of continuous states, number of event indicators): FMI 3.0 gives them at
+    /// run time, counting array elements.
+    pub fn sizes(&mut self) -> (Status, usize, usize) {
+        let (mut nx, mut nz) = (0, 0);
+        // SAFETY: a live instance whose binding has the functions (checked at instantiation).
+        let a = Status::from_raw(unsafe {
+            self.binding
+                .fmi3GetNumberOfContinuousStates(self.instance, &mut nx)
+        });
+        if a != Status::Ok {
+            return (a, 0, 0);
+        }
+        // SAFETY: as above.
+        let b = Status::from_raw(unsafe {
+            self.binding
+                .fmi3GetNumberOfEventIndicators(self.instance, &mut nz)
+        });
+        (b, nx, nz)
+    }
+
+    pub fn enter_event_mode(&mut self) -> Status {
+        // SAFETY: as above.
+        Status::from_raw(unsafe { self.binding.fmi3EnterEventMode(self.instance) })
+    }
+
+    pub fn enter_continuous_time_mode(&mut self) -> Status {
+        // SAFETY: as above.
+        Status::from_raw(unsafe { self.binding.fmi3EnterContinuousTimeMode(self.instance) })
+    }
+
+    pub fn update_discrete_states(&mut self) -> (Status, DiscreteUpdate) {
+        let (mut again, mut terminate, mut nominals, mut values, mut defined) =
+            (false, false, false, false, false);
+        let mut next = 0.0;
+        // SAFETY: as above; every out-pointer is valid for the call.
+        let s = Status::from_raw(unsafe {
+            self.binding.fmi3UpdateDiscreteStates(
+                self.instance,
+                &mut again,
+                &mut terminate,
+                &mut nominals,
+                &mut values,
+                &mut defined,
+                &mut next,
+            )
+        });
+        let update = DiscreteUpdate {
+            again,
+            terminate,
+            nominals_changed: nominals,
+            states_changed: values,
+            next_time_event: defined.then_some(next),
+        };
+        (s, update)
+    }
+
+    /// `(status, enterEventMode, terminateSimulation)`.
+    pub fn completed_integrator_step(&mut self) -> (Status, bool, bool) {
+        let (mut event, mut terminate) = (false, false);
+        // SAFETY: as above; both flags are writable.
+        let s = Status::from_raw(unsafe {
+            self.binding.fmi3CompletedIntegratorStep(
+                self.instance,
+                true,
+                &mut event,
+                &mut terminate,
+            )
+        });
+        (s, event, terminate)
+    }
+
+    #[inline]
+    pub fn set_time(&mut self, t: f64) -> Status {
+        // SAFETY: as above.
+        Status::from_raw(unsafe { self.binding.fmi3SetTime(self.instance, t) })
+    }
+
+    #[inline]
+    pub fn set_continuous_states(&mut self, x: &[f64]) -> Status {
+        // SAFETY: as above; `x` holds x.len() values.
+        Status::from_raw(unsafe {
+            self.binding
+                .fmi3SetContinuousStates(self.instance, x.as_ptr(), x.len())
+        })
+    }
+
+    #[inline]
+    pub fn get_continuous_states(&mut self, x: &mut [f64]) -> Status {
+        // SAFETY: as above; `x` holds x.len() writable values.
+        Status::from_raw(unsafe {
+            self.binding
+                .fmi3GetContinuousStates(self.instance, x.as_mut_ptr(), x.len())
+        })
+    }
+
+    #[inline]
+    pub fn get_derivatives(&mut self, dx: &mut [f64]) -> Status {
+        // SAFETY: as above.
+        Status::from_raw(unsafe {
+            self.binding
+                .fmi3GetContinuousStateDerivatives(self.instance, dx.as_mut_ptr(), dx.len())
+        })
+    }
+
+    #[inline]
+    pub fn get_event_indicators(&mut self, z: &mut [f64]) -> Status {
+        // SAFETY: as above.
+        Status::from_raw(unsafe {
+            self.binding
+                .fmi3GetEventIndicators(self.instance, z.as_mut_ptr(), z.len())
+        })
+    }
+
+    pub fn get_nominals(&mut self, x: &mut [f64]) -> Status {
+        // SAFETY: as above.
+        Status::from_raw(unsafe {
+            self.binding
+                .fmi3GetNominalsOfContinuousStates(self.instance, x.as_mut_ptr(), x.len())
+        })
+    }
+}
