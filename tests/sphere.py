@@ -165,3 +165,14 @@ def coupled_loop(plant_fmu, controller_fmu, tmp_path, name, noise_sigma=0.0, h=0
     return rows
 
 
+def swapped_ssp(ssp, replacements, out):
+    """`ssp` with some of its resources/*.fmu replaced (a system of FMI 2.0 and 3.0 FMUs)."""
+    import zipfile
+    with zipfile.ZipFile(ssp) as src, zipfile.ZipFile(out, "w") as dst:
+        for item in src.infolist():
+            name = item.filename
+            if name in replacements:
+                dst.write(replacements[name], name)
+            else:
+                dst.writestr(item, src.read(name))
+    return out

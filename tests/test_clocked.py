@@ -3,6 +3,7 @@ validates, its clock's interval is the parameter sample_period, and a sampled-da
 the clock (the plant a Co-Simulation FMU stepping from tick to tick) takes the samples of the FMI 2.0
 loop bit for bit, at the default period and at another one. A Co-Simulation importer and an access
 outside a tick are refused with the reason."""
+import pathlib
 import zipfile
 
 import pytest
@@ -11,7 +12,8 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi3 import (FMU3Model, FMU3Slave, fmi3Float64, fmi3IntervalChanged, fmi3IntervalQualifier,
                        fmi3IntervalUnchanged, fmi3LogMessageCallback, fmi3ValueReference)
 from fmpy.validation import validate_fmu
-from sphere import MEASURED, MOTORS, SCENARIOS, coupled_loop, open_slave, set_start
+from thirdparty_data import thirdparty
+from sphere import MEASURED, MOTORS, SCENARIOS, coupled_loop, open_slave, set_start, swapped_ssp
 
 
 class Log:
@@ -162,3 +164,153 @@ def test_the_interval_and_shift_are_read_in_initialization_mode(clocked3_fmu, tm
     m.exitInitializationMode()
     m.terminate()
     m.freeInstance()
+
+
+def csv_rows(path):
+    import csv
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    return rows[0], {round(float(r[0]), 9): [float(v) for v in r[1:]] for r in rows[1:]}
+
+
+@pytest.mark.parametrize("plant,step,period", [("cs", 0.1, 0.01), ("me", 0.1, 0.01), ("cs", 0.025, 0.01),
+                                               ("cs", 0.1, 0.02), ("me", 0.005, 0.01)])
+def test_cosim_ticks_the_clock_at_any_communication_step(cosim, plant_fmu, plant3_fmu, clocked3_fmu, tmp_path,
+                                                         plant, step, period):
+    """cosim activates the clocked controller's clock at its ticks (each one an exchange point of
+    the whole system, between communication points too): the FMI 3.0 plant (Co-Simulation, or Model
+    Exchange at rtol 1e-10) with the clocked controller at a communication step of 0.1 s (or 0.025,
+    or 0.005) equals the FMI 2.0 loop stepped at the sample period, within 1e-7 m at every
+    communication point; between ticks the commands hold their last sample."""
+    import subprocess
+    fmi3 = pathlib.Path(plant3_fmu).parent / "SphereRobot.ssp"
+    clocked = swapped_ssp(fmi3, {"resources/SphereController.fmu": clocked3_fmu}, tmp_path / "clocked.ssp")
+    out = tmp_path / "clocked.csv"
+    p = subprocess.run([cosim, "run", str(clocked), "--stop", "30", "--step", repr(step), "--out", str(out),
+                        "--interface", f"plant={plant}", "--rtol", "1e-10",
+                        "--set", f"controller.sample_period={period}"], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    reference = tmp_path / "fmi2.csv"
+    subprocess.run([cosim, "-q", "run", str(pathlib.Path(plant_fmu).parent / "SphereRobot.ssp"), "--stop", "30",
+                    "--step", repr(period), "--out", str(reference)], check=True, capture_output=True)
+    header, ours = csv_rows(out)
+    theirs_header, theirs = csv_rows(reference)
+    assert header == theirs_header and len(ours) == round(30 / step) + 1
+    common = [t for t in ours if t in theirs]
+    assert len(common) >= 301, len(common)
+    for column in ("plant.x", "plant.y", "controller.motor1_speed", "controller.motor2_speed"):
+        i = header.index(column) - 1
+        worst = max(abs(ours[t][i] - theirs[t][i]) for t in common)
+        assert worst < 1e-7, (column, worst)
+    if step < period:
+        # Between ticks the commands hold: equal at the two points inside one sample.
+        i = header.index("controller.motor1_speed") - 1
+        assert ours[round(10 * period + step, 9)][i] == ours[round(10 * period, 9)][i]
+
+
+def test_a_clocked_variable_of_a_co_simulation_run_is_refused_by_name(cosim, tmp_path):
+    """FMI 3.0 Co-Simulation without Event Mode cannot activate clocks: its clocked variables are
+    not exchanged (not recorded by default), and naming one says why. The Reference FMU
+    Feedthrough with one of its outputs declared clocked stands in for such an FMU."""
+    import subprocess
+    source = thirdparty("reference-fmus-3/Feedthrough.fmu")
+    fmu = tmp_path / "Feedthrough.fmu"
+    with zipfile.ZipFile(source) as src, zipfile.ZipFile(fmu, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                data = data.decode().replace(
+                    '<Float64 name="time"',
+                    '<Clock name="tick" valueReference="100" causality="input" intervalVariability="constant" '
+                    'intervalDecimal="0.5"/>\n<Float64 name="time"').replace(
+                    'name="Float64_discrete_output" valueReference="10" causality="output" variability="discrete"',
+                    'name="Float64_discrete_output" valueReference="10" causality="output" variability="discrete" '
+                    'clocks="100"').encode()
+            dst.writestr(item, data)
+    p = subprocess.run([cosim, "inspect", str(fmu)], capture_output=True, text=True, check=True)
+    assert "- tick (input clock, periodic, interval 0.5 s, shift 0 s): clocks Float64_discrete_output" in p.stdout
+    out = tmp_path / "o.csv"
+    p = subprocess.run([cosim, "run", str(fmu), "--out", str(out)], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert "Float64_discrete_output" not in out.read_text().splitlines()[0]
+    assert "Float64_discrete_output (clocked; cosim activates clocks in Model Exchange only" in p.stderr
+    p = subprocess.run([cosim, "run", str(fmu), "--record", "Float64_discrete_output", "--out", str(out)],
+                       capture_output=True, text=True)
+    assert p.returncode == 1
+    assert "`Feedthrough.Float64_discrete_output` (Feedthrough) is clocked; cosim activates clocks" in p.stderr
+
+
+TICKER_XML = """<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="3.0" modelName="Ticker" instantiationToken="{ticker}">
+  <ModelExchange modelIdentifier="Ticker"/>
+  <ModelVariables>
+    <Float64 name="time" valueReference="0" causality="independent" variability="continuous"/>
+    <Clock name="every" valueReference="1" causality="input" intervalVariability="constant" intervalDecimal="0.3"
+           shiftDecimal="0.1"/>
+    <Clock name="tunable" valueReference="2" causality="input" intervalVariability="tunable"/>
+    <Clock name="countdown" valueReference="3" causality="input" intervalVariability="countdown"/>
+    <Float64 name="period" valueReference="10" causality="parameter" variability="fixed" start="0.25"/>
+    <Int32 name="count_every" valueReference="21" causality="output" variability="discrete" clocks="1"/>
+    <Int32 name="count_tunable" valueReference="22" causality="output" variability="discrete" clocks="2"/>
+    <Int32 name="count_countdown" valueReference="23" causality="output" variability="discrete" clocks="3"/>
+    <Float64 name="stamp_every" valueReference="31" causality="output" variability="discrete" clocks="1"/>
+    <Float64 name="stamp_tunable" valueReference="32" causality="output" variability="discrete" clocks="2"/>
+    <Float64 name="stamp_countdown" valueReference="33" causality="output" variability="discrete" clocks="3"/>
+  </ModelVariables>
+  <ModelStructure>
+    <Output valueReference="21" dependencies=""/><Output valueReference="22" dependencies=""/>
+    <Output valueReference="23" dependencies=""/><Output valueReference="31" dependencies=""/>
+    <Output valueReference="32" dependencies=""/><Output valueReference="33" dependencies=""/>
+  </ModelStructure>
+</fmiModelDescription>"""
+
+
+@pytest.fixture(scope="module")
+def ticker_fmu(tmp_path_factory):
+    """tests/c/ticker.c: constant, tunable and countdown input clocks, each counting its ticks."""
+    import subprocess
+    d = tmp_path_factory.mktemp("ticker")
+    lib = d / "Ticker.so"
+    subprocess.run(["gcc", "-shared", "-fPIC", "-O1", "-Wall", "-Werror", "-o", str(lib),
+                    str(pathlib.Path(__file__).parent / "c" / "ticker.c")], check=True)
+    fmu = d / "Ticker.fmu"
+    with zipfile.ZipFile(fmu, "w") as z:
+        z.writestr("modelDescription.xml", TICKER_XML)
+        z.write(lib, "binaries/x86_64-linux/Ticker.so")
+    return str(fmu)
+
+
+def ticker_ticks(stop, period=0.25):
+    """When the ticker's clocks tick, as the FMI 3.0 rules for each kind say."""
+    every = [0.1 + k * 0.3 for k in range(100) if 0.1 + k * 0.3 <= stop + 1e-9]
+    tunable = [k * period for k in range(3)]
+    tunable += [2 * period + k * period / 2 for k in range(1, 100) if 2 * period + k * period / 2 <= stop + 1e-9]
+    countdown, t, k = [], 0.1, 1
+    while t <= stop + 1e-9:
+        countdown.append(t)
+        k += 1
+        t += k / 10
+    return {"every": every, "tunable": tunable, "countdown": countdown}
+
+
+@pytest.mark.parametrize("step", [0.5, 0.05, 0.7])
+def test_constant_tunable_and_countdown_clocks_tick_when_their_kinds_say(cosim, ticker_fmu, tmp_path, step):
+    """Each clock is activated at its own ticks, whatever the communication step: a constant one
+    at shift + k * interval from the description; a tunable one at the interval the FMU gives in
+    Initialization Mode and, after the FMU changes it at a tick, at the new interval from there; a
+    countdown one when the FMU says at each tick. Between ticks the clocked outputs hold."""
+    import subprocess
+    out = tmp_path / "ticks.csv"
+    p = subprocess.run([cosim, "run", ticker_fmu, "--stop", "2", "--step", repr(step), "--out", str(out)],
+                       capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    header, rows = csv_rows(out)
+    ticks = ticker_ticks(2.0)
+    assert ticks["countdown"][:4] == pytest.approx([0.1, 0.3, 0.6, 1.0])
+    for name, times in ticks.items():
+        count, stamp = header.index(f"count_{name}") - 1, header.index(f"stamp_{name}") - 1
+        for t, row in rows.items():
+            done = [x for x in times if x <= t + 1e-12]
+            assert row[count] == len(done), (name, t)
+            assert row[stamp] == pytest.approx(done[-1] if done else 0.0, abs=1e-12), (name, t)
+    assert len(rows) == round(2 / step) + 1 or step == 0.7

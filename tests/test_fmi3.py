@@ -11,7 +11,7 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi3 import FMU3Model, FMU3Slave, fmi3LogMessageCallback
 from fmpy.validation import validate_fmu
-from sphere import coupled_loop
+from sphere import coupled_loop, swapped_ssp
 
 STATES = ["x", "y", "psi", "beta", "phi"]
 INPUTS = ["motor1_speed", "motor2_speed", "slip_vx", "slip_vy"]
@@ -223,18 +223,6 @@ def test_careless_calls_return_errors_with_reasons_and_the_instance_stays_usable
     assert s.getFloat64([vr["time"]]) == [0.01]
     s.terminate()
     s.freeInstance()
-
-
-def swapped_ssp(ssp, replacements, out):
-    """`ssp` with some of its resources/*.fmu replaced (a system of FMI 2.0 and 3.0 FMUs)."""
-    with zipfile.ZipFile(ssp) as src, zipfile.ZipFile(out, "w") as dst:
-        for item in src.infolist():
-            name = item.filename
-            if name in replacements:
-                dst.write(replacements[name], name)
-            else:
-                dst.writestr(item, src.read(name))
-    return out
 
 
 @pytest.mark.parametrize("trajectory", [1, 2])

@@ -116,6 +116,29 @@ pub fn describe_fmu(md: &ModelDescription) -> String {
             cell(v.description.as_deref().unwrap_or(""))
         );
     }
+    if !md.clocks.is_empty() {
+        let _ = writeln!(out, "\nClocks:");
+        for c in &md.clocks {
+            let clocked: Vec<&str> = md
+                .variables
+                .iter()
+                .filter(|v| v.clocks.contains(&c.value_reference))
+                .map(|v| v.name.as_str())
+                .collect();
+            let _ = writeln!(
+                out,
+                "- {} ({} clock, {}): {}",
+                cell(&c.name),
+                c.causality.name(),
+                c.timing.describe(),
+                if clocked.is_empty() {
+                    "no clocked variables".to_string()
+                } else {
+                    format!("clocks {}", clocked.join(", "))
+                }
+            );
+        }
+    }
     if !md.not_exchanged.is_empty() {
         let _ = writeln!(
             out,

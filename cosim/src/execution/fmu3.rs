@@ -3,10 +3,10 @@
 //! FMI 3.0's types by value reference: Real to Float64 or Float32, Integer to Int8 ... Int32 or
 //! Enumeration (Int64 in the C API), range-checked on the way in.
 
-use super::fmu_calls::{DiscreteStates, FmuCalls, ModelExchangeCalls};
+use super::fmu_calls::{DiscreteStates, FmuCalls, Interval, ModelExchangeCalls};
 use super::slave::call_failed;
-use crate::fmi3::{Instance, Status};
-use crate::system::model_description::{Fmi3Type, ModelDescription};
+use crate::fmi3::{Instance, Qualifier, Status};
+use crate::system::model_description::{Fmi3Type, Interface, ModelDescription};
 use anyhow::{Context, Result, anyhow, bail};
 use std::collections::HashMap;
 use std::path::Path;
@@ -53,9 +53,16 @@ impl Fmu3 {
         let resources = dir.path().join("resources");
         std::fs::create_dir_all(&resources)
             .with_context(|| format!("component {name}: creating {}", resources.display()))?;
-        let instance =
-            Instance::instantiate(library, md.interface, name, &md.guid, &resources, logging)
-                .map_err(|e| anyhow!("component {name} ({}): {e:#}", md.model_identifier))?;
+        let instance = Instance::instantiate(
+            library,
+            md.interface,
+            md.interface == Interface::ModelExchange && !md.clocks.is_empty(),
+            name,
+            &md.guid,
+            &resources,
+            logging,
+        )
+        .map_err(|e| anyhow!("component {name} ({}): {e:#}", md.model_identifier))?;
         let types: HashMap<u32, Fmi3Type> = md
             .variables
             .iter()
@@ -365,5 +372,32 @@ impl ModelExchangeCalls for Fmu3 {
         let (r, event, terminate) = self.instance.completed_integrator_step();
         self.check("fmi3CompletedIntegratorStep", t, r)?;
         Ok((event, terminate))
+    }
+
+    fn activate_clocks(&mut self, vrs: &[u32], t: f64) -> Result<()> {
+        let r = self.instance.set_clocks(vrs, &vec![true; vrs.len()]);
+        self.check("fmi3SetClock", t, r)
+    }
+
+    fn clock_interval(&mut self, vr: u32, t: f64) -> Result<Interval> {
+        let (r, interval, qualifier) = self.instance.interval(vr);
+        self.check("fmi3GetIntervalDecimal", t, r)?;
+        let valid = interval > 0.0 && interval.is_finite();
+        Ok(match qualifier {
+            Qualifier::NotYetKnown => Interval::NotYetKnown,
+            _ if !valid => bail!(
+                "{} ({}): fmi3GetIntervalDecimal at t = {t} gave clock {vr} the interval {interval}: an interval is positive and finite",
+                self.name,
+                self.model_identifier
+            ),
+            Qualifier::Unchanged => Interval::Unchanged(interval),
+            Qualifier::Changed => Interval::Changed(interval),
+        })
+    }
+
+    fn clock_shift(&mut self, vr: u32, t: f64) -> Result<f64> {
+        let (r, shift) = self.instance.shift(vr);
+        self.check("fmi3GetShiftDecimal", t, r)?;
+        Ok(shift)
     }
 }

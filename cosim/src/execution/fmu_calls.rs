@@ -32,6 +32,14 @@ pub(super) struct DiscreteStates {
     pub next_time_event: Option<f64>,
 }
 
+/// What an FMU says of a clock's interval (`fmi3GetIntervalDecimal`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum Interval {
+    NotYetKnown,
+    Unchanged(f64),
+    Changed(f64),
+}
+
 pub(super) trait ModelExchangeCalls: FmuCalls {
     /// The names of the calls as this version has them, for messages.
     const GET_DERIVATIVES: &'static str;
@@ -55,11 +63,59 @@ pub(super) trait ModelExchangeCalls: FmuCalls {
     fn enter_continuous_time_mode(&mut self, t: f64) -> Result<()>;
     /// (enterEventMode, terminateSimulation).
     fn completed_integrator_step(&mut self, t: f64) -> Result<(bool, bool)>;
+
+    /// Clocks (FMI 3.0 only; a description without clocks never leads here): activate these.
+    fn activate_clocks(&mut self, vrs: &[u32], t: f64) -> Result<()> {
+        let _ = vrs;
+        anyhow::bail!(
+            "{}: internal: clocks activated at t = {t} in an FMU without clocks",
+            self.name()
+        )
+    }
+    fn clock_interval(&mut self, vr: u32, t: f64) -> Result<Interval> {
+        let _ = vr;
+        anyhow::bail!(
+            "{}: internal: a clock interval asked at t = {t} of an FMU without clocks",
+            self.name()
+        )
+    }
+    fn clock_shift(&mut self, vr: u32, t: f64) -> Result<f64> {
+        let _ = vr;
+        anyhow::bail!(
+            "{}: internal: a clock shift asked at t = {t} of an FMU without clocks",
+            self.name()
+        )
+    }
 }
 
-/// The `Slave` functions a slave hands to its `fmu` field's [`FmuCalls`] as they are (all but
-/// `reset`, after which a slave may have its own state to forget).
+/// The `Slave` functions a slave hands to its `fmu` field's [`FmuCalls`] as they are: the values
+/// and the phases but `reset` (after which a slave may have its own state to forget).
 macro_rules! delegate_calls {
+    () => {
+        $crate::execution::fmu_calls::delegate_values!();
+        $crate::execution::fmu_calls::delegate_phases!();
+    };
+}
+pub(super) use delegate_calls;
+
+/// The phases a slave hands on as they are: setup, initialization mode, terminate.
+macro_rules! delegate_phases {
+    () => {
+        fn setup(&mut self, tolerance: Option<f64>, t0: f64, stop: f64) -> anyhow::Result<()> {
+            self.fmu.setup(tolerance, t0, stop)
+        }
+        fn enter_initialization(&mut self, t0: f64) -> anyhow::Result<()> {
+            self.fmu.enter_initialization(t0)
+        }
+        fn terminate(&mut self, t: f64) -> anyhow::Result<()> {
+            self.fmu.terminate(t)
+        }
+    };
+}
+pub(super) use delegate_phases;
+
+/// The value functions a slave hands on as they are.
+macro_rules! delegate_values {
     () => {
         #[inline]
         fn get_real(&mut self, vrs: &[u32], out: &mut [f64], t: f64) -> anyhow::Result<()> {
@@ -91,15 +147,6 @@ macro_rules! delegate_calls {
         fn set_string(&mut self, vrs: &[u32], values: &[String], t: f64) -> anyhow::Result<()> {
             self.fmu.set_string(vrs, values, t)
         }
-        fn setup(&mut self, tolerance: Option<f64>, t0: f64, stop: f64) -> anyhow::Result<()> {
-            self.fmu.setup(tolerance, t0, stop)
-        }
-        fn enter_initialization(&mut self, t0: f64) -> anyhow::Result<()> {
-            self.fmu.enter_initialization(t0)
-        }
-        fn terminate(&mut self, t: f64) -> anyhow::Result<()> {
-            self.fmu.terminate(t)
-        }
     };
 }
-pub(super) use delegate_calls;
+pub(super) use delegate_values;

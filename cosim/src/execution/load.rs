@@ -50,6 +50,11 @@ pub(super) fn load(
         md.select(interface)
             .with_context(|| format!("component {name} ({})", fmu.display()))?;
     }
+    if md.fmi_version == FmiVersion::V3 && md.interface == Interface::CoSimulation {
+        md.set_clocked_aside(
+            "cosim activates clocks in Model Exchange only, and runs FMI 3.0 Co-Simulation without Event Mode",
+        );
+    }
     let library = binary(name, fmu, dir.path(), &md)?;
     if md.capabilities.needs_execution_tool {
         log::warn!(

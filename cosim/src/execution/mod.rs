@@ -3,6 +3,7 @@
 //! preallocated value buffers, one get/set call per FMU, type and direction per step. Every FMU
 //! is stepped through one slave interface (`slave.rs`), whatever its FMI interface.
 
+mod clocks;
 mod cosimulation;
 mod cosimulation3;
 mod exchange;
@@ -104,8 +105,13 @@ pub struct Execution {
     system_starts: Vec<Vec<(usize, Value)>>,
     stages: Vec<Vec<usize>>,
     loops: Vec<bool>,
-    /// The members some connection feeds and for which new inputs are an event.
+    /// The members some connection feeds and for which new inputs are an event, and the ones
+    /// with clocks (whose ticks happen at exchange points).
     receiving: Vec<usize>,
+    /// The members with clocks: their ticks between communication points are exchange points.
+    clocked: Vec<usize>,
+    /// Co-Simulation members that cannot take a step of another size (named for the refusal).
+    fixed_step: Vec<String>,
     exchange: Exchange,
     /// Bus positions of the recorded variables.
     recorded: Vec<BusRef>,
@@ -167,8 +173,18 @@ impl Execution {
         let mut execution = Execution {
             receiving: (0..members.len())
                 .filter(|&i| {
-                    links.iter().any(|l| l.dst == i) && members[i].slave.inputs_are_events()
+                    let fed = links.iter().any(|l| l.dst == i);
+                    let slave = &members[i].slave;
+                    (fed && slave.inputs_are_events()) || slave.has_clocks()
                 })
+                .collect(),
+            clocked: (0..members.len())
+                .filter(|&i| members[i].slave.has_clocks())
+                .collect(),
+            fixed_step: members
+                .iter()
+                .filter(|m| !m.md.capabilities.can_handle_variable_step)
+                .map(|m| format!("{} ({})", m.name, m.md.model_identifier))
                 .collect(),
             members,
             tolerances: options.tolerances,
@@ -360,7 +376,24 @@ impl Execution {
         step: Option<f64>,
         observer: Option<&mut dyn Observer>,
     ) -> Result<()> {
-        // New inputs are an event for FMUs that have events (Model Exchange).
+        self.exchange_point(t)?;
+        if let Some(o) = observer {
+            self.record(t, o)?;
+        }
+        if let Some(h) = step {
+            if self.clocked.is_empty() {
+                self.step(t, h)?;
+            } else {
+                self.step_through_ticks(t, h)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The values exchanged at `t`; new inputs are an event for FMUs that have events (Model
+    /// Exchange), and where a clock ticks at `t` it is activated there.
+    #[inline]
+    fn exchange_point(&mut self, t: f64) -> Result<()> {
         for &i in &self.receiving {
             self.members[i].slave.before_inputs(t)?;
         }
@@ -368,13 +401,36 @@ impl Execution {
         for &i in &self.receiving {
             self.members[i].slave.after_inputs(t)?;
         }
-        if let Some(o) = observer {
-            self.record(t, o)?;
-        }
-        if let Some(h) = step {
-            self.step(t, h)?;
-        }
         Ok(())
+    }
+
+    /// From `t` to `t + h` with every clock tick in between an exchange point (not recorded).
+    fn step_through_ticks(&mut self, t: f64, h: f64) -> Result<()> {
+        let end = t + h;
+        let mut now = t;
+        loop {
+            let tick = self
+                .clocked
+                .iter()
+                .filter_map(|&i| self.members[i].slave.next_tick())
+                .filter(|&tick| tick > now && !clocks::same_time(tick, now))
+                .min_by(f64::total_cmp);
+            match tick {
+                Some(tick) if tick < end && !clocks::same_time(tick, end) => {
+                    if !self.fixed_step.is_empty() {
+                        bail!(
+                            "a clock ticks at t = {tick}, between the communication points {t} and {end}, and {} cannot handle variable communication step sizes: use a communication step that the clock intervals are multiples of",
+                            self.fixed_step.join(", ")
+                        );
+                    }
+                    self.step(now, tick - now)?;
+                    self.exchange_point(tick)?;
+                    now = tick;
+                }
+                // The last piece ends at t + h as computed by the caller's grid.
+                _ => return self.step(now, if now == t { h } else { end - now }),
+            }
+        }
     }
 
     /// Per instance: the relative tolerance given to `fmi2SetupExperiment` (and the solver), and

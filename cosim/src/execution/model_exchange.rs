@@ -4,7 +4,8 @@
 //! (from the completed-integrator-step call) and the event iteration, as chapter 3 of both
 //! standards describes.
 
-use super::fmu_calls::{ModelExchangeCalls, delegate_calls};
+use super::clocks::{InputClocks, get_held, set_unclocked};
+use super::fmu_calls::{ModelExchangeCalls, delegate_phases};
 use super::slave::{Slave, Terminated};
 use super::tolerance::DEFAULT_ME_RTOL;
 use crate::solver::{Dopri5, Rhs, Stats};
@@ -21,6 +22,8 @@ pub(super) struct ModelExchange<F> {
     derivative_names: Vec<String>,
     event_indicators: usize,
     continuous: Option<Continuous>,
+    /// FMI 3.0 time-based input clocks, activated at their ticks.
+    clocks: Option<InputClocks>,
 }
 
 impl<F: ModelExchangeCalls> ModelExchange<F> {
@@ -34,15 +37,82 @@ impl<F: ModelExchangeCalls> ModelExchange<F> {
                 .collect(),
             event_indicators: md.number_of_event_indicators,
             continuous: None,
+            clocks: InputClocks::of(md),
         }
     }
 }
 
+/// A value function that passes clocked variables only while their clocks tick.
+macro_rules! clock_aware {
+    (get $name:ident, $t:ty, $held:ident) => {
+        #[inline]
+        fn $name(&mut self, vrs: &[u32], out: &mut [$t], t: f64) -> Result<()> {
+            match &self.clocks {
+                Some(c) if !c.all_pass() => {
+                    let fmu = &mut self.fmu;
+                    get_held(vrs, out, |vr| c.$held(vr), |v, o| fmu.$name(v, o, t))
+                }
+                _ => self.fmu.$name(vrs, out, t),
+            }
+        }
+    };
+    (set $name:ident, $t:ty) => {
+        #[inline]
+        fn $name(&mut self, vrs: &[u32], values: &[$t], t: f64) -> Result<()> {
+            match &self.clocks {
+                Some(c) if !c.all_pass() => {
+                    let fmu = &mut self.fmu;
+                    set_unclocked(
+                        vrs,
+                        values,
+                        |vr| c.holds_input(vr),
+                        |v, x| fmu.$name(v, x, t),
+                    )
+                }
+                _ => self.fmu.$name(vrs, values, t),
+            }
+        }
+    };
+}
+
 impl<F: ModelExchangeCalls> Slave for ModelExchange<F> {
-    delegate_calls!();
+    delegate_phases!();
+    clock_aware!(get get_real, f64, held_real);
+    clock_aware!(get get_integer, i32, held_integer);
+    clock_aware!(get get_boolean, i32, held_integer);
+    clock_aware!(set set_real, f64);
+    clock_aware!(set set_integer, i32);
+    clock_aware!(set set_boolean, i32);
+    clock_aware!(set set_string, String);
+
+    fn get_string(&mut self, vrs: &[u32], out: &mut [String], t: f64) -> Result<()> {
+        match &self.clocks {
+            Some(c) if !c.all_pass() => {
+                let fmu = &mut self.fmu;
+                get_held(
+                    vrs,
+                    out,
+                    |vr| c.held_string(vr),
+                    |v, o| fmu.get_string(v, o, t),
+                )
+            }
+            _ => self.fmu.get_string(vrs, out, t),
+        }
+    }
 
     fn reset(&mut self) -> Result<()> {
+        if let Some(c) = &mut self.clocks {
+            c.reset();
+        }
         self.fmu.reset()
+    }
+
+    fn has_clocks(&self) -> bool {
+        self.clocks.is_some()
+    }
+
+    fn next_tick(&self) -> Option<f64> {
+        self.clocks.as_ref().and_then(InputClocks::next_tick)
     }
 
     fn exit_initialization(
@@ -51,6 +121,9 @@ impl<F: ModelExchangeCalls> Slave for ModelExchange<F> {
         tolerance: Option<f64>,
         atol: Option<f64>,
     ) -> Result<()> {
+        if let Some(c) = &mut self.clocks {
+            c.initialize(&mut self.fmu, t0)?;
+        }
         self.fmu.exit_initialization(t0)?;
         let rtol = tolerance.unwrap_or(DEFAULT_ME_RTOL);
         let declared = (self.derivative_names.len(), self.event_indicators);
@@ -60,6 +133,9 @@ impl<F: ModelExchangeCalls> Slave for ModelExchange<F> {
             self.derivative_names = (0..nx).map(|i| format!("derivative [{i}]")).collect();
         }
         self.continuous = Some(Continuous::start(self, nx, nz, t0, rtol, atol)?);
+        if let Some(c) = &mut self.clocks {
+            c.initialized();
+        }
         Ok(())
     }
 
@@ -68,10 +144,17 @@ impl<F: ModelExchangeCalls> Slave for ModelExchange<F> {
     }
 
     fn before_inputs(&mut self, t: f64) -> Result<()> {
-        self.fmu.enter_event_mode(t)
+        self.fmu.enter_event_mode(t)?;
+        if let Some(c) = &mut self.clocks {
+            c.activate_due(&mut self.fmu, t)?;
+        }
+        Ok(())
     }
 
     fn after_inputs(&mut self, t: f64) -> Result<()> {
+        if let Some(c) = &mut self.clocks {
+            c.before_update(&mut self.fmu, t)?;
+        }
         self.with_continuous(t, |c, me| finish_event(me, c, t))
     }
 
@@ -226,6 +309,9 @@ fn finish_event<F: ModelExchangeCalls>(
     t: f64,
 ) -> Result<()> {
     event_iteration(me, c, t)?;
+    if let Some(clocks) = &mut me.clocks {
+        clocks.after_event(&mut me.fmu, t)?;
+    }
     me.fmu.enter_continuous_time_mode(t)?;
     read_states(me, c, t)?;
     c.solver.restart();

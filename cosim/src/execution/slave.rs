@@ -50,6 +50,14 @@ pub(super) trait Slave: Send {
     /// Back to the instantiated state, ready for `setup`.
     fn reset(&mut self) -> Result<()>;
     fn terminate(&mut self, t: f64) -> Result<()>;
+    /// Has clocks the master activates (then it receives the events of every exchange point).
+    fn has_clocks(&self) -> bool {
+        false
+    }
+    /// The next time one of its clocks ticks: the system exchanges its values there too.
+    fn next_tick(&self) -> Option<f64> {
+        None
+    }
     /// The embedded solver's counts and event iterations, where the master integrates the FMU.
     fn solver_report(&self) -> Option<(Stats, u64)> {
         None

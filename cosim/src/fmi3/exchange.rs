@@ -13,7 +13,56 @@ pub struct DiscreteUpdate {
     pub next_time_event: Option<f64>,
 }
 
+/// `fmi3GetIntervalDecimal`'s qualifier.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Qualifier {
+    NotYetKnown,
+    Unchanged,
+    Changed,
+}
+
 impl Instance {
+    pub fn set_clocks(&mut self, vrs: &[u32], active: &[bool]) -> Status {
+        assert_eq!(vrs.len(), active.len(), "fmi3SetClock: lengths differ");
+        // SAFETY: a live instance whose binding has the function (checked at instantiation for
+        // clocked models); both arrays hold vrs.len() elements.
+        Status::from_raw(unsafe {
+            self.binding
+                .fmi3SetClock(self.instance, vrs.as_ptr(), vrs.len(), active.as_ptr())
+        })
+    }
+
+    /// The interval of one clock and what the FMU says of it.
+    pub fn interval(&mut self, vr: u32) -> (Status, f64, Qualifier) {
+        let (mut interval, mut qualifier) = (0.0, 0);
+        // SAFETY: as above; one value reference, one interval, one qualifier.
+        let s = Status::from_raw(unsafe {
+            self.binding.fmi3GetIntervalDecimal(
+                self.instance,
+                &vr,
+                1,
+                &mut interval,
+                &mut qualifier,
+            )
+        });
+        let q = match qualifier {
+            1 => Qualifier::Unchanged,
+            2 => Qualifier::Changed,
+            _ => Qualifier::NotYetKnown,
+        };
+        (s, interval, q)
+    }
+
+    pub fn shift(&mut self, vr: u32) -> (Status, f64) {
+        let mut shift = 0.0;
+        // SAFETY: as above.
+        let s = Status::from_raw(unsafe {
+            self.binding
+                .fmi3GetShiftDecimal(self.instance, &vr, 1, &mut shift)
+        });
+        (s, shift)
+    }
+
     /// (status, number of continuous states, number of event indicators): FMI 3.0 gives them at
     /// run time, counting array elements.
     pub fn sizes(&mut self) -> (Status, usize, usize) {

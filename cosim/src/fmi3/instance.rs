@@ -59,7 +59,11 @@ pub struct StepOutcome {
 }
 
 /// The FMI 3.0 functions an importer of `interface` calls that `binding` lacks.
-fn missing_symbols(b: &binding::Fmi3Binding, interface: Interface) -> Vec<&'static str> {
+fn missing_symbols(
+    b: &binding::Fmi3Binding,
+    interface: Interface,
+    clocked: bool,
+) -> Vec<&'static str> {
     let mut missing = Vec::new();
     macro_rules! need {
         ($($f:ident),*) => {
@@ -85,6 +89,9 @@ fn missing_symbols(b: &binding::Fmi3Binding, interface: Interface) -> Vec<&'stat
             fmi3GetNumberOfContinuousStates,
             fmi3GetNumberOfEventIndicators
         ),
+    }
+    if clocked {
+        need!(fmi3SetClock, fmi3GetIntervalDecimal, fmi3GetShiftDecimal);
     }
     need!(
         fmi3FreeInstance,
@@ -174,10 +181,12 @@ macro_rules! typed {
 }
 
 impl Instance {
-    /// Load the library and instantiate it for `interface` (Co-Simulation without Event Mode).
+    /// Load the library and instantiate it for `interface` (Co-Simulation without Event Mode);
+    /// `clocked`: the clock functions are needed too.
     pub fn instantiate(
         library: &Path,
         interface: Interface,
+        clocked: bool,
         name: &str,
         token: &str,
         resources: &Path,
@@ -186,7 +195,7 @@ impl Instance {
         // SAFETY: loading a shared library runs its initializers; that is what importing an FMU is.
         let binding = unsafe { binding::Fmi3Binding::new(library) }
             .map_err(|e| anyhow!("cannot load {}: {e}", library.display()))?;
-        let missing = missing_symbols(&binding, interface);
+        let missing = missing_symbols(&binding, interface, clocked);
         if !missing.is_empty() {
             bail!(
                 "{} does not export {}",

@@ -5,4 +5,5 @@
 mod exchange;
 pub mod instance;
 
+pub use exchange::Qualifier;
 pub use instance::{Instance, Status};

@@ -114,6 +114,8 @@ pub struct ScalarVariable {
     pub nominal: Option<f64>,
     /// FMI 3.0: the exact type (the bus class above is the one its values travel in).
     pub fmi3_type: Option<Fmi3Type>,
+    /// FMI 3.0: the value references of the clocks whose ticks it is set or read at (none: any time).
+    pub clocks: Vec<u32>,
 }
 
 /// The FMI version a model description speaks.
@@ -205,6 +207,8 @@ pub struct ModelDescription {
     /// FMI 3.0 variables cosim reads but does not exchange yet: (name, what it is). Naming one
     /// (connection, `--set`, `--record`) is refused with this reason; loading warns once.
     pub not_exchanged: Vec<(String, String)>,
+    /// FMI 3.0 clocks (not values on the bus: cosim activates the time-based input ones).
+    pub clocks: Vec<Clock>,
 }
 
 /// `<DefaultExperiment>`: what the exporter suggests, each attribute where given.
@@ -379,6 +383,7 @@ impl ModelDescription {
             default_experiment,
             violations: Vec::new(),
             not_exchanged: Vec::new(),
+            clocks: Vec::new(),
         };
         let (clear, unclear): (Vec<_>, Vec<_>) = rules::check(&md, &unlisted_outputs)
             .into_iter()
@@ -414,6 +419,41 @@ impl ModelDescription {
         Ok(())
     }
 
+    /// The clocked variables set aside as not exchanged, with `why` (an interface that cannot
+    /// activate clocks: FMI 3.0 Co-Simulation without Event Mode); indices re-counted.
+    pub fn set_clocked_aside(&mut self, why: &str) {
+        if self.variables.iter().all(|v| v.clocks.is_empty()) {
+            return;
+        }
+        let mut new_index = Vec::with_capacity(self.variables.len());
+        let mut kept = Vec::new();
+        for v in std::mem::take(&mut self.variables) {
+            if v.clocks.is_empty() {
+                new_index.push(Some(kept.len()));
+                kept.push(v);
+            } else {
+                new_index.push(None);
+                self.not_exchanged
+                    .push((v.name.clone(), format!("clocked; {why}")));
+            }
+        }
+        for v in &mut kept {
+            v.derivative = v.derivative.and_then(|d| new_index[d]);
+        }
+        self.variables = kept;
+        self.outputs = std::mem::take(&mut self.outputs)
+            .into_iter()
+            .filter_map(|(o, deps)| {
+                let deps = deps.into_iter().filter_map(|d| new_index[d]).collect();
+                Some((new_index[o]?, deps))
+            })
+            .collect();
+        self.states = std::mem::take(&mut self.states)
+            .into_iter()
+            .filter_map(|(x, dx)| Some((new_index[x]?, new_index[dx]?)))
+            .collect();
+    }
+
     /// The index of the variable named `name` in `variables`.
     pub fn index_of(&self, name: &str) -> Option<usize> {
         self.variables.iter().position(|v| v.name == name)
@@ -435,6 +475,13 @@ impl ModelDescription {
     /// Why `instance.name` cannot be used: a variable cosim reads but does not exchange (with the
     /// reason), or no variable at all (with the ones there are).
     pub fn unknown_variable(&self, instance: &str, name: &str) -> anyhow::Error {
+        if let Some(c) = self.clocks.iter().find(|c| c.name == name) {
+            return anyhow::anyhow!(
+                "`{instance}.{name}` ({}) is a clock ({}), not a value: cosim activates input clocks at their ticks",
+                self.model_identifier,
+                c.timing.describe()
+            );
+        }
         if let Some((_, why)) = self.not_exchanged.iter().find(|(n, _)| n == name) {
             return anyhow::anyhow!(
                 "`{instance}.{name}` ({}) is {why}: it cannot be connected, set or recorded",
@@ -559,6 +606,7 @@ fn parse_variables(
                 .transpose()?,
             nominal: number(typed, "nominal", &what)?,
             fmi3_type: None,
+            clocks: Vec::new(),
         });
     }
     for v in &variables {
@@ -728,7 +776,7 @@ fn parse_outputs(root: Node, variables: &[ScalarVariable]) -> Result<(Outputs, V
 
 mod fmi3;
 mod rules;
-pub use fmi3::Fmi3Type;
+pub use fmi3::{Clock, ClockTiming, Fmi3Type};
 pub use rules::Violation;
 
 #[cfg(test)]

@@ -1,9 +1,10 @@
 //! FMI 3.0 model descriptions, read into the same [`ModelDescription`] as FMI 2.0's so that the
 //! system, the wiring and the observers need no version branches: every FMI 3.0 variable type is
 //! read, and each scalar one travels in the bus class that holds it losslessly (Float32 and Float64
-//! as Real; Int8 to Int32 as Integer; Enumeration; Boolean; String). What cosim does not exchange
-//! yet (Int64, UInt32, UInt64, Binary, clocks, clocked variables, arrays, structural parameters)
-//! is listed in `not_exchanged` with the reason, never dropped in silence. Value references are
+//! as Real; Int8 to Int32 as Integer; Enumeration; Boolean; String), clocked ones with the clocks
+//! they tick with; clocks are listed apart (`clocks`). What cosim does not exchange yet (Int64,
+//! UInt32, UInt64, Binary, arrays, structural parameters) is listed in `not_exchanged` with the
+//! reason, never dropped in silence. Value references are
 //! unique across all types in FMI 3.0 and are checked to be.
 
 use super::{
@@ -104,6 +105,52 @@ impl Fmi3Type {
     }
 }
 
+/// When an FMI 3.0 clock ticks (its `intervalVariability`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ClockTiming {
+    /// Periodic with an interval and shift the description states.
+    Constant { interval: f64, shift: f64 },
+    /// Periodic; interval and shift asked of the FMU in Initialization Mode.
+    Fixed,
+    /// Periodic; the interval may change at an event (asked again after each).
+    Tunable,
+    /// Aperiodic; the interval asked again after each event.
+    Changing,
+    /// The FMU announces the time to the next tick at an event.
+    Countdown,
+    /// Ticks when something triggers it (another FMU's output clock; the FMU itself for outputs).
+    Triggered,
+}
+
+impl ClockTiming {
+    pub fn describe(self) -> String {
+        match self {
+            ClockTiming::Constant { interval, shift } => {
+                format!("periodic, interval {interval} s, shift {shift} s")
+            }
+            ClockTiming::Fixed => "periodic, interval fixed by the FMU".into(),
+            ClockTiming::Tunable => "periodic, interval tunable".into(),
+            ClockTiming::Changing => "interval changing at events".into(),
+            ClockTiming::Countdown => "countdown".into(),
+            ClockTiming::Triggered => "triggered".into(),
+        }
+    }
+
+    /// Ticks at times the master can know (an input clock of this kind is activated by cosim).
+    pub fn is_time_based(self) -> bool {
+        !matches!(self, ClockTiming::Triggered)
+    }
+}
+
+/// One `<Clock>` variable.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Clock {
+    pub name: String,
+    pub value_reference: u32,
+    pub causality: Causality,
+    pub timing: ClockTiming,
+}
+
 /// What a declared type (TypeDefinitions) gives its variables.
 #[derive(Default, Clone)]
 struct Declared {
@@ -148,13 +195,21 @@ pub(super) fn parse(root: Node) -> Result<ModelDescription> {
         .enumerate()
         .map(|(i, r)| (r.value_reference, i))
         .collect();
+    let clocks: Vec<Clock> = read
+        .iter()
+        .filter(|r| r.ty == Fmi3Type::Clock)
+        .map(clock)
+        .collect::<Result<_>>()?;
     let mut variables = Vec::new();
     let mut not_exchanged = Vec::new();
     // Index in `read` -> index in `variables`, for the exchanged ones.
     let mut exchanged: HashMap<usize, usize> = HashMap::new();
     for (i, r) in read.iter().enumerate() {
         let aliases: Vec<Node> = elements(r.node, "Alias").collect();
-        match scalar(r, &read, &by_vr, &enumerations, &declared)? {
+        if r.ty == Fmi3Type::Clock {
+            continue;
+        }
+        match scalar(r, &read, &by_vr, &enumerations, &declared, &clocks)? {
             Ok(v) => {
                 exchanged.insert(i, variables.len());
                 // An <Alias> is the same value under another name (its displayUnit changes how
@@ -237,6 +292,7 @@ pub(super) fn parse(root: Node) -> Result<ModelDescription> {
         default_experiment: parse_default_experiment(root)?,
         violations: Vec::new(),
         not_exchanged,
+        clocks,
     })
 }
 
@@ -314,6 +370,7 @@ fn scalar(
     by_vr: &HashMap<u32, usize>,
     enumerations: &[EnumerationType],
     declared: &HashMap<String, Declared>,
+    clocks: &[Clock],
 ) -> Result<std::result::Result<ScalarVariable, String>> {
     let node = r.node;
     let what = format!("variable {}", r.name);
@@ -354,12 +411,20 @@ fn scalar(
             shape.join(", ")
         )));
     }
-    if let Some(clocks) = node.attribute("clocks") {
-        return Ok(Err(format!(
-            "a {} clocked by `{clocks}`; cosim does not activate clocks yet",
-            r.ty.name()
-        )));
-    }
+    let clocked_by = match node.attribute("clocks") {
+        None => Vec::new(),
+        Some(list) => list
+            .split_whitespace()
+            .map(|c| {
+                c.parse::<u32>()
+                    .ok()
+                    .filter(|vr| clocks.iter().any(|k| k.value_reference == *vr))
+                    .with_context(|| {
+                        format!("{what}: clocks=\"{list}\": `{c}` is no Clock's valueReference")
+                    })
+            })
+            .collect::<Result<_>>()?,
+    };
     let Some(class) = r.ty.class() else {
         return Ok(Err(format!(
             "type {}; cosim does not exchange {} values yet",
@@ -411,7 +476,54 @@ fn scalar(
         derivative,
         nominal: number(node, "nominal", &what)?.or(from_type.nominal),
         fmi3_type: Some(r.ty),
+        clocks: clocked_by,
     }))
+}
+
+fn clock(r: &Read) -> Result<Clock> {
+    let node = r.node;
+    let what = format!("clock {}", r.name);
+    let causality = match node.attribute("causality").unwrap_or("local") {
+        "input" => Causality::Input,
+        "output" => Causality::Output,
+        "local" => Causality::Local,
+        other => bail!("{what}: causality=\"{other}\" is not a clock's (input, output or local)"),
+    };
+    let decimal = |name| number::<f64>(node, name, &what);
+    let timing = match node.attribute("intervalVariability") {
+        Some("constant") => {
+            let interval = match decimal("intervalDecimal")? {
+                Some(i) => i,
+                None => {
+                    let counter = number::<f64>(node, "intervalCounter", &what)?;
+                    let resolution = number::<f64>(node, "resolution", &what)?;
+                    counter.zip(resolution).map(|(c, r)| c / r).with_context(|| {
+                        format!("{what}: a constant clock needs intervalDecimal (or intervalCounter and resolution)")
+                    })?
+                }
+            };
+            if !(interval > 0.0 && interval.is_finite()) {
+                bail!("{what}: intervalDecimal=\"{interval}\" is not a positive interval");
+            }
+            let shift = decimal("shiftDecimal")?.unwrap_or(0.0);
+            ClockTiming::Constant { interval, shift }
+        }
+        Some("fixed") => ClockTiming::Fixed,
+        Some("tunable") => ClockTiming::Tunable,
+        Some("changing") => ClockTiming::Changing,
+        Some("countdown") => ClockTiming::Countdown,
+        Some("triggered") => ClockTiming::Triggered,
+        other => bail!(
+            "{what}: intervalVariability=\"{}\" is not one of constant, fixed, tunable, changing, countdown, triggered",
+            other.unwrap_or("")
+        ),
+    };
+    Ok(Clock {
+        name: r.name.clone(),
+        value_reference: r.value_reference,
+        causality,
+        timing,
+    })
 }
 
 fn alias_of(v: &ScalarVariable, a: &Node) -> Result<ScalarVariable> {

@@ -2,7 +2,7 @@
 //! with its reason, aliases, ModelStructure by value reference, and one refusal per rule.
 
 use super::super::{Causality, FmiVersion, Interface, ModelDescription, VarType};
-use super::Fmi3Type;
+use super::{Clock, ClockTiming, Fmi3Type};
 
 fn xml(interfaces: &str, types: &str, variables: &str, structure: &str) -> String {
     format!(
@@ -95,11 +95,40 @@ fn every_type_travels_in_the_class_that_holds_it_or_is_listed_with_the_reason() 
     assert!(why("u32").contains("UInt32"));
     assert!(why("i64").contains("Int64"));
     assert!(why("bin").contains("Binary"));
-    assert!(why("tick").contains("Clock"));
-    assert!(why("clocked").contains("clocked by `12`"));
     assert!(why("n").contains("structural parameter"));
     assert!(why("arr").contains("array (Float64 [n, 3])"));
-    assert_eq!(md.not_exchanged.len(), 7);
+    assert_eq!(md.not_exchanged.len(), 5);
+    // Clocks are listed apart; a clocked variable names its clocks.
+    assert_eq!(
+        md.clocks,
+        [Clock {
+            name: "tick".into(),
+            value_reference: 12,
+            causality: Causality::Input,
+            timing: ClockTiming::Constant {
+                interval: 1.0,
+                shift: 0.0
+            },
+        }]
+    );
+    assert_eq!(md.variables[md.index_of("clocked").unwrap()].clocks, [12]);
+    let e = md.unknown_variable("m", "tick").to_string();
+    assert!(
+        e.contains("is a clock (periodic, interval 1 s, shift 0 s)"),
+        "{e}"
+    );
+    // Co-Simulation without Event Mode cannot activate it: the clocked variable is set aside.
+    let mut cs = md.clone();
+    cs.set_clocked_aside("no Event Mode");
+    assert!(cs.index_of("clocked").is_none());
+    assert_eq!(cs.variables.len(), md.variables.len() - 1);
+    assert!(
+        cs.unknown_variable("m", "clocked")
+            .to_string()
+            .contains("clocked; no Event Mode")
+    );
+    let idx = |n: &str| cs.index_of(n).unwrap();
+    assert_eq!(cs.dependencies_of(idx("x")), [idx("f32"), idx("i8")]);
     // Dependencies by value reference, as indices of the exchanged inputs; unlisted outputs
     // (the alias here) depend on every input.
     let idx = |n: &str| md.index_of(n).unwrap();
@@ -198,6 +227,32 @@ fn what_has_no_sound_reading_is_refused_by_name() {
     for (variables, structure, expected) in cases {
         let e = refused(variables, structure);
         assert!(e.contains(expected), "{variables} {structure}: {e}");
+    }
+    let clock_cases = [
+        (
+            r#"<Clock name="c" valueReference="1" causality="input"/>"#,
+            "intervalVariability=\"\" is not one of",
+        ),
+        (
+            r#"<Clock name="c" valueReference="1" causality="input" intervalVariability="constant"/>"#,
+            "a constant clock needs intervalDecimal",
+        ),
+        (
+            r#"<Clock name="c" valueReference="1" causality="input" intervalVariability="constant" intervalDecimal="0"/>"#,
+            "is not a positive interval",
+        ),
+        (
+            r#"<Clock name="c" valueReference="1" causality="parameter" intervalVariability="fixed"/>"#,
+            "causality=\"parameter\" is not a clock's",
+        ),
+        (
+            r#"<Float64 name="y" valueReference="2" clocks="5"/>"#,
+            "`5` is no Clock's valueReference",
+        ),
+    ];
+    for (variables, expected) in clock_cases {
+        let e = refused(variables, "");
+        assert!(e.contains(expected), "{variables}: {e}");
     }
     let dimensionless = r#"<Float64 name="a" valueReference="1"><Dimension/></Float64>"#;
     assert!(refused(dimensionless, "").contains("neither start nor valueReference"));
