@@ -67,6 +67,15 @@ SSM = ('<ssm:ParameterMapping xmlns:ssm="http://ssp-standard.org/SSP1/SystemStru
        '<ssm:MappingEntry source="R" target="R"/></ssm:ParameterMapping>')
 
 
+def ssp2(text):
+    """The same system as SSP 2.0 writes it: version 2.0, FMI 3.0 types, a clock connector."""
+    for old, new in (('version="1.0"', 'version="2.0"'), ("<ssc:Real", "<ssc:Float64"), ("<ssv:Real", "<ssv:Float64"),
+                     ("<ssv:Integer", "<ssv:Int32"), ("<ssd:Connectors>", '<ssd:Connectors><ssd:Connector name="tick" '
+                                                                           'kind="input"><ssc:Clock/></ssd:Connector>')):
+        text = text.replace(old, new)
+    return text
+
+
 def archive(entries):
     out = io.BytesIO()
     with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
@@ -88,6 +97,7 @@ def ours(folder):
             write(folder, b"\x03" + md + b"\x00" + s.encode())
     for s in SYSTEMS:
         write(folder, b"\x01" + s.encode())
+        write(folder, b"\x01" + ssp2(s).encode())
     for s in SYSTEMS:
         write(folder, b"\x02" + archive([("SystemStructure.ssd", s), ("values.ssv", SSV), ("map.ssm", SSM)]))
     write(folder, b"\x02" + archive([("SystemStructure.ssd", SYSTEMS[0]), ("../escape.txt", "x")]))

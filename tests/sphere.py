@@ -165,14 +165,27 @@ def coupled_loop(plant_fmu, controller_fmu, tmp_path, name, noise_sigma=0.0, h=0
     return rows
 
 
-def swapped_ssp(ssp, replacements, out):
-    """`ssp` with some of its resources/*.fmu replaced (a system of FMI 2.0 and 3.0 FMUs)."""
+def swapped_ssp(ssp, replacements, out, ssd=None):
+    """`ssp` with some of its resources/*.fmu replaced (a system of FMI 2.0 and 3.0 FMUs) and, given
+    `ssd` (text -> text), its SystemStructure.ssd rewritten."""
     import zipfile
     with zipfile.ZipFile(ssp) as src, zipfile.ZipFile(out, "w") as dst:
         for item in src.infolist():
             name = item.filename
             if name in replacements:
                 dst.write(replacements[name], name)
+            elif name == "SystemStructure.ssd" and ssd is not None:
+                dst.writestr(item, ssd(src.read(name).decode()))
             else:
                 dst.writestr(item, src.read(name))
     return out
+
+
+def as_ssp2(text):
+    """An SSP 1.0 SystemStructure.ssd as SSP 2.0 writes it for FMI 3.0 FMUs: version 2.0, the FMI 3.0
+    connector and parameter types (Float64, Int32)."""
+    for old, new in (('version="1.0"', 'version="2.0"'), ("<ssc:Real", "<ssc:Float64"),
+                     ("<ssc:Integer", "<ssc:Int32"), ("<ssv:Real", "<ssv:Float64"), ("<ssv:Integer", "<ssv:Int32")):
+        assert old in text, old
+        text = text.replace(old, new)
+    return text

@@ -13,7 +13,7 @@ from fmpy.fmi3 import (FMU3Model, FMU3Slave, fmi3Float64, fmi3IntervalChanged, f
                        fmi3IntervalUnchanged, fmi3LogMessageCallback, fmi3ValueReference)
 from fmpy.validation import validate_fmu
 from thirdparty_data import thirdparty
-from sphere import MEASURED, MOTORS, SCENARIOS, coupled_loop, open_slave, set_start, swapped_ssp
+from sphere import MEASURED, MOTORS, SCENARIOS, as_ssp2, coupled_loop, open_slave, set_start, swapped_ssp
 
 
 class Log:
@@ -173,18 +173,30 @@ def csv_rows(path):
     return rows[0], {round(float(r[0]), 9): [float(v) for v in r[1:]] for r in rows[1:]}
 
 
-@pytest.mark.parametrize("plant,step,period", [("cs", 0.1, 0.01), ("me", 0.1, 0.01), ("cs", 0.025, 0.01),
-                                               ("cs", 0.1, 0.02), ("me", 0.005, 0.01)])
+def with_clock_connector(text):
+    """SSP 2.0 with the controller's clock declared as a connector (`ssc:Clock`)."""
+    marker = '<ssd:Component name="controller"'
+    head, tail = text.split(marker)
+    tail = tail.replace("<ssd:Connectors>", '<ssd:Connectors>\n<ssd:Connector name="sample" kind="input"><ssc:Clock/>'
+                        '</ssd:Connector>', 1)
+    return as_ssp2(head + marker + tail)
+
+
+@pytest.mark.parametrize("plant,step,period,ssp2", [("cs", 0.1, 0.01, False), ("me", 0.1, 0.01, False),
+                                                    ("cs", 0.025, 0.01, False), ("cs", 0.1, 0.02, True),
+                                                    ("me", 0.005, 0.01, True)])
 def test_cosim_ticks_the_clock_at_any_communication_step(cosim, plant_fmu, plant3_fmu, clocked3_fmu, tmp_path,
-                                                         plant, step, period):
+                                                         plant, step, period, ssp2):
     """cosim activates the clocked controller's clock at its ticks (each one an exchange point of
     the whole system, between communication points too): the FMI 3.0 plant (Co-Simulation, or Model
     Exchange at rtol 1e-10) with the clocked controller at a communication step of 0.1 s (or 0.025,
     or 0.005) equals the FMI 2.0 loop stepped at the sample period, within 1e-7 m at every
-    communication point; between ticks the commands hold their last sample."""
+    communication point; between ticks the commands hold their last sample. Also as SSP 2.0 with
+    the clock declared as an `ssc:Clock` connector."""
     import subprocess
     fmi3 = pathlib.Path(plant3_fmu).parent / "SphereRobot.ssp"
-    clocked = swapped_ssp(fmi3, {"resources/SphereController.fmu": clocked3_fmu}, tmp_path / "clocked.ssp")
+    clocked = swapped_ssp(fmi3, {"resources/SphereController.fmu": clocked3_fmu}, tmp_path / "clocked.ssp",
+                          ssd=with_clock_connector if ssp2 else None)
     out = tmp_path / "clocked.csv"
     p = subprocess.run([cosim, "run", str(clocked), "--stop", "30", "--step", repr(step), "--out", str(out),
                         "--interface", f"plant={plant}", "--rtol", "1e-10",

@@ -11,7 +11,7 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi3 import FMU3Model, FMU3Slave, fmi3LogMessageCallback
 from fmpy.validation import validate_fmu
-from sphere import coupled_loop, swapped_ssp
+from sphere import as_ssp2, coupled_loop, swapped_ssp
 
 STATES = ["x", "y", "psi", "beta", "phi"]
 INPUTS = ["motor1_speed", "motor2_speed", "slip_vx", "slip_vy"]
@@ -228,9 +228,9 @@ def test_careless_calls_return_errors_with_reasons_and_the_instance_stays_usable
 @pytest.mark.parametrize("trajectory", [1, 2])
 def test_cosim_runs_the_fmi3_system_and_mixed_systems_as_the_fmi2_one(
         cosim, plant_fmu, controller_fmu, plant3_fmu, controller3_fmu, tmp_path, trajectory):
-    """cosim imports FMI 3.0 Co-Simulation: fmi3/SphereRobot.ssp, and the FMI 2.0 system with one
-    of its FMUs swapped for the FMI 3.0 one (either way round), give the FMI 2.0 system's CSV byte
-    for byte (line and circle, 6,000 steps)."""
+    """cosim imports FMI 3.0 Co-Simulation: fmi3/SphereRobot.ssp, the same system as SSP 2.0, and
+    the FMI 2.0 system with one of its FMUs swapped for the FMI 3.0 one (either way round), give the
+    FMI 2.0 system's CSV byte for byte (line and circle, 6,000 steps)."""
     import subprocess
     fmi2 = pathlib.Path(plant_fmu).parent / "SphereRobot.ssp"
     systems = {
@@ -238,6 +238,9 @@ def test_cosim_runs_the_fmi3_system_and_mixed_systems_as_the_fmi2_one(
         "plant3": swapped_ssp(fmi2, {"resources/SpherePlant.fmu": plant3_fmu}, tmp_path / "plant3.ssp"),
         "controller3": swapped_ssp(fmi2, {"resources/SphereController.fmu": controller3_fmu},
                                    tmp_path / "controller3.ssp"),
+        # SSP 2.0 as OMSimulator 3 writes it: FMI 3.0 connector and parameter types.
+        "ssp2": swapped_ssp(pathlib.Path(plant3_fmu).parent / "SphereRobot.ssp", {}, tmp_path / "ssp2.ssp",
+                            ssd=as_ssp2),
     }
 
     def run(ssp, name):

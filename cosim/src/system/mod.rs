@@ -68,6 +68,8 @@ pub struct Connector {
     pub kind: String,
     pub var_type: Option<model_description::VarType>,
     pub unit: Option<Unit>,
+    /// SSP 2.0 `ssc:Clock`: the connector is one of the FMU's clocks, not a value.
+    pub clock: bool,
 }
 
 /// An FMU instance of the system.

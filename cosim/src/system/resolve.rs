@@ -197,6 +197,28 @@ impl<'a> Lookup<'a> {
 fn check_connectors(system: &SystemStructure, lookup: &Lookup) -> Result<()> {
     for c in &system.components {
         for k in &c.connectors {
+            if k.clock {
+                let md = lookup.md(&c.name)?;
+                let Some(clock) = md.clocks.iter().find(|x| x.name == k.name) else {
+                    bail!(
+                        "component {}: connector {} is declared a clock, and {} has no clock {}",
+                        c.name,
+                        k.name,
+                        md.model_identifier,
+                        k.name
+                    );
+                };
+                if k.kind != clock.causality.name() {
+                    bail!(
+                        "component {}: clock connector {} is declared kind=\"{}\" but the FMU's clock is causality=\"{}\"",
+                        c.name,
+                        k.name,
+                        k.kind,
+                        clock.causality.name()
+                    );
+                }
+                continue;
+            }
             let v = lookup
                 .variable(&c.name, &k.name)
                 .with_context(|| format!("component {} declares connector {}", c.name, k.name))?;

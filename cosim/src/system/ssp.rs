@@ -1,4 +1,5 @@
-//! Loading a system from SSP 1.0: a `.ssp` archive (SystemStructure.ssd at its root) or a bare `.ssd`
+//! Loading a system from SSP 1.0 or 2.0 (the same namespaces; 2.0 adds FMI 3.0's connector and
+//! parameter types, clock and array connectors): a `.ssp` archive (SystemStructure.ssd at its root) or a bare `.ssd`
 //! with the FMUs and parameter files beside it. Nested `ssd:System` elements are flattened: a
 //! component of subsystem `sub` is named `sub.instance`, a connector of `sub` is the system
 //! connector `sub.connector`, and parameter names at each level follow SSP's hierarchical naming.
@@ -65,8 +66,8 @@ pub fn parse(text: &str, base: &Path, jail: Option<&Path>) -> Result<SystemStruc
     }
     only_attributes(root, &["name"], "<ssd:SystemStructureDescription>")?;
     match root.attribute("version") {
-        Some("1.0") | None => {}
-        Some(v) => bail!("SSP version {v} is not supported (1.0 is)"),
+        Some("1.0" | "2.0") | None => {}
+        Some(v) => bail!("SSP version {v} is not supported (1.0 and 2.0 are)"),
     }
     only_children(
         root,
@@ -103,6 +104,24 @@ pub fn parse(text: &str, base: &Path, jail: Option<&Path>) -> Result<SystemStruc
         out.stop_time = attr("stopTime")?;
     }
     Ok(out)
+}
+
+/// The bus class of a connector type: SSP 1.0's (Real, Integer, ...) and SSP 2.0's FMI 3.0 ones
+/// where cosim exchanges them.
+fn connector_type(tag: &str) -> Result<VarType, String> {
+    if let Some(t) = VarType::parse(tag) {
+        return Ok(t);
+    }
+    match tag {
+        "Float64" | "Float32" => Ok(VarType::Real),
+        "Int8" | "UInt8" | "Int16" | "UInt16" | "Int32" => Ok(VarType::Integer),
+        "Int64" | "UInt32" | "UInt64" | "Binary" => Err(format!(
+            "type <{tag}> cannot be mapped: cosim does not exchange {tag} values yet"
+        )),
+        other => Err(format!(
+            "type <{other}> is not an SSP 1.0 or 2.0 connector type"
+        )),
+    }
 }
 
 struct Reader<'a> {
@@ -268,15 +287,24 @@ impl Reader<'_> {
             }
             let mut var_type = None;
             let mut unit = None;
+            let mut clock = false;
             for t in c.children().filter(|n| n.is_element()) {
                 let tag = t.tag_name().name();
                 if matches!(tag, "Annotations" | "ConnectorGeometry") {
                     continue;
                 }
-                var_type = Some(VarType::parse(tag).with_context(|| {
-                    format!("{cw}: type <{tag}> is not an SSP 1.0 type cosim supports")
-                })?);
-                only_attributes(t, &["unit", "name"], &cw)?;
+                if tag == "Dimension" || elements(t, "Dimension").next().is_some() {
+                    bail!(
+                        "{cw}: an array connector (<Dimension>); cosim does not exchange arrays yet"
+                    );
+                }
+                if tag == "Clock" {
+                    // The FMU's own clock: checked against it; its timing comes from the FMU.
+                    clock = true;
+                    continue;
+                }
+                var_type = Some(connector_type(tag).map_err(|why| anyhow::anyhow!("{cw}: {why}"))?);
+                only_attributes(t, &["unit", "name", "mime-type"], &cw)?;
                 if let Some(u) = t.attribute("unit") {
                     unit = Some(self.unit(u));
                 }
@@ -289,6 +317,7 @@ impl Reader<'_> {
                 kind: kind.to_string(),
                 var_type,
                 unit,
+                clock,
             });
         }
         Ok(out)

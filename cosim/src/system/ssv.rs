@@ -183,7 +183,7 @@ fn parameter_value(p: Node, units: &[Unit], what: &str) -> Result<(Value, Option
     let text = required(typed, "value", &format!("{what}: <{tag}>"))?;
     let mut unit = None;
     let value = match tag {
-        "Real" => {
+        "Real" | "Float64" | "Float32" => {
             only_attributes(typed, &["value", "unit"], what)?;
             if let Some(u) = typed.attribute("unit") {
                 unit = Some(units.iter().find(|x| x.name == u).cloned().unwrap_or(Unit {
@@ -193,13 +193,18 @@ fn parameter_value(p: Node, units: &[Unit], what: &str) -> Result<(Value, Option
             }
             Value::Real(real(text, what)?)
         }
-        "Integer" => Value::Integer(integer(text, what)?),
+        "Integer" | "Int8" | "UInt8" | "Int16" | "UInt16" | "Int32" => {
+            Value::Integer(integer(text, what)?)
+        }
         "Boolean" => Value::Boolean(boolean(text, what)?),
         "String" => Value::String(text.to_string()),
         // The item name; `name` (the enumeration type) is checked against the FMU later.
         "Enumeration" => Value::Enumeration(text.to_string()),
+        "Int64" | "UInt32" | "UInt64" | "Binary" => bail!(
+            "{what}: parameter type <{tag}> cannot be mapped: cosim does not exchange {tag} values yet"
+        ),
         other => bail!(
-            "{what}: parameter type <{other}> is not supported (Real, Integer, Boolean, String, Enumeration)"
+            "{what}: parameter type <{other}> is not supported (Real, Integer, Boolean, String, Enumeration; SSP 2.0: Float64, Float32, Int8 to Int32, UInt8, UInt16)"
         ),
     };
     Ok((value, unit))

@@ -144,3 +144,52 @@ fn conversions_are_the_lossless_ones() {
         !convertible(Real, Integer) && !convertible(String, Real) && !convertible(Real, Boolean)
     );
 }
+
+/// An FMI 3.0 description with an input clock `tick` and an output `y` clocked by it.
+fn clocked_md() -> ModelDescription {
+    ModelDescription::parse(
+        r#"<fmiModelDescription fmiVersion="3.0" modelName="C" instantiationToken="t">
+          <ModelExchange modelIdentifier="C"/><ModelVariables>
+          <Clock name="tick" valueReference="1" causality="input" intervalVariability="fixed"/>
+          <Float64 name="y" valueReference="2" causality="output" variability="discrete" clocks="1"/>
+          <Float64 name="u" valueReference="3" causality="input" start="0"/>
+          </ModelVariables></fmiModelDescription>"#,
+    )
+    .unwrap()
+}
+
+fn resolve_clocked(connectors: &str, connections: &str) -> Result<Resolved> {
+    let s = system(&format!(
+        r#"<ssd:System name="S"><ssd:Elements><ssd:Component name="c" source="C.fmu"><ssd:Connectors>{connectors}</ssd:Connectors></ssd:Component></ssd:Elements><ssd:Connections>{connections}</ssd:Connections></ssd:System>"#
+    ));
+    let md = clocked_md();
+    resolve(&s, &[&md])
+}
+
+#[test]
+fn clock_connectors_are_checked_against_the_fmus_clocks_and_clocks_carry_no_values() {
+    let clock = r#"<ssd:Connector name="tick" kind="input"><ssc:Clock xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"/></ssd:Connector>"#;
+    assert!(resolve_clocked(clock, "").is_ok());
+    let e = format!(
+        "{:#}",
+        resolve_clocked(&clock.replace("tick", "tock"), "").unwrap_err()
+    );
+    assert!(
+        e.contains("connector tock is declared a clock, and C has no clock tock"),
+        "{e}"
+    );
+    let e = format!(
+        "{:#}",
+        resolve_clocked(&clock.replace("input", "output"), "").unwrap_err()
+    );
+    assert!(
+        e.contains("declared kind=\"output\" but the FMU's clock is causality=\"input\""),
+        "{e}"
+    );
+    let link = r#"<ssd:Connection startElement="c" startConnector="y" endElement="c" endConnector="tick"/>"#;
+    let e = format!("{:#}", resolve_clocked("", link).unwrap_err());
+    assert!(
+        e.contains("`c.tick` (C) is a clock (periodic, interval fixed by the FMU), not a value"),
+        "{e}"
+    );
+}

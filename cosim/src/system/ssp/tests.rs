@@ -159,7 +159,7 @@ fn refuses_what_it_does_not_implement_by_name() {
             ssd(
                 r#"<ssd:System name="S"><ssd:Elements><ssd:Component name="a" source="A.fmu"><ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="p"><ssv:Parameters><ssv:Parameter name="k"><ssv:Binary value="00"/></ssv:Parameter></ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings></ssd:Component></ssd:Elements></ssd:System>"#,
             ),
-            "parameter type <Binary> is not supported",
+            "parameter type <Binary> cannot be mapped: cosim does not exchange Binary values yet",
         ),
         (
             ssd(
@@ -290,4 +290,82 @@ fn archives_that_climb_out_are_refused() {
         ),
         "{e}"
     );
+}
+
+fn ssd2(system: &str) -> String {
+    ssd(system).replace(r#"version="1.0" name="S""#, r#"version="2.0" name="S""#)
+}
+
+fn component_with(connectors: &str, parameters: &str) -> String {
+    format!(
+        r#"<ssd:System name="S"><ssd:Elements><ssd:Component name="a" source="A.fmu"><ssd:Connectors>{connectors}</ssd:Connectors><ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="2.0" name="p"><ssv:Parameters>{parameters}</ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings></ssd:Component></ssd:Elements></ssd:System>"#
+    )
+}
+
+#[test]
+fn ssp2_reads_fmi3_connector_and_parameter_types_and_clock_connectors() {
+    let text = ssd2(&component_with(
+        r#"<ssd:Connector name="u" kind="input"><ssc:Float64 unit="m"/></ssd:Connector>
+           <ssd:Connector name="f" kind="output"><ssc:Float32/></ssd:Connector>
+           <ssd:Connector name="n" kind="parameter"><ssc:Int16/></ssd:Connector>
+           <ssd:Connector name="tick" kind="input"><ssc:Clock/></ssd:Connector>"#,
+        r#"<ssv:Parameter name="k"><ssv:Float64 value="2.5"/></ssv:Parameter>
+           <ssv:Parameter name="n"><ssv:Int16 value="-3"/></ssv:Parameter>"#,
+    ));
+    let s = parse(&text, Path::new("/base"), None).unwrap();
+    let c = &s.components[0].connectors;
+    assert_eq!(
+        c.iter()
+            .map(|k| (k.name.as_str(), k.var_type, k.clock))
+            .collect::<Vec<_>>(),
+        [
+            ("u", Some(VarType::Real), false),
+            ("f", Some(VarType::Real), false),
+            ("n", Some(VarType::Integer), false),
+            ("tick", None, true)
+        ]
+    );
+    assert_eq!(c[0].unit.as_ref().map(|u| u.name.as_str()), Some("m"));
+    let values: Vec<_> = s.assignments.iter().map(|a| a.value.clone()).collect();
+    assert_eq!(
+        values,
+        [
+            super::super::Value::Real(2.5),
+            super::super::Value::Integer(-3)
+        ]
+    );
+}
+
+#[test]
+fn ssp2_refuses_what_it_cannot_map_by_name() {
+    let cases = [
+        (
+            component_with(
+                r#"<ssd:Connector name="w" kind="output"><ssc:Int64/></ssd:Connector>"#,
+                "",
+            ),
+            "connector w: type <Int64> cannot be mapped: cosim does not exchange Int64 values yet",
+        ),
+        (
+            component_with(
+                r#"<ssd:Connector name="v" kind="output"><ssc:Float64><ssc:Dimension size="3"/></ssc:Float64></ssd:Connector>"#,
+                "",
+            ),
+            "connector v: an array connector (<Dimension>)",
+        ),
+        (
+            component_with(
+                "",
+                r#"<ssv:Parameter name="big"><ssv:UInt64 value="1"/></ssv:Parameter>"#,
+            ),
+            "parameter type <UInt64> cannot be mapped",
+        ),
+    ];
+    for (system, expected) in cases {
+        let e = parse_err(&ssd2(&system));
+        assert!(e.contains(expected), "{e}");
+    }
+    let three = ssd(r#"<ssd:System name="S"/>"#)
+        .replace(r#"version="1.0" name="S""#, r#"version="3.0" name="S""#);
+    assert!(parse_err(&three).contains("SSP version 3.0 is not supported (1.0 and 2.0 are)"));
 }
