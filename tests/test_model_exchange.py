@@ -96,6 +96,22 @@ def test_reference_fmus_agree_with_fmpy_cvode(cosim, tmp_path, name, variables, 
         assert worst <= 1.0, f"{name}.{v}: {worst:.2f} of the bound 50 rtol"
 
 
+def test_array_states_integrate_as_fmpy_cvode_does(cosim, tmp_path):
+    """FMI 3.0 StateSpace as Model Exchange: its three states are one array (counted by the FMU),
+    its output an array recorded per element; within 50 x rtol of CVode at rtol/1000."""
+    fmu = reference("StateSpace", "reference-fmus-3")
+    ssd = write_ssd(tmp_path / "s.ssd", [("m", fmu, "ModelExchange", {})])
+    run(cosim, ssd, tmp_path / "out.csv", 10.0, 1.0, "--rtol", repr(RTOL))
+    ours = columns(tmp_path / "out.csv")
+    theirs = simulate_fmu(fmu, fmi_type="ModelExchange", solver="CVode", relative_tolerance=RTOL / 1000,
+                          stop_time=10.0, output_interval=1.0)
+    rows = on_grid(theirs, ours["time"])
+    for i in range(3):
+        expected = np.array([r["y"][i] for r in rows])
+        worst = np.max(np.abs(ours[f"m.y[{i + 1}]"] - expected) / (50 * RTOL * np.maximum(1.0, np.abs(expected))))
+        assert worst <= 1.0, (i, worst)
+
+
 @BOTH
 def test_bouncing_ball_bounces_when_fmpy_and_the_closed_form_say(cosim, tmp_path, folder):
     ball = reference("BouncingBall", folder)

@@ -8,6 +8,7 @@ import csv
 import pathlib
 import subprocess
 
+import numpy as np
 import pytest
 from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi2 import FMU2Slave
@@ -418,30 +419,48 @@ def test_start_values_survive_an_fmu_that_resets_them_in_setup_experiment(cosim,
 
 
 # FMPy's columns cosim does not record: the FMI 3.0 types it does not exchange yet (README).
-FMI3_NOT_EXCHANGED = {"Feedthrough": {"UInt32_output", "Int64_output", "UInt64_output"}, "StateSpace": {"y"}}
+FMI3_NOT_EXCHANGED = {"Feedthrough": {"UInt32_output", "Int64_output", "UInt64_output"}}
+
+
+def fmpy_columns(result):
+    """FMPy's result as cosim's columns: an array variable one column per element, `name[i,j]`."""
+    columns = {}
+    for name in result.dtype.names:
+        values = np.asarray(result[name])
+        if values.ndim == 1:
+            columns[name] = [float(v) for v in values]
+            continue
+        shape = values.shape[1:]
+        for flat in range(int(np.prod(shape))):
+            index = np.unravel_index(flat, shape)
+            label = f"{name}[{','.join(str(i + 1) for i in index)}]"
+            columns[label] = [float(v) for v in values.reshape(len(values), -1)[:, flat]]
+    return columns
 
 
 @pytest.mark.parametrize("name", ["BouncingBall", "Dahlquist", "VanDerPol", "Feedthrough", "Stair", "Resource",
                                   "StateSpace"])
 def test_fmi3_reference_fmus_run_alone_equal_fmpy(cosim, tmp_path, name):
     """`cosim run` of an FMI 3.0 Co-Simulation FMU as `fmpy simulate` runs it: the same output
-    interval (fixedInternalStepSize first), the same points, every recorded value bit for bit; Stair
-    ends where it asks to (terminateSimulation), its last point recorded, as FMPy does."""
+    interval (fixedInternalStepSize first), the same points, every recorded value bit for bit (an
+    array one column per element: StateSpace's y[1], y[2], y[3]); Stair ends where it asks to
+    (terminateSimulation), its last point recorded, as FMPy does."""
     fmu = thirdparty(f"reference-fmus-3/{name}.fmu")
     out = tmp_path / f"{name}.csv"
     subprocess.run([cosim, "-q", "run", fmu, "--out", out], check=True, stdout=subprocess.DEVNULL,
                    stderr=subprocess.DEVNULL)
     header, rows = read_csv(out)
-    theirs = simulate_fmu(fmu, fmi_type="CoSimulation")
-    assert len(rows) == len(theirs), (len(rows), len(theirs))
+    result = simulate_fmu(fmu, fmi_type="CoSimulation")
+    theirs = fmpy_columns(result)
+    assert len(rows) == len(result), (len(rows), len(result))
     # FMPy records no String outputs; cosim records every exchanged output.
-    assert set(header) - set(theirs.dtype.names) <= {"String_output"}
-    assert set(theirs.dtype.names) - set(header) == FMI3_NOT_EXCHANGED.get(name, set())
+    assert set(header) - set(theirs) <= {"String_output"}
+    assert set(theirs) - set(header) == FMI3_NOT_EXCHANGED.get(name, set())
     for i, column in enumerate(header):
-        if column not in theirs.dtype.names:
+        if column not in theirs:
             continue
         ours = [float(r[i]) for r in rows]
-        assert ours == [float(v) for v in theirs[column]], column
+        assert ours == theirs[column], column
 
 
 def test_fmi2_fmi3_fmi2_feedthrough_chain_carries_every_exchanged_type(cosim, tmp_path):
@@ -470,3 +489,22 @@ def test_fmi2_fmi3_fmi2_feedthrough_chain_carries_every_exchanged_type(cosim, tm
     assert last["c.Int32_output"] == "-7" and last["b.UInt16_output"] == "65535"
     assert float(last["c.Float64_discrete_output"]) == 0.25
     assert float(last["b.Float64_discrete_output"]) == -3.5
+
+
+def test_array_elements_are_set_and_recorded_as_fmpy_sets_the_arrays(cosim, tmp_path):
+    """StateSpace's arrays (sized by its structural parameters' start values): elements set with
+    --set VAR[i,j] and recorded with --record (commas inside brackets do not separate) give what FMPy
+    gives for the whole arrays set to the same values."""
+    fmu = thirdparty("reference-fmus-3/StateSpace.fmu")
+    out = tmp_path / "ss.csv"
+    subprocess.run([cosim, "-q", "run", fmu, "--out", out, "--set", "u[1]=5", "--set", "A[2,2]=0.5",
+                    "--record", "y[1],y[2],A[2,2],y[3]"], check=True, stdout=subprocess.DEVNULL,
+                   stderr=subprocess.DEVNULL)
+    header, rows = read_csv(out)
+    assert header == ["time", "y[1]", "y[2]", "A[2,2]", "y[3]"]
+    theirs = fmpy_columns(simulate_fmu(fmu, fmi_type="CoSimulation",
+                                       start_values={"u": [5.0, 2.0, 3.0], "A": [1, 0, 0, 0, 0.5, 0, 0, 0, 1]}))
+    for i, column in enumerate(header):
+        if column in theirs:
+            assert [float(r[i]) for r in rows] == theirs[column], column
+    assert all(float(r[3]) == 0.5 for r in rows)

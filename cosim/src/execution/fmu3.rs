@@ -6,7 +6,9 @@
 use super::fmu_calls::{DiscreteStates, FmuCalls, Interval, ModelExchangeCalls};
 use super::slave::call_failed;
 use crate::fmi3::{Instance, Qualifier, Status};
-use crate::system::model_description::{Fmi3Type, Interface, ModelDescription};
+use crate::system::model_description::{
+    ArrayElement, Fmi3Type, Interface, ModelDescription, VarType,
+};
 use anyhow::{Context, Result, anyhow, bail};
 use std::collections::HashMap;
 use std::path::Path;
@@ -21,6 +23,14 @@ pub(super) struct Fmu3 {
     reals_are_float64: bool,
     /// Every Integer-class variable is an Int32: an Integer list is one fmi3GetInt32 call.
     integers_are_int32: bool,
+    /// No Boolean array elements: a Boolean list is one fmi3GetBoolean call.
+    booleans_are_scalars: bool,
+    /// Array elements (their own value references) -> the array, their position, its length.
+    elements: HashMap<u32, ArrayElement>,
+    /// The values last given to each settable array (starting from its start values): an element
+    /// is set by setting the whole array.
+    shadow_real: HashMap<u32, Vec<f64>>,
+    shadow_integer: HashMap<u32, Vec<i64>>,
     /// The experiment as `setup` gives it; FMI 3.0 takes it at fmi3EnterInitializationMode.
     experiment: (Option<f64>, f64),
     /// The unpacked FMU (its binary and resources), alive as long as the instance.
@@ -68,11 +78,49 @@ impl Fmu3 {
             .iter()
             .filter_map(|v| Some((v.value_reference, v.fmi3_type?)))
             .collect();
+        let elements: HashMap<u32, ArrayElement> = md
+            .array_elements
+            .iter()
+            .map(|e| (e.value_reference, *e))
+            .collect();
+        let (mut shadow_real, mut shadow_integer) = (HashMap::new(), HashMap::new());
+        for v in md
+            .variables
+            .iter()
+            .filter(|v| elements.contains_key(&v.value_reference))
+        {
+            let e = elements[&v.value_reference];
+            let start = v.start.as_deref().unwrap_or("0").trim();
+            match v.var_type {
+                VarType::Real => {
+                    shadow_real
+                        .entry(e.array)
+                        .or_insert_with(|| vec![0.0; e.len])[e.index] =
+                        start.parse().unwrap_or(0.0);
+                }
+                _ => {
+                    let value = match start {
+                        "true" => 1,
+                        "false" => 0,
+                        other => other.parse().unwrap_or(0),
+                    };
+                    shadow_integer
+                        .entry(e.array)
+                        .or_insert_with(|| vec![0; e.len])[e.index] = value;
+                }
+            }
+        }
+        let element_of = |class: VarType| {
+            md.variables
+                .iter()
+                .any(|v| v.var_type == class && elements.contains_key(&v.value_reference))
+        };
         Ok(Fmu3 {
             name: name.to_string(),
             model_identifier: md.model_identifier.clone(),
             instance,
-            reals_are_float64: !types.values().any(|t| *t == Fmi3Type::Float32),
+            reals_are_float64: !types.values().any(|t| *t == Fmi3Type::Float32)
+                && !element_of(VarType::Real),
             integers_are_int32: !types.values().any(|t| {
                 matches!(
                     t,
@@ -82,8 +130,13 @@ impl Fmu3 {
                         | Fmi3Type::UInt16
                         | Fmi3Type::Enumeration
                 )
-            }),
+            }) && !element_of(VarType::Integer)
+                && !element_of(VarType::Enumeration),
+            booleans_are_scalars: !element_of(VarType::Boolean),
             types,
+            elements,
+            shadow_real,
+            shadow_integer,
             experiment: (None, f64::INFINITY),
             _unpacked: dir,
         })
@@ -117,25 +170,106 @@ impl Fmu3 {
         })
     }
 
-    /// One integer-class value through the getter of its own type.
-    fn get_one_integer(&mut self, vr: u32, t: f64) -> Result<i32> {
-        macro_rules! one {
+    /// The value reference the FMU knows, the position in it and its length (1 for a scalar).
+    fn locate(&self, vr: u32) -> (u32, usize, usize) {
+        match self.elements.get(&vr) {
+            Some(e) => (e.array, e.index, e.len),
+            None => (vr, 0, 1),
+        }
+    }
+
+    /// The `len` values of `vr` (a scalar or an array) of a Real-class type.
+    fn read_reals(&mut self, vr: u32, ty: Fmi3Type, len: usize, t: f64) -> Result<Vec<f64>> {
+        if ty == Fmi3Type::Float32 {
+            let mut v = vec![0f32; len];
+            let r = self.instance.get_float32(&[vr], &mut v);
+            self.check("fmi3GetFloat32", t, r)?;
+            return Ok(v.into_iter().map(f64::from).collect());
+        }
+        let mut v = vec![0.0; len];
+        let r = self.instance.get_float64(&[vr], &mut v);
+        self.check("fmi3GetFloat64", t, r)?;
+        Ok(v)
+    }
+
+    fn write_reals(&mut self, vr: u32, ty: Fmi3Type, values: &[f64], t: f64) -> Result<()> {
+        if ty == Fmi3Type::Float32 {
+            // Float32 inputs take the nearest single-precision value, as any FMI 3.0 master.
+            let v: Vec<f32> = values.iter().map(|x| *x as f32).collect();
+            let r = self.instance.set_float32(&[vr], &v);
+            return self.check("fmi3SetFloat32", t, r);
+        }
+        let r = self.instance.set_float64(&[vr], values);
+        self.check("fmi3SetFloat64", t, r)
+    }
+
+    /// The `len` values of `vr` of an Integer-class or Boolean type, widened.
+    fn read_integers(&mut self, vr: u32, ty: Fmi3Type, len: usize, t: f64) -> Result<Vec<i64>> {
+        macro_rules! read {
             ($get:ident, $f:literal, $zero:expr) => {{
-                let mut v = [$zero];
+                let mut v = vec![$zero; len];
                 let r = self.instance.$get(&[vr], &mut v);
                 self.check($f, t, r)?;
-                i64::from(v[0])
+                v.into_iter().map(i64::from).collect()
             }};
         }
-        let wide = match self.type_of(vr)? {
-            Fmi3Type::Int8 => one!(get_int8, "fmi3GetInt8", 0i8),
-            Fmi3Type::UInt8 => one!(get_uint8, "fmi3GetUInt8", 0u8),
-            Fmi3Type::Int16 => one!(get_int16, "fmi3GetInt16", 0i16),
-            Fmi3Type::UInt16 => one!(get_uint16, "fmi3GetUInt16", 0u16),
-            Fmi3Type::Int32 => one!(get_int32, "fmi3GetInt32", 0i32),
-            Fmi3Type::Enumeration => one!(get_int64, "fmi3GetInt64", 0i64),
+        Ok(match ty {
+            Fmi3Type::Int8 => read!(get_int8, "fmi3GetInt8", 0i8),
+            Fmi3Type::UInt8 => read!(get_uint8, "fmi3GetUInt8", 0u8),
+            Fmi3Type::Int16 => read!(get_int16, "fmi3GetInt16", 0i16),
+            Fmi3Type::UInt16 => read!(get_uint16, "fmi3GetUInt16", 0u16),
+            Fmi3Type::Int32 => read!(get_int32, "fmi3GetInt32", 0i32),
+            Fmi3Type::Enumeration => read!(get_int64, "fmi3GetInt64", 0i64),
+            Fmi3Type::Boolean => {
+                let mut v = vec![0u8; len];
+                let r = self.instance.get_boolean(&[vr], &mut v);
+                self.check("fmi3GetBoolean", t, r)?;
+                v.into_iter().map(|b| i64::from(b != 0)).collect()
+            }
             other => bail!("internal: {} read as an Integer", other.name()),
+        })
+    }
+
+    /// Values into `vr` through the setter of its type, refused where one does not fit.
+    fn write_integers(&mut self, vr: u32, ty: Fmi3Type, values: &[i64], t: f64) -> Result<()> {
+        let name = &self.name;
+        let out_of_range = |value: i64| {
+            anyhow!(
+                "{name}: {value} is outside the range of valueReference {vr}'s type, {}",
+                ty.name()
+            )
         };
+        macro_rules! write {
+            ($set:ident, $f:literal, $t:ty) => {{
+                let v = values
+                    .iter()
+                    .map(|x| <$t>::try_from(*x).map_err(|_| out_of_range(*x)))
+                    .collect::<Result<Vec<$t>>>()?;
+                let r = self.instance.$set(&[vr], &v);
+                self.check($f, t, r)
+            }};
+        }
+        match ty {
+            Fmi3Type::Int8 => write!(set_int8, "fmi3SetInt8", i8),
+            Fmi3Type::UInt8 => write!(set_uint8, "fmi3SetUInt8", u8),
+            Fmi3Type::Int16 => write!(set_int16, "fmi3SetInt16", i16),
+            Fmi3Type::UInt16 => write!(set_uint16, "fmi3SetUInt16", u16),
+            Fmi3Type::Int32 => write!(set_int32, "fmi3SetInt32", i32),
+            Fmi3Type::Enumeration => write!(set_int64, "fmi3SetInt64", i64),
+            Fmi3Type::Boolean => {
+                let v: Vec<bool> = values.iter().map(|x| *x != 0).collect();
+                let r = self.instance.set_boolean(&[vr], &v);
+                self.check("fmi3SetBoolean", t, r)
+            }
+            other => bail!("internal: {} set as an Integer", other.name()),
+        }
+    }
+
+    /// One Integer-class or Boolean value (a scalar or an array element).
+    fn get_one_integer(&mut self, vr: u32, t: f64) -> Result<i32> {
+        let ty = self.type_of(vr)?;
+        let (fmu_vr, index, len) = self.locate(vr);
+        let wide = self.read_integers(fmu_vr, ty, len, t)?[index];
         i32::try_from(wide).map_err(|_| {
             anyhow!(
                 "{}: valueReference {vr} reads {wide}, beyond the 32-bit range cosim exchanges",
@@ -144,32 +278,43 @@ impl Fmu3 {
         })
     }
 
-    /// One integer-class value through the setter of its own type, refused if it does not fit.
+    /// One Integer-class or Boolean value; an array element by setting its whole array.
     fn set_one_integer(&mut self, vr: u32, value: i32, t: f64) -> Result<()> {
         let ty = self.type_of(vr)?;
-        let out_of_range = || {
-            anyhow!(
-                "{}: {value} is outside the range of valueReference {vr}'s type, {}",
-                self.name,
-                ty.name()
-            )
-        };
-        macro_rules! one {
-            ($set:ident, $f:literal, $t:ty) => {{
-                let v = <$t>::try_from(value).map_err(|_| out_of_range())?;
-                let r = self.instance.$set(&[vr], &[v]);
-                self.check($f, t, r)
-            }};
+        let (fmu_vr, index, len) = self.locate(vr);
+        if len == 1 && !self.elements.contains_key(&vr) {
+            return self.write_integers(fmu_vr, ty, &[i64::from(value)], t);
         }
-        match ty {
-            Fmi3Type::Int8 => one!(set_int8, "fmi3SetInt8", i8),
-            Fmi3Type::UInt8 => one!(set_uint8, "fmi3SetUInt8", u8),
-            Fmi3Type::Int16 => one!(set_int16, "fmi3SetInt16", i16),
-            Fmi3Type::UInt16 => one!(set_uint16, "fmi3SetUInt16", u16),
-            Fmi3Type::Int32 => one!(set_int32, "fmi3SetInt32", i32),
-            Fmi3Type::Enumeration => one!(set_int64, "fmi3SetInt64", i64),
-            other => bail!("internal: {} set as an Integer", other.name()),
+        let mut array = self
+            .shadow_integer
+            .remove(&fmu_vr)
+            .unwrap_or_else(|| vec![0; len]);
+        array[index] = i64::from(value);
+        let result = self.write_integers(fmu_vr, ty, &array, t);
+        self.shadow_integer.insert(fmu_vr, array);
+        result
+    }
+
+    fn get_one_real(&mut self, vr: u32, t: f64) -> Result<f64> {
+        let ty = self.type_of(vr)?;
+        let (fmu_vr, index, len) = self.locate(vr);
+        Ok(self.read_reals(fmu_vr, ty, len, t)?[index])
+    }
+
+    fn set_one_real(&mut self, vr: u32, value: f64, t: f64) -> Result<()> {
+        let ty = self.type_of(vr)?;
+        let (fmu_vr, index, len) = self.locate(vr);
+        if len == 1 && !self.elements.contains_key(&vr) {
+            return self.write_reals(fmu_vr, ty, &[value], t);
         }
+        let mut array = self
+            .shadow_real
+            .remove(&fmu_vr)
+            .unwrap_or_else(|| vec![0.0; len]);
+        array[index] = value;
+        let result = self.write_reals(fmu_vr, ty, &array, t);
+        self.shadow_real.insert(fmu_vr, array);
+        result
     }
 }
 
@@ -189,15 +334,7 @@ impl FmuCalls for Fmu3 {
             return self.check("fmi3GetFloat64", t, r);
         }
         for (vr, o) in vrs.iter().zip(out) {
-            if self.type_of(*vr)? == Fmi3Type::Float32 {
-                let mut v = [0f32];
-                let r = self.instance.get_float32(&[*vr], &mut v);
-                self.check("fmi3GetFloat32", t, r)?;
-                *o = f64::from(v[0]);
-            } else {
-                let r = self.instance.get_float64(&[*vr], std::slice::from_mut(o));
-                self.check("fmi3GetFloat64", t, r)?;
-            }
+            *o = self.get_one_real(*vr, t)?;
         }
         Ok(())
     }
@@ -214,6 +351,12 @@ impl FmuCalls for Fmu3 {
     }
 
     fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32], t: f64) -> Result<()> {
+        if !self.booleans_are_scalars {
+            for (vr, o) in vrs.iter().zip(out) {
+                *o = self.get_one_integer(*vr, t)?;
+            }
+            return Ok(());
+        }
         let mut bytes = vec![0u8; vrs.len()];
         let r = self.instance.get_boolean(vrs, &mut bytes);
         self.check("fmi3GetBoolean", t, r)?;
@@ -235,14 +378,7 @@ impl FmuCalls for Fmu3 {
             return self.check("fmi3SetFloat64", t, r);
         }
         for (vr, v) in vrs.iter().zip(values) {
-            if self.type_of(*vr)? == Fmi3Type::Float32 {
-                // Float32 inputs take the nearest single-precision value, as any FMI 3.0 master.
-                let r = self.instance.set_float32(&[*vr], &[*v as f32]);
-                self.check("fmi3SetFloat32", t, r)?;
-            } else {
-                let r = self.instance.set_float64(&[*vr], std::slice::from_ref(v));
-                self.check("fmi3SetFloat64", t, r)?;
-            }
+            self.set_one_real(*vr, *v, t)?;
         }
         Ok(())
     }
@@ -259,6 +395,12 @@ impl FmuCalls for Fmu3 {
     }
 
     fn set_boolean(&mut self, vrs: &[u32], values: &[i32], t: f64) -> Result<()> {
+        if !self.booleans_are_scalars {
+            for (vr, v) in vrs.iter().zip(values) {
+                self.set_one_integer(*vr, *v, t)?;
+            }
+            return Ok(());
+        }
         let flags: Vec<bool> = values.iter().map(|v| *v != 0).collect();
         let r = self.instance.set_boolean(vrs, &flags);
         self.check("fmi3SetBoolean", t, r)

@@ -143,13 +143,13 @@ unsafe impl Send for Instance {}
 macro_rules! typed {
     ($get:ident, $set:ident, $t:ty, $fget:ident, $fset:ident) => {
         pub fn $get(&mut self, vrs: &[u32], out: &mut [$t]) -> Status {
-            assert_eq!(
-                vrs.len(),
-                out.len(),
-                concat!(stringify!($fget), ": lengths differ")
+            // One value per scalar, or an array's values behind its one value reference.
+            assert!(
+                out.len() >= vrs.len(),
+                concat!(stringify!($fget), ": too few values")
             );
             // SAFETY: a live instance whose binding has the function (checked at instantiation);
-            // both arrays hold vrs.len() scalars.
+            // `out` holds the values of every value reference (nValues = out.len()).
             Status::from_raw(unsafe {
                 self.binding.$fget(
                     self.instance,
@@ -161,10 +161,9 @@ macro_rules! typed {
             })
         }
         pub fn $set(&mut self, vrs: &[u32], values: &[$t]) -> Status {
-            assert_eq!(
-                vrs.len(),
-                values.len(),
-                concat!(stringify!($fset), ": lengths differ")
+            assert!(
+                values.len() >= vrs.len(),
+                concat!(stringify!($fset), ": too few values")
             );
             // SAFETY: as above.
             Status::from_raw(unsafe {
@@ -348,7 +347,7 @@ impl Instance {
     /// Booleans as bytes: an FMU that writes something other than 0 or 1 cannot make an invalid
     /// Rust `bool`.
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [u8]) -> Status {
-        assert_eq!(vrs.len(), out.len(), "fmi3GetBoolean: lengths differ");
+        assert!(out.len() >= vrs.len(), "fmi3GetBoolean: too few values");
         // SAFETY: a live instance; `out` holds vrs.len() bytes, read back as bytes only.
         Status::from_raw(unsafe {
             self.binding.fmi3GetBoolean(
@@ -362,7 +361,7 @@ impl Instance {
     }
 
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Status {
-        assert_eq!(vrs.len(), values.len(), "fmi3SetBoolean: lengths differ");
+        assert!(values.len() >= vrs.len(), "fmi3SetBoolean: too few values");
         // SAFETY: as above.
         Status::from_raw(unsafe {
             self.binding.fmi3SetBoolean(

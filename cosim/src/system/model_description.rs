@@ -209,6 +209,8 @@ pub struct ModelDescription {
     pub not_exchanged: Vec<(String, String)>,
     /// FMI 3.0 clocks (not values on the bus: cosim activates the time-based input ones).
     pub clocks: Vec<Clock>,
+    /// FMI 3.0 array elements (variables of their own, named `name[i,j]`).
+    pub array_elements: Vec<ArrayElement>,
 }
 
 /// `<DefaultExperiment>`: what the exporter suggests, each attribute where given.
@@ -384,6 +386,7 @@ impl ModelDescription {
             violations: Vec::new(),
             not_exchanged: Vec::new(),
             clocks: Vec::new(),
+            array_elements: Vec::new(),
         };
         let (clear, unclear): (Vec<_>, Vec<_>) = rules::check(&md, &unlisted_outputs)
             .into_iter()
@@ -776,7 +779,7 @@ fn parse_outputs(root: Node, variables: &[ScalarVariable]) -> Result<(Outputs, V
 
 mod fmi3;
 mod rules;
-pub use fmi3::{Clock, ClockTiming, Fmi3Type};
+pub use fmi3::{ArrayElement, Clock, ClockTiming, Fmi3Type};
 pub use rules::Violation;
 
 #[cfg(test)]

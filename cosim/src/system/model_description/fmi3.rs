@@ -142,6 +142,17 @@ impl ClockTiming {
     }
 }
 
+/// One element of an FMI 3.0 array variable, exchanged as a scalar of its own (`name[i,j]`) under
+/// a value reference cosim gives it; the FMU is called with the array's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ArrayElement {
+    pub value_reference: u32,
+    pub array: u32,
+    /// Row-major position in the array, and the array's number of elements.
+    pub index: usize,
+    pub len: usize,
+}
+
 /// One `<Clock>` variable.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Clock {
@@ -200,18 +211,66 @@ pub(super) fn parse(root: Node) -> Result<ModelDescription> {
         .filter(|r| r.ty == Fmi3Type::Clock)
         .map(clock)
         .collect::<Result<_>>()?;
-    let mut variables = Vec::new();
+    let mut variables: Vec<ScalarVariable> = Vec::new();
     let mut not_exchanged = Vec::new();
-    // Index in `read` -> index in `variables`, for the exchanged ones.
-    let mut exchanged: HashMap<usize, usize> = HashMap::new();
+    let mut array_elements = Vec::new();
+    // Array elements get value references of their own past every real one.
+    let mut next_vr = read
+        .iter()
+        .map(|r| r.value_reference)
+        .max()
+        .map_or(0, |m| m as u64 + 1);
+    // Index in `read` -> indices in `variables` (one, or an array's elements).
+    let mut exchanged: HashMap<usize, Vec<usize>> = HashMap::new();
     for (i, r) in read.iter().enumerate() {
         let aliases: Vec<Node> = elements(r.node, "Alias").collect();
         if r.ty == Fmi3Type::Clock {
             continue;
         }
         match scalar(r, &read, &by_vr, &enumerations, &declared, &clocks)? {
-            Ok(v) => {
-                exchanged.insert(i, variables.len());
+            Ok((v, Some(dims))) => {
+                let len: u64 = dims.iter().product();
+                let starts: Vec<&str> = v
+                    .start
+                    .as_deref()
+                    .unwrap_or("")
+                    .split_whitespace()
+                    .collect();
+                let mut indices = Vec::new();
+                for flat in 0..len {
+                    let vr = u32::try_from(next_vr).ok().with_context(|| {
+                        format!(
+                            "variable {}: no value references are left for its elements",
+                            r.name
+                        )
+                    })?;
+                    next_vr += 1;
+                    indices.push(variables.len());
+                    array_elements.push(ArrayElement {
+                        value_reference: vr,
+                        array: r.value_reference,
+                        index: flat as usize,
+                        len: len as usize,
+                    });
+                    variables.push(ScalarVariable {
+                        name: element_name(&r.name, &dims, flat),
+                        value_reference: vr,
+                        start: starts.get(flat as usize).map(|s| s.to_string()),
+                        derivative: None,
+                        ..v.clone()
+                    });
+                }
+                exchanged.insert(i, indices);
+                for a in &aliases {
+                    let alias = a.attribute("name").unwrap_or("");
+                    not_exchanged.push((
+                        alias.to_string(),
+                        format!("an alias of the array {}", r.name),
+                    ));
+                }
+            }
+            Ok((v, None)) => {
+                exchanged.insert(i, vec![variables.len()]);
                 // An <Alias> is the same value under another name (its displayUnit changes how
                 // a tool shows it, not the value), as FMI 2.0's aliases are.
                 let named: Vec<ScalarVariable> = aliases
@@ -235,7 +294,9 @@ pub(super) fn parse(root: Node) -> Result<ModelDescription> {
     // where the state is not exchanged (the derivative's own entry says it had one).
     let had_derivative: Vec<bool> = variables.iter().map(|v| v.derivative.is_some()).collect();
     for v in &mut variables {
-        v.derivative = v.derivative.and_then(|r| exchanged.get(&r).copied());
+        v.derivative = v
+            .derivative
+            .and_then(|r| exchanged.get(&r).filter(|x| x.len() == 1).map(|x| x[0]));
     }
     let mut names = HashSet::new();
     for n in variables
@@ -247,16 +308,23 @@ pub(super) fn parse(root: Node) -> Result<ModelDescription> {
             bail!("two variables (or aliases) are named {n}");
         }
     }
-    let index_of_vr = |vr: u32| by_vr.get(&vr).and_then(|i| exchanged.get(i)).copied();
+    let indices_of_vr = |vr: u32| -> Vec<usize> {
+        by_vr
+            .get(&vr)
+            .and_then(|i| exchanged.get(i))
+            .cloned()
+            .unwrap_or_default()
+    };
     let structure = element(root, "ModelStructure");
-    let outputs = parse_outputs(structure, &variables, &by_vr, &index_of_vr)?;
+    let outputs = parse_outputs(structure, &variables, &by_vr, &indices_of_vr)?;
     let mut states = Vec::new();
     for u in structure
         .into_iter()
         .flat_map(|s| elements(s, "ContinuousStateDerivative"))
     {
         let vr = structure_vr(u, "ContinuousStateDerivative", &by_vr)?;
-        if let Some(d) = index_of_vr(vr) {
+        // Array states are counted by the FMU (fmi3GetNumberOfContinuousStates).
+        if let [d] = indices_of_vr(vr)[..] {
             if !had_derivative[d] {
                 bail!(
                     "ModelStructure/ContinuousStateDerivative valueReference=\"{vr}\" names {}, which has no derivative attribute",
@@ -293,6 +361,7 @@ pub(super) fn parse(root: Node) -> Result<ModelDescription> {
         violations: Vec::new(),
         not_exchanged,
         clocks,
+        array_elements,
     })
 }
 
@@ -371,7 +440,7 @@ fn scalar(
     enumerations: &[EnumerationType],
     declared: &HashMap<String, Declared>,
     clocks: &[Clock],
-) -> Result<std::result::Result<ScalarVariable, String>> {
+) -> Result<std::result::Result<(ScalarVariable, Option<Vec<u64>>), String>> {
     let node = r.node;
     let what = format!("variable {}", r.name);
     let causality = match node.attribute("causality").unwrap_or("local") {
@@ -400,17 +469,34 @@ fn scalar(
         Some(other) => bail!("{what}: variability=\"{other}\" is not an FMI 3.0 variability"),
     };
     let dimensions: Vec<Node> = elements(node, "Dimension").collect();
-    if !dimensions.is_empty() {
-        let shape: Vec<String> = dimensions
+    let shape = if dimensions.is_empty() {
+        None
+    } else {
+        let sizes: Vec<std::result::Result<u64, String>> = dimensions
             .iter()
             .map(|d| dimension(d, read, by_vr, &what))
             .collect::<Result<_>>()?;
-        return Ok(Err(format!(
-            "an array ({} [{}]); cosim does not exchange arrays yet",
-            r.ty.name(),
-            shape.join(", ")
-        )));
-    }
+        let described: Vec<String> = sizes
+            .iter()
+            .map(|s| match s {
+                Ok(n) => n.to_string(),
+                Err(name) => name.clone(),
+            })
+            .collect();
+        let fixed: Option<Vec<u64>> = sizes.iter().map(|s| s.as_ref().ok().copied()).collect();
+        match fixed {
+            Some(dims) if node.attribute("clocks").is_none() && r.ty != Fmi3Type::String => {
+                Some(dims)
+            }
+            _ => {
+                return Ok(Err(format!(
+                    "an array ({} [{}]) of a kind cosim does not exchange yet (clocked, String, or sized by a structural parameter without a start value)",
+                    r.ty.name(),
+                    described.join(", ")
+                )));
+            }
+        }
+    };
     let clocked_by = match node.attribute("clocks") {
         None => Vec::new(),
         Some(list) => list
@@ -458,26 +544,29 @@ fn scalar(
             format!("{what}: derivative=\"{vr}\" is no variable's valueReference")
         })?),
     };
-    Ok(Ok(ScalarVariable {
-        name: r.name.clone(),
-        value_reference: r.value_reference,
-        var_type: class,
-        causality,
-        variability,
-        initial: node.attribute("initial").map(str::to_string),
-        start,
-        unit: node
-            .attribute("unit")
-            .map(str::to_string)
-            .or(from_type.unit),
-        declared_type,
-        description: node.attribute("description").map(str::to_string),
-        // An index into `read` for now; `parse` makes it one into `variables`.
-        derivative,
-        nominal: number(node, "nominal", &what)?.or(from_type.nominal),
-        fmi3_type: Some(r.ty),
-        clocks: clocked_by,
-    }))
+    Ok(Ok((
+        ScalarVariable {
+            name: r.name.clone(),
+            value_reference: r.value_reference,
+            var_type: class,
+            causality,
+            variability,
+            initial: node.attribute("initial").map(str::to_string),
+            start,
+            unit: node
+                .attribute("unit")
+                .map(str::to_string)
+                .or(from_type.unit),
+            declared_type,
+            description: node.attribute("description").map(str::to_string),
+            // An index into `read` for now; `parse` makes it one into `variables`.
+            derivative,
+            nominal: number(node, "nominal", &what)?.or(from_type.nominal),
+            fmi3_type: Some(r.ty),
+            clocks: clocked_by,
+        },
+        shape,
+    )))
 }
 
 fn clock(r: &Read) -> Result<Clock> {
@@ -537,17 +626,40 @@ fn alias_of(v: &ScalarVariable, a: &Node) -> Result<ScalarVariable> {
     })
 }
 
-/// A `<Dimension>`: its fixed size, or the structural parameter that sets it.
-fn dimension(d: &Node, read: &[Read], by_vr: &HashMap<u32, usize>, what: &str) -> Result<String> {
+/// A `<Dimension>`'s size: fixed, or the start value of the structural parameter that sets it
+/// (cosim does not enter Configuration Mode, so it stays there); `Err(name)` where that
+/// parameter has none.
+fn dimension(
+    d: &Node,
+    read: &[Read],
+    by_vr: &HashMap<u32, usize>,
+    what: &str,
+) -> Result<std::result::Result<u64, String>> {
     if let Some(n) = number::<u64>(*d, "start", what)? {
-        return Ok(n.to_string());
+        return Ok(Ok(n));
     }
     let vr = number::<u32>(*d, "valueReference", what)?
         .with_context(|| format!("{what}: a <Dimension> has neither start nor valueReference"))?;
     let i = by_vr.get(&vr).with_context(|| {
         format!("{what}: <Dimension valueReference=\"{vr}\"> names no variable")
     })?;
-    Ok(read[*i].name.clone())
+    let parameter = &read[*i];
+    Ok(match number::<u64>(parameter.node, "start", what)? {
+        Some(n) => Ok(n),
+        None => Err(parameter.name.clone()),
+    })
+}
+
+/// `name[i,j]` (1-based, row-major, as FMI 3.0's structured names) of element `flat`.
+fn element_name(name: &str, dims: &[u64], flat: u64) -> String {
+    let mut rest = flat;
+    let mut index = vec![0; dims.len()];
+    for (k, d) in dims.iter().enumerate().rev() {
+        index[k] = rest % d + 1;
+        rest /= d;
+    }
+    let list: Vec<String> = index.iter().map(u64::to_string).collect();
+    format!("{name}[{}]", list.join(","))
 }
 
 fn structure_vr(u: Node, list: &str, by_vr: &HashMap<u32, usize>) -> Result<u32> {
@@ -567,7 +679,7 @@ fn parse_outputs(
     structure: Option<Node>,
     variables: &[ScalarVariable],
     by_vr: &HashMap<u32, usize>,
-    index_of_vr: &dyn Fn(u32) -> Option<usize>,
+    indices_of_vr: &dyn Fn(u32) -> Vec<usize>,
 ) -> Result<Vec<(usize, Vec<usize>)>> {
     let inputs: Vec<usize> = (0..variables.len())
         .filter(|&i| variables[i].causality == Causality::Input)
@@ -575,17 +687,6 @@ fn parse_outputs(
     let mut outputs = Vec::new();
     for u in structure.into_iter().flat_map(|s| elements(s, "Output")) {
         let vr = structure_vr(u, "Output", by_vr)?;
-        let Some(index) = index_of_vr(vr) else {
-            continue;
-        };
-        let v = &variables[index];
-        if v.causality != Causality::Output {
-            bail!(
-                "ModelStructure/Output valueReference=\"{vr}\" names {}, which is {}, not an output",
-                v.name,
-                v.causality.name()
-            );
-        }
         let deps = match u.attribute("dependencies") {
             None => inputs.clone(),
             Some(list) => {
@@ -597,20 +698,29 @@ fn parse_outputs(
                         .filter(|d| by_vr.contains_key(d))
                         .with_context(|| {
                             format!(
-                                "ModelStructure/Output: output {} has dependencies=\"{list}\", and `{d}` names no variable",
-                                v.name
+                                "ModelStructure/Output valueReference=\"{vr}\" has dependencies=\"{list}\", and `{d}` names no variable"
                             )
                         })?;
-                    if let Some(i) = index_of_vr(dep)
-                        && variables[i].causality == Causality::Input
-                    {
-                        deps.push(i);
-                    }
+                    deps.extend(
+                        indices_of_vr(dep)
+                            .into_iter()
+                            .filter(|&i| variables[i].causality == Causality::Input),
+                    );
                 }
                 deps
             }
         };
-        outputs.push((index, deps));
+        for index in indices_of_vr(vr) {
+            let v = &variables[index];
+            if v.causality != Causality::Output {
+                bail!(
+                    "ModelStructure/Output valueReference=\"{vr}\" names {}, which is {}, not an output",
+                    v.name,
+                    v.causality.name()
+                );
+            }
+            outputs.push((index, deps.clone()));
+        }
     }
     for (i, v) in variables.iter().enumerate() {
         if v.causality == Causality::Output && !outputs.iter().any(|(o, _)| *o == i) {

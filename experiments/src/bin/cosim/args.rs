@@ -121,9 +121,9 @@ pub enum Command {
         /// The CSV file to write; without it nothing is recorded (a timing run).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Record only these variables (comma-separated INSTANCE.VAR; for one FMU: VAR)
-        /// [default: every output].
-        #[arg(long, value_delimiter = ',')]
+        /// Record only these variables (comma-separated INSTANCE.VAR; for one FMU: VAR; an
+        /// array element as VAR[i,j]) [default: every output].
+        #[arg(long)]
         record: Vec<String>,
         #[command(flatten)]
         coupling: Coupling,
@@ -267,6 +267,25 @@ pub fn options(c: &Coupling, quiet: bool, single: Option<&str>) -> Result<Option
     })
 }
 
+/// `a.x,b.A[1,2]` into `a.x` and `b.A[1,2]`: commas inside an array index do not separate.
+fn split_outside_brackets(list: &str) -> Vec<String> {
+    let (mut parts, mut current, mut depth) = (Vec::new(), String::new(), 0usize);
+    for c in list.chars() {
+        match c {
+            '[' => depth += 1,
+            ']' => depth = depth.saturating_sub(1),
+            ',' if depth == 0 => {
+                parts.push(std::mem::take(&mut current));
+                continue;
+            }
+            _ => {}
+        }
+        current.push(c);
+    }
+    parts.push(current);
+    parts
+}
+
 pub fn parse_record(
     list: &[String],
     single: Option<&str>,
@@ -275,6 +294,7 @@ pub fn parse_record(
         return Ok(None);
     }
     list.iter()
+        .flat_map(|r| split_outside_brackets(r))
         .map(|r| {
             if let Some(instance) = single {
                 return Ok((instance.to_string(), r.trim().to_string()));

@@ -50,7 +50,9 @@ fn every_type_travels_in_the_class_that_holds_it_or_is_listed_with_the_reason() 
         <Clock name="tick" valueReference="12" causality="input" intervalVariability="constant" intervalDecimal="1"/>
         <Float64 name="clocked" valueReference="13" causality="output" clocks="12"/>
         <UInt64 name="n" valueReference="14" causality="structuralParameter" variability="fixed" start="2"/>
-        <Float64 name="arr" valueReference="15" causality="output"><Dimension valueReference="14"/><Dimension start="3"/></Float64>"#;
+        <Float64 name="arr" valueReference="15" causality="output"><Dimension valueReference="14"/><Dimension start="3"/></Float64>
+        <UInt64 name="k" valueReference="16" causality="structuralParameter" variability="fixed"/>
+        <Float64 name="unsized" valueReference="17" causality="output"><Dimension valueReference="16"/></Float64>"#;
     let structure = r#"<Output valueReference="2" dependencies="1 3"/><Output valueReference="4" dependencies=""/>
         <Output valueReference="6"/><Output valueReference="15"/>"#;
     let md = ModelDescription::parse(&xml(CS, types, variables, structure)).unwrap();
@@ -96,8 +98,34 @@ fn every_type_travels_in_the_class_that_holds_it_or_is_listed_with_the_reason() 
     assert!(why("i64").contains("Int64"));
     assert!(why("bin").contains("Binary"));
     assert!(why("n").contains("structural parameter"));
-    assert!(why("arr").contains("array (Float64 [n, 3])"));
-    assert_eq!(md.not_exchanged.len(), 5);
+    assert!(why("unsized").contains("an array (Float64 [k])"));
+    assert_eq!(md.not_exchanged.len(), 6);
+    // The array [n, 3], n's start being 2: six elements, row-major, 1-based, value references of
+    // their own past every real one, each an output.
+    let names: Vec<&str> = md
+        .variables
+        .iter()
+        .filter(|v| v.name.starts_with("arr["))
+        .map(|v| v.name.as_str())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "arr[1,1]", "arr[1,2]", "arr[1,3]", "arr[2,1]", "arr[2,2]", "arr[2,3]"
+        ]
+    );
+    let e = md.array_elements[4];
+    assert_eq!((e.array, e.index, e.len), (15, 4, 6));
+    assert_eq!(
+        md.variables[md.index_of("arr[2,2]").unwrap()].value_reference,
+        e.value_reference
+    );
+    assert!(md.array_elements.iter().all(|e| e.value_reference > 15));
+    assert!(
+        md.outputs
+            .iter()
+            .any(|(o, _)| md.variables[*o].name == "arr[2,3]")
+    );
     // Clocks are listed apart; a clocked variable names its clocks.
     assert_eq!(
         md.clocks,
@@ -135,6 +163,7 @@ fn every_type_travels_in_the_class_that_holds_it_or_is_listed_with_the_reason() 
     assert_eq!(md.dependencies_of(idx("x")), [idx("f32"), idx("i8")]);
     assert!(md.dependencies_of(idx("u16")).is_empty());
     assert_eq!(md.dependencies_of(idx("x_ft")).len(), 5, "f32, i8, b, s, e");
+    assert_eq!(md.dependencies_of(idx("arr[1,1]")).len(), 5);
     let e = md.unknown_variable("m", "i64").to_string();
     assert!(
         e.contains("`m.i64` (M) is type Int64")
