@@ -432,6 +432,9 @@ fn read_variables<'a, 'i>(root: Node<'a, 'i>) -> Result<Vec<Read<'a, 'i>>> {
     Ok(read)
 }
 
+/// A variable cosim exchanges (with an array's dimensions), or why it does not (yet).
+type Reading = std::result::Result<(ScalarVariable, Option<Vec<u64>>), String>;
+
 /// A variable cosim exchanges, or why it does not (yet).
 fn scalar(
     r: &Read,
@@ -440,7 +443,7 @@ fn scalar(
     enumerations: &[EnumerationType],
     declared: &HashMap<String, Declared>,
     clocks: &[Clock],
-) -> Result<std::result::Result<(ScalarVariable, Option<Vec<u64>>), String>> {
+) -> Result<Reading> {
     let node = r.node;
     let what = format!("variable {}", r.name);
     let causality = match node.attribute("causality").unwrap_or("local") {
