@@ -435,7 +435,6 @@ fn read_variables<'a, 'i>(root: Node<'a, 'i>) -> Result<Vec<Read<'a, 'i>>> {
 /// A variable cosim exchanges (with an array's dimensions), or why it does not (yet).
 type Reading = std::result::Result<(ScalarVariable, Option<Vec<u64>>), String>;
 
-/// A variable cosim exchanges, or why it does not (yet).
 fn scalar(
     r: &Read,
     read: &[Read],
