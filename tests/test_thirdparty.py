@@ -453,8 +453,10 @@ def test_fmi3_reference_fmus_run_alone_equal_fmpy(cosim, tmp_path, name):
     result = simulate_fmu(fmu, fmi_type="CoSimulation")
     theirs = fmpy_columns(result)
     assert len(rows) == len(result), (len(rows), len(result))
-    # FMPy records no String outputs; cosim records every exchanged output.
-    assert set(header) - set(theirs) <= {"String_output"}
+    # FMPy records no String or Binary outputs; cosim records every exchanged output (Binary as hex).
+    assert set(header) - set(theirs) <= {"String_output", "Binary_output"}
+    if "Binary_output" in header:
+        assert {r[header.index("Binary_output")] for r in rows} == {"666f6f"}
     assert set(theirs) - set(header) == FMI3_NOT_EXCHANGED.get(name, set())
     for i, column in enumerate(header):
         if column not in theirs:
@@ -508,3 +510,26 @@ def test_array_elements_are_set_and_recorded_as_fmpy_sets_the_arrays(cosim, tmp_
         if column in theirs:
             assert [float(r[i]) for r in rows] == theirs[column], column
     assert all(float(r[3]) == 0.5 for r in rows)
+
+
+def test_binary_values_pass_through_connections_untouched_and_are_written_as_hex(cosim, tmp_path):
+    """FMI 3.0 Feedthrough -> FMI 3.0 Feedthrough, Binary to Binary: the bytes set at the first
+    (hex in the SSP or on the command line) come out of the second unchanged, written to CSV as hex;
+    a Binary is connected to a Binary only, and text that is not hex is refused naming it."""
+    ft3 = thirdparty("reference-fmus-3/Feedthrough.fmu")
+    record = ["a.Binary_output", "b.Binary_output", "b.String_output"]
+    components = [("a", ft3, {"Binary_input": "00ff10a5", "String_input": "text"}), ("b", ft3, {})]
+    connections = [("a", "Binary_output", "b", "Binary_input"), ("a", "String_output", "b", "String_input")]
+    ssd = write_ssd(tmp_path / "binary.ssd", components, connections)
+    header, rows = run_cosim(cosim, ssd, tmp_path / "binary.csv", 1.0, 0.5, record)
+    assert header == ["time"] + record
+    assert all(r[1:] == ["00ff10a5", "00ff10a5", "text"] for r in rows), rows
+    header, rows = run_cosim(cosim, ssd, tmp_path / "set.csv", 1.0, 0.5, record, "--set", "a.Binary_input=DEADbeef")
+    assert rows[-1][2] == "deadbeef"
+    mixed = write_ssd(tmp_path / "mixed.ssd", components, [("a", "Binary_output", "b", "String_input")])
+    p = subprocess.run([cosim, "run", str(mixed), "--stop", "1", "--out", str(tmp_path / "m.csv")],
+                       capture_output=True, text=True)
+    assert p.returncode == 1 and "a Binary connects to a Binary only" in p.stderr, p.stderr
+    p = subprocess.run([cosim, "run", str(ssd), "--stop", "1", "--out", str(tmp_path / "x.csv"),
+                        "--set", "a.Binary_input=12g"], capture_output=True, text=True)
+    assert p.returncode == 1 and "`12g` is not a Binary value" in p.stderr, p.stderr

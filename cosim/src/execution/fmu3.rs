@@ -25,6 +25,8 @@ pub(super) struct Fmu3 {
     integers_are_int32: bool,
     /// No Boolean array elements: a Boolean list is one fmi3GetBoolean call.
     booleans_are_scalars: bool,
+    /// Some String-class variables are Binaries (hex on the bus): a String list goes one by one.
+    has_binaries: bool,
     /// Array elements (their own value references) -> the array, their position, its length.
     elements: HashMap<u32, ArrayElement>,
     /// The values last given to each settable array (starting from its start values): an element
@@ -110,6 +112,13 @@ impl Fmu3 {
                 }
             }
         }
+        let has_binaries = types.values().any(|t| *t == Fmi3Type::Binary);
+        if has_binaries && !instance.has_binary() {
+            bail!(
+                "component {name} ({}): the model has Binary variables, and the binary does not export fmi3GetBinary and fmi3SetBinary",
+                md.model_identifier
+            );
+        }
         let element_of = |class: VarType| {
             md.variables
                 .iter()
@@ -133,6 +142,7 @@ impl Fmu3 {
             }) && !element_of(VarType::Integer)
                 && !element_of(VarType::Enumeration),
             booleans_are_scalars: !element_of(VarType::Boolean),
+            has_binaries,
             types,
             elements,
             shadow_real,
@@ -367,8 +377,23 @@ impl FmuCalls for Fmu3 {
     }
 
     fn get_string(&mut self, vrs: &[u32], out: &mut [String], t: f64) -> Result<()> {
-        let r = self.instance.get_string(vrs, out);
-        self.check("fmi3GetString", t, r)
+        if !self.has_binaries {
+            let r = self.instance.get_string(vrs, out);
+            return self.check("fmi3GetString", t, r);
+        }
+        for (vr, o) in vrs.iter().zip(out) {
+            let one = std::slice::from_ref(vr);
+            if self.type_of(*vr)? == Fmi3Type::Binary {
+                let mut bytes = [Vec::new()];
+                let r = self.instance.get_binary(one, &mut bytes);
+                self.check("fmi3GetBinary", t, r)?;
+                *o = hex(&bytes[0]);
+            } else {
+                let r = self.instance.get_string(one, std::slice::from_mut(o));
+                self.check("fmi3GetString", t, r)?;
+            }
+        }
+        Ok(())
     }
 
     #[inline]
@@ -407,8 +432,27 @@ impl FmuCalls for Fmu3 {
     }
 
     fn set_string(&mut self, vrs: &[u32], values: &[String], t: f64) -> Result<()> {
-        let r = self.instance.set_string(vrs, values)?;
-        self.check("fmi3SetString", t, r)
+        if !self.has_binaries {
+            let r = self.instance.set_string(vrs, values)?;
+            return self.check("fmi3SetString", t, r);
+        }
+        for (vr, v) in vrs.iter().zip(values) {
+            let one = std::slice::from_ref(vr);
+            if self.type_of(*vr)? == Fmi3Type::Binary {
+                let bytes = unhex(v).ok_or_else(|| {
+                    anyhow!(
+                        "{}: `{v}` is not a Binary value for valueReference {vr} (hexadecimal digits, two per byte)",
+                        self.name
+                    )
+                })?;
+                let r = self.instance.set_binary(one, &[bytes]);
+                self.check("fmi3SetBinary", t, r)?;
+            } else {
+                let r = self.instance.set_string(one, std::slice::from_ref(v))?;
+                self.check("fmi3SetString", t, r)?;
+            }
+        }
+        Ok(())
     }
 
     fn setup(&mut self, tolerance: Option<f64>, _t0: f64, stop: f64) -> Result<()> {
@@ -541,5 +585,37 @@ impl ModelExchangeCalls for Fmu3 {
         let (r, shift) = self.instance.shift(vr);
         self.check("fmi3GetShiftDecimal", t, r)?;
         Ok(shift)
+    }
+}
+
+/// Bytes as lowercase hexadecimal, two digits each (FMI 3.0's notation for Binary start values).
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Hexadecimal text (either case, even length) as bytes.
+fn unhex(text: &str) -> Option<Vec<u8>> {
+    let text = text.trim();
+    if !text.len().is_multiple_of(2) || !text.is_ascii() {
+        return None;
+    }
+    (0..text.len())
+        .step_by(2)
+        .map(|i| u8::from_str_radix(&text[i..i + 2], 16).ok())
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn binaries_travel_as_hex() {
+        assert_eq!(hex(b"foo\x00\xff"), "666f6f00ff");
+        assert_eq!(unhex("666F6f00ff").as_deref(), Some(&b"foo\x00\xff"[..]));
+        assert_eq!(unhex(""), Some(Vec::new()));
+        assert_eq!(unhex("abc"), None);
+        assert_eq!(unhex("zz"), None);
+        assert_eq!(unhex("é1"), None);
     }
 }

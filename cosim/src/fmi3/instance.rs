@@ -421,6 +421,59 @@ impl Instance {
     }
 }
 
+impl Instance {
+    /// Does the FMU export the Binary getter and setter (needed only by models with Binaries)?
+    pub fn has_binary(&self) -> bool {
+        self.binding.fmi3GetBinary.is_ok() && self.binding.fmi3SetBinary.is_ok()
+    }
+
+    /// Binary values, copied out at once (the FMU's pointers live until its next call).
+    pub fn get_binary(&mut self, vrs: &[u32], out: &mut [Vec<u8>]) -> Status {
+        assert_eq!(vrs.len(), out.len(), "fmi3GetBinary: lengths differ");
+        let mut sizes = vec![0usize; vrs.len()];
+        let mut values: Vec<*const u8> = vec![std::ptr::null(); vrs.len()];
+        // SAFETY: a live instance whose binding has the function (checked by the caller with
+        // `has_binary`); the arrays hold vrs.len() sizes and pointers.
+        let s = Status::from_raw(unsafe {
+            self.binding.fmi3GetBinary(
+                self.instance,
+                vrs.as_ptr(),
+                vrs.len(),
+                sizes.as_mut_ptr(),
+                values.as_mut_ptr(),
+                values.len(),
+            )
+        });
+        if matches!(s, Status::Ok | Status::Warning) {
+            for ((o, p), n) in out.iter_mut().zip(values).zip(sizes) {
+                o.clear();
+                if !p.is_null() && n > 0 {
+                    // SAFETY: the FMU gave `n` bytes at `p`, valid until its next call.
+                    o.extend_from_slice(unsafe { std::slice::from_raw_parts(p, n) });
+                }
+            }
+        }
+        s
+    }
+
+    pub fn set_binary(&mut self, vrs: &[u32], values: &[Vec<u8>]) -> Status {
+        assert_eq!(vrs.len(), values.len(), "fmi3SetBinary: lengths differ");
+        let sizes: Vec<usize> = values.iter().map(Vec::len).collect();
+        let pointers: Vec<*const u8> = values.iter().map(|v| v.as_ptr()).collect();
+        // SAFETY: as above; the bytes live across the call.
+        Status::from_raw(unsafe {
+            self.binding.fmi3SetBinary(
+                self.instance,
+                vrs.as_ptr(),
+                vrs.len(),
+                sizes.as_ptr(),
+                pointers.as_ptr(),
+                pointers.len(),
+            )
+        })
+    }
+}
+
 impl Drop for Instance {
     fn drop(&mut self) {
         // SAFETY: the instance is live and freed once; the log it may write to is freed after.

@@ -4,7 +4,9 @@
 //! conversion, and one start value per variable by SSP's precedence (higher hierarchy levels win,
 //! later bindings win within a level), with values coerced to the variable's type.
 
-use super::model_description::{Causality, ModelDescription, ScalarVariable, VarType, Variability};
+use super::model_description::{
+    Causality, Fmi3Type, ModelDescription, ScalarVariable, VarType, Variability,
+};
 use super::units::{Linear, Unit, convert_or_warn};
 use super::{Assignment, Connection, Endpoint, SystemStructure, Transform, Value};
 use anyhow::{Context, Result, bail};
@@ -455,6 +457,18 @@ fn connection(
             "{label}: type mismatch, {c}.{v} is {} but {component}.{connector} is {} (no conversion between them)",
             src_var.var_type.name(),
             sink_var.var_type.name()
+        );
+    }
+    let binary = |v: &ScalarVariable| v.fmi3_type == Some(Fmi3Type::Binary);
+    if binary(src_var) != binary(sink_var) {
+        bail!(
+            "{label}: type mismatch, a Binary connects to a Binary only ({c}.{v} is {}, {component}.{connector} is {})",
+            src_var
+                .fmi3_type
+                .map_or(src_var.var_type.name(), Fmi3Type::name),
+            sink_var
+                .fmi3_type
+                .map_or(sink_var.var_type.name(), Fmi3Type::name)
         );
     }
     check_transform(&transform, src_var.var_type, sink_var.var_type, label)?;

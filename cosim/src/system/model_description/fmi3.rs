@@ -1,9 +1,10 @@
 //! FMI 3.0 model descriptions, read into the same [`ModelDescription`] as FMI 2.0's so that the
 //! system, the wiring and the observers need no version branches: every FMI 3.0 variable type is
 //! read, and each scalar one travels in the bus class that holds it losslessly (Float32 and Float64
-//! as Real; Int8 to Int32 as Integer; Enumeration; Boolean; String), clocked ones with the clocks
-//! they tick with; clocks are listed apart (`clocks`). What cosim does not exchange yet (Int64,
-//! UInt32, UInt64, Binary, arrays, structural parameters) is listed in `not_exchanged` with the
+//! as Real; Int8 to Int32 as Integer; Enumeration; Boolean; String; Binary as hexadecimal text),
+//! clocked ones with the clocks
+//! they tick with; arrays element by element; clocks are listed apart (`clocks`). What cosim does
+//! not exchange yet (Int64, UInt32, UInt64, some arrays, structural parameters) is listed in `not_exchanged` with the
 //! reason, never dropped in silence. Value references are
 //! unique across all types in FMI 3.0 and are checked to be.
 
@@ -91,12 +92,11 @@ impl Fmi3Type {
             | Fmi3Type::Int32 => VarType::Integer,
             Fmi3Type::Enumeration => VarType::Enumeration,
             Fmi3Type::Boolean => VarType::Boolean,
-            Fmi3Type::String => VarType::String,
-            Fmi3Type::UInt32
-            | Fmi3Type::Int64
-            | Fmi3Type::UInt64
-            | Fmi3Type::Binary
-            | Fmi3Type::Clock => return None,
+            // Binary travels as its bytes in hexadecimal (so it is written to CSV as hex).
+            Fmi3Type::String | Fmi3Type::Binary => VarType::String,
+            Fmi3Type::UInt32 | Fmi3Type::Int64 | Fmi3Type::UInt64 | Fmi3Type::Clock => {
+                return None;
+            }
         })
     }
 
@@ -487,7 +487,10 @@ fn scalar(
             .collect();
         let fixed: Option<Vec<u64>> = sizes.iter().map(|s| s.as_ref().ok().copied()).collect();
         match fixed {
-            Some(dims) if node.attribute("clocks").is_none() && r.ty != Fmi3Type::String => {
+            Some(dims)
+                if node.attribute("clocks").is_none()
+                    && !matches!(r.ty, Fmi3Type::String | Fmi3Type::Binary) =>
+            {
                 Some(dims)
             }
             _ => {

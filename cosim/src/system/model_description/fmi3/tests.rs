@@ -96,10 +96,14 @@ fn every_type_travels_in_the_class_that_holds_it_or_is_listed_with_the_reason() 
     };
     assert!(why("u32").contains("UInt32"));
     assert!(why("i64").contains("Int64"));
-    assert!(why("bin").contains("Binary"));
+    assert_eq!(
+        class("bin"),
+        (VarType::String, Fmi3Type::Binary),
+        "Binary travels as hex text"
+    );
     assert!(why("n").contains("structural parameter"));
     assert!(why("unsized").contains("an array (Float64 [k])"));
-    assert_eq!(md.not_exchanged.len(), 6);
+    assert_eq!(md.not_exchanged.len(), 5);
     // The array [n, 3], n's start being 2: six elements, row-major, 1-based, value references of
     // their own past every real one, each an output.
     let names: Vec<&str> = md
