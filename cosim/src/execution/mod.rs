@@ -392,7 +392,7 @@ impl Execution {
 
     /// The values exchanged at `t`; new inputs are an event for FMUs that have events (Model
     /// Exchange), and where a clock ticks at `t` it is activated there.
-    #[inline]
+    #[inline(always)]
     fn exchange_point(&mut self, t: f64) -> Result<()> {
         for &i in &self.receiving {
             self.members[i].slave.before_inputs(t)?;
@@ -405,6 +405,7 @@ impl Execution {
     }
 
     /// From `t` to `t + h` with every clock tick in between an exchange point (not recorded).
+    #[inline(never)]
     fn step_through_ticks(&mut self, t: f64, h: f64) -> Result<()> {
         let end = t + h;
         let mut now = t;
