@@ -70,6 +70,7 @@
 //! ```
 
 pub mod algorithm;
+mod c_text;
 pub mod execution;
 mod fmi2;
 mod fmi3;

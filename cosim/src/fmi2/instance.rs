@@ -4,11 +4,12 @@
 //! the crate's variadic logger callback here. Every function the master calls is looked up before
 //! the first call (a missing symbol would panic in the bindings), and every slice length is checked.
 
+use crate::c_text::{c_strings, copy_out, lossy};
 use crate::logging::FmuLog;
 use crate::system::model_description::Interface;
 use anyhow::{Result, anyhow, bail};
 use fmi::fmi2::binding;
-use std::ffi::{CStr, CString, c_char};
+use std::ffi::{CString, c_char};
 use std::path::Path;
 
 /// The status of one call, as FMI 2.0 names it.
@@ -362,24 +363,14 @@ impl Instance {
                 .fmi2GetString(self.component, vrs.as_ptr(), vrs.len(), raw.as_mut_ptr())
         });
         if matches!(status, Status::Ok | Status::Warning) {
-            for (o, p) in out.iter_mut().zip(raw) {
-                o.clear();
-                if !p.is_null() {
-                    // SAFETY: the FMU returned a NUL-terminated string, valid until its next call.
-                    o.push_str(&unsafe { CStr::from_ptr(p) }.to_string_lossy());
-                }
-            }
+            copy_out(&raw, out);
         }
         status
     }
 
     pub fn set_string(&mut self, vrs: &[u32], values: &[String]) -> Result<Status> {
         assert_eq!(vrs.len(), values.len(), "fmi2SetString: lengths differ");
-        let owned = values
-            .iter()
-            .map(|v| CString::new(v.as_str()))
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(|_| anyhow!("a String value contains a NUL character"))?;
+        let owned = c_strings(values)?;
         let ptrs: Vec<*const c_char> = owned.iter().map(|c| c.as_ptr()).collect();
         // SAFETY: both arrays hold vrs.len() elements; the strings live across the call.
         Ok(Status::from_raw(unsafe {
@@ -406,14 +397,6 @@ unsafe extern "C" {
         message: binding::fmi2String,
         ...
     );
-}
-
-fn lossy(p: *const c_char) -> String {
-    if p.is_null() {
-        return "(NULL)".to_string();
-    }
-    // SAFETY: a NUL-terminated string from the FMU, alive for this call.
-    unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
 }
 
 /// An FMU's log message: kept by its instance's `FmuLog` (the environment we gave it) for failure

@@ -4,11 +4,12 @@
 //! setters, and the step with its out-flags. Every call returns the FMU's status; the slave
 //! decides what it means.
 
+use crate::c_text::{c_strings, copy_out, lossy};
 use crate::logging::FmuLog;
 use crate::system::model_description::Interface;
 use anyhow::{Result, anyhow, bail};
 use fmi::fmi3::binding;
-use std::ffi::{CStr, CString, c_char};
+use std::ffi::{CString, c_char};
 use std::path::Path;
 
 /// The status of one call, as FMI 3.0 names it.
@@ -389,24 +390,14 @@ impl Instance {
             )
         });
         if matches!(s, Status::Ok | Status::Warning) {
-            for (o, p) in out.iter_mut().zip(raw) {
-                o.clear();
-                if !p.is_null() {
-                    // SAFETY: the FMU returned a NUL-terminated string, valid until its next call.
-                    o.push_str(&unsafe { CStr::from_ptr(p) }.to_string_lossy());
-                }
-            }
+            copy_out(&raw, out);
         }
         s
     }
 
     pub fn set_string(&mut self, vrs: &[u32], values: &[String]) -> Result<Status> {
         assert_eq!(vrs.len(), values.len(), "fmi3SetString: lengths differ");
-        let owned = values
-            .iter()
-            .map(|v| CString::new(v.as_str()))
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(|_| anyhow!("a String value contains a NUL character"))?;
+        let owned = c_strings(values)?;
         let ptrs: Vec<*const c_char> = owned.iter().map(|c| c.as_ptr()).collect();
         // SAFETY: both arrays hold vrs.len() elements; the strings live across the call.
         Ok(Status::from_raw(unsafe {
@@ -479,14 +470,6 @@ impl Drop for Instance {
         // SAFETY: the instance is live and freed once; the log it may write to is freed after.
         unsafe { self.binding.fmi3FreeInstance(self.instance) }
     }
-}
-
-fn lossy(p: *const c_char) -> String {
-    if p.is_null() {
-        return "(NULL)".to_string();
-    }
-    // SAFETY: a NUL-terminated string from the FMU, alive for this call.
-    unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
 }
 
 /// FMI 3.0's logger: kept by the instance's log and shown with its name as target. NULL strings
