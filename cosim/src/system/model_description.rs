@@ -325,18 +325,11 @@ impl ModelDescription {
                 other.unwrap_or("")
             ),
         }
-        let co_simulation = element(root, "CoSimulation")
-            .map(|n| interface_info(n, "<CoSimulation>"))
-            .transpose()?;
-        let model_exchange = element(root, "ModelExchange")
-            .map(|n| interface_info(n, "<ModelExchange>"))
-            .transpose()?;
-        let (interface, chosen) = match (&co_simulation, &model_exchange) {
-            (Some(cs), _) => (Interface::CoSimulation, cs.clone()),
-            (None, Some(me)) => (Interface::ModelExchange, me.clone()),
-            (None, None) => bail!(
+        let (co_simulation, model_exchange) = interfaces(root)?;
+        let Some((interface, chosen)) = default_interface(&co_simulation, &model_exchange) else {
+            bail!(
                 "the FMU has neither a <CoSimulation> nor a <ModelExchange> element: it offers no FMI 2.0 interface"
-            ),
+            );
         };
         let number_of_event_indicators =
             number(root, "numberOfEventIndicators", "<fmiModelDescription>")?.unwrap_or(0);
@@ -625,6 +618,30 @@ fn parse_variables(
         }
     }
     Ok(variables)
+}
+
+/// The `<CoSimulation>` and `<ModelExchange>` elements (the same in FMI 2.0 and 3.0).
+fn interfaces(root: Node) -> Result<(Option<InterfaceInfo>, Option<InterfaceInfo>)> {
+    let co_simulation = element(root, "CoSimulation")
+        .map(|n| interface_info(n, "<CoSimulation>"))
+        .transpose()?;
+    let model_exchange = element(root, "ModelExchange")
+        .map(|n| interface_info(n, "<ModelExchange>"))
+        .transpose()?;
+    Ok((co_simulation, model_exchange))
+}
+
+/// The interface an FMU runs through by default: Co-Simulation where it has it, as FMPy and
+/// OMSimulator choose; `None` where it has neither.
+fn default_interface(
+    co_simulation: &Option<InterfaceInfo>,
+    model_exchange: &Option<InterfaceInfo>,
+) -> Option<(Interface, InterfaceInfo)> {
+    match (co_simulation, model_exchange) {
+        (Some(cs), _) => Some((Interface::CoSimulation, cs.clone())),
+        (None, Some(me)) => Some((Interface::ModelExchange, me.clone())),
+        (None, None) => None,
+    }
 }
 
 /// `<DefaultExperiment>` (the same in FMI 2.0 and 3.0).

@@ -9,8 +9,8 @@
 //! unique across all types in FMI 3.0 and are checked to be.
 
 use super::{
-    Causality, EnumerationType, FmiVersion, Interface, ModelDescription, ScalarVariable, VarType,
-    Variability, element, elements, interface_info, number, parse_default_experiment,
+    Causality, EnumerationType, FmiVersion, ModelDescription, ScalarVariable, VarType, Variability,
+    default_interface, element, elements, interfaces, number, parse_default_experiment,
     parse_enumeration, parse_units,
 };
 use anyhow::{Context, Result, bail};
@@ -132,21 +132,16 @@ struct Read<'a, 'i> {
 }
 
 pub(super) fn parse(root: Node) -> Result<ModelDescription> {
-    let co_simulation = element(root, "CoSimulation")
-        .map(|n| interface_info(n, "<CoSimulation>"))
-        .transpose()?;
-    let model_exchange = element(root, "ModelExchange")
-        .map(|n| interface_info(n, "<ModelExchange>"))
-        .transpose()?;
-    let (interface, chosen) = match (&co_simulation, &model_exchange) {
-        (Some(cs), _) => (Interface::CoSimulation, cs.clone()),
-        (None, Some(me)) => (Interface::ModelExchange, me.clone()),
-        (None, None) if element(root, "ScheduledExecution").is_some() => bail!(
-            "the FMU offers FMI 3.0 Scheduled Execution only, which cosim does not run (it runs Co-Simulation and Model Exchange)"
-        ),
-        (None, None) => bail!(
+    let (co_simulation, model_exchange) = interfaces(root)?;
+    let Some((interface, chosen)) = default_interface(&co_simulation, &model_exchange) else {
+        if element(root, "ScheduledExecution").is_some() {
+            bail!(
+                "the FMU offers FMI 3.0 Scheduled Execution only, which cosim does not run (it runs Co-Simulation and Model Exchange)"
+            );
+        }
+        bail!(
             "the FMU has neither a <CoSimulation> nor a <ModelExchange> element: it offers no interface cosim runs"
-        ),
+        );
     };
     let token = root
         .attribute("instantiationToken")
