@@ -67,13 +67,12 @@ pub(super) struct InputClocks {
     clocks: Vec<InputClock>,
     /// Clocked inputs: value reference -> the clocks it ticks with.
     clocked_inputs: HashMap<u32, Vec<u32>>,
-    /// Clocked outputs: (value reference, bus class, the clocks it ticks with).
-    clocked_outputs: Vec<(u32, VarType, Vec<u32>)>,
+    /// Clocked outputs: value reference -> (bus class, the clocks it ticks with).
+    clocked_outputs: HashMap<u32, (VarType, Vec<u32>)>,
     held_real: HashMap<u32, f64>,
     held_integer: HashMap<u32, i32>,
     held_string: HashMap<u32, String>,
     phase: Phase,
-    pub(super) ticks: u64,
 }
 
 impl InputClocks {
@@ -105,13 +104,12 @@ impl InputClocks {
                 .collect(),
             clocked_outputs: clocked
                 .filter(|v| v.causality == Causality::Output)
-                .map(|v| (v.value_reference, v.var_type, v.clocks.clone()))
+                .map(|v| (v.value_reference, (v.var_type, v.clocks.clone())))
                 .collect(),
             held_real: HashMap::new(),
             held_integer: HashMap::new(),
             held_string: HashMap::new(),
             phase: Phase::Initializing,
-            ticks: 0,
         })
     }
 
@@ -135,8 +133,8 @@ impl InputClocks {
     /// A clocked output whose clocks do not tick now: its value at their last tick.
     fn holds_output(&self, vr: u32) -> bool {
         self.clocked_outputs
-            .iter()
-            .any(|(v, _, clocks)| *v == vr && !self.ticks_with(clocks))
+            .get(&vr)
+            .is_some_and(|(_, clocks)| !self.ticks_with(clocks))
     }
 
     pub(super) fn held_real(&self, vr: u32) -> Option<f64> {
@@ -214,7 +212,6 @@ impl InputClocks {
             return Ok(false);
         }
         fmu.activate_clocks(&due, t)?;
-        self.ticks += 1;
         self.phase = Phase::Ticking(due);
         Ok(true)
     }
@@ -272,7 +269,7 @@ impl InputClocks {
         clocks: &[u32],
         t: f64,
     ) -> Result<()> {
-        for (vr, class, by) in &self.clocked_outputs {
+        for (vr, (class, by)) in &self.clocked_outputs {
             if !by.iter().any(|c| clocks.contains(c)) {
                 continue;
             }
@@ -306,7 +303,6 @@ impl InputClocks {
     /// Back to the instantiated state (after `fmi3Reset`).
     pub(super) fn reset(&mut self) {
         self.phase = Phase::Initializing;
-        self.ticks = 0;
         for c in &mut self.clocks {
             c.next = None;
             c.interval = None;

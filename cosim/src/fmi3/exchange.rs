@@ -9,7 +9,6 @@ pub struct DiscreteUpdate {
     pub again: bool,
     pub terminate: bool,
     pub nominals_changed: bool,
-    pub states_changed: bool,
     pub next_time_event: Option<f64>,
 }
 
@@ -113,7 +112,6 @@ impl Instance {
             again,
             terminate,
             nominals_changed: nominals,
-            states_changed: values,
             next_time_event: defined.then_some(next),
         };
         (s, update)
