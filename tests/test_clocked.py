@@ -12,6 +12,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi3 import (FMU3Model, FMU3Slave, fmi3Float64, fmi3IntervalChanged, fmi3IntervalQualifier,
                        fmi3IntervalUnchanged, fmi3LogMessageCallback, fmi3ValueReference)
 from fmpy.validation import validate_fmu
+from made_fmus import build_fmu, with_description
 from thirdparty_data import thirdparty
 from sphere import MEASURED, MOTORS, SCENARIOS, as_ssp2, coupled_loop, open_slave, set_start, swapped_ssp
 
@@ -223,38 +224,36 @@ def test_cosim_ticks_the_clock_at_any_communication_step(cosim, plant_fmu, plant
 def test_a_clocked_variable_of_a_co_simulation_run_is_refused_by_name(cosim, tmp_path):
     """FMI 3.0 Co-Simulation without Event Mode cannot activate clocks: its clocked variables are
     not exchanged (not recorded by default), and naming one says why. The Reference FMU
-    Feedthrough with one of its outputs declared clocked stands in for such an FMU."""
+    Feedthrough with one of its outputs declared clocked and its Event Mode taken away stands in
+    for such an FMU."""
     import subprocess
-    source = thirdparty("reference-fmus-3/Feedthrough.fmu")
-    fmu = tmp_path / "Feedthrough.fmu"
-    with zipfile.ZipFile(source) as src, zipfile.ZipFile(fmu, "w") as dst:
-        for item in src.infolist():
-            data = src.read(item.filename)
-            if item.filename == "modelDescription.xml":
-                data = data.decode().replace(
-                    '<Float64 name="time"',
-                    '<Clock name="tick" valueReference="100" causality="input" intervalVariability="constant" '
-                    'intervalDecimal="0.5"/>\n<Float64 name="time"').replace(
-                    'name="Float64_discrete_output" valueReference="10" causality="output" variability="discrete"',
-                    'name="Float64_discrete_output" valueReference="10" causality="output" variability="discrete" '
-                    'clocks="100"').encode()
-            dst.writestr(item, data)
+    fmu = with_description(thirdparty("reference-fmus-3/Feedthrough.fmu"), tmp_path / "Feedthrough.fmu",
+                           lambda xml: xml.replace(
+                               '<Float64 name="time"',
+                               '<Clock name="tick" valueReference="100" causality="input" '
+                               'intervalVariability="constant" intervalDecimal="0.5"/>\n<Float64 name="time"').replace(
+                               'name="Float64_discrete_output" valueReference="10" causality="output" '
+                               'variability="discrete"',
+                               'name="Float64_discrete_output" valueReference="10" causality="output" '
+                               'variability="discrete" clocks="100"').replace('hasEventMode="true"',
+                                                                              'hasEventMode="false"'))
     p = subprocess.run([cosim, "inspect", str(fmu)], capture_output=True, text=True, check=True)
     assert "- tick (input clock, periodic, interval 0.5 s, shift 0 s): clocks Float64_discrete_output" in p.stdout
     out = tmp_path / "o.csv"
     p = subprocess.run([cosim, "run", str(fmu), "--out", str(out)], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
     assert "Float64_discrete_output" not in out.read_text().splitlines()[0]
-    assert "Float64_discrete_output (clocked; cosim activates clocks in Model Exchange only" in p.stderr
+    assert "Float64_discrete_output (clocked; the FMU has no Event Mode in Co-Simulation" in p.stderr
     p = subprocess.run([cosim, "run", str(fmu), "--record", "Float64_discrete_output", "--out", str(out)],
                        capture_output=True, text=True)
     assert p.returncode == 1
-    assert "`Feedthrough.Float64_discrete_output` (Feedthrough) is clocked; cosim activates clocks" in p.stderr
+    assert "`Feedthrough.Float64_discrete_output` (Feedthrough) is clocked; the FMU has no Event Mode" in p.stderr
 
 
 TICKER_XML = """<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="3.0" modelName="Ticker" instantiationToken="{ticker}">
   <ModelExchange modelIdentifier="Ticker"/>
+  <CoSimulation modelIdentifier="Ticker" canHandleVariableCommunicationStepSize="true" hasEventMode="true"/>
   <ModelVariables>
     <Float64 name="time" valueReference="0" causality="independent" variability="continuous"/>
     <Clock name="every" valueReference="1" causality="input" intervalVariability="constant" intervalDecimal="0.3"
@@ -279,17 +278,9 @@ TICKER_XML = """<?xml version="1.0" encoding="UTF-8"?>
 
 @pytest.fixture(scope="module")
 def ticker_fmu(tmp_path_factory):
-    """tests/c/ticker.c: constant, tunable and countdown input clocks, each counting its ticks."""
-    import subprocess
-    d = tmp_path_factory.mktemp("ticker")
-    lib = d / "Ticker.so"
-    subprocess.run(["gcc", "-shared", "-fPIC", "-O1", "-Wall", "-Werror", "-o", str(lib),
-                    str(pathlib.Path(__file__).parent / "c" / "ticker.c")], check=True)
-    fmu = d / "Ticker.fmu"
-    with zipfile.ZipFile(fmu, "w") as z:
-        z.writestr("modelDescription.xml", TICKER_XML)
-        z.write(lib, "binaries/x86_64-linux/Ticker.so")
-    return str(fmu)
+    """tests/c/ticker.c: constant, tunable and countdown input clocks, each counting its ticks;
+    Model Exchange, and Co-Simulation with Event Mode."""
+    return str(build_fmu("ticker.c", TICKER_XML, tmp_path_factory.mktemp("ticker"), "Ticker"))
 
 
 def ticker_ticks(stop, period=0.25):
@@ -305,16 +296,21 @@ def ticker_ticks(stop, period=0.25):
     return {"every": every, "tunable": tunable, "countdown": countdown}
 
 
+@pytest.mark.parametrize("interface", ["me", "cs"])
 @pytest.mark.parametrize("step", [0.5, 0.05, 0.7])
-def test_constant_tunable_and_countdown_clocks_tick_when_their_kinds_say(cosim, ticker_fmu, tmp_path, step):
+def test_constant_tunable_and_countdown_clocks_tick_when_their_kinds_say(cosim, ticker_fmu, tmp_path, step,
+                                                                         interface):
     """Each clock is activated at its own ticks, whatever the communication step: a constant one
     at shift + k * interval from the description; a tunable one at the interval the FMU gives in
     Initialization Mode and, after the FMU changes it at a tick, at the new interval from there; a
-    countdown one when the FMU says at each tick. Between ticks the clocked outputs hold."""
+    countdown one when the FMU says at each tick. Between ticks the clocked outputs hold. The same
+    in Model Exchange and in Co-Simulation, which cosim runs in Event Mode because of the clocks
+    (the FMU refuses Event Mode calls otherwise, and a step that does not start where the last
+    one ended)."""
     import subprocess
     out = tmp_path / "ticks.csv"
-    p = subprocess.run([cosim, "run", ticker_fmu, "--stop", "2", "--step", repr(step), "--out", str(out)],
-                       capture_output=True, text=True)
+    p = subprocess.run([cosim, "run", ticker_fmu, "--stop", "2", "--step", repr(step), "--out", str(out),
+                        "--interface", interface], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
     header, rows = csv_rows(out)
     ticks = ticker_ticks(2.0)

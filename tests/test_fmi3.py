@@ -63,6 +63,14 @@ def test_validates_against_the_schema_and_fmpys_rules(model, plant3_fmu, control
         assert names["trajectory"].type == "Int32"
 
 
+def test_cosim_finds_no_broken_rule_in_our_fmi3_fmus(cosim, plant3_fmu, controller3_fmu, clocked3_fmu):
+    """cosim's FMI 3.0 rules checks agree with `fmpy validate`: nothing to warn about in ours."""
+    import subprocess
+    for fmu in (plant3_fmu, controller3_fmu, clocked3_fmu):
+        p = subprocess.run([cosim, "inspect", fmu], capture_output=True, text=True, check=True)
+        assert "rule)" not in p.stdout, p.stdout
+
+
 def test_value_references_are_unique_and_the_float64_ones_are_the_fmi2_ones(plant_fmu, plant3_fmu,
                                                                               controller_fmu, controller3_fmu):
     for fmi2, fmi3 in [(plant_fmu, plant3_fmu), (controller_fmu, controller3_fmu)]:

@@ -6,11 +6,11 @@ import math
 import pathlib
 import re
 import subprocess
-import zipfile
 
 import numpy as np
 import pytest
 from fmpy import simulate_fmu
+from made_fmus import build_fmu
 from thirdparty_data import thirdparty
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
@@ -226,15 +226,7 @@ BAD_XML = """<?xml version="1.0" encoding="UTF-8"?>
 
 @pytest.fixture(scope="module")
 def bad_me_fmu(tmp_path_factory):
-    d = tmp_path_factory.mktemp("bad")
-    lib = d / "BadME.so"
-    subprocess.run(["gcc", "-shared", "-fPIC", "-O1", "-o", str(lib), str(ROOT / "tests" / "c" / "bad_me.c"), "-lm"],
-                   check=True)
-    fmu = d / "BadME.fmu"
-    with zipfile.ZipFile(fmu, "w") as z:
-        z.writestr("modelDescription.xml", BAD_XML)
-        z.write(lib, "binaries/linux64/BadME.so")
-    return str(fmu)
+    return str(build_fmu("bad_me.c", BAD_XML, tmp_path_factory.mktemp("bad"), "BadME", fmi_version="2.0"))
 
 
 @pytest.mark.parametrize("fault,message", [

@@ -9,6 +9,7 @@ import zipfile
 import numpy as np
 import pytest
 from fmpy import simulate_fmu
+from made_fmus import build_library, pack
 from thirdparty_data import thirdparty
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
@@ -28,19 +29,12 @@ TOLERANT_XML = """<?xml version="1.0" encoding="UTF-8"?>
 @pytest.fixture(scope="module")
 def tolerant_library(tmp_path_factory):
     """tests/c/tolerant.c built once: an FMU whose result depends on the tolerance it gets."""
-    lib = tmp_path_factory.mktemp("tolerant") / "Tolerant.so"
-    subprocess.run(["gcc", "-shared", "-fPIC", "-O1", "-o", str(lib), str(ROOT / "tests" / "c" / "tolerant.c")],
-                   check=True)
-    return lib
+    return build_library("tolerant.c", tmp_path_factory.mktemp("tolerant"), "Tolerant")
 
 
 def tolerant_fmu(library, folder, tolerance=None, extra=""):
     xml = TOLERANT_XML.format(tolerance=f' tolerance="{tolerance}"' if tolerance else "", extra=extra)
-    fmu = folder / "Tolerant.fmu"
-    with zipfile.ZipFile(fmu, "w") as z:
-        z.writestr("modelDescription.xml", xml)
-        z.write(library, "binaries/linux64/Tolerant.so")
-    return fmu
+    return pack(library, xml, folder, "Tolerant", fmi_version="2.0")
 
 
 def cosim_run(cosim, *args, check=True):

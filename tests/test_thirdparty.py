@@ -14,6 +14,7 @@ from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave
 
+from made_fmus import with_description
 from thirdparty_data import thirdparty
 
 
@@ -418,8 +419,8 @@ def test_start_values_survive_an_fmu_that_resets_them_in_setup_experiment(cosim,
     f.slave.freeInstance()
 
 
-# FMPy's columns cosim does not record: the FMI 3.0 types it does not exchange yet (README).
-FMI3_NOT_EXCHANGED = {"Feedthrough": {"UInt32_output", "Int64_output", "UInt64_output"}}
+# FMPy's columns cosim does not record: none (every FMI 3.0 output type is exchanged).
+FMI3_NOT_EXCHANGED = {}
 
 
 def fmpy_columns(result):
@@ -533,3 +534,75 @@ def test_binary_values_pass_through_connections_untouched_and_are_written_as_hex
     p = subprocess.run([cosim, "run", str(ssd), "--stop", "1", "--out", str(tmp_path / "x.csv"),
                         "--set", "a.Binary_input=12g"], capture_output=True, text=True)
     assert p.returncode == 1 and "`12g` is not a Binary value" in p.stderr, p.stderr
+
+
+def test_64_bit_integers_pass_digit_for_digit_and_what_does_not_fit_is_refused_by_name(cosim, tmp_path):
+    """FMI 3.0 Feedthrough -> FMI 3.0 Feedthrough, Int64, UInt32 and UInt64: values beyond f64's
+    2^53 (and the largest UInt64 cosim carries, 2^63 - 1) come out of the second exactly, written
+    digit for digit; an Int32 output feeds an Int64 input (lossless). A UInt64 above 2^63 - 1, a
+    negative UInt32, and an Int64 too large for an FMI 2.0 Integer input are refused naming the
+    variable or the FMU."""
+    ft3 = thirdparty("reference-fmus-3/Feedthrough.fmu")
+    ft2 = thirdparty("reference-fmus/Feedthrough.fmu")
+    big, top = 2**62 + 1, 2**63 - 1
+    record = ["b.Int64_output", "b.UInt32_output", "b.UInt64_output", "c.Int64_output"]
+    components = [("a", ft3, {"Int32_input": -7}), ("b", ft3, {}), ("c", ft3, {})]
+    connections = [("a", "Int64_output", "b", "Int64_input"), ("a", "UInt32_output", "b", "UInt32_input"),
+                   ("a", "UInt64_output", "b", "UInt64_input"), ("a", "Int32_output", "c", "Int64_input")]
+    ssd = write_ssd(tmp_path / "wide.ssd", components, connections)
+    # SSP 1.0's Integer is 32 bits: the wide values come from the command line.
+    wide = ["--set", f"a.Int64_input={big}", "--set", f"a.UInt32_input={2**32 - 1}", "--set", f"a.UInt64_input={top}"]
+    header, rows = run_cosim(cosim, ssd, tmp_path / "wide.csv", 1.0, 0.5, record, *wide)
+    assert all(r[1:] == [str(big), str(2**32 - 1), str(top), "-7"] for r in rows), rows
+    for setting, message in [("a.UInt64_input=9223372036854775808", "does not fit cosim's 64-bit integers"),
+                             ("a.UInt32_input=-1", "UInt32_input is UInt32, which holds 0 to 4294967295")]:
+        p = subprocess.run([cosim, "run", str(ssd), "--stop", "1", "--out", str(tmp_path / "x.csv"),
+                            "--set", setting], capture_output=True, text=True)
+        assert p.returncode == 1 and message in p.stderr, p.stderr
+    narrow = write_ssd(tmp_path / "narrow.ssd", [components[0], ("d", ft2, {})],
+                       [("a", "Int64_output", "d", "Int32_input")])
+    p = subprocess.run([cosim, "run", str(narrow), "--stop", "1", "--out", str(tmp_path / "n.csv"), *wide[:2]],
+                       capture_output=True, text=True)
+    assert p.returncode == 1 and f"the value {big} for valueReference" in p.stderr \
+        and "does not fit FMI 2.0's 32-bit Integer" in p.stderr, p.stderr
+
+
+@pytest.mark.parametrize("name", ["BouncingBall", "Dahlquist", "Feedthrough", "Resource", "Roberts", "Stair",
+                                  "StateSpace", "VanDerPol"])
+def test_fmi3_reference_fmus_break_no_rule_of_the_variable_tables(cosim, name):
+    """The FMI 3.0 rules (FMI 2.0's causality/variability and initial tables, one independent
+    variable, start values, units) find nothing in the Reference FMUs, which `fmpy validate`
+    passes (Clocks, Scheduled Execution only, is refused before)."""
+    p = subprocess.run([cosim, "inspect", thirdparty(f"reference-fmus-3/{name}.fmu")], capture_output=True,
+                       text=True, check=True)
+    assert "rule)" not in p.stdout, p.stdout
+
+
+def test_an_fmi3_rule_broken_is_a_warning_and_with_strict_an_error(cosim, tmp_path):
+    """Feedthrough with the start value of an input taken away: the run warns naming the
+    variable, the rule and its section, and runs with the FMU's own value; --strict refuses it."""
+    fmu = with_description(thirdparty("reference-fmus-3/Feedthrough.fmu"), tmp_path / "Feedthrough.fmu",
+                           lambda xml: xml.replace('causality="input" start="0"', 'causality="input"', 1))
+    rule = "needs a start value (FMI 3.0, 2.4.7); the FMU's own value is used"
+    p = subprocess.run([cosim, "run", str(fmu), "--out", str(tmp_path / "o.csv")], capture_output=True, text=True)
+    assert p.returncode == 0 and rule in p.stderr, p.stderr
+    p = subprocess.run([cosim, "run", str(fmu), "--strict", "--out", str(tmp_path / "o.csv")], capture_output=True,
+                       text=True)
+    assert p.returncode == 1 and rule in p.stderr and "(--strict)" in p.stderr, p.stderr
+
+
+def test_roberts_runs_alone_as_fmpy_runs_it_to_two_seconds(cosim, tmp_path):
+    """Roberts (stiff; start 1e-5 s, stop 1e8 s at a 1e-3 s internal step: 1e11 steps, so run to 2
+    s in both): the same 1,001 points, the same values within 1e-7. Not bit for bit: FMPy passes
+    each step as the difference of two grid points, cosim the step itself; from a start of 1e-5 s
+    the FMU's fixed internal grid then ends a step one substep apart at a few points (15 here)."""
+    fmu = thirdparty("reference-fmus-3/Roberts.fmu")
+    out = tmp_path / "Roberts.csv"
+    subprocess.run([cosim, "-q", "run", fmu, "--out", out, "--stop", "2"], check=True)
+    header, rows = read_csv(out)
+    result = simulate_fmu(fmu, fmi_type="CoSimulation", stop_time=2.0)
+    assert header == ["time", "y1", "y2", "y3"] and len(rows) == len(result) == 1001
+    assert [float(r[0]) for r in rows] == list(result["time"])
+    for i, name in enumerate(header[1:], 1):
+        worst = max(abs(float(r[i]) - v) for r, v in zip(rows, result[name]))
+        assert worst < 1e-7, (name, worst)

@@ -4,7 +4,7 @@
 use crate::algorithm;
 use crate::execution::Choice;
 use crate::system::files::{self, FileKind};
-use crate::system::model_description::{FmiVersion, ModelDescription, VarType};
+use crate::system::model_description::{FmiVersion, Interface, ModelDescription, VarType};
 use crate::system::{resolve, ssp};
 use anyhow::{Context, Result};
 use std::fmt::Write;
@@ -51,6 +51,15 @@ pub fn describe_fmu(md: &ModelDescription) -> String {
         c.can_interpolate_inputs,
         c.max_output_derivative_order
     );
+    if md.fmi_version == FmiVersion::V3 && md.interface == Interface::CoSimulation {
+        let _ = writeln!(
+            out,
+            "  FMI 3.0 Co-Simulation: hasEventMode={} (cosim uses it for clocks, or with --event-mode), fixedInternalStepSize={}",
+            c.has_event_mode,
+            c.fixed_internal_step_size
+                .map_or("-".to_string(), |s| s.to_string())
+        );
+    }
     if md.model_exchange.is_some() {
         let _ = writeln!(
             out,
@@ -65,7 +74,7 @@ pub fn describe_fmu(md: &ModelDescription) -> String {
         );
     }
     for v in &md.violations {
-        let _ = writeln!(out, "  warning (FMI 2.0 rule): {v}");
+        let _ = writeln!(out, "  warning ({} rule): {v}", md.fmi_version.name());
     }
     let e = &md.default_experiment;
     if *e != Default::default() {
@@ -137,6 +146,19 @@ pub fn describe_fmu(md: &ModelDescription) -> String {
                     format!("clocks {}", clocked.join(", "))
                 }
             );
+        }
+    }
+    if !md.array_sizes.is_empty() {
+        let _ = writeln!(
+            out,
+            "\nStructural parameters that size arrays (set with --set or a parameter binding; cosim sets them in Configuration Mode):"
+        );
+        for (name, size) in &md.array_sizes {
+            let size = size.map_or_else(
+                || "no value: the arrays it sizes are not exchanged until it has one".to_string(),
+                |s| s.to_string(),
+            );
+            let _ = writeln!(out, "- {}: {size}", cell(name));
         }
     }
     if !md.not_exchanged.is_empty() {

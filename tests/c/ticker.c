@@ -4,24 +4,29 @@
    fmi3UpdateDiscreteStates. `every` is constant (interval 0.3 s, shift 0.1 s, from the XML);
    `tunable` starts at the parameter `period` and halves its interval after its third tick
    (reported as fmi3IntervalChanged); `countdown` announces its next tick after each one, (k + 1) / 10
-   s later (0.1, then 0.3, 0.6, 1.0, ...). No continuous states, no event indicators. Every call out
-   of place returns fmi3Error, so a master's mistake shows. */
+   s later (0.1, then 0.3, 0.6, 1.0, ...). No continuous states, no event indicators. It is also a
+   Co-Simulation FMU with Event Mode: there the clocks tick only in Event Mode entered from Step
+   Mode, and fmi3DoStep checks that each step starts where the last one ended. Every call out of
+   place returns fmi3Error, so a master's mistake shows. */
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "unused3.h"
+
 typedef int Status;
 enum { OK = 0, ERROR = 3 };
 enum { EVERY = 1, TUNABLE = 2, COUNTDOWN = 3 };
 enum { PERIOD = 10, COUNT = 20, STAMP = 30 }; /* COUNT + clock, STAMP + clock */
-enum { INSTANTIATED, INITIALIZATION, EVENT, CONTINUOUS };
+enum { INSTANTIATED, INITIALIZATION, EVENT, CONTINUOUS, STEP };
 
 typedef void (*LogMessage)(void *, Status, const char *, const char *);
 
 typedef struct {
     int mode;
+    bool co_simulation, event_mode_used;
     double time, period, tunable_interval;
     bool active[4], interval_changed[4];
     int count[4];
@@ -46,6 +51,19 @@ void *fmi3InstantiateModelExchange(const char *name, const char *token, const ch
     return t;
 }
 
+void *fmi3InstantiateCoSimulation(const char *name, const char *token, const char *resources, bool visible,
+                                   bool logging, bool event_mode_used, bool early_return_allowed,
+                                   const uint32_t required[], size_t n_required, void *env, LogMessage log,
+                                   void *intermediate_update) {
+    (void)early_return_allowed; (void)required; (void)intermediate_update;
+    if (n_required != 0) return NULL;
+    Ticker *t = fmi3InstantiateModelExchange(name, token, resources, visible, logging, env, log);
+    if (!t) return NULL;
+    t->co_simulation = true;
+    t->event_mode_used = event_mode_used;
+    return t;
+}
+
 void fmi3FreeInstance(void *i) { free(i); }
 
 Status fmi3EnterInitializationMode(void *i, bool tol_defined, double tol, double start, bool stop_defined,
@@ -63,23 +81,43 @@ Status fmi3EnterInitializationMode(void *i, bool tol_defined, double tol, double
 Status fmi3ExitInitializationMode(void *i) {
     Ticker *t = i;
     if (t->mode != INITIALIZATION) return fail(t, "fmi3ExitInitializationMode out of place");
-    t->mode = EVENT;
+    t->mode = t->co_simulation && !t->event_mode_used ? STEP : EVENT;
     return OK;
 }
 
 Status fmi3EnterEventMode(void *i) {
     Ticker *t = i;
-    if (t->mode != CONTINUOUS) return fail(t, "fmi3EnterEventMode out of place");
+    if (t->mode != (t->co_simulation ? STEP : CONTINUOUS)) return fail(t, "fmi3EnterEventMode out of place");
+    if (t->co_simulation && !t->event_mode_used) return fail(t, "fmi3EnterEventMode without eventModeUsed");
     t->mode = EVENT;
     return OK;
 }
 
-Status fmi3EnterContinuousTimeMode(void *i) {
-    Ticker *t = i;
+static Status leave_event_mode(Ticker *t, bool co_simulation, int to, const char *call) {
     for (int c = 1; c <= 3; c++)
-        if (t->active[c]) return fail(t, "fmi3EnterContinuousTimeMode with a clock still active");
-    if (t->mode != EVENT) return fail(t, "fmi3EnterContinuousTimeMode out of place");
-    t->mode = CONTINUOUS;
+        if (t->active[c]) return fail(t, "left Event Mode with a clock still active");
+    if (t->mode != EVENT || t->co_simulation != co_simulation) return fail(t, call);
+    t->mode = to;
+    return OK;
+}
+
+Status fmi3EnterContinuousTimeMode(void *i) {
+    return leave_event_mode(i, false, CONTINUOUS, "fmi3EnterContinuousTimeMode out of place");
+}
+
+Status fmi3EnterStepMode(void *i) { return leave_event_mode(i, true, STEP, "fmi3EnterStepMode out of place"); }
+
+Status fmi3DoStep(void *i, double current, double h, bool no_set_prior, bool *event, bool *terminate, bool *early,
+                  double *last) {
+    Ticker *t = i;
+    (void)no_set_prior;
+    if (t->mode != STEP) return fail(t, "fmi3DoStep out of place");
+    double gap = current > t->time ? current - t->time : t->time - current;
+    if (!(h > 0) || gap > 1e-12 * (t->time > 1 ? t->time : 1))
+        return fail(t, "fmi3DoStep: the step does not start where the last ended");
+    t->time = current + h;
+    *event = *terminate = *early = false;
+    *last = t->time;
     return OK;
 }
 
@@ -210,30 +248,9 @@ Status fmi3Reset(void *i) {
     return OK;
 }
 
-/* What the master requires of every Model Exchange FMU and this model has no use for: nothing
-   to hand over (empty lists are fine), anything else an error. */
-#define EMPTY(name, type)                                                                     \
-    Status name(void *i, const uint32_t vr[], size_t n, type v[], size_t nv) {               \
-        (void)vr; (void)v; (void)nv;                                                          \
-        return n == 0 ? OK : fail(i, #name ": no such variables");                          \
-    }
-EMPTY(fmi3GetFloat32, float)
-EMPTY(fmi3GetInt8, int8_t)
-EMPTY(fmi3GetUInt8, uint8_t)
-EMPTY(fmi3GetInt16, int16_t)
-EMPTY(fmi3GetUInt16, uint16_t)
-EMPTY(fmi3GetInt64, int64_t)
-EMPTY(fmi3GetBoolean, bool)
-EMPTY(fmi3GetString, const char *)
-EMPTY(fmi3SetFloat32, const float)
-EMPTY(fmi3SetInt8, const int8_t)
-EMPTY(fmi3SetUInt8, const uint8_t)
-EMPTY(fmi3SetInt16, const int16_t)
-EMPTY(fmi3SetUInt16, const uint16_t)
+/* Getters and setters of the types this model has none of. */
+EMPTY_BUT_FLOAT64_AND_INT32
 EMPTY(fmi3SetInt32, const int32_t)
-EMPTY(fmi3SetInt64, const int64_t)
-EMPTY(fmi3SetBoolean, const bool)
-EMPTY(fmi3SetString, const char *const)
 
 #define NO_STATES(name, type)                                                                 \
     Status name(void *i, type x[], size_t n) {                                                \

@@ -38,6 +38,10 @@ impl InputClock {
         self.next = Some(base);
     }
 
+    fn is_due(&self, t: f64) -> bool {
+        self.next.is_some_and(|n| same_time(n, t) || n < t)
+    }
+
     /// After a tick at `t`: the next one, as far as the master knows it.
     fn ticked(&mut self, t: f64) {
         match (self.timing, self.interval) {
@@ -70,7 +74,7 @@ pub(super) struct InputClocks {
     /// Clocked outputs: value reference -> (bus class, the clocks it ticks with).
     clocked_outputs: HashMap<u32, (VarType, Vec<u32>)>,
     held_real: HashMap<u32, f64>,
-    held_integer: HashMap<u32, i32>,
+    held_integer: HashMap<u32, i64>,
     held_string: HashMap<u32, String>,
     phase: Phase,
 }
@@ -142,9 +146,14 @@ impl InputClocks {
             .then(|| self.held_real.get(&vr).copied().unwrap_or_default())
     }
 
-    pub(super) fn held_integer(&self, vr: u32) -> Option<i32> {
+    pub(super) fn held_integer(&self, vr: u32) -> Option<i64> {
         self.holds_output(vr)
             .then(|| self.held_integer.get(&vr).copied().unwrap_or_default())
+    }
+
+    /// Booleans are held as 0 or 1.
+    pub(super) fn held_boolean(&self, vr: u32) -> Option<i32> {
+        self.held_integer(vr).map(|v| i32::from(v != 0))
     }
 
     pub(super) fn held_string(&self, vr: u32) -> Option<String> {
@@ -196,6 +205,16 @@ impl InputClocks {
         self.phase = Phase::Between;
     }
 
+    /// Are clocks active now (Event Mode, between their activation and the update)?
+    pub(super) fn ticking(&self) -> bool {
+        matches!(self.phase, Phase::Ticking(_))
+    }
+
+    /// Does a clock tick at `t` (or did one fall due before it)?
+    pub(super) fn any_due(&self, t: f64) -> bool {
+        self.phase != Phase::Initializing && self.clocks.iter().any(|c| c.is_due(t))
+    }
+
     /// In Event Mode at `t`: activate the clocks due now. Returns whether any is.
     pub(super) fn activate_due<F: ModelExchangeCalls>(
         &mut self,
@@ -205,7 +224,7 @@ impl InputClocks {
         let due: Vec<u32> = self
             .clocks
             .iter()
-            .filter(|c| c.next.is_some_and(|n| same_time(n, t) || n < t))
+            .filter(|c| c.is_due(t))
             .map(|c| c.vr)
             .collect();
         if due.is_empty() {
@@ -280,14 +299,15 @@ impl InputClocks {
                     fmu.get_real(vrs, &mut v, t)?;
                     self.held_real.insert(*vr, v[0]);
                 }
-                VarType::Integer | VarType::Enumeration | VarType::Boolean => {
+                VarType::Integer | VarType::Enumeration => {
                     let mut v = [0];
-                    if *class == VarType::Boolean {
-                        fmu.get_boolean(vrs, &mut v, t)?;
-                    } else {
-                        fmu.get_integer(vrs, &mut v, t)?;
-                    }
+                    fmu.get_integer(vrs, &mut v, t)?;
                     self.held_integer.insert(*vr, v[0]);
+                }
+                VarType::Boolean => {
+                    let mut v = [0];
+                    fmu.get_boolean(vrs, &mut v, t)?;
+                    self.held_integer.insert(*vr, i64::from(v[0]));
                 }
                 VarType::String => {
                     let mut v = [String::new()];
@@ -341,6 +361,57 @@ pub(super) fn set_unclocked<T>(
     }
     Ok(())
 }
+
+/// A slave's value functions over its `fmu` and `clocks: Option<InputClocks>` fields: clocked
+/// variables pass only while their clocks tick, the others (and all, without clocks or in
+/// Initialization Mode) straight through.
+macro_rules! clocked_values {
+    () => {
+        $crate::execution::clocks::clocked_values!(get get_real, f64, held_real);
+        $crate::execution::clocks::clocked_values!(get get_integer, i64, held_integer);
+        $crate::execution::clocks::clocked_values!(get get_boolean, i32, held_boolean);
+        $crate::execution::clocks::clocked_values!(get get_string, String, held_string);
+        $crate::execution::clocks::clocked_values!(set set_real, f64);
+        $crate::execution::clocks::clocked_values!(set set_integer, i64);
+        $crate::execution::clocks::clocked_values!(set set_boolean, i32);
+        $crate::execution::clocks::clocked_values!(set set_string, String);
+    };
+    (get $name:ident, $t:ty, $held:ident) => {
+        #[inline]
+        fn $name(&mut self, vrs: &[u32], out: &mut [$t], t: f64) -> anyhow::Result<()> {
+            match &self.clocks {
+                Some(c) if !c.all_pass() => {
+                    let fmu = &mut self.fmu;
+                    $crate::execution::clocks::get_held(
+                        vrs,
+                        out,
+                        |vr| c.$held(vr),
+                        |v, o| fmu.$name(v, o, t),
+                    )
+                }
+                _ => self.fmu.$name(vrs, out, t),
+            }
+        }
+    };
+    (set $name:ident, $t:ty) => {
+        #[inline]
+        fn $name(&mut self, vrs: &[u32], values: &[$t], t: f64) -> anyhow::Result<()> {
+            match &self.clocks {
+                Some(c) if !c.all_pass() => {
+                    let fmu = &mut self.fmu;
+                    $crate::execution::clocks::set_unclocked(
+                        vrs,
+                        values,
+                        |vr| c.holds_input(vr),
+                        |v, x| fmu.$name(v, x, t),
+                    )
+                }
+                _ => self.fmu.$name(vrs, values, t),
+            }
+        }
+    };
+}
+pub(super) use clocked_values;
 
 #[cfg(test)]
 mod tests {

@@ -1,43 +1,167 @@
-//! An FMI 3.0 Co-Simulation FMU as a slave: instantiated without Event Mode (the FMU handles its
-//! events inside the step, FMPy's default), one `fmi3DoStep` per communication step.
+//! An FMI 3.0 Co-Simulation FMU as a slave, in either of the standard's two ways (4.1):
+//! - without Event Mode: the FMU handles its events inside `fmi3DoStep` (FMPy's default);
+//! - with Event Mode and early return: `fmi3DoStep` stops at the FMU's event (`earlyReturn`,
+//!   `lastSuccessfulTime`), cosim handles it in Event Mode and steps on to the communication
+//!   point; and cosim activates the FMU's time-based input clocks at their ticks, each tick an
+//!   exchange point of the whole system, as in Model Exchange.
 
-use super::fmu_calls::{FmuCalls, delegate_calls};
+use super::clocks::{InputClocks, clocked_values, same_time};
+use super::fmu_calls::{FmuCalls, ModelExchangeCalls, delegate_phases, settle};
 use super::fmu3::Fmu3;
 use super::slave::{Slave, Terminated};
 use crate::fmi3::Status;
-use anyhow::Result;
+use crate::system::model_description::ModelDescription;
+use anyhow::{Result, bail};
+
+const FROM_DO_STEP: &str = "terminateSimulation from fmi3DoStep";
+
+/// Early returns in a row without time advancing before a step counts as stuck.
+const MAX_RETURNS_IN_PLACE: usize = 100;
 
 pub(super) struct CoSimulation3 {
     fmu: Fmu3,
-    /// A step that completed with terminateSimulation: its end point's values are valid and
-    /// recorded (as FMPy does); the run ends at the next step.
-    terminate_requested: Option<f64>,
+    /// A step that completed with terminateSimulation (from fmi3DoStep, or from the update of an
+    /// event inside it): its end point's values are valid and recorded (as FMPy does); the run
+    /// ends at the next step. The time, and the call that said so.
+    terminate_requested: Option<(f64, &'static str)>,
+    /// Instantiated with `eventModeUsed` and `earlyReturnAllowed`.
+    event_mode: bool,
+    /// With Event Mode: the time-based input clocks cosim activates.
+    clocks: Option<InputClocks>,
 }
 
 impl CoSimulation3 {
-    pub(super) fn new(fmu: Fmu3) -> CoSimulation3 {
+    pub(super) fn new(fmu: Fmu3, md: &ModelDescription, event_mode: bool) -> CoSimulation3 {
         CoSimulation3 {
             fmu,
             terminate_requested: None,
+            event_mode,
+            clocks: if event_mode {
+                InputClocks::of(md)
+            } else {
+                None
+            },
+        }
+    }
+
+    /// In Event Mode at `t`: the event iteration, the clocks scheduled on, back to Step Mode.
+    fn finish_event(&mut self, t: f64) -> Result<()> {
+        settle(&mut self.fmu, t, |_, _| Ok(()))?;
+        if let Some(c) = &mut self.clocks {
+            c.after_event(&mut self.fmu, t)?;
+        }
+        self.fmu.enter_step_mode(t)
+    }
+
+    /// With Event Mode: `fmi3DoStep` from `t` until `t + h` is reached, each early return's
+    /// event handled where the FMU stopped (the inputs stay as set at `t`).
+    #[inline(never)]
+    fn step_through_events(&mut self, t: f64, h: f64) -> Result<()> {
+        let end = t + h;
+        let (mut now, mut in_place) = (t, 0);
+        loop {
+            let outcome = self.fmu.instance.do_step(now, end - now);
+            self.fmu.check("fmi3DoStep", now, outcome.status)?;
+            // An FMU's own step grid may stop a rounding error off the step's ends.
+            let reached = match outcome.last_successful_time {
+                _ if !outcome.early_return => end,
+                last if same_time(last, end) => end,
+                last if same_time(last, now) => now,
+                last => last,
+            };
+            if !(reached >= now && reached <= end) {
+                bail!(
+                    "{} ({}): fmi3DoStep from t = {now} to {end} returned early with lastSuccessfulTime = {reached}, outside the step",
+                    self.fmu.name(),
+                    self.fmu.model_identifier()
+                );
+            }
+            if outcome.terminate {
+                self.terminate_requested = Some((reached, FROM_DO_STEP));
+                return Ok(());
+            }
+            if outcome.event_handling_needed {
+                log::debug!("{}: event at t = {reached}", self.fmu.name());
+                self.fmu.enter_event_mode(reached)?;
+                match self.finish_event(reached) {
+                    Err(e) if e.is::<Terminated>() => {
+                        self.terminate_requested = Some((reached, Fmu3::TERMINATED_IN_UPDATE));
+                        return Ok(());
+                    }
+                    other => other?,
+                }
+            }
+            if reached >= end {
+                return Ok(());
+            }
+            in_place = if reached > now { 0 } else { in_place + 1 };
+            if in_place > MAX_RETURNS_IN_PLACE {
+                bail!(
+                    "{} ({}): fmi3DoStep returned early at t = {now} {MAX_RETURNS_IN_PLACE} times in a row without advancing",
+                    self.fmu.name(),
+                    self.fmu.model_identifier()
+                );
+            }
+            now = reached;
         }
     }
 }
 
 impl Slave for CoSimulation3 {
-    delegate_calls!();
+    delegate_phases!();
+    clocked_values!();
 
     fn exit_initialization(&mut self, t0: f64, _: Option<f64>, _: Option<f64>) -> Result<()> {
-        self.fmu.exit_initialization(t0)
+        if let Some(c) = &mut self.clocks {
+            c.initialize(&mut self.fmu, t0)?;
+        }
+        self.fmu.exit_initialization(t0)?;
+        if self.event_mode {
+            // With Event Mode the FMU leaves initialization in Event Mode.
+            self.finish_event(t0)?;
+        }
+        if let Some(c) = &mut self.clocks {
+            c.initialized();
+        }
+        Ok(())
+    }
+
+    fn inputs_are_events(&self) -> bool {
+        self.clocks.is_some()
+    }
+
+    /// A clock ticks at this exchange point: Event Mode, the clock activated, before the inputs.
+    fn before_inputs(&mut self, t: f64) -> Result<()> {
+        if let Some(c) = &mut self.clocks
+            && c.any_due(t)
+        {
+            self.fmu.enter_event_mode(t)?;
+            c.activate_due(&mut self.fmu, t)?;
+        }
+        Ok(())
+    }
+
+    fn after_inputs(&mut self, t: f64) -> Result<()> {
+        match &mut self.clocks {
+            Some(c) if c.ticking() => {
+                c.before_update(&mut self.fmu, t)?;
+                self.finish_event(t)
+            }
+            _ => Ok(()),
+        }
     }
 
     #[inline]
     fn step(&mut self, t: f64, h: f64) -> Result<()> {
-        if let Some(time) = self.terminate_requested {
+        if let Some((time, how)) = self.terminate_requested {
             return Err(anyhow::Error::new(Terminated {
                 instance: self.fmu.name().to_string(),
                 time,
-                how: "terminateSimulation from fmi3DoStep",
+                how,
             }));
+        }
+        if self.event_mode {
+            return self.step_through_events(t, h);
         }
         let outcome = self.fmu.instance.do_step(t, h);
         if outcome.status == Status::Ok && !outcome.terminate {
@@ -45,13 +169,24 @@ impl Slave for CoSimulation3 {
         }
         self.fmu.check("fmi3DoStep", t, outcome.status)?;
         if outcome.terminate {
-            self.terminate_requested = Some(t + h);
+            self.terminate_requested = Some((t + h, FROM_DO_STEP));
         }
         Ok(())
     }
 
+    fn has_clocks(&self) -> bool {
+        self.clocks.is_some()
+    }
+
+    fn next_tick(&self) -> Option<f64> {
+        self.clocks.as_ref().and_then(InputClocks::next_tick)
+    }
+
     fn reset(&mut self) -> Result<()> {
         self.terminate_requested = None;
+        if let Some(c) = &mut self.clocks {
+            c.reset();
+        }
         self.fmu.reset()
     }
 }

@@ -44,7 +44,7 @@ impl Link {
 #[derive(Debug, Default)]
 pub(super) struct Bus {
     pub real: Vec<f64>,
-    pub integer: Vec<i32>,
+    pub integer: Vec<i64>,
     pub boolean: Vec<i32>,
     pub string: Vec<String>,
 }
@@ -54,7 +54,7 @@ impl Bus {
     pub(super) fn number(&self, r: BusRef) -> f64 {
         match r.ty {
             VarType::Real => self.real[r.index],
-            VarType::Integer | VarType::Enumeration => f64::from(self.integer[r.index]),
+            VarType::Integer | VarType::Enumeration => self.integer[r.index] as f64,
             VarType::Boolean => f64::from(self.boolean[r.index]),
             VarType::String => f64::NAN,
         }
@@ -438,7 +438,7 @@ fn set_converted(m: &mut Member, l: &Link, bus: &Bus, time: f64) -> Result<()> {
         VarType::Integer | VarType::Enumeration => {
             let mut v = match l.from.ty {
                 VarType::Integer | VarType::Enumeration => bus.integer[l.from.index],
-                VarType::Boolean => bus.boolean[l.from.index],
+                VarType::Boolean => i64::from(bus.boolean[l.from.index]),
                 _ => bail!("{}: internal: no integer conversion", l.label),
             };
             if let Transform::IntegerMap(m) = &l.transform {

@@ -1,7 +1,7 @@
 //! An FMI 2.0 instance as both FMI 2.0 slaves use it: unpacked, instantiated for the interface its
 //! model description was narrowed to, and the status check of every call.
 
-use super::fmu_calls::{DiscreteStates, FmuCalls, ModelExchangeCalls};
+use super::fmu_calls::{DiscreteStates, FmuCalls, ModelExchangeCalls, narrow, widen};
 use crate::fmi2::{Instance, Status};
 use crate::system::model_description::ModelDescription;
 use anyhow::{Result, anyhow};
@@ -12,6 +12,8 @@ pub(super) struct Fmu2 {
     pub(super) name: String,
     pub(super) model_identifier: String,
     pub(super) instance: Instance,
+    /// FMI 2.0's 32-bit Integers on their way to and from the bus's 64-bit ones.
+    integers: Vec<i32>,
     /// The unpacked FMU (its binary and resources), alive as long as the instance.
     _unpacked: tempfile::TempDir,
 }
@@ -71,9 +73,14 @@ impl FmuCalls for Fmu2 {
     }
 
     #[inline]
-    fn get_integer(&mut self, vrs: &[u32], out: &mut [i32], t: f64) -> Result<()> {
-        let r = self.instance.get_integer(vrs, out);
-        self.check("fmi2GetInteger", t, r)
+    fn get_integer(&mut self, vrs: &[u32], out: &mut [i64], t: f64) -> Result<()> {
+        self.integers.resize(vrs.len(), 0);
+        let r = self
+            .instance
+            .get_integer(vrs, &mut self.integers[..vrs.len()]);
+        self.check("fmi2GetInteger", t, r)?;
+        widen(&self.integers, out);
+        Ok(())
     }
 
     #[inline]
@@ -94,8 +101,17 @@ impl FmuCalls for Fmu2 {
     }
 
     #[inline]
-    fn set_integer(&mut self, vrs: &[u32], values: &[i32], t: f64) -> Result<()> {
-        let r = self.instance.set_integer(vrs, values);
+    fn set_integer(&mut self, vrs: &[u32], values: &[i64], t: f64) -> Result<()> {
+        narrow(values, &mut self.integers).map_err(|i| {
+            anyhow!(
+                "{} ({}): the value {} for valueReference {} at t = {t} does not fit FMI 2.0's 32-bit Integer",
+                self.name,
+                self.model_identifier,
+                values[i],
+                vrs[i]
+            )
+        })?;
+        let r = self.instance.set_integer(vrs, &self.integers);
         self.check("fmi2SetInteger", t, r)
     }
 
@@ -234,6 +250,7 @@ pub(super) fn open(
         name: name.to_string(),
         model_identifier: md.model_identifier.clone(),
         instance,
+        integers: Vec::new(),
         _unpacked: dir,
     })
 }

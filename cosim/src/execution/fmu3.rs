@@ -1,13 +1,14 @@
 //! An FMI 3.0 instance as both FMI 3.0 slaves use it: instantiated for the interface its model
 //! description was narrowed to, the status check of every call, and the bus classes mapped to
-//! FMI 3.0's types by value reference: Real to Float64 or Float32, Integer to Int8 ... Int32 or
-//! Enumeration (Int64 in the C API), range-checked on the way in.
+//! FMI 3.0's types by value reference: Real to Float64 or Float32, Integer to Int8 ... UInt64 or
+//! Enumeration (Int64 in the C API), range-checked on the way in (and UInt64 on the way out: the
+//! bus's integers are 64-bit signed).
 
-use super::fmu_calls::{DiscreteStates, FmuCalls, Interval, ModelExchangeCalls};
+use super::fmu_calls::{DiscreteStates, FmuCalls, Interval, ModelExchangeCalls, narrow, widen};
 use super::slave::call_failed;
-use crate::fmi3::{Instance, Qualifier, Status};
+use crate::fmi3::{Instance, Qualifier, Status, Use};
 use crate::system::model_description::{
-    ArrayElement, Fmi3Type, Interface, ModelDescription, VarType,
+    ArrayElement, Causality, Fmi3Type, Interface, ModelDescription, VarType,
 };
 use anyhow::{Context, Result, anyhow, bail};
 use std::collections::HashMap;
@@ -23,6 +24,8 @@ pub(super) struct Fmu3 {
     reals_are_float64: bool,
     /// Every Integer-class variable is an Int32: an Integer list is one fmi3GetInt32 call.
     integers_are_int32: bool,
+    /// Those Int32s on their way to and from the bus's 64-bit integers.
+    int32s: Vec<i32>,
     /// No Boolean array elements: a Boolean list is one fmi3GetBoolean call.
     booleans_are_scalars: bool,
     /// Some String-class variables are Binaries (hex on the bus): a String list goes one by one.
@@ -46,6 +49,7 @@ impl Fmu3 {
         dir: tempfile::TempDir,
         md: &ModelDescription,
         logging: bool,
+        event_mode: bool,
     ) -> Result<Fmu3> {
         if !md.not_exchanged.is_empty() {
             let list: Vec<String> = md
@@ -65,16 +69,18 @@ impl Fmu3 {
         let resources = dir.path().join("resources");
         std::fs::create_dir_all(&resources)
             .with_context(|| format!("component {name}: creating {}", resources.display()))?;
-        let instance = Instance::instantiate(
-            library,
-            md.interface,
-            md.interface == Interface::ModelExchange && !md.clocks.is_empty(),
-            name,
-            &md.guid,
-            &resources,
-            logging,
-        )
-        .map_err(|e| anyhow!("component {name} ({}): {e:#}", md.model_identifier))?;
+        let how = Use {
+            interface: md.interface,
+            event_mode,
+            clocked: (md.interface == Interface::ModelExchange || event_mode)
+                && !md.clocks.is_empty(),
+            configured: md
+                .variables
+                .iter()
+                .any(|v| v.causality == Causality::StructuralParameter),
+        };
+        let instance = Instance::instantiate(library, how, name, &md.guid, &resources, logging)
+            .map_err(|e| anyhow!("component {name} ({}): {e:#}", md.model_identifier))?;
         let types: HashMap<u32, Fmi3Type> = md
             .variables
             .iter()
@@ -112,6 +118,16 @@ impl Fmu3 {
                 }
             }
         }
+        if types
+            .values()
+            .any(|t| matches!(t, Fmi3Type::UInt32 | Fmi3Type::UInt64))
+            && !instance.has_unsigned_wide()
+        {
+            bail!(
+                "component {name} ({}): the model has UInt32 or UInt64 variables, and the binary does not export fmi3Get/SetUInt32 and fmi3Get/SetUInt64",
+                md.model_identifier
+            );
+        }
         let has_binaries = types.values().any(|t| *t == Fmi3Type::Binary);
         if has_binaries && !instance.has_binary() {
             bail!(
@@ -137,10 +153,14 @@ impl Fmu3 {
                         | Fmi3Type::UInt8
                         | Fmi3Type::Int16
                         | Fmi3Type::UInt16
+                        | Fmi3Type::UInt32
+                        | Fmi3Type::Int64
+                        | Fmi3Type::UInt64
                         | Fmi3Type::Enumeration
                 )
             }) && !element_of(VarType::Integer)
                 && !element_of(VarType::Enumeration),
+            int32s: Vec::new(),
             booleans_are_scalars: !element_of(VarType::Boolean),
             has_binaries,
             types,
@@ -229,7 +249,24 @@ impl Fmu3 {
             Fmi3Type::Int16 => read!(get_int16, "fmi3GetInt16", 0i16),
             Fmi3Type::UInt16 => read!(get_uint16, "fmi3GetUInt16", 0u16),
             Fmi3Type::Int32 => read!(get_int32, "fmi3GetInt32", 0i32),
-            Fmi3Type::Enumeration => read!(get_int64, "fmi3GetInt64", 0i64),
+            Fmi3Type::UInt32 => read!(get_uint32, "fmi3GetUInt32", 0u32),
+            Fmi3Type::Int64 | Fmi3Type::Enumeration => read!(get_int64, "fmi3GetInt64", 0i64),
+            Fmi3Type::UInt64 => {
+                let mut v = vec![0u64; len];
+                let r = self.instance.get_uint64(&[vr], &mut v);
+                self.check("fmi3GetUInt64", t, r)?;
+                v.into_iter()
+                    .map(|x| {
+                        i64::try_from(x).map_err(|_| {
+                            anyhow!(
+                                "{} ({}): fmi3GetUInt64 at t = {t}: valueReference {vr} reads {x}, above 2^63 - 1, the largest integer cosim exchanges",
+                                self.name,
+                                self.model_identifier
+                            )
+                        })
+                    })
+                    .collect::<Result<_>>()?
+            }
             Fmi3Type::Boolean => {
                 let mut v = vec![0u8; len];
                 let r = self.instance.get_boolean(&[vr], &mut v);
@@ -265,7 +302,9 @@ impl Fmu3 {
             Fmi3Type::Int16 => write!(set_int16, "fmi3SetInt16", i16),
             Fmi3Type::UInt16 => write!(set_uint16, "fmi3SetUInt16", u16),
             Fmi3Type::Int32 => write!(set_int32, "fmi3SetInt32", i32),
-            Fmi3Type::Enumeration => write!(set_int64, "fmi3SetInt64", i64),
+            Fmi3Type::UInt32 => write!(set_uint32, "fmi3SetUInt32", u32),
+            Fmi3Type::Int64 | Fmi3Type::Enumeration => write!(set_int64, "fmi3SetInt64", i64),
+            Fmi3Type::UInt64 => write!(set_uint64, "fmi3SetUInt64", u64),
             Fmi3Type::Boolean => {
                 let v: Vec<bool> = values.iter().map(|x| *x != 0).collect();
                 let r = self.instance.set_boolean(&[vr], &v);
@@ -276,30 +315,24 @@ impl Fmu3 {
     }
 
     /// One Integer-class or Boolean value (a scalar or an array element).
-    fn get_one_integer(&mut self, vr: u32, t: f64) -> Result<i32> {
+    fn get_one_integer(&mut self, vr: u32, t: f64) -> Result<i64> {
         let ty = self.type_of(vr)?;
         let (fmu_vr, index, len) = self.locate(vr);
-        let wide = self.read_integers(fmu_vr, ty, len, t)?[index];
-        i32::try_from(wide).map_err(|_| {
-            anyhow!(
-                "{}: valueReference {vr} reads {wide}, beyond the 32-bit range cosim exchanges",
-                self.name
-            )
-        })
+        Ok(self.read_integers(fmu_vr, ty, len, t)?[index])
     }
 
     /// One Integer-class or Boolean value; an array element by setting its whole array.
-    fn set_one_integer(&mut self, vr: u32, value: i32, t: f64) -> Result<()> {
+    fn set_one_integer(&mut self, vr: u32, value: i64, t: f64) -> Result<()> {
         let ty = self.type_of(vr)?;
         let (fmu_vr, index, len) = self.locate(vr);
         if len == 1 && !self.elements.contains_key(&vr) {
-            return self.write_integers(fmu_vr, ty, &[i64::from(value)], t);
+            return self.write_integers(fmu_vr, ty, &[value], t);
         }
         let mut array = self
             .shadow_integer
             .remove(&fmu_vr)
             .unwrap_or_else(|| vec![0; len]);
-        array[index] = i64::from(value);
+        array[index] = value;
         let result = self.write_integers(fmu_vr, ty, &array, t);
         self.shadow_integer.insert(fmu_vr, array);
         result
@@ -326,6 +359,12 @@ impl Fmu3 {
         self.shadow_real.insert(fmu_vr, array);
         result
     }
+
+    /// Co-Simulation in Event Mode: back to stepping.
+    pub(super) fn enter_step_mode(&mut self, t: f64) -> Result<()> {
+        let r = self.instance.enter_step_mode();
+        self.check("fmi3EnterStepMode", t, r)
+    }
 }
 
 impl FmuCalls for Fmu3 {
@@ -349,10 +388,13 @@ impl FmuCalls for Fmu3 {
         Ok(())
     }
 
-    fn get_integer(&mut self, vrs: &[u32], out: &mut [i32], t: f64) -> Result<()> {
+    fn get_integer(&mut self, vrs: &[u32], out: &mut [i64], t: f64) -> Result<()> {
         if self.integers_are_int32 {
-            let r = self.instance.get_int32(vrs, out);
-            return self.check("fmi3GetInt32", t, r);
+            self.int32s.resize(vrs.len(), 0);
+            let r = self.instance.get_int32(vrs, &mut self.int32s[..vrs.len()]);
+            self.check("fmi3GetInt32", t, r)?;
+            widen(&self.int32s, out);
+            return Ok(());
         }
         for (vr, o) in vrs.iter().zip(out) {
             *o = self.get_one_integer(*vr, t)?;
@@ -363,7 +405,7 @@ impl FmuCalls for Fmu3 {
     fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32], t: f64) -> Result<()> {
         if !self.booleans_are_scalars {
             for (vr, o) in vrs.iter().zip(out) {
-                *o = self.get_one_integer(*vr, t)?;
+                *o = i32::from(self.get_one_integer(*vr, t)? != 0);
             }
             return Ok(());
         }
@@ -408,9 +450,10 @@ impl FmuCalls for Fmu3 {
         Ok(())
     }
 
-    fn set_integer(&mut self, vrs: &[u32], values: &[i32], t: f64) -> Result<()> {
-        if self.integers_are_int32 {
-            let r = self.instance.set_int32(vrs, values);
+    fn set_integer(&mut self, vrs: &[u32], values: &[i64], t: f64) -> Result<()> {
+        // A value out of Int32's range goes one by one below, to be refused by name.
+        if self.integers_are_int32 && narrow(values, &mut self.int32s).is_ok() {
+            let r = self.instance.set_int32(vrs, &self.int32s);
             return self.check("fmi3SetInt32", t, r);
         }
         for (vr, v) in vrs.iter().zip(values) {
@@ -422,7 +465,7 @@ impl FmuCalls for Fmu3 {
     fn set_boolean(&mut self, vrs: &[u32], values: &[i32], t: f64) -> Result<()> {
         if !self.booleans_are_scalars {
             for (vr, v) in vrs.iter().zip(values) {
-                self.set_one_integer(*vr, *v, t)?;
+                self.set_one_integer(*vr, i64::from(*v), t)?;
             }
             return Ok(());
         }
@@ -470,6 +513,16 @@ impl FmuCalls for Fmu3 {
     fn exit_initialization(&mut self, t0: f64) -> Result<()> {
         let r = self.instance.exit_initialization_mode();
         self.check("fmi3ExitInitializationMode", t0, r)
+    }
+
+    fn configuration_mode(&mut self, entering: bool, t0: f64) -> Result<()> {
+        if entering {
+            let r = self.instance.enter_configuration_mode();
+            self.check("fmi3EnterConfigurationMode", t0, r)
+        } else {
+            let r = self.instance.exit_configuration_mode();
+            self.check("fmi3ExitConfigurationMode", t0, r)
+        }
     }
 
     fn reset(&mut self) -> Result<()> {

@@ -3,22 +3,35 @@
 //! run's phases (`FmuCalls`), and Model Exchange's calls (`ModelExchangeCalls`), so that the Model
 //! Exchange slave and its solver are written once for FMI 2.0 and 3.0.
 
-use anyhow::Result;
+use super::slave::Terminated;
+use anyhow::{Result, anyhow};
+
+/// Rounds of the discrete-state update before an event iteration counts as not settling.
+const MAX_EVENT_ROUNDS: usize = 100;
 
 pub(super) trait FmuCalls: Send {
     fn name(&self) -> &str;
     fn model_identifier(&self) -> &str;
     fn get_real(&mut self, vrs: &[u32], out: &mut [f64], t: f64) -> Result<()>;
-    fn get_integer(&mut self, vrs: &[u32], out: &mut [i32], t: f64) -> Result<()>;
+    fn get_integer(&mut self, vrs: &[u32], out: &mut [i64], t: f64) -> Result<()>;
     fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32], t: f64) -> Result<()>;
     fn get_string(&mut self, vrs: &[u32], out: &mut [String], t: f64) -> Result<()>;
     fn set_real(&mut self, vrs: &[u32], values: &[f64], t: f64) -> Result<()>;
-    fn set_integer(&mut self, vrs: &[u32], values: &[i32], t: f64) -> Result<()>;
+    fn set_integer(&mut self, vrs: &[u32], values: &[i64], t: f64) -> Result<()>;
     fn set_boolean(&mut self, vrs: &[u32], values: &[i32], t: f64) -> Result<()>;
     fn set_string(&mut self, vrs: &[u32], values: &[String], t: f64) -> Result<()>;
     fn setup(&mut self, tolerance: Option<f64>, t0: f64, stop: f64) -> Result<()>;
     fn enter_initialization(&mut self, t0: f64) -> Result<()>;
     fn exit_initialization(&mut self, t0: f64) -> Result<()>;
+    /// Into (`entering`) or out of FMI 3.0's Configuration Mode, where structural parameters are
+    /// set; only FMUs that have them are asked.
+    fn configuration_mode(&mut self, entering: bool, t0: f64) -> Result<()> {
+        let _ = entering;
+        anyhow::bail!(
+            "{}: internal: Configuration Mode asked of an FMU without structural parameters at t = {t0}",
+            self.name()
+        )
+    }
     fn reset(&mut self) -> Result<()>;
     fn terminate(&mut self, t: f64) -> Result<()>;
 }
@@ -40,6 +53,7 @@ pub(super) enum Interval {
     Changed(f64),
 }
 
+/// Model Exchange's calls; FMI 3.0 Co-Simulation in Event Mode uses the event and clock ones.
 pub(super) trait ModelExchangeCalls: FmuCalls {
     /// The names of the calls as this version has them, for messages.
     const GET_DERIVATIVES: &'static str;
@@ -88,6 +102,56 @@ pub(super) trait ModelExchangeCalls: FmuCalls {
     }
 }
 
+/// 32-bit integers an FMU gave, widened into the bus's 64-bit ones.
+#[inline]
+pub(super) fn widen(from: &[i32], out: &mut [i64]) {
+    for (o, v) in out.iter_mut().zip(from) {
+        *o = i64::from(*v);
+    }
+}
+
+/// The bus's 64-bit integers as 32-bit ones into `into` (reused, no allocation once grown), or
+/// the index of the first that does not fit.
+#[inline]
+pub(super) fn narrow(values: &[i64], into: &mut Vec<i32>) -> Result<(), usize> {
+    into.clear();
+    for (i, v) in values.iter().enumerate() {
+        into.push(i32::try_from(*v).map_err(|_| i)?);
+    }
+    Ok(())
+}
+
+/// The event iteration at `t` (in Event Mode, Model Exchange or Co-Simulation): the discrete-state
+/// update until it asks for no other round; `each` sees every round's report. An FMU that asks to
+/// terminate ends the run with [`Terminated`].
+pub(super) fn settle<F: ModelExchangeCalls>(
+    fmu: &mut F,
+    t: f64,
+    mut each: impl FnMut(&mut F, &DiscreteStates) -> Result<()>,
+) -> Result<()> {
+    for _ in 0..MAX_EVENT_ROUNDS {
+        let info = fmu.update_discrete_states(t)?;
+        if info.terminate {
+            return Err(anyhow::Error::new(Terminated {
+                instance: fmu.name().to_string(),
+                time: t,
+                how: F::TERMINATED_IN_UPDATE,
+            }));
+        }
+        each(fmu, &info)?;
+        if !info.again {
+            return Ok(());
+        }
+    }
+    Err(anyhow!(
+        "{} ({}): {} at t = {t}: the event iteration did not settle in {MAX_EVENT_ROUNDS} rounds ({} stayed true)",
+        fmu.name(),
+        fmu.model_identifier(),
+        F::UPDATE_DISCRETE_STATES,
+        F::UPDATE_AGAIN_FLAG
+    ))
+}
+
 /// The `Slave` functions a slave hands to its `fmu` field's [`FmuCalls`] as they are: the values
 /// and the phases but `reset` (after which a slave may have its own state to forget).
 macro_rules! delegate_calls {
@@ -98,7 +162,8 @@ macro_rules! delegate_calls {
 }
 pub(super) use delegate_calls;
 
-/// The phases a slave hands on as they are: setup, initialization mode, terminate.
+/// The phases a slave hands on as they are: setup, Configuration and Initialization Mode,
+/// terminate.
 macro_rules! delegate_phases {
     () => {
         fn setup(&mut self, tolerance: Option<f64>, t0: f64, stop: f64) -> anyhow::Result<()> {
@@ -106,6 +171,9 @@ macro_rules! delegate_phases {
         }
         fn enter_initialization(&mut self, t0: f64) -> anyhow::Result<()> {
             self.fmu.enter_initialization(t0)
+        }
+        fn configuration_mode(&mut self, entering: bool, t0: f64) -> anyhow::Result<()> {
+            self.fmu.configuration_mode(entering, t0)
         }
         fn terminate(&mut self, t: f64) -> anyhow::Result<()> {
             self.fmu.terminate(t)
@@ -122,7 +190,7 @@ macro_rules! delegate_values {
             self.fmu.get_real(vrs, out, t)
         }
         #[inline]
-        fn get_integer(&mut self, vrs: &[u32], out: &mut [i32], t: f64) -> anyhow::Result<()> {
+        fn get_integer(&mut self, vrs: &[u32], out: &mut [i64], t: f64) -> anyhow::Result<()> {
             self.fmu.get_integer(vrs, out, t)
         }
         #[inline]
@@ -137,7 +205,7 @@ macro_rules! delegate_values {
             self.fmu.set_real(vrs, values, t)
         }
         #[inline]
-        fn set_integer(&mut self, vrs: &[u32], values: &[i32], t: f64) -> anyhow::Result<()> {
+        fn set_integer(&mut self, vrs: &[u32], values: &[i64], t: f64) -> anyhow::Result<()> {
             self.fmu.set_integer(vrs, values, t)
         }
         #[inline]

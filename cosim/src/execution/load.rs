@@ -11,15 +11,21 @@ use crate::fmi2::archive;
 use crate::system::files::{self, FileKind};
 use crate::system::model_description::{FmiVersion, Interface, ModelDescription};
 use anyhow::{Context, Result, bail};
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 /// Component `name` from `fmu`, through the interface `choice` asks for (`any`: Co-Simulation
-/// where the FMU has it, the FMU's own solver, as FMPy and OMSimulator choose).
+/// where the FMU has it, the FMU's own solver, as FMPy and OMSimulator choose). An FMI 3.0
+/// Co-Simulation FMU with Event Mode runs in it where it has clocks (they need it) or where
+/// `wants_event_mode` asks for it. FMI 3.0 arrays are sized by the structural parameters `sizes`
+/// gives values (from the description as written), the others by their start values.
 pub(super) fn load(
     name: &str,
     fmu: &Path,
     choice: Choice,
     logging: bool,
+    wants_event_mode: bool,
+    sizes: &dyn Fn(&ModelDescription) -> Result<HashMap<String, u64>>,
 ) -> Result<(ModelDescription, Box<dyn Slave>)> {
     if !fmu.exists() {
         bail!(
@@ -43,16 +49,37 @@ pub(super) fn load(
                 fmu.display()
             )
         })?;
-    let md = ModelDescription::parse(&xml)
+    let mut md = ModelDescription::parse(&xml)
         .with_context(|| format!("component {name} ({})", fmu.display()))?;
-    let mut md = md;
+    let sizes = sizes(&md)?;
+    if !sizes.is_empty() {
+        let mut listed: Vec<String> = sizes.iter().map(|(n, v)| format!("{n} = {v}")).collect();
+        listed.sort();
+        log::info!("component {name}: arrays sized by {}", listed.join(", "));
+        // The rules are the description's as written (a resized array has no start values).
+        let violations = std::mem::take(&mut md.violations);
+        md = ModelDescription::parse_sized(&xml, &sizes)
+            .with_context(|| format!("component {name} ({})", fmu.display()))?;
+        md.violations = violations;
+    }
     if let Choice::Only(interface) = choice {
         md.select(interface)
             .with_context(|| format!("component {name} ({})", fmu.display()))?;
     }
-    if md.fmi_version == FmiVersion::V3 && md.interface == Interface::CoSimulation {
+    let co_simulation3 =
+        md.fmi_version == FmiVersion::V3 && md.interface == Interface::CoSimulation;
+    let event_mode = co_simulation3
+        && md.capabilities.has_event_mode
+        && (wants_event_mode || !md.clocks.is_empty());
+    if co_simulation3 && wants_event_mode && !md.capabilities.has_event_mode {
+        log::warn!(
+            "component {name} ({}): Event Mode asked for, but the FMU has none in Co-Simulation (no hasEventMode=\"true\"): it handles its events inside fmi3DoStep",
+            md.model_identifier
+        );
+    }
+    if co_simulation3 && !event_mode {
         md.set_clocked_aside(
-            "cosim activates clocks in Model Exchange only, and runs FMI 3.0 Co-Simulation without Event Mode",
+            "the FMU has no Event Mode in Co-Simulation (hasEventMode), which cosim activates clocks in",
         );
     }
     let library = binary(name, fmu, dir.path(), &md)?;
@@ -70,11 +97,12 @@ pub(super) fn load(
             let fmu = fmu2::open(name, &library, dir, &md, logging)?;
             Box::new(ModelExchange::new(fmu, &md))
         }
-        (FmiVersion::V3, Interface::CoSimulation) => Box::new(CoSimulation3::new(Fmu3::open(
-            name, &library, dir, &md, logging,
-        )?)),
+        (FmiVersion::V3, Interface::CoSimulation) => {
+            let fmu = Fmu3::open(name, &library, dir, &md, logging, event_mode)?;
+            Box::new(CoSimulation3::new(fmu, &md, event_mode))
+        }
         (FmiVersion::V3, Interface::ModelExchange) => {
-            let fmu = Fmu3::open(name, &library, dir, &md, logging)?;
+            let fmu = Fmu3::open(name, &library, dir, &md, logging, false)?;
             Box::new(ModelExchange::new(fmu, &md))
         }
     };

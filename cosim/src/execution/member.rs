@@ -4,7 +4,7 @@
 
 use super::slave::Slave;
 use crate::system::Value;
-use crate::system::model_description::{ModelDescription, VarType};
+use crate::system::model_description::{Causality, ModelDescription, VarType};
 use anyhow::{Result, anyhow, bail};
 
 /// Values of each type read at every communication point (connected outputs and recorded
@@ -141,13 +141,30 @@ impl Member {
         })
     }
 
+    /// The start values: structural parameters first, in Configuration Mode (FMI 3.0 sets them
+    /// nowhere else), then the others.
     pub(super) fn apply_start_values(&mut self, t0: f64) -> Result<()> {
-        for i in 0..self.start_values.len() {
-            let (vi, value) = self.start_values[i].clone();
-            self.set_value(vi, &value, t0).map_err(|e| {
-                let name = &self.md.variables[vi].name;
-                e.context(format!("setting start value {name} = {value}"))
-            })?;
+        let structural =
+            |m: &Member, vi: usize| m.md.variables[vi].causality == Causality::StructuralParameter;
+        let configured =
+            (0..self.start_values.len()).any(|i| structural(self, self.start_values[i].0));
+        if configured {
+            self.slave.configuration_mode(true, t0)?;
+        }
+        for pass_structural in [true, false] {
+            for i in 0..self.start_values.len() {
+                let (vi, value) = self.start_values[i].clone();
+                if structural(self, vi) != pass_structural {
+                    continue;
+                }
+                self.set_value(vi, &value, t0).map_err(|e| {
+                    let name = &self.md.variables[vi].name;
+                    e.context(format!("setting start value {name} = {value}"))
+                })?;
+            }
+            if pass_structural && configured {
+                self.slave.configuration_mode(false, t0)?;
+            }
         }
         Ok(())
     }

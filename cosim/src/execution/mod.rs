@@ -24,7 +24,7 @@ pub use slave::{Choice, Terminated};
 pub use tolerance::{DEFAULT_ME_RTOL, Origin, Tolerances};
 
 use crate::algorithm::{self, Scheme};
-use crate::system::model_description::VarType;
+use crate::system::model_description::{Fmi3Type, ScalarVariable, VarType};
 use crate::system::resolve;
 use crate::system::{SystemStructure, Value};
 use anyhow::{Context, Result, anyhow, bail};
@@ -41,16 +41,27 @@ pub enum ColumnKind {
     Boolean,
     /// Quoted text (RFC 4180 where needed).
     String,
+    /// FMI 3.0 Int64 and UInt64: whole numbers beyond f64's exact 2^53, written digit for digit
+    /// (as text; a [`Table`](crate::observer::Table) holds the nearest f64).
+    Integer64,
 }
 
 impl ColumnKind {
-    fn of(ty: VarType) -> ColumnKind {
-        match ty {
+    fn of(v: &ScalarVariable) -> ColumnKind {
+        match v.var_type {
             VarType::Real => ColumnKind::Real,
+            VarType::Integer if matches!(v.fmi3_type, Some(Fmi3Type::Int64 | Fmi3Type::UInt64)) => {
+                ColumnKind::Integer64
+            }
             VarType::Integer | VarType::Enumeration => ColumnKind::Integer,
             VarType::Boolean => ColumnKind::Boolean,
             VarType::String => ColumnKind::String,
         }
+    }
+
+    /// Written from text.
+    pub fn is_text(self) -> bool {
+        matches!(self, ColumnKind::String | ColumnKind::Integer64)
     }
 }
 
@@ -103,6 +114,8 @@ pub struct Execution {
     members: Vec<Member>,
     /// Start values from the system, per member: (variable index, value).
     system_starts: Vec<Vec<(usize, Value)>>,
+    /// The inputs connections end at, as (member, value reference).
+    connected_inputs: Vec<(usize, u32)>,
     stages: Vec<Vec<usize>>,
     loops: Vec<bool>,
     /// The members some connection feeds and for which new inputs are an event, and the ones
@@ -143,7 +156,7 @@ impl Execution {
         let mut recorded_slots = Vec::new();
         for (ci, vi) in wanted {
             let v = &members[ci].md.variables[vi];
-            kinds.push(ColumnKind::of(v.var_type));
+            kinds.push(ColumnKind::of(v));
             columns.push(format!("{}.{}", members[ci].name, v.name));
             recorded_slots.push((ci, members[ci].read_slot(vi)));
         }
@@ -169,7 +182,7 @@ impl Execution {
             .into_iter()
             .map(|(ci, (ty, slot))| exchange.position(ci, ty, slot))
             .collect();
-        let texts = vec![String::new(); kinds.iter().filter(|k| **k == ColumnKind::String).count()];
+        let texts = vec![String::new(); kinds.iter().filter(|k| k.is_text()).count()];
         let mut execution = Execution {
             receiving: (0..members.len())
                 .filter(|&i| {
@@ -188,6 +201,7 @@ impl Execution {
                 .collect(),
             members,
             tolerances: options.tolerances,
+            connected_inputs: links.iter().map(|l| (l.dst, l.vr)).collect(),
             system_starts,
             stages: stage_lists,
             loops,
@@ -311,6 +325,12 @@ impl Execution {
             starts[ci].retain(|(i, _)| *i != vi);
             starts[ci].push((vi, value));
         }
+        let described: Vec<(&str, &_)> = self
+            .members
+            .iter()
+            .map(|m| (m.name.as_str(), &m.md))
+            .collect();
+        wiring::check_starts(&described, &starts, &self.connected_inputs)?;
         for (s, values) in self.members.iter_mut().zip(starts) {
             s.set_start_values(values);
         }
@@ -343,10 +363,16 @@ impl Execution {
         }
         let mut t = 0;
         for (&r, &k) in self.recorded.iter().zip(&self.kinds) {
-            if k == ColumnKind::String {
-                self.texts[t].clone_from(&bus.string[r.index]);
-                t += 1;
+            match k {
+                ColumnKind::String => self.texts[t].clone_from(&bus.string[r.index]),
+                ColumnKind::Integer64 => {
+                    use std::fmt::Write;
+                    self.texts[t].clear();
+                    let _ = write!(self.texts[t], "{}", bus.integer[r.index]);
+                }
+                _ => continue,
             }
+            t += 1;
         }
         observer.record_with_text(time, &self.row, &self.texts)
     }

@@ -4,16 +4,13 @@
 //! (from the completed-integrator-step call) and the event iteration, as chapter 3 of both
 //! standards describes.
 
-use super::clocks::{InputClocks, get_held, set_unclocked};
-use super::fmu_calls::{ModelExchangeCalls, delegate_phases};
+use super::clocks::{InputClocks, clocked_values};
+use super::fmu_calls::{ModelExchangeCalls, delegate_phases, settle};
 use super::slave::{Slave, Terminated};
 use super::tolerance::DEFAULT_ME_RTOL;
 use crate::solver::{Dopri5, Rhs, Stats};
 use crate::system::model_description::ModelDescription;
 use anyhow::{Result, anyhow, bail};
-
-/// Rounds of the discrete-state update before an event iteration counts as not settling.
-const MAX_EVENT_ROUNDS: usize = 100;
 
 /// A Model Exchange instance and, from the end of its initialization on, its integration state.
 pub(super) struct ModelExchange<F> {
@@ -42,63 +39,9 @@ impl<F: ModelExchangeCalls> ModelExchange<F> {
     }
 }
 
-/// A value function that passes clocked variables only while their clocks tick.
-macro_rules! clock_aware {
-    (get $name:ident, $t:ty, $held:ident) => {
-        #[inline]
-        fn $name(&mut self, vrs: &[u32], out: &mut [$t], t: f64) -> Result<()> {
-            match &self.clocks {
-                Some(c) if !c.all_pass() => {
-                    let fmu = &mut self.fmu;
-                    get_held(vrs, out, |vr| c.$held(vr), |v, o| fmu.$name(v, o, t))
-                }
-                _ => self.fmu.$name(vrs, out, t),
-            }
-        }
-    };
-    (set $name:ident, $t:ty) => {
-        #[inline]
-        fn $name(&mut self, vrs: &[u32], values: &[$t], t: f64) -> Result<()> {
-            match &self.clocks {
-                Some(c) if !c.all_pass() => {
-                    let fmu = &mut self.fmu;
-                    set_unclocked(
-                        vrs,
-                        values,
-                        |vr| c.holds_input(vr),
-                        |v, x| fmu.$name(v, x, t),
-                    )
-                }
-                _ => self.fmu.$name(vrs, values, t),
-            }
-        }
-    };
-}
-
 impl<F: ModelExchangeCalls> Slave for ModelExchange<F> {
     delegate_phases!();
-    clock_aware!(get get_real, f64, held_real);
-    clock_aware!(get get_integer, i32, held_integer);
-    clock_aware!(get get_boolean, i32, held_integer);
-    clock_aware!(set set_real, f64);
-    clock_aware!(set set_integer, i32);
-    clock_aware!(set set_boolean, i32);
-    clock_aware!(set set_string, String);
-
-    fn get_string(&mut self, vrs: &[u32], out: &mut [String], t: f64) -> Result<()> {
-        match &self.clocks {
-            Some(c) if !c.all_pass() => {
-                let fmu = &mut self.fmu;
-                get_held(
-                    vrs,
-                    out,
-                    |vr| c.held_string(vr),
-                    |v, o| fmu.get_string(v, o, t),
-                )
-            }
-            _ => self.fmu.get_string(vrs, out, t),
-        }
-    }
+    clocked_values!();
 
     fn reset(&mut self) -> Result<()> {
         if let Some(c) = &mut self.clocks {
@@ -258,40 +201,19 @@ fn event_iteration<F: ModelExchangeCalls>(
     t: f64,
 ) -> Result<()> {
     c.events += 1;
-    for _ in 0..MAX_EVENT_ROUNDS {
-        let info = me.fmu.update_discrete_states(t)?;
-        if info.terminate {
-            return Err(anyhow::Error::new(Terminated {
-                instance: me.fmu.name().to_string(),
-                time: t,
-                how: F::TERMINATED_IN_UPDATE,
-            }));
-        }
+    settle(&mut me.fmu, t, |fmu, info| {
         c.next_time_event = info.next_time_event;
         if info.nominals_changed {
-            set_tolerances(me, c, t)?;
+            set_tolerances(fmu, c, t)?;
         }
-        if !info.again {
-            return Ok(());
-        }
-    }
-    Err(anyhow!(
-        "{} ({}): {} at t = {t}: the event iteration did not settle in {MAX_EVENT_ROUNDS} rounds ({} stayed true)",
-        me.fmu.name(),
-        me.fmu.model_identifier(),
-        F::UPDATE_DISCRETE_STATES,
-        F::UPDATE_AGAIN_FLAG
-    ))
+        Ok(())
+    })
 }
 
-fn set_tolerances<F: ModelExchangeCalls>(
-    me: &mut ModelExchange<F>,
-    c: &mut Continuous,
-    t: f64,
-) -> Result<()> {
+fn set_tolerances<F: ModelExchangeCalls>(fmu: &mut F, c: &mut Continuous, t: f64) -> Result<()> {
     let mut nominals = vec![1.0; c.x.len()];
     if !nominals.is_empty() {
-        me.fmu.get_nominals(&mut nominals, t)?;
+        fmu.get_nominals(&mut nominals, t)?;
     }
     let atol = c.atol.unwrap_or(c.rtol);
     // A nonsensical nominal (zero, negative, NaN) falls back to 1.
@@ -339,7 +261,7 @@ impl Continuous {
             next_time_event: None,
             events: 0,
         };
-        set_tolerances(me, &mut c, t0)?;
+        set_tolerances(&mut me.fmu, &mut c, t0)?;
         finish_event(me, &mut c, t0)?;
         Ok(c)
     }

@@ -47,6 +47,9 @@ pub struct Options {
     /// `--interface INSTANCE=cs|me|any`: overrides the system's `implementation` per instance.
     pub interfaces: Vec<(String, Choice)>,
     pub tolerances: Tolerances,
+    /// FMI 3.0 Co-Simulation FMUs that have Event Mode run in it, with early return: cosim
+    /// handles their events where they occur. Without it only those with clocks do (they need it).
+    pub event_mode: bool,
 }
 
 impl Default for Options {
@@ -60,6 +63,7 @@ impl Default for Options {
             loops: LoopSettings::default(),
             interfaces: Vec::new(),
             tolerances: Tolerances::default(),
+            event_mode: false,
         }
     }
 }

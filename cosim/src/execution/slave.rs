@@ -9,18 +9,21 @@ use anyhow::Result;
 
 pub(super) trait Slave: Send {
     fn get_real(&mut self, vrs: &[u32], out: &mut [f64], t: f64) -> Result<()>;
-    fn get_integer(&mut self, vrs: &[u32], out: &mut [i32], t: f64) -> Result<()>;
+    fn get_integer(&mut self, vrs: &[u32], out: &mut [i64], t: f64) -> Result<()>;
     /// Booleans as 0 and 1.
     fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32], t: f64) -> Result<()>;
     fn get_string(&mut self, vrs: &[u32], out: &mut [String], t: f64) -> Result<()>;
     fn set_real(&mut self, vrs: &[u32], values: &[f64], t: f64) -> Result<()>;
-    fn set_integer(&mut self, vrs: &[u32], values: &[i32], t: f64) -> Result<()>;
+    fn set_integer(&mut self, vrs: &[u32], values: &[i64], t: f64) -> Result<()>;
     fn set_boolean(&mut self, vrs: &[u32], values: &[i32], t: f64) -> Result<()>;
     fn set_string(&mut self, vrs: &[u32], values: &[String], t: f64) -> Result<()>;
 
     /// The experiment's times and tolerance (`None`: the FMU keeps its own), then the start
     /// values may be set.
     fn setup(&mut self, tolerance: Option<f64>, t0: f64, stop: f64) -> Result<()>;
+    /// Into (`entering`) or out of FMI 3.0's Configuration Mode (structural parameters are set
+    /// there, after `setup` and before the other start values).
+    fn configuration_mode(&mut self, entering: bool, t0: f64) -> Result<()>;
     /// Start values set: the connected values are exchanged from here on.
     fn enter_initialization(&mut self, t0: f64) -> Result<()>;
     /// Initialization done; `tolerance` as given to `setup`, `atol` for solvers.

@@ -7,10 +7,11 @@ use super::load::load;
 use super::member::{Member, find_instance};
 use super::options::Options;
 use super::slave::Choice;
-use crate::system::model_description::{Causality, ModelDescription};
+use crate::system::model_description::{Causality, ModelDescription, ScalarVariable};
 use crate::system::resolve::{self, Resolved};
 use crate::system::{Connection, SystemStructure, Transform, Value};
 use anyhow::{Context, Result, anyhow, bail};
+use std::collections::HashMap;
 
 /// Every component loaded through the interface its system (or `--interface`) asks for, its
 /// model description's rule violations reported, and FMUs that allow one instance per process
@@ -31,7 +32,14 @@ pub(super) fn load_members(system: &SystemStructure, options: &Options) -> Resul
             .rev()
             .find(|(n, _)| *n == c.name)
             .map_or(from_system, |(_, ch)| *ch);
-        let (md, slave) = load(&c.name, &c.fmu, choice, options.fmu_logging)?;
+        let (md, slave) = load(
+            &c.name,
+            &c.fmu,
+            choice,
+            options.fmu_logging,
+            options.event_mode,
+            &|md| resized_by(system, options, &c.name, md),
+        )?;
         report_violations(&c.name, &c.fmu, &md, options.strict)?;
         if let Some(other) = members.iter().find(|m| m.md.guid == md.guid)
             && md.capabilities.can_be_instantiated_only_once_per_process
@@ -56,7 +64,128 @@ pub(super) fn load_members(system: &SystemStructure, options: &Options) -> Resul
     Ok(members)
 }
 
-/// The FMI 2.0 rules an FMU's model description breaks, each as a warning naming the instance,
+/// The values the system's bindings (the lowest level, then the latest) and `--set` (the last)
+/// give the structural parameters that size `md`'s arrays, where they differ from the sizes it
+/// was read at: its description is read again with them. A value that reaches a structural
+/// parameter another way (through a system connector) is checked against the sizes later
+/// (`check_sizes`).
+fn resized_by(
+    system: &SystemStructure,
+    options: &Options,
+    component: &str,
+    md: &ModelDescription,
+) -> Result<HashMap<String, u64>> {
+    let mut chosen: HashMap<String, ((usize, usize), u64)> = HashMap::new();
+    let sizing = |name: &str| md.array_sizes.iter().find(|(n, _)| n == name);
+    let variable = |name: &str| md.index_of(name).map(|i| &md.variables[i]);
+    let size_of = |v: &ScalarVariable, value: &Value, what: &str| -> Result<u64> {
+        match resolve::coerce(md, v, value).with_context(|| what.to_string())? {
+            Value::Integer(n) => {
+                u64::try_from(n).map_err(|_| anyhow!("{what}: {n} is no array size"))
+            }
+            other => bail!("{what}: {other} is no array size"),
+        }
+    };
+    for (order, a) in system.assignments.iter().enumerate() {
+        let crate::system::Endpoint::Component {
+            component: c,
+            connector,
+        } = &a.target
+        else {
+            continue;
+        };
+        let Some(v) = variable(connector).filter(|_| c == component && sizing(connector).is_some())
+        else {
+            continue;
+        };
+        let what = format!("parameter {c}.{connector} ({})", a.origin);
+        let size = size_of(v, &a.value, &what)?;
+        let rank = (a.level, usize::MAX - order);
+        match chosen.get(connector.as_str()) {
+            Some((r, _)) if *r <= rank => {}
+            _ => {
+                chosen.insert(connector.clone(), (rank, size));
+            }
+        }
+    }
+    for o in &options.overrides {
+        let full = format!("{}.{}", o.instance, o.variable);
+        let Some(name) = full.strip_prefix(&format!("{component}.")) else {
+            continue;
+        };
+        let Some(v) = variable(name).filter(|_| sizing(name).is_some()) else {
+            continue;
+        };
+        let what = format!("--set {full}");
+        let value = resolve::parse_text(md, v, &o.value).with_context(|| what.clone())?;
+        chosen.insert(name.to_string(), ((0, 0), size_of(v, &value, &what)?));
+    }
+    Ok(chosen
+        .into_iter()
+        .filter(|(name, (_, size))| sizing(name).is_some_and(|(_, at)| *at != Some(*size)))
+        .map(|(name, (_, size))| (name, size))
+        .collect())
+}
+
+/// The start values of each member (system and `--set`) checked against what its description
+/// was read for: a structural parameter that sizes arrays holds the size they have, and an array
+/// without start values (one a structural parameter resized, whose old start values do not fit
+/// it) is set and connected whole or not at all: cosim cannot know the elements it would not pass.
+/// `connected`: the inputs connections end at, as (member, value reference).
+pub(super) fn check_starts(
+    members: &[(&str, &ModelDescription)],
+    starts: &[Vec<(usize, Value)>],
+    connected: &[(usize, u32)],
+) -> Result<()> {
+    for (ci, ((instance, md), values)) in members.iter().zip(starts).enumerate() {
+        for (vi, value) in values {
+            let v = &md.variables[*vi];
+            if let Some((_, Some(size))) = md.array_sizes.iter().find(|(n, _)| *n == v.name)
+                && *value != Value::Integer(*size as i64)
+            {
+                bail!(
+                    "{instance}.{} = {value}: its arrays were sized at {} = {size} when the system was loaded; a structural parameter that sizes arrays takes its value from the system or --set at load, not later",
+                    v.name,
+                    v.name
+                );
+            }
+        }
+        let given = values
+            .iter()
+            .map(|(vi, _)| md.variables[*vi].value_reference)
+            .chain(
+                connected
+                    .iter()
+                    .filter(|(c, _)| *c == ci)
+                    .map(|(_, vr)| *vr),
+            );
+        // Array -> (an element given, how many are not).
+        let mut partial: HashMap<u32, (u32, usize)> = HashMap::new();
+        for vr in given {
+            let Some(e) = md.array_elements.iter().find(|e| e.value_reference == vr) else {
+                continue;
+            };
+            let v = md.variables.iter().find(|v| v.value_reference == vr);
+            if v.is_some_and(|v| v.start.is_none()) {
+                partial.entry(e.array).or_insert((vr, e.len)).1 -= 1;
+            }
+        }
+        if let Some((vr, _)) = partial.values().find(|(_, missing)| *missing > 0) {
+            let name = md
+                .variables
+                .iter()
+                .find(|v| v.value_reference == *vr)
+                .map_or("", |v| v.name.as_str());
+            let array = name.split('[').next().unwrap_or(name);
+            bail!(
+                "{instance}.{name} is set or connected, but the array {array} has no start values (a structural parameter resized it, or the model description gives none), so cosim cannot pass the elements it is not given: set or connect every element of {array}, or none"
+            );
+        }
+    }
+    Ok(())
+}
+
+/// The FMI 2.0 or 3.0 rules an FMU's model description breaks, each as a warning naming the instance,
 /// the FMU, the variable and the rule; `--strict` makes the first an error.
 fn report_violations(
     instance: &str,
@@ -195,3 +324,6 @@ pub(super) fn split_name(
         .map(|(i, m)| (i, full[m.name.len() + 1..].to_string()))
         .ok_or_else(|| find_instance(instance, members).unwrap_err())
 }
+
+#[cfg(test)]
+mod tests;

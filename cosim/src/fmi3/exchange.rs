@@ -1,5 +1,5 @@
-//! The Model Exchange calls of an FMI 3.0 [`Instance`]; each slice length is the caller's
-//! vector length.
+//! The event and clock calls of an FMI 3.0 [`Instance`] (Model Exchange, and Co-Simulation in
+//! Event Mode); each slice length is the caller's vector length.
 
 use super::instance::{Instance, Status};
 
@@ -85,6 +85,13 @@ impl Instance {
     pub fn enter_event_mode(&mut self) -> Status {
         // SAFETY: as above.
         Status::from_raw(unsafe { self.binding.fmi3EnterEventMode(self.instance) })
+    }
+
+    /// Co-Simulation: from Event Mode back to stepping.
+    pub fn enter_step_mode(&mut self) -> Status {
+        // SAFETY: a live instance whose binding has the function (checked at instantiation for
+        // Event Mode).
+        Status::from_raw(unsafe { self.binding.fmi3EnterStepMode(self.instance) })
     }
 
     pub fn enter_continuous_time_mode(&mut self) -> Status {

@@ -1,8 +1,8 @@
 //! One FMI 3.0 instance over the `fmi` crate's raw bindings: instantiation for Co-Simulation
-//! (without Event Mode: the FMU handles its events inside `fmi3DoStep`, as FMPy's default does) or
-//! Model Exchange (its calls in `exchange.rs`), the initialization calls, typed getters and
-//! setters, and the step with its out-flags. Every call returns the FMU's status; the slave
-//! decides what it means.
+//! (without Event Mode: the FMU handles its events inside `fmi3DoStep`, as FMPy's default does; or
+//! with Event Mode and early return, the importer handling them) or Model Exchange (the event
+//! calls in `exchange.rs`), the initialization calls, typed getters and setters, and the step with
+//! its out-flags. Every call returns the FMU's status; the slave decides what it means.
 
 use crate::c_text::{c_strings, copy_out, lossy};
 use crate::logging::FmuLog;
@@ -59,12 +59,21 @@ pub struct StepOutcome {
     pub last_successful_time: f64,
 }
 
-/// The FMI 3.0 functions an importer of `interface` calls that `binding` lacks.
-fn missing_symbols(
-    b: &binding::Fmi3Binding,
-    interface: Interface,
-    clocked: bool,
-) -> Vec<&'static str> {
+/// What an instance is instantiated for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Use {
+    pub interface: Interface,
+    /// Co-Simulation with `eventModeUsed` and `earlyReturnAllowed`: the FMU returns from
+    /// `fmi3DoStep` at its events and the importer handles them in Event Mode.
+    pub event_mode: bool,
+    /// The clock functions are called.
+    pub clocked: bool,
+    /// Structural parameters are set, in Configuration Mode.
+    pub configured: bool,
+}
+
+/// The FMI 3.0 functions an importer of `how` calls that `binding` lacks.
+fn missing_symbols(b: &binding::Fmi3Binding, how: Use) -> Vec<&'static str> {
     let mut missing = Vec::new();
     macro_rules! need {
         ($($f:ident),*) => {
@@ -73,7 +82,7 @@ fn missing_symbols(
             })*}
         };
     }
-    match interface {
+    match how.interface {
         Interface::CoSimulation => need!(fmi3InstantiateCoSimulation, fmi3DoStep),
         Interface::ModelExchange => need!(
             fmi3InstantiateModelExchange,
@@ -91,8 +100,18 @@ fn missing_symbols(
             fmi3GetNumberOfEventIndicators
         ),
     }
-    if clocked {
+    if how.event_mode {
+        need!(
+            fmi3EnterEventMode,
+            fmi3UpdateDiscreteStates,
+            fmi3EnterStepMode
+        );
+    }
+    if how.clocked {
         need!(fmi3SetClock, fmi3GetIntervalDecimal, fmi3GetShiftDecimal);
+    }
+    if how.configured {
+        need!(fmi3EnterConfigurationMode, fmi3ExitConfigurationMode);
     }
     need!(
         fmi3FreeInstance,
@@ -181,12 +200,10 @@ macro_rules! typed {
 }
 
 impl Instance {
-    /// Load the library and instantiate it for `interface` (Co-Simulation without Event Mode);
-    /// `clocked`: the clock functions are needed too.
+    /// Load the library and instantiate it for `how`.
     pub fn instantiate(
         library: &Path,
-        interface: Interface,
-        clocked: bool,
+        how: Use,
         name: &str,
         token: &str,
         resources: &Path,
@@ -195,7 +212,7 @@ impl Instance {
         // SAFETY: loading a shared library runs its initializers; that is what importing an FMU is.
         let binding = unsafe { binding::Fmi3Binding::new(library) }
             .map_err(|e| anyhow!("cannot load {}: {e}", library.display()))?;
-        let missing = missing_symbols(&binding, interface, clocked);
+        let missing = missing_symbols(&binding, how);
         if !missing.is_empty() {
             bail!(
                 "{} does not export {}",
@@ -219,15 +236,15 @@ impl Instance {
             std::ptr::from_ref::<Logged>(&log).cast_mut().cast();
         // SAFETY: valid C strings; the environment (the boxed log) outlives the instance.
         let instance = unsafe {
-            match interface {
+            match how.interface {
                 Interface::CoSimulation => binding.fmi3InstantiateCoSimulation(
                     c_name.as_ptr(),
                     c_token.as_ptr(),
                     c_resources.as_ptr(),
                     false,
                     logging,
-                    false,
-                    false,
+                    how.event_mode,
+                    how.event_mode,
                     std::ptr::null(),
                     0,
                     environment,
@@ -248,7 +265,7 @@ impl Instance {
         if instance.is_null() {
             bail!(
                 "fmi3Instantiate{} returned NULL; the FMU logged: {:?}",
-                interface.name(),
+                how.interface.name(),
                 log.lines.recent()
             );
         }
@@ -291,6 +308,17 @@ impl Instance {
     pub fn terminate(&mut self) -> Status {
         // SAFETY: a live instance.
         Status::from_raw(unsafe { self.binding.fmi3Terminate(self.instance) })
+    }
+
+    /// Only for an instance of `Use::configured` (the functions are checked then).
+    pub fn enter_configuration_mode(&mut self) -> Status {
+        // SAFETY: a live instance whose binding has the function (checked at instantiation).
+        Status::from_raw(unsafe { self.binding.fmi3EnterConfigurationMode(self.instance) })
+    }
+
+    pub fn exit_configuration_mode(&mut self) -> Status {
+        // SAFETY: as `enter_configuration_mode`.
+        Status::from_raw(unsafe { self.binding.fmi3ExitConfigurationMode(self.instance) })
     }
 
     pub fn reset(&mut self) -> Status {
@@ -344,6 +372,8 @@ impl Instance {
     typed!(get_uint16, set_uint16, u16, fmi3GetUInt16, fmi3SetUInt16);
     typed!(get_int32, set_int32, i32, fmi3GetInt32, fmi3SetInt32);
     typed!(get_int64, set_int64, i64, fmi3GetInt64, fmi3SetInt64);
+    typed!(get_uint32, set_uint32, u32, fmi3GetUInt32, fmi3SetUInt32);
+    typed!(get_uint64, set_uint64, u64, fmi3GetUInt64, fmi3SetUInt64);
 
     /// Booleans as bytes: an FMU that writes something other than 0 or 1 cannot make an invalid
     /// Rust `bool`.
@@ -413,6 +443,15 @@ impl Instance {
 }
 
 impl Instance {
+    /// Does the FMU export the UInt32 and UInt64 getters and setters (needed only by models with
+    /// such variables)?
+    pub fn has_unsigned_wide(&self) -> bool {
+        self.binding.fmi3GetUInt32.is_ok()
+            && self.binding.fmi3SetUInt32.is_ok()
+            && self.binding.fmi3GetUInt64.is_ok()
+            && self.binding.fmi3SetUInt64.is_ok()
+    }
+
     /// Does the FMU export the Binary getter and setter (needed only by models with Binaries)?
     pub fn has_binary(&self) -> bool {
         self.binding.fmi3GetBinary.is_ok() && self.binding.fmi3SetBinary.is_ok()

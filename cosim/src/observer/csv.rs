@@ -252,7 +252,7 @@ impl CsvObserver {
         for (v, k) in values.iter().zip(kinds) {
             self.text.push(b',');
             match k {
-                ColumnKind::String => {
+                k if k.is_text() => {
                     format_text(t.next().map_or("", |s| s.as_str()), &mut self.text)
                 }
                 k => format_typed(&mut self.number, *k, *v, &mut self.text),

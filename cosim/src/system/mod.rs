@@ -14,11 +14,12 @@ pub mod units;
 use std::path::PathBuf;
 use units::{Linear, Unit};
 
-/// A start or parameter value of one of FMI 2.0's types.
+/// A start or parameter value of one of FMI 2.0's types (an Integer holds any of FMI 3.0's
+/// integer types but UInt64 values above `i64::MAX`).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Value {
     Real(f64),
-    Integer(i32),
+    Integer(i64),
     Boolean(bool),
     String(String),
     /// An enumeration item by name (SSV) or by its number as text (command line).
@@ -44,7 +45,7 @@ pub enum Transform {
     None,
     Linear(Linear),
     BooleanMap(Vec<(bool, bool)>),
-    IntegerMap(Vec<(i32, i32)>),
+    IntegerMap(Vec<(i64, i64)>),
     EnumerationMap(Vec<(String, String)>),
 }
 

@@ -55,6 +55,8 @@ pub enum Causality {
     Output,
     Local,
     Independent,
+    /// FMI 3.0: set in Configuration Mode only; it may size arrays (`<Dimension valueReference>`).
+    StructuralParameter,
 }
 
 impl Causality {
@@ -67,6 +69,7 @@ impl Causality {
             Causality::Output => "output",
             Causality::Local => "local",
             Causality::Independent => "independent",
+            Causality::StructuralParameter => "structuralParameter",
         }
     }
 }
@@ -139,7 +142,7 @@ impl FmiVersion {
 #[derive(Debug, Clone)]
 pub struct EnumerationType {
     pub name: String,
-    pub items: Vec<(String, i32)>,
+    pub items: Vec<(String, i64)>,
 }
 
 /// The CoSimulation element's capability flags that change how the master must drive the FMU.
@@ -153,6 +156,8 @@ pub struct Capabilities {
     pub max_output_derivative_order: u32,
     /// FMI 3.0 Co-Simulation: the FMU's own fixed step, which FMPy samples at by default.
     pub fixed_internal_step_size: Option<f64>,
+    /// FMI 3.0 Co-Simulation: can be run with Event Mode (the importer handles its events).
+    pub has_event_mode: bool,
 }
 
 /// The FMI 2.0 interface an instance is driven through.
@@ -202,7 +207,8 @@ pub struct ModelDescription {
     /// (output variable index, the input variable indices it depends on).
     pub outputs: Vec<(usize, Vec<usize>)>,
     pub default_experiment: DefaultExperiment,
-    /// FMI 2.0 rules the description breaks whose meaning is clear (warnings; `--strict`: errors).
+    /// The standard's rules the description breaks whose meaning is clear (warnings; `--strict`:
+    /// errors).
     pub violations: Vec<Violation>,
     /// FMI 3.0 variables cosim reads but does not exchange yet: (name, what it is). Naming one
     /// (connection, `--set`, `--record`) is refused with this reason; loading warns once.
@@ -211,6 +217,10 @@ pub struct ModelDescription {
     pub clocks: Vec<Clock>,
     /// FMI 3.0 array elements (variables of their own, named `name[i,j]`).
     pub array_elements: Vec<ArrayElement>,
+    /// FMI 3.0: the structural parameters that size arrays, with the size they were read at (the
+    /// value the model description was read for (`parse_sized`), else their start value; none:
+    /// the arrays it sizes are not exchanged).
+    pub array_sizes: Vec<(String, Option<u64>)>,
 }
 
 /// `<DefaultExperiment>`: what the exporter suggests, each attribute where given.
@@ -308,6 +318,16 @@ fn parse_enumeration(t: Node, name: &str) -> Result<EnumerationType> {
 impl ModelDescription {
     /// Read `modelDescription.xml`: refused where its meaning is unclear, rule violations kept in `violations`.
     pub fn parse(xml: &str) -> Result<ModelDescription> {
+        ModelDescription::parse_sized(xml, &std::collections::HashMap::new())
+    }
+
+    /// As [`parse`](Self::parse), with FMI 3.0 arrays sized by the structural parameters named in
+    /// `sizes` at those values instead of their start values (cosim sets them in Configuration
+    /// Mode); an array so resized has no start values (the description's are for its old size).
+    pub fn parse_sized(
+        xml: &str,
+        sizes: &std::collections::HashMap<String, u64>,
+    ) -> Result<ModelDescription> {
         let doc = roxmltree::Document::parse(xml)
             .context("modelDescription.xml is not well-formed XML")?;
         let root = doc.root_element();
@@ -319,7 +339,7 @@ impl ModelDescription {
         }
         match root.attribute("fmiVersion").map(str::trim) {
             Some("2.0") => {}
-            Some(v) if v.starts_with("3.") => return fmi3::parse(root),
+            Some(v) if v.starts_with("3.") => return fmi3::parse(root, sizes),
             other => bail!(
                 "cosim reads FMI 2.0 and 3.0; this FMU says fmiVersion=\"{}\"",
                 other.unwrap_or("")
@@ -358,7 +378,7 @@ impl ModelDescription {
         let (outputs, unlisted_outputs) = parse_outputs(root, &variables)?;
         let states = parse_states(root, &variables)?;
         let default_experiment = parse_default_experiment(root)?;
-        let mut md = ModelDescription {
+        let md = ModelDescription {
             fmi_version: FmiVersion::V2,
             model_name: root.attribute("modelName").unwrap_or("").to_string(),
             model_identifier: chosen.model_identifier,
@@ -380,19 +400,27 @@ impl ModelDescription {
             not_exchanged: Vec::new(),
             clocks: Vec::new(),
             array_elements: Vec::new(),
+            array_sizes: Vec::new(),
         };
-        let (clear, unclear): (Vec<_>, Vec<_>) = rules::check(&md, &unlisted_outputs)
+        md.with_rules_checked(&unlisted_outputs)
+    }
+
+    /// The standard's rules checked (`unlisted_outputs`: outputs ModelStructure leaves out): the
+    /// clear violations kept in `violations`, refused where one leaves no sound reading.
+    fn with_rules_checked(mut self, unlisted_outputs: &[usize]) -> Result<ModelDescription> {
+        let (clear, unclear): (Vec<_>, Vec<_>) = rules::check(&self, unlisted_outputs)
             .into_iter()
             .partition(|v| v.clear);
         if !unclear.is_empty() {
             let list: Vec<String> = unclear.iter().map(|v| v.to_string()).collect();
             bail!(
-                "the model description breaks FMI 2.0 rules and cannot be read soundly:\n  {}",
+                "the model description breaks {} rules and cannot be read soundly:\n  {}",
+                self.fmi_version.name(),
                 list.join("\n  ")
             );
         }
-        md.violations = clear;
-        Ok(md)
+        self.violations = clear;
+        Ok(self)
     }
 
     /// Drive the FMU through `interface`: its model identifier (the binary's name) and flags.
@@ -416,7 +444,7 @@ impl ModelDescription {
     }
 
     /// The clocked variables set aside as not exchanged, with `why` (an interface that cannot
-    /// activate clocks: FMI 3.0 Co-Simulation without Event Mode); indices re-counted.
+    /// activate clocks: FMI 3.0 Co-Simulation of an FMU without Event Mode); indices re-counted.
     pub fn set_clocked_aside(&mut self, why: &str) {
         if self.variables.iter().all(|v| v.clocks.is_empty()) {
             return;
@@ -483,6 +511,31 @@ impl ModelDescription {
                 "`{instance}.{name}` ({}) is {why}: it cannot be connected, set or recorded",
                 self.model_identifier
             );
+        }
+        if let Some((array, _)) = name.split_once('[') {
+            let elements: Vec<&str> = self
+                .variables
+                .iter()
+                .map(|v| v.name.as_str())
+                .filter(|n| n.strip_prefix(array).is_some_and(|r| r.starts_with('[')))
+                .collect();
+            if !elements.is_empty() {
+                let sizes: Vec<String> = self
+                    .array_sizes
+                    .iter()
+                    .filter_map(|(n, v)| Some(format!("{n} = {}", (*v)?)))
+                    .collect();
+                let sized = if sizes.is_empty() {
+                    String::new()
+                } else {
+                    format!("; arrays sized by {}", sizes.join(", "))
+                };
+                return anyhow::anyhow!(
+                    "`{instance}.{name}` ({}) is no element of the array {array}, which has {}{sized}",
+                    self.model_identifier,
+                    elements.join(", ")
+                );
+            }
         }
         let mut known: Vec<&str> = self.variables.iter().map(|v| v.name.as_str()).collect();
         known.sort_unstable();
@@ -679,6 +732,7 @@ fn interface_info(node: Node, what: &str) -> Result<InterfaceInfo> {
         can_interpolate_inputs: flag(node, "canInterpolateInputs")?,
         max_output_derivative_order: number(node, "maxOutputDerivativeOrder", what)?.unwrap_or(0),
         fixed_internal_step_size: number(node, "fixedInternalStepSize", what)?,
+        has_event_mode: cs && flag(node, "hasEventMode")?,
     };
     Ok(InterfaceInfo {
         model_identifier,

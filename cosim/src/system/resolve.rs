@@ -51,7 +51,7 @@ pub fn variable_unit(md: &ModelDescription, v: &ScalarVariable) -> Option<Unit> 
 }
 
 /// The value of an enumeration item given by name or number, checked against the FMU's type.
-fn enumeration_value(md: &ModelDescription, v: &ScalarVariable, item: &str) -> Result<i32> {
+fn enumeration_value(md: &ModelDescription, v: &ScalarVariable, item: &str) -> Result<i64> {
     let t = v.declared_type.as_deref().unwrap_or("");
     let e = md
         .enumeration(t)
@@ -59,7 +59,7 @@ fn enumeration_value(md: &ModelDescription, v: &ScalarVariable, item: &str) -> R
     if let Some((_, value)) = e.items.iter().find(|(n, _)| n == item.trim()) {
         return Ok(*value);
     }
-    if let Ok(number) = item.trim().parse::<i32>()
+    if let Ok(number) = item.trim().parse::<i64>()
         && e.items.iter().any(|(_, value)| *value == number)
     {
         return Ok(number);
@@ -75,6 +75,27 @@ fn enumeration_value(md: &ModelDescription, v: &ScalarVariable, item: &str) -> R
     )
 }
 
+/// The integer type of an Integer-class variable and its range: FMI 2.0's Integer is 32 bits.
+fn integer_range(v: &ScalarVariable) -> (&'static str, i128, i128) {
+    let fmi2 = ("Integer", i32::MIN.into(), i32::MAX.into());
+    v.fmi3_type
+        .and_then(|t| t.integer_range().map(|(min, max)| (t.name(), min, max)))
+        .unwrap_or(fmi2)
+}
+
+/// `value` where the variable's integer type holds it.
+fn in_range(v: &ScalarVariable, value: i64) -> Result<i64> {
+    let (name, min, max) = integer_range(v);
+    if (min..=max).contains(&i128::from(value)) {
+        Ok(value)
+    } else {
+        bail!(
+            "{} is {name}, which holds {min} to {max}: the value {value} does not fit",
+            v.name
+        )
+    }
+}
+
 /// A value as the variable's own type: Integer into Real is exact, a whole Real into Integer too;
 /// enumerations by item name or number; nothing else converts.
 pub fn coerce(md: &ModelDescription, v: &ScalarVariable, value: &Value) -> Result<Value> {
@@ -87,12 +108,11 @@ pub fn coerce(md: &ModelDescription, v: &ScalarVariable, value: &Value) -> Resul
     };
     Ok(match (v.var_type, value) {
         (VarType::Real, Value::Real(r)) => Value::Real(*r),
-        (VarType::Real, Value::Integer(i)) => Value::Real(f64::from(*i)),
-        (VarType::Integer, Value::Integer(i)) => Value::Integer(*i),
-        (VarType::Integer, Value::Real(r))
-            if r.fract() == 0.0 && *r >= f64::from(i32::MIN) && *r <= f64::from(i32::MAX) =>
-        {
-            Value::Integer(*r as i32)
+        // Exact up to 2^53, as any integer a Real start value can name.
+        (VarType::Real, Value::Integer(i)) => Value::Real(*i as f64),
+        (VarType::Integer, Value::Integer(i)) => Value::Integer(in_range(v, *i)?),
+        (VarType::Integer, Value::Real(r)) if r.fract() == 0.0 && r.abs() < 9.2e18 => {
+            Value::Integer(in_range(v, *r as i64)?)
         }
         (VarType::Enumeration, Value::Enumeration(item)) => {
             Value::Integer(enumeration_value(md, v, item)?)
@@ -115,11 +135,17 @@ pub fn parse_text(md: &ModelDescription, v: &ScalarVariable, text: &str) -> Resu
                 .ok()
                 .with_context(|| format!("`{text}` is not a number"))?,
         ),
-        VarType::Integer => Value::Integer(
-            t.parse()
+        VarType::Integer => {
+            let (_, min, max) = integer_range(v);
+            let wide: i128 = t
+                .parse()
                 .ok()
-                .with_context(|| format!("`{text}` is not a 32-bit integer"))?,
-        ),
+                .with_context(|| format!("`{text}` is not an integer ({min} to {max})"))?;
+            let value = i64::try_from(wide).ok().with_context(|| {
+                format!("`{text}` does not fit cosim's 64-bit integers (UInt64 values above 2^63 - 1 are not exchanged)")
+            })?;
+            Value::Integer(in_range(v, value)?)
+        }
         VarType::Enumeration => Value::Integer(enumeration_value(md, v, t)?),
         VarType::Boolean => Value::Boolean(match t {
             "true" | "1" => true,
@@ -696,10 +722,14 @@ pub fn feedthrough_dependencies(
         .collect()
 }
 
-/// FMI 2.0: before initialization an importer may set inputs and non-constant parameters.
+/// Before initialization an importer may set inputs and non-constant parameters (FMI 3.0:
+/// structural parameters too, in Configuration Mode).
 pub fn check_settable(v: &ScalarVariable) -> Result<()> {
     if v.variability == Variability::Constant
-        || !matches!(v.causality, Causality::Parameter | Causality::Input)
+        || !matches!(
+            v.causality,
+            Causality::Parameter | Causality::Input | Causality::StructuralParameter
+        )
     {
         bail!(
             "{} is {} {} {}: only parameters and inputs take start values",

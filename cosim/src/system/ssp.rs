@@ -114,10 +114,13 @@ fn connector_type(tag: &str) -> Result<VarType, String> {
     }
     match tag {
         "Float64" | "Float32" => Ok(VarType::Real),
-        "Int8" | "UInt8" | "Int16" | "UInt16" | "Int32" => Ok(VarType::Integer),
-        "Int64" | "UInt32" | "UInt64" | "Binary" => Err(format!(
-            "type <{tag}> cannot be mapped: cosim does not exchange {tag} values yet"
-        )),
+        "Int8" | "UInt8" | "Int16" | "UInt16" | "Int32" | "Int64" | "UInt32" | "UInt64" => {
+            Ok(VarType::Integer)
+        }
+        "Binary" => Err(
+            "type <Binary> cannot be mapped: cosim passes Binary values between FMUs, not through SSP connectors yet"
+                .to_string(),
+        ),
         other => Err(format!(
             "type <{other}> is not an SSP 1.0 or 2.0 connector type"
         )),

@@ -3,7 +3,7 @@
 //! local name, so any namespace prefix works. An element that would change the numbers and is not
 //! implemented is refused by name; annotations and geometry are the only ones passed over.
 
-use super::model_description::parse_units;
+use super::model_description::{Fmi3Type, parse_units};
 use super::units::{Linear, Unit};
 use super::{Transform, Value};
 use anyhow::{Context, Result, bail};
@@ -85,11 +85,19 @@ fn real(text: &str, what: &str) -> Result<f64> {
         .with_context(|| format!("{what}: `{text}` is not a number"))
 }
 
-fn integer(text: &str, what: &str) -> Result<i32> {
+/// An integer of the parameter type `tag`, in its range (UInt64 only up to 2^63 - 1: cosim's
+/// integers are 64-bit signed).
+fn integer(text: &str, tag: &str, what: &str) -> Result<i64> {
+    // SSP 1.0's Integer is 32 bits, as FMI 2.0's.
+    let (min, max) = Fmi3Type::parse(tag)
+        .and_then(Fmi3Type::integer_range)
+        .unwrap_or((i32::MIN.into(), i32::MAX.into()));
     text.trim()
-        .parse::<i32>()
+        .parse::<i128>()
         .ok()
-        .with_context(|| format!("{what}: `{text}` is not a 32-bit integer"))
+        .filter(|v| (min..=max).contains(v))
+        .and_then(|v| i64::try_from(v).ok())
+        .with_context(|| format!("{what}: `{text}` is not an {tag} value ({min} to {max})"))
 }
 
 pub(super) fn boolean(text: &str, what: &str) -> Result<bool> {
@@ -134,7 +142,9 @@ pub(super) fn transform(node: Node, what: &str) -> Result<Transform> {
                 })
             }
             "BooleanMappingTransformation" => Transform::BooleanMap(map_entries(c, what, boolean)?),
-            "IntegerMappingTransformation" => Transform::IntegerMap(map_entries(c, what, integer)?),
+            "IntegerMappingTransformation" => {
+                Transform::IntegerMap(map_entries(c, what, |s, w| integer(s, "Int64", w))?)
+            }
             "EnumerationMappingTransformation" => {
                 Transform::EnumerationMap(map_entries(c, what, |s, _| Ok(s.to_string()))?)
             }
@@ -154,7 +164,7 @@ pub(super) fn apply(t: &Transform, value: Value, what: &str) -> Result<Value> {
     Ok(match (t, value) {
         (Transform::None, v) => v,
         (Transform::Linear(l), Value::Real(v)) => Value::Real(l.apply(v)),
-        (Transform::Linear(l), Value::Integer(v)) => Value::Real(l.apply(f64::from(v))),
+        (Transform::Linear(l), Value::Integer(v)) => Value::Real(l.apply(v as f64)),
         (Transform::BooleanMap(m), Value::Boolean(b)) => {
             Value::Boolean(m.iter().find(|(s, _)| *s == b).map_or(b, |(_, t)| *t))
         }
@@ -193,18 +203,17 @@ fn parameter_value(p: Node, units: &[Unit], what: &str) -> Result<(Value, Option
             }
             Value::Real(real(text, what)?)
         }
-        "Integer" | "Int8" | "UInt8" | "Int16" | "UInt16" | "Int32" => {
-            Value::Integer(integer(text, what)?)
-        }
+        "Integer" | "Int8" | "UInt8" | "Int16" | "UInt16" | "Int32" | "Int64" | "UInt32"
+        | "UInt64" => Value::Integer(integer(text, tag, what)?),
         "Boolean" => Value::Boolean(boolean(text, what)?),
         "String" => Value::String(text.to_string()),
         // The item name; `name` (the enumeration type) is checked against the FMU later.
         "Enumeration" => Value::Enumeration(text.to_string()),
-        "Int64" | "UInt32" | "UInt64" | "Binary" => bail!(
-            "{what}: parameter type <{tag}> cannot be mapped: cosim does not exchange {tag} values yet"
+        "Binary" => bail!(
+            "{what}: parameter type <Binary> cannot be mapped: cosim sets Binary values from --set or String values"
         ),
         other => bail!(
-            "{what}: parameter type <{other}> is not supported (Real, Integer, Boolean, String, Enumeration; SSP 2.0: Float64, Float32, Int8 to Int32, UInt8, UInt16)"
+            "{what}: parameter type <{other}> is not supported (Real, Integer, Boolean, String, Enumeration; SSP 2.0: Float64, Float32, Int8 to Int64, UInt8 to UInt64)"
         ),
     };
     Ok((value, unit))

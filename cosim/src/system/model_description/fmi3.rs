@@ -1,11 +1,11 @@
 //! FMI 3.0 model descriptions, read into the same [`ModelDescription`] as FMI 2.0's so that the
 //! system, the wiring and the observers need no version branches: every FMI 3.0 variable type is
 //! read, and each scalar one travels in the bus class that holds it losslessly (Float32 and Float64
-//! as Real; Int8 to Int32 as Integer; Enumeration; Boolean; String; Binary as hexadecimal text),
-//! clocked ones with the clocks
-//! they tick with; arrays element by element; clocks are listed apart (`clocks`). What cosim does
-//! not exchange yet (Int64, UInt32, UInt64, some arrays, structural parameters) is listed in `not_exchanged` with the
-//! reason, never dropped in silence. Value references are
+//! as Real; Int8 to Int64 and UInt8 to UInt64 as Integer, which is 64-bit signed (a UInt64 value
+//! above 2^63 - 1 is refused by name when read or set); Enumeration; Boolean; String; Binary as
+//! hexadecimal text), clocked ones with the clocks they tick with; arrays element by element;
+//! clocks are listed apart (`clocks`). What cosim does not exchange yet (some arrays, structural
+//! parameters) is listed in `not_exchanged` with the reason, never dropped in silence. Value references are
 //! unique across all types in FMI 3.0 and are checked to be.
 
 use super::{
@@ -77,8 +77,24 @@ impl Fmi3Type {
         }
     }
 
-    fn parse(tag: &str) -> Option<Fmi3Type> {
+    pub fn parse(tag: &str) -> Option<Fmi3Type> {
         Fmi3Type::ALL.into_iter().find(|t| t.name() == tag)
+    }
+
+    /// The values an integer type holds on cosim's bus (its Integer class is 64-bit signed, so a
+    /// UInt64 only up to 2^63 - 1); `None` for the other types.
+    pub fn integer_range(self) -> Option<(i128, i128)> {
+        Some(match self {
+            Fmi3Type::Int8 => (i8::MIN.into(), i8::MAX.into()),
+            Fmi3Type::UInt8 => (0, u8::MAX.into()),
+            Fmi3Type::Int16 => (i16::MIN.into(), i16::MAX.into()),
+            Fmi3Type::UInt16 => (0, u16::MAX.into()),
+            Fmi3Type::Int32 => (i32::MIN.into(), i32::MAX.into()),
+            Fmi3Type::UInt32 => (0, u32::MAX.into()),
+            Fmi3Type::Int64 => (i64::MIN.into(), i64::MAX.into()),
+            Fmi3Type::UInt64 => (0, i64::MAX.into()),
+            _ => return None,
+        })
     }
 
     /// The bus class whose values hold this type's losslessly, where cosim exchanges it.
@@ -89,14 +105,15 @@ impl Fmi3Type {
             | Fmi3Type::UInt8
             | Fmi3Type::Int16
             | Fmi3Type::UInt16
-            | Fmi3Type::Int32 => VarType::Integer,
+            | Fmi3Type::Int32
+            | Fmi3Type::UInt32
+            | Fmi3Type::Int64
+            | Fmi3Type::UInt64 => VarType::Integer,
             Fmi3Type::Enumeration => VarType::Enumeration,
             Fmi3Type::Boolean => VarType::Boolean,
             // Binary travels as its bytes in hexadecimal (so it is written to CSV as hex).
             Fmi3Type::String | Fmi3Type::Binary => VarType::String,
-            Fmi3Type::UInt32 | Fmi3Type::Int64 | Fmi3Type::UInt64 | Fmi3Type::Clock => {
-                return None;
-            }
+            Fmi3Type::Clock => return None,
         })
     }
 
@@ -131,7 +148,7 @@ struct Read<'a, 'i> {
     ty: Fmi3Type,
 }
 
-pub(super) fn parse(root: Node) -> Result<ModelDescription> {
+pub(super) fn parse(root: Node, sizes: &HashMap<String, u64>) -> Result<ModelDescription> {
     let (co_simulation, model_exchange) = interfaces(root)?;
     let Some((interface, chosen)) = default_interface(&co_simulation, &model_exchange) else {
         if element(root, "ScheduledExecution").is_some() {
@@ -176,15 +193,14 @@ pub(super) fn parse(root: Node) -> Result<ModelDescription> {
         if r.ty == Fmi3Type::Clock {
             continue;
         }
-        match scalar(r, &read, &by_vr, &enumerations, &declared, &clocks)? {
-            Ok((v, Some(dims))) => {
+        let types = (&enumerations[..], &declared, &clocks[..]);
+        match scalar(r, (&read, &by_vr), types, sizes)? {
+            Ok((v, Some((dims, resized)))) => {
                 let len: u64 = dims.iter().product();
-                let starts: Vec<&str> = v
-                    .start
-                    .as_deref()
-                    .unwrap_or("")
-                    .split_whitespace()
-                    .collect();
+                let starts: Vec<&str> = match &v.start {
+                    Some(s) if !resized => s.split_whitespace().collect(),
+                    _ => Vec::new(),
+                };
                 let mut indices = Vec::new();
                 for flat in 0..len {
                     let vr = u32::try_from(next_vr).ok().with_context(|| {
@@ -265,7 +281,7 @@ pub(super) fn parse(root: Node) -> Result<ModelDescription> {
             .unwrap_or_default()
     };
     let structure = element(root, "ModelStructure");
-    let outputs = parse_outputs(structure, &variables, &by_vr, &indices_of_vr)?;
+    let (outputs, unlisted_outputs) = parse_outputs(structure, &variables, &by_vr, &indices_of_vr)?;
     let mut states = Vec::new();
     for u in structure
         .into_iter()
@@ -289,7 +305,7 @@ pub(super) fn parse(root: Node) -> Result<ModelDescription> {
         .into_iter()
         .flat_map(|s| elements(s, "EventIndicator"))
         .count();
-    Ok(ModelDescription {
+    let md = ModelDescription {
         fmi_version: FmiVersion::V3,
         model_name: root.attribute("modelName").unwrap_or("").to_string(),
         model_identifier: chosen.model_identifier,
@@ -311,7 +327,9 @@ pub(super) fn parse(root: Node) -> Result<ModelDescription> {
         not_exchanged,
         clocks,
         array_elements,
-    })
+        array_sizes: array_sizes((&read, &by_vr), sizes)?,
+    };
+    md.with_rules_checked(&unlisted_outputs)
 }
 
 /// Enumeration types, and the unit and nominal of each Float32Type/Float64Type.
@@ -381,16 +399,18 @@ fn read_variables<'a, 'i>(root: Node<'a, 'i>) -> Result<Vec<Read<'a, 'i>>> {
     Ok(read)
 }
 
-/// A variable cosim exchanges (with an array's dimensions), or why it does not (yet).
-type Reading = std::result::Result<(ScalarVariable, Option<Vec<u64>>), String>;
+/// A variable cosim exchanges (with an array's dimensions, and whether a structural parameter
+/// resized it), or why it does not (yet).
+type Reading = std::result::Result<(ScalarVariable, Option<(Vec<u64>, bool)>), String>;
+
+/// Every variable read, and the index of each value reference among them.
+type Variables<'r, 'a, 'i> = (&'r [Read<'a, 'i>], &'r HashMap<u32, usize>);
 
 fn scalar(
     r: &Read,
-    read: &[Read],
-    by_vr: &HashMap<u32, usize>,
-    enumerations: &[EnumerationType],
-    declared: &HashMap<String, Declared>,
-    clocks: &[Clock],
+    (read, by_vr): Variables,
+    (enumerations, declared, clocks): (&[EnumerationType], &HashMap<String, Declared>, &[Clock]),
+    sizes: &HashMap<String, u64>,
 ) -> Result<Reading> {
     let node = r.node;
     let what = format!("variable {}", r.name);
@@ -401,12 +421,7 @@ fn scalar(
         "output" => Causality::Output,
         "local" => Causality::Local,
         "independent" => Causality::Independent,
-        "structuralParameter" => {
-            return Ok(Err(format!(
-                "a structural parameter ({}), set only in Configuration Mode, which cosim does not enter",
-                r.ty.name()
-            )));
-        }
+        "structuralParameter" => Causality::StructuralParameter,
         other => bail!("{what}: causality=\"{other}\" is not an FMI 3.0 causality"),
     };
     let variability = match node.attribute("variability") {
@@ -423,30 +438,45 @@ fn scalar(
     let shape = if dimensions.is_empty() {
         None
     } else {
-        let sizes: Vec<std::result::Result<u64, String>> = dimensions
+        let dims: Vec<std::result::Result<Size, String>> = dimensions
             .iter()
-            .map(|d| dimension(d, read, by_vr, &what))
+            .map(|d| dimension(d, (read, by_vr), sizes, &what))
             .collect::<Result<_>>()?;
-        let described: Vec<String> = sizes
+        let described: Vec<String> = dims
             .iter()
             .map(|s| match s {
-                Ok(n) => n.to_string(),
+                Ok(n) => n.size.to_string(),
                 Err(name) => name.clone(),
             })
             .collect();
-        let fixed: Option<Vec<u64>> = sizes.iter().map(|s| s.as_ref().ok().copied()).collect();
+        let fixed: Option<Vec<Size>> = dims.iter().map(|s| s.as_ref().ok().copied()).collect();
         match fixed {
             Some(dims)
                 if node.attribute("clocks").is_none()
                     && !matches!(r.ty, Fmi3Type::String | Fmi3Type::Binary) =>
             {
-                Some(dims)
+                let resized = dims.iter().any(|d| d.resized);
+                Some((dims.iter().map(|d| d.size).collect(), resized))
             }
-            _ => {
+            Some(_) => {
                 return Ok(Err(format!(
-                    "an array ({} [{}]) of a kind cosim does not exchange yet (clocked, String, or sized by a structural parameter without a start value)",
+                    "an array ({} [{}]) of a kind cosim does not exchange yet (clocked, String or Binary)",
                     r.ty.name(),
                     described.join(", ")
+                )));
+            }
+            None => {
+                let unsized_by: Vec<&String> =
+                    dims.iter().filter_map(|d| d.as_ref().err()).collect();
+                return Ok(Err(format!(
+                    "an array ({} [{}]) sized by a structural parameter without a value (give {} one: --set or a parameter binding)",
+                    r.ty.name(),
+                    described.join(", "),
+                    unsized_by
+                        .iter()
+                        .map(|n| n.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 )));
             }
         }
@@ -534,28 +564,74 @@ fn alias_of(v: &ScalarVariable, a: &Node) -> Result<ScalarVariable> {
     })
 }
 
-/// A `<Dimension>`'s size: fixed, or the start value of the structural parameter that sets it
-/// (cosim does not enter Configuration Mode, so it stays there); `Err(name)` where that
-/// parameter has none.
+/// A `<Dimension>`'s size, and whether it differs from the one its start values are for.
+#[derive(Debug, Clone, Copy)]
+struct Size {
+    size: u64,
+    resized: bool,
+}
+
+/// A `<Dimension>`'s size: fixed, or the value of the structural parameter that sets it (from
+/// `sizes`, else its start value); `Err(name)` where that parameter has neither.
 fn dimension(
     d: &Node,
-    read: &[Read],
-    by_vr: &HashMap<u32, usize>,
+    (read, by_vr): Variables,
+    sizes: &HashMap<String, u64>,
     what: &str,
-) -> Result<std::result::Result<u64, String>> {
-    if let Some(n) = number::<u64>(*d, "start", what)? {
-        return Ok(Ok(n));
+) -> Result<std::result::Result<Size, String>> {
+    if let Some(size) = number::<u64>(*d, "start", what)? {
+        return Ok(Ok(Size {
+            size,
+            resized: false,
+        }));
     }
+    let parameter = sizing_parameter(d, (read, by_vr), what)?;
+    let start = number::<u64>(parameter.node, "start", what)?;
+    Ok(match (sizes.get(&parameter.name), start) {
+        (Some(&size), _) => Ok(Size {
+            size,
+            resized: start != Some(size),
+        }),
+        (None, Some(size)) => Ok(Size {
+            size,
+            resized: false,
+        }),
+        (None, None) => Err(parameter.name.clone()),
+    })
+}
+
+/// The structural parameter a `<Dimension valueReference>` names.
+fn sizing_parameter<'r, 'a, 'i>(
+    d: &Node,
+    (read, by_vr): Variables<'r, 'a, 'i>,
+    what: &str,
+) -> Result<&'r Read<'a, 'i>> {
     let vr = number::<u32>(*d, "valueReference", what)?
         .with_context(|| format!("{what}: a <Dimension> has neither start nor valueReference"))?;
     let i = by_vr.get(&vr).with_context(|| {
         format!("{what}: <Dimension valueReference=\"{vr}\"> names no variable")
     })?;
-    let parameter = &read[*i];
-    Ok(match number::<u64>(parameter.node, "start", what)? {
-        Some(n) => Ok(n),
-        None => Err(parameter.name.clone()),
-    })
+    Ok(&read[*i])
+}
+
+/// The structural parameters that size arrays, each once, at the size the arrays were read at.
+fn array_sizes(
+    (read, by_vr): Variables,
+    sizes: &HashMap<String, u64>,
+) -> Result<Vec<(String, Option<u64>)>> {
+    let mut out: Vec<(String, Option<u64>)> = Vec::new();
+    for r in read {
+        let what = format!("variable {}", r.name);
+        for d in elements(r.node, "Dimension").filter(|d| d.attribute("start").is_none()) {
+            let parameter = sizing_parameter(&d, (read, by_vr), &what)?;
+            if out.iter().any(|(n, _)| *n == parameter.name) {
+                continue;
+            }
+            let size = dimension(&d, (read, by_vr), sizes, &what)?;
+            out.push((parameter.name.clone(), size.ok().map(|s| s.size)));
+        }
+    }
+    Ok(out)
 }
 
 /// `name[i,j]` (1-based, row-major, as FMI 3.0's structured names) of element `flat`.
@@ -581,14 +657,15 @@ fn structure_vr(u: Node, list: &str, by_vr: &HashMap<u32, usize>) -> Result<u32>
         })
 }
 
-/// ModelStructure Outputs with their dependencies (as variable indices of exchanged inputs); the
-/// outputs it leaves out depend on every input (the safe reading).
+/// ModelStructure Outputs with their dependencies (as variable indices of exchanged inputs), and
+/// the outputs it leaves out, which depend on every input (the safe reading).
+type Outputs = (Vec<(usize, Vec<usize>)>, Vec<usize>);
 fn parse_outputs(
     structure: Option<Node>,
     variables: &[ScalarVariable],
     by_vr: &HashMap<u32, usize>,
     indices_of_vr: &dyn Fn(u32) -> Vec<usize>,
-) -> Result<Vec<(usize, Vec<usize>)>> {
+) -> Result<Outputs> {
     let inputs: Vec<usize> = (0..variables.len())
         .filter(|&i| variables[i].causality == Causality::Input)
         .collect();
@@ -630,12 +707,14 @@ fn parse_outputs(
             outputs.push((index, deps.clone()));
         }
     }
+    let mut unlisted = Vec::new();
     for (i, v) in variables.iter().enumerate() {
         if v.causality == Causality::Output && !outputs.iter().any(|(o, _)| *o == i) {
             outputs.push((i, inputs.clone()));
+            unlisted.push(i);
         }
     }
-    Ok(outputs)
+    Ok((outputs, unlisted))
 }
 
 mod clock;

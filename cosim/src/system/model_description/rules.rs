@@ -1,9 +1,12 @@
 //! The rules FMI 2.0 states for a model description (section 2.2.7, the causality/variability
-//! table and the `initial` table; the checks `fmpy validate` makes), checked on load. A violation
-//! whose meaning is clear is a warning (`--strict`: an error) and the FMU runs as the note says;
-//! one that leaves no sound reading refuses the FMU with the same message.
+//! table and the `initial` table; the checks `fmpy validate` makes), checked on load; FMI 3.0
+//! keeps the same tables (section 2.4.7) and asks for exactly one independent variable, which
+//! `fmpy validate` checks too. A violation whose meaning is clear is a warning (`--strict`: an
+//! error) and the FMU runs as the note says; one that leaves no sound reading refuses the FMU
+//! with the same message.
 
-use super::{Causality, ModelDescription, ScalarVariable, VarType, Variability};
+use super::{Causality, FmiVersion, ModelDescription, ScalarVariable, VarType, Variability};
+use std::collections::{HashMap, HashSet};
 
 /// One broken rule: the variable (when it concerns one), the rule, and how the FMU is read.
 #[derive(Debug, Clone, PartialEq)]
@@ -37,6 +40,10 @@ fn combination(v: &ScalarVariable) -> Option<(&'static str, bool)> {
             "constants are outputs or locals; read as a constant (it cannot be set)",
             v.causality != Input,
         )),
+        (StructuralParameter, Constant | Discrete | Continuous) => Some((
+            "structural parameters are fixed or tunable; read as a structural parameter (set in Configuration Mode only)",
+            true,
+        )),
         (Parameter | CalculatedParameter, Discrete | Continuous) => Some((
             "parameters are fixed or tunable; read as a parameter (set before initialization only)",
             true,
@@ -57,14 +64,15 @@ fn combination(v: &ScalarVariable) -> Option<(&'static str, bool)> {
     }
 }
 
-/// FMI 2.0's table of the `initial` values allowed per causality and variability (the first one
-/// is the default); empty: `initial` must not be given.
-fn allowed_initial(v: &ScalarVariable) -> &'static [&'static str] {
+/// The table of the `initial` values allowed per causality and variability (the first one is the
+/// default); empty: `initial` must not be given. FMI 3.0 gives inputs `initial="exact"`.
+fn allowed_initial(v: &ScalarVariable, version: FmiVersion) -> &'static [&'static str] {
     use Causality::*;
     use Variability::*;
     match (v.causality, v.variability) {
+        (Input, _) if version == FmiVersion::V3 => &["exact"],
         (Output | Local, Constant) => &["exact"],
-        (Parameter, Fixed | Tunable) => &["exact"],
+        (Parameter | StructuralParameter, Fixed | Tunable) => &["exact"],
         (CalculatedParameter, Fixed | Tunable) => &["calculated", "approx"],
         (Local, Fixed | Tunable) => &["calculated", "approx"],
         (Input, _) | (Independent, _) => &[],
@@ -74,17 +82,65 @@ fn allowed_initial(v: &ScalarVariable) -> &'static [&'static str] {
     }
 }
 
+/// The section a rule is in, for messages: `FMI 2.0, 2.2.7` or `FMI 3.0, 2.4.7`.
+fn section(md: &ModelDescription) -> String {
+    let number = match md.fmi_version {
+        FmiVersion::V2 => "2.2.7",
+        FmiVersion::V3 => "2.4.7",
+    };
+    format!("{}, {number}", md.fmi_version.name())
+}
+
+/// The variables the rules are checked on, each with the name a message gives it: every one in
+/// FMI 2.0 (its aliases declare their own attributes); in FMI 3.0 an `<Alias>` and the elements
+/// of an array but the first share their variable's declaration, which is checked once, under
+/// the array's name.
+fn declarations(md: &ModelDescription) -> Vec<(usize, String)> {
+    if md.fmi_version == FmiVersion::V2 {
+        return md
+            .variables
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (i, v.name.clone()))
+            .collect();
+    }
+    let arrays: HashMap<u32, u32> = md
+        .array_elements
+        .iter()
+        .map(|e| (e.value_reference, e.array))
+        .collect();
+    let mut seen = HashSet::new();
+    let mut out = Vec::new();
+    for (i, v) in md.variables.iter().enumerate() {
+        let element = arrays.get(&v.value_reference);
+        let declared = element.copied().unwrap_or(v.value_reference);
+        if !seen.insert(declared) {
+            continue;
+        }
+        let name = match element {
+            Some(_) => v.name.split('[').next().unwrap_or(&v.name).to_string(),
+            None => v.name.clone(),
+        };
+        out.push((i, name));
+    }
+    out
+}
+
 /// Every rule `md` breaks; `unlisted_outputs` are outputs ModelStructure/Outputs leaves out.
 pub fn check(md: &ModelDescription, unlisted_outputs: &[usize]) -> Vec<Violation> {
+    let version = md.fmi_version.name();
+    let section = section(md);
     let mut found = Vec::new();
-    let mut add = |v: &ScalarVariable, rule: String, clear: bool| {
+    let mut add = |name: &str, rule: String, clear: bool| {
         found.push(Violation {
-            variable: Some(v.name.clone()),
+            variable: Some(name.to_string()),
             rule,
             clear,
         })
     };
-    for v in &md.variables {
+    let declared = declarations(md);
+    for (i, name) in &declared {
+        let (v, name) = (&md.variables[*i], name.as_str());
         let pair = format!(
             "causality=\"{}\" with variability=\"{}\"",
             v.causality.name(),
@@ -92,28 +148,28 @@ pub fn check(md: &ModelDescription, unlisted_outputs: &[usize]) -> Vec<Violation
         );
         if v.var_type != VarType::Real && v.variability == Variability::Continuous {
             add(
-                v,
+                name,
                 format!(
-                    "{} variables are never continuous (FMI 2.0, 2.2.7); read as discrete",
-                    v.var_type.name()
+                    "{} variables are never continuous ({section}); read as discrete",
+                    v.fmi3_type.map_or(v.var_type.name(), |t| t.name())
                 ),
                 true,
             );
         }
         if let Some((why, clear)) = combination(v) {
             add(
-                v,
-                format!("{pair} is not allowed (FMI 2.0, 2.2.7: {why})"),
+                name,
+                format!("{pair} is not allowed ({section}: {why})"),
                 clear,
             );
         }
-        let allowed = allowed_initial(v);
+        let allowed = allowed_initial(v, md.fmi_version);
         let initial = v.initial.as_deref();
         if let Some(i) = initial {
             if !["exact", "approx", "calculated"].contains(&i) {
                 add(
-                    v,
-                    format!("initial=\"{i}\" is not an FMI 2.0 initial value; ignored"),
+                    name,
+                    format!("initial=\"{i}\" is not an {version} initial value; ignored"),
                     true,
                 );
             } else if !allowed.contains(&i) {
@@ -123,9 +179,9 @@ pub fn check(md: &ModelDescription, unlisted_outputs: &[usize]) -> Vec<Violation
                     format!("initial {}", allowed.join(" or "))
                 };
                 add(
-                    v,
+                    name,
                     format!(
-                        "initial=\"{i}\" is not allowed with {pair} (FMI 2.0 allows {expected}); ignored"
+                        "initial=\"{i}\" is not allowed with {pair} ({version} allows {expected}); ignored"
                     ),
                     true,
                 );
@@ -139,17 +195,17 @@ pub fn check(md: &ModelDescription, unlisted_outputs: &[usize]) -> Vec<Violation
             || matches!(effective, Some("exact" | "approx"));
         match (&v.start, needs_start) {
             (None, true) if v.causality != Causality::Independent => add(
-                v,
+                name,
                 format!(
-                    "{pair}{} needs a start value (FMI 2.0, 2.2.7); the FMU's own value is used",
+                    "{pair}{} needs a start value ({section}); the FMU's own value is used",
                     effective.map_or(String::new(), |i| format!(", initial=\"{i}\""))
                 ),
                 true,
             ),
             (Some(_), false) => add(
-                v,
+                name,
                 format!(
-                    "a start value is not allowed with {pair}{} (FMI 2.0, 2.2.7); it is not set",
+                    "a start value is not allowed with {pair}{} ({section}); it is not set",
                     effective.map_or(String::new(), |i| format!(", initial=\"{i}\""))
                 ),
                 true,
@@ -161,15 +217,18 @@ pub fn check(md: &ModelDescription, unlisted_outputs: &[usize]) -> Vec<Violation
             && md.unit(unit).is_none()
         {
             add(
-                v,
+                name,
                 format!("unit `{unit}` is not defined in UnitDefinitions; it is not converted"),
                 true,
             );
         }
     }
-    for &i in unlisted_outputs {
+    for (_, name) in declared
+        .iter()
+        .filter(|(i, _)| unlisted_outputs.contains(i))
+    {
         add(
-            &md.variables[i],
+            name,
             "an output missing from ModelStructure/Outputs (every output must be listed); read as depending on every input".to_string(),
             true,
         );
@@ -182,8 +241,19 @@ pub fn check(md: &ModelDescription, unlisted_outputs: &[usize]) -> Vec<Violation
     if independent > 1 {
         found.push(Violation {
             variable: None,
-            rule: format!("{independent} variables have causality=\"independent\"; at most one may (FMI 2.0, 2.2.7)"),
+            rule: format!(
+                "{independent} variables have causality=\"independent\"; at most one may ({section})"
+            ),
             clear: false,
+        });
+    }
+    if independent == 0 && md.fmi_version == FmiVersion::V3 {
+        found.push(Violation {
+            variable: None,
+            rule: format!(
+                "no variable has causality=\"independent\"; FMI 3.0 requires exactly one ({section}); cosim does not use it"
+            ),
+            clear: true,
         });
     }
     found

@@ -159,7 +159,7 @@ fn refuses_what_it_does_not_implement_by_name() {
             ssd(
                 r#"<ssd:System name="S"><ssd:Elements><ssd:Component name="a" source="A.fmu"><ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="p"><ssv:Parameters><ssv:Parameter name="k"><ssv:Binary value="00"/></ssv:Parameter></ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings></ssd:Component></ssd:Elements></ssd:System>"#,
             ),
-            "parameter type <Binary> cannot be mapped: cosim does not exchange Binary values yet",
+            "parameter type <Binary> cannot be mapped: cosim sets Binary values from --set or String values",
         ),
         (
             ssd(
@@ -341,10 +341,10 @@ fn ssp2_refuses_what_it_cannot_map_by_name() {
     let cases = [
         (
             component_with(
-                r#"<ssd:Connector name="w" kind="output"><ssc:Int64/></ssd:Connector>"#,
+                r#"<ssd:Connector name="w" kind="output"><ssc:Binary/></ssd:Connector>"#,
                 "",
             ),
-            "connector w: type <Int64> cannot be mapped: cosim does not exchange Int64 values yet",
+            "connector w: type <Binary> cannot be mapped",
         ),
         (
             component_with(
@@ -356,9 +356,9 @@ fn ssp2_refuses_what_it_cannot_map_by_name() {
         (
             component_with(
                 "",
-                r#"<ssv:Parameter name="big"><ssv:UInt64 value="1"/></ssv:Parameter>"#,
+                r#"<ssv:Parameter name="big"><ssv:UInt64 value="9223372036854775808"/></ssv:Parameter>"#,
             ),
-            "parameter type <UInt64> cannot be mapped",
+            "`9223372036854775808` is not an UInt64 value (0 to 9223372036854775807)",
         ),
     ];
     for (system, expected) in cases {

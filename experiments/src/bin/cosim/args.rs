@@ -12,10 +12,11 @@ use std::path::PathBuf;
 #[command(
     name = "cosim",
     version,
-    about = "Co-simulation master for FMI 2.0 Co-Simulation FMUs",
-    long_about = "Couples FMI 2.0 Co-Simulation FMUs described by an SSP 1.0 system (a .ssp archive, or a \
-                  .ssd file with the FMUs beside it), steps them at a fixed communication step in an order \
-                  derived from their direct feedthrough, and writes every communication point to CSV.\n\n\
+    about = "Co-simulation master for FMI 2.0 and 3.0 FMUs (Co-Simulation and Model Exchange)",
+    long_about = "Couples FMI 2.0 and 3.0 FMUs (Co-Simulation, or Model Exchange with its own solver) described \
+                  by an SSP 1.0 or 2.0 system (a .ssp archive, or a .ssd file with the FMUs beside it), steps \
+                  them at a fixed communication step in an order derived from their direct feedthrough, and \
+                  writes every communication point to CSV.\n\n\
                   Examples:\n  cosim run target/fmu/SphereRobot.ssp --stop 60 --step 0.01 --out run.csv\n  \
                   cosim run SYSTEM.ssp --stop 60 --step 0.01 --out run.csv --set plant.R=0.35 --set controller.fbeta=6\n  \
                   cosim paper --out-dir results\n  \
@@ -63,6 +64,11 @@ pub struct Coupling {
     /// nominal value) [default: --rtol, as FMPy does].
     #[arg(long, value_name = "TOL", value_parser = positive)]
     pub atol: Option<f64>,
+    /// FMI 3.0 Co-Simulation FMUs with Event Mode run in it, with early return: fmi3DoStep stops
+    /// at each of the FMU's events and cosim handles it there [default: only FMUs with clocks,
+    /// which need it; the others handle their events inside fmi3DoStep, as FMPy runs them].
+    #[arg(long)]
+    pub event_mode: bool,
 }
 
 #[derive(Args, Clone)]
@@ -264,6 +270,7 @@ pub fn options(c: &Coupling, quiet: bool, single: Option<&str>) -> Result<Option
             rtol: c.rtol,
             atol: c.atol,
         },
+        event_mode: c.event_mode,
     })
 }
 

@@ -18,7 +18,7 @@ fn xml(interfaces: &str, types: &str, variables: &str, structure: &str) -> Strin
     )
 }
 
-const CS: &str = r#"<CoSimulation modelIdentifier="M" fixedInternalStepSize="0.1" canGetAndSetFMUState="true"/>"#;
+const CS: &str = r#"<CoSimulation modelIdentifier="M" fixedInternalStepSize="0.1" canGetAndSetFMUState="true" hasEventMode="true"/>"#;
 
 fn parse(variables: &str, structure: &str) -> anyhow::Result<ModelDescription> {
     ModelDescription::parse(&xml(CS, "", variables, structure))
@@ -61,6 +61,7 @@ fn every_type_travels_in_the_class_that_holds_it_or_is_listed_with_the_reason() 
     assert_eq!(md.interface, Interface::CoSimulation);
     assert!(md.capabilities.can_get_and_set_state);
     assert_eq!(md.capabilities.fixed_internal_step_size, Some(0.1));
+    assert!(md.capabilities.has_event_mode);
     let class = |n: &str| {
         let v = &md.variables[md.index_of(n).unwrap()];
         (v.var_type, v.fmi3_type.unwrap())
@@ -69,6 +70,8 @@ fn every_type_travels_in_the_class_that_holds_it_or_is_listed_with_the_reason() 
     assert_eq!(class("x"), (VarType::Real, Fmi3Type::Float64));
     assert_eq!(class("i8"), (VarType::Integer, Fmi3Type::Int8));
     assert_eq!(class("u16"), (VarType::Integer, Fmi3Type::UInt16));
+    assert_eq!(class("u32"), (VarType::Integer, Fmi3Type::UInt32));
+    assert_eq!(class("i64"), (VarType::Integer, Fmi3Type::Int64));
     assert_eq!(class("b"), (VarType::Boolean, Fmi3Type::Boolean));
     assert_eq!(class("s"), (VarType::String, Fmi3Type::String));
     assert_eq!(class("e"), (VarType::Enumeration, Fmi3Type::Enumeration));
@@ -94,16 +97,21 @@ fn every_type_travels_in_the_class_that_holds_it_or_is_listed_with_the_reason() 
             .map(|(_, w)| w.clone())
             .unwrap_or_else(|| panic!("{n} is not listed"))
     };
-    assert!(why("u32").contains("UInt32"));
-    assert!(why("i64").contains("Int64"));
     assert_eq!(
         class("bin"),
         (VarType::String, Fmi3Type::Binary),
         "Binary travels as hex text"
     );
-    assert!(why("n").contains("structural parameter"));
+    assert_eq!(
+        md.variables[md.index_of("n").unwrap()].causality,
+        Causality::StructuralParameter
+    );
     assert!(why("unsized").contains("an array (Float64 [k])"));
-    assert_eq!(md.not_exchanged.len(), 5);
+    assert_eq!(md.not_exchanged.len(), 1);
+    assert_eq!(
+        md.array_sizes,
+        [("n".to_string(), Some(2)), ("k".to_string(), None)]
+    );
     // The array [n, 3], n's start being 2: six elements, row-major, 1-based, value references of
     // their own past every real one, each an output.
     let names: Vec<&str> = md
@@ -168,9 +176,9 @@ fn every_type_travels_in_the_class_that_holds_it_or_is_listed_with_the_reason() 
     assert!(md.dependencies_of(idx("u16")).is_empty());
     assert_eq!(md.dependencies_of(idx("x_ft")).len(), 5, "f32, i8, b, s, e");
     assert_eq!(md.dependencies_of(idx("arr[1,1]")).len(), 5);
-    let e = md.unknown_variable("m", "i64").to_string();
+    let e = md.unknown_variable("m", "unsized").to_string();
     assert!(
-        e.contains("`m.i64` (M) is type Int64")
+        e.contains("`m.unsized` (M) is an array")
             && e.contains("cannot be connected, set or recorded"),
         "{e}"
     );
@@ -178,6 +186,79 @@ fn every_type_travels_in_the_class_that_holds_it_or_is_listed_with_the_reason() 
         md.unknown_variable("m", "nope")
             .to_string()
             .contains("unknown variable `m.nope`")
+    );
+}
+
+#[test]
+fn structural_parameters_given_a_value_resize_the_arrays_they_size() {
+    let variables = r#"
+        <Float64 name="time" valueReference="0" causality="independent" variability="continuous"/>
+        <UInt64 name="n" valueReference="1" causality="structuralParameter" variability="fixed" start="2"/>
+        <UInt64 name="m" valueReference="2" causality="structuralParameter" variability="tunable"/>
+        <Float64 name="k" valueReference="3" causality="parameter" variability="fixed" start="1 2 3 4">
+          <Dimension valueReference="1"/><Dimension start="2"/>
+        </Float64>
+        <Float64 name="y" valueReference="4" causality="output"><Dimension valueReference="2"/></Float64>"#;
+    let structure = r#"<Output valueReference="4"/>"#;
+    let text = xml(CS, "", variables, structure);
+    let names = |md: &ModelDescription| -> Vec<String> {
+        md.variables.iter().map(|v| v.name.clone()).collect()
+    };
+    // As written: k is [2, 2] with its start values; y, sized by m (no start), is not exchanged.
+    let md = ModelDescription::parse(&text).unwrap();
+    assert_eq!(
+        names(&md),
+        ["time", "n", "m", "k[1,1]", "k[1,2]", "k[2,1]", "k[2,2]"]
+    );
+    assert_eq!(
+        md.variables[md.index_of("k[2,1]").unwrap()]
+            .start
+            .as_deref(),
+        Some("3")
+    );
+    assert_eq!(
+        md.array_sizes,
+        [("n".to_string(), Some(2)), ("m".to_string(), None)]
+    );
+    assert!(
+        md.not_exchanged
+            .iter()
+            .any(|(n, why)| n == "y" && why.contains("[m]"))
+    );
+    // n = 3 and m = 2: k is [3, 2] without start values (its four are for [2, 2]), y has two
+    // elements and is listed as an output.
+    let sizes = [("n".to_string(), 3), ("m".to_string(), 2)]
+        .into_iter()
+        .collect();
+    let md = ModelDescription::parse_sized(&text, &sizes).unwrap();
+    let k: Vec<String> = names(&md)
+        .into_iter()
+        .filter(|n| n.starts_with('k'))
+        .collect();
+    assert_eq!(
+        k,
+        ["k[1,1]", "k[1,2]", "k[2,1]", "k[2,2]", "k[3,1]", "k[3,2]"]
+    );
+    assert!(
+        md.variables
+            .iter()
+            .filter(|v| v.name.starts_with('k'))
+            .all(|v| v.start.is_none())
+    );
+    assert_eq!(md.array_elements.iter().filter(|e| e.array == 3).count(), 6);
+    assert_eq!(md.outputs.len(), 2, "y[1], y[2]");
+    assert_eq!(
+        md.array_sizes,
+        [("n".to_string(), Some(3)), ("m".to_string(), Some(2))]
+    );
+    // The start value's own size is no resize: the start values stay.
+    let same = [("n".to_string(), 2)].into_iter().collect();
+    let md = ModelDescription::parse_sized(&text, &same).unwrap();
+    assert_eq!(
+        md.variables[md.index_of("k[2,2]").unwrap()]
+            .start
+            .as_deref(),
+        Some("4")
     );
 }
 
@@ -300,5 +381,87 @@ fn what_has_no_sound_reading_is_refused_by_name() {
     assert!(
         e.contains("cosim reads FMI 2.0 and 3.0") && e.contains("4.0"),
         "{e}"
+    );
+}
+
+/// The rules of FMI 3.0's variable tables, as for FMI 2.0: each clear violation a warning naming
+/// the variable, the rule and its section; an array or an alias checked once, under its own
+/// variable's name.
+#[test]
+fn the_variable_tables_are_checked_as_fmpy_validate_checks_them() {
+    let time = r#"<Float64 name="time" valueReference="0" causality="independent"/>"#;
+    let violations = |variables: &str, structure: &str| -> Vec<String> {
+        parse(&format!("{time}{variables}"), structure)
+            .unwrap()
+            .violations
+            .iter()
+            .map(|v| v.to_string())
+            .collect()
+    };
+    // What a well-formed description says raises nothing: an input with initial="exact" (FMI 3.0
+    // gives inputs that initial), an array input with its start values, an alias.
+    assert_eq!(
+        violations(
+            r#"<Float64 name="u" valueReference="1" causality="input" initial="exact" start="1">
+                 <Alias name="u_alias"/></Float64>
+               <Float64 name="A" valueReference="2" causality="input" start="1 2 3">
+                 <Dimension start="3"/></Float64>"#,
+            ""
+        ),
+        Vec::<String>::new()
+    );
+    let found = violations(
+        r#"<Int32 name="n" valueReference="1" causality="output" variability="continuous"/>
+           <Float64 name="u" valueReference="2" causality="input">
+             <Alias name="u_alias"/></Float64>
+           <Float64 name="B" valueReference="3" causality="input"><Dimension start="2"/></Float64>
+           <Float64 name="k" valueReference="4" causality="parameter" variability="continuous" start="1"/>
+           <Float64 name="y" valueReference="5" causality="output" initial="calculated" start="2"/>
+           <Float64 name="l" valueReference="6" causality="local" unit="furlong"/>
+           <UInt64 name="s" valueReference="7" causality="structuralParameter" variability="discrete" start="1"/>
+           <UInt64 name="z" valueReference="8" causality="structuralParameter" variability="fixed"/>"#,
+        r#"<Output valueReference="1"/><Output valueReference="5"/>"#,
+    );
+    let expected = [
+        "variable `n`: Int32 variables are never continuous (FMI 3.0, 2.4.7); read as discrete",
+        "variable `u`: causality=\"input\" with variability=\"continuous\", initial=\"exact\" needs a start value (FMI 3.0, 2.4.7)",
+        "variable `B`: causality=\"input\" with variability=\"continuous\", initial=\"exact\" needs a start value",
+        "variable `k`: causality=\"parameter\" with variability=\"continuous\" is not allowed (FMI 3.0, 2.4.7: parameters are fixed or tunable",
+        "variable `y`: a start value is not allowed with causality=\"output\" with variability=\"continuous\", initial=\"calculated\" (FMI 3.0, 2.4.7)",
+        "variable `l`: unit `furlong` is not defined in UnitDefinitions",
+        "variable `s`: causality=\"structuralParameter\" with variability=\"discrete\" is not allowed (FMI 3.0, 2.4.7: structural parameters are fixed or tunable",
+        "variable `z`: causality=\"structuralParameter\" with variability=\"fixed\", initial=\"exact\" needs a start value",
+    ];
+    for e in expected {
+        assert_eq!(
+            found.iter().filter(|f| f.starts_with(e)).count(),
+            1,
+            "{e}\nin {found:#?}"
+        );
+    }
+    assert_eq!(found.len(), expected.len(), "{found:#?}");
+    // FMI 3.0 asks for exactly one independent variable: none is a warning, two are refused.
+    let none = parse(
+        r#"<Float64 name="y" valueReference="1" causality="output"/>"#,
+        "",
+    )
+    .unwrap();
+    assert!(
+        none.violations.iter().any(|v| v.to_string().starts_with(
+            "no variable has causality=\"independent\"; FMI 3.0 requires exactly one"
+        )),
+        "{:#?}",
+        none.violations
+    );
+    let two = refused(
+        &format!(r#"{time}<Float64 name="t2" valueReference="1" causality="independent"/>"#),
+        "",
+    );
+    assert!(
+        two.contains("breaks FMI 3.0 rules and cannot be read soundly")
+            && two.contains(
+                "2 variables have causality=\"independent\"; at most one may (FMI 3.0, 2.4.7)"
+            ),
+        "{two}"
     );
 }
