@@ -142,6 +142,28 @@ def test_a_system_binding_sizes_the_arrays_and_connections_use_the_new_elements(
         assert b3 == pytest.approx(k3 * k3 * u3 * h * h * j * (j - 1) / 2, rel=1e-12, abs=1e-15)
 
 
+def test_an_ssp2_array_parameter_sets_the_resized_array_whole(cosim, resizable, tmp_path):
+    """SSP 2.0 binds an array with one list, row-major: n = 3 and k, u given as lists in an SSP 2.0
+    system give the CSV of the same values set element by element with --set."""
+    k, u = "0.5 -1.25 3.0", "2.0 0.125 -0.75"
+    ssd = write_ssd(tmp_path / "lists.ssd", [("Resizable", resizable, None, {
+        "n": ("UInt64", 3), "scale": ("Float64", 2.0), "k": ("Float64", k), "u": ("Float64", u)})])
+    ssd.write_text(ssd.read_text().replace('version="1.0"', 'version="2.0"'))
+    from_ssp = run(cosim, ssd, tmp_path / "ssp.csv", "--record", "Resizable.y[1],Resizable.y[2],Resizable.y[3]")
+    sets = ["--set", "n=3", "--set", "scale=2"]
+    for name, values in (("k", k), ("u", u)):
+        sets += [a for i, v in enumerate(values.split(), 1) for a in ("--set", f"{name}[{i}]={v}")]
+    from_set = run(cosim, resizable, tmp_path / "set.csv", *sets)
+    assert from_ssp[0] == ["time", "Resizable.y[1]", "Resizable.y[2]", "Resizable.y[3]"]
+    assert [r[:4] for r in from_set[1]] == from_ssp[1] and from_set[1][-1][3] != 0
+    short = write_ssd(tmp_path / "short.ssd", [("r", resizable, None, {"n": ("UInt64", 3), "k": ("Float64", "1 2")})])
+    short.write_text(short.read_text().replace('version="1.0"', 'version="2.0"'))
+    p = subprocess.run([cosim, "run", str(short), "--stop", "1"], capture_output=True, text=True)
+    assert p.returncode == 1
+    assert "parameter r.k (" in p.stderr and "the array k has 3 elements, and the parameter gives 2 value(s)" in p.stderr, \
+        p.stderr
+
+
 def test_a_resized_array_is_set_or_connected_whole_or_refused_by_name(cosim, resizable, tmp_path):
     """A resized array has no start values, so cosim cannot pass the elements it is not given:
     setting or connecting some elements only is refused, naming the element and the array."""

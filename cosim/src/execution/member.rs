@@ -109,6 +109,7 @@ impl Member {
             Value::Boolean(v) => s.set_boolean(&vr, &[i32::from(*v)], t),
             Value::String(v) => s.set_string(&vr, std::slice::from_ref(v), t),
             Value::Enumeration(e) => bail!("internal: enumeration {e} not resolved"),
+            Value::Array(_) => bail!("internal: array value {value} not set element by element"),
         }
     }
 

@@ -24,6 +24,9 @@ pub enum Value {
     String(String),
     /// An enumeration item by name (SSV) or by its number as text (command line).
     Enumeration(String),
+    /// An SSP 2.0 array parameter's values, row-major as FMI 3.0 orders an array's elements:
+    /// bound to an FMI 3.0 array, it sets each element.
+    Array(Vec<Value>),
 }
 
 impl std::fmt::Display for Value {
@@ -34,6 +37,10 @@ impl std::fmt::Display for Value {
             Value::Boolean(v) => write!(f, "{v}"),
             Value::String(v) => write!(f, "\"{v}\""),
             Value::Enumeration(v) => write!(f, "{v}"),
+            Value::Array(values) => {
+                let list: Vec<String> = values.iter().map(Value::to_string).collect();
+                write!(f, "[{}]", list.join(", "))
+            }
         }
     }
 }

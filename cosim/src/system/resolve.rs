@@ -594,6 +594,34 @@ fn component_bindings(
             continue;
         };
         let md = lookup.md(component)?;
+        if md.index_of(connector).is_none()
+            && let Some(elements) = array_named(md, connector)
+        {
+            let values = match &a.value {
+                Value::Array(values) => values.clone(),
+                one => vec![one.clone()],
+            };
+            if values.len() != elements.len() {
+                bail!(
+                    "parameter {component}.{connector} ({}): the array {connector} has {} elements, and the parameter gives {} value(s)",
+                    a.origin,
+                    elements.len(),
+                    values.len()
+                );
+            }
+            for (vi, value) in elements.into_iter().zip(values) {
+                let element = &md.variables[vi].name;
+                let value = in_unit(system, lookup, a, (component, element), value)?;
+                bindings.push(ranked(
+                    a,
+                    order,
+                    (component, element),
+                    value,
+                    a.origin.clone(),
+                ));
+            }
+            continue;
+        }
         if md.index_of(connector).is_none() {
             let why = match md.not_exchanged.iter().find(|(n, _)| n == connector) {
                 Some((_, why)) => format!("{connector} is {why}"),
@@ -602,17 +630,7 @@ fn component_bindings(
             unmatched.push(format!("{component}.{connector} ({}): {why}", a.origin));
             continue;
         }
-        let value = match (&a.unit, &a.value) {
-            (Some(u), Value::Real(r)) => {
-                let c = convert_or_warn(
-                    Some(u),
-                    endpoint_unit(system, lookup, component, connector)?.as_ref(),
-                    &format!("parameter {component}.{connector} ({})", a.origin),
-                )?;
-                Value::Real(c.map_or(*r, |c| c.apply(*r)))
-            }
-            _ => a.value.clone(),
-        };
+        let value = in_unit(system, lookup, a, (component, connector), a.value.clone())?;
         bindings.push(ranked(
             a,
             order,
@@ -622,6 +640,59 @@ fn component_bindings(
         ));
     }
     Ok(bindings)
+}
+
+/// A bound Real in the unit of the variable it is bound to, where the binding names a unit.
+fn in_unit(
+    system: &SystemStructure,
+    lookup: &Lookup,
+    a: &Assignment,
+    (component, variable): (&str, &str),
+    value: Value,
+) -> Result<Value> {
+    Ok(match (&a.unit, value) {
+        (Some(u), Value::Real(r)) => {
+            let c = convert_or_warn(
+                Some(u),
+                endpoint_unit(system, lookup, component, variable)?.as_ref(),
+                &format!("parameter {component}.{variable} ({})", a.origin),
+            )?;
+            Value::Real(c.map_or(r, |c| c.apply(r)))
+        }
+        (_, value) => value,
+    })
+}
+
+/// The elements of the FMI 3.0 array `name`, as variable indices in row-major order.
+fn array_named(md: &ModelDescription, name: &str) -> Option<Vec<usize>> {
+    let first = md.variables.iter().find(|v| {
+        v.name
+            .strip_prefix(name)
+            .is_some_and(|r| r.starts_with('['))
+            && md
+                .array_elements
+                .iter()
+                .any(|e| e.value_reference == v.value_reference)
+    })?;
+    let array = md
+        .array_elements
+        .iter()
+        .find(|e| e.value_reference == first.value_reference)?
+        .array;
+    let mut elements: Vec<(usize, usize)> = md
+        .array_elements
+        .iter()
+        .filter(|e| e.array == array)
+        .filter_map(|e| {
+            let vi = md
+                .variables
+                .iter()
+                .position(|v| v.value_reference == e.value_reference)?;
+            Some((e.index, vi))
+        })
+        .collect();
+    elements.sort_unstable();
+    Some(elements.into_iter().map(|(_, vi)| vi).collect())
 }
 
 /// One start value per variable: the lowest level wins, then the latest binding; in binding

@@ -159,10 +159,17 @@ pub(super) fn transform(node: Node, what: &str) -> Result<Transform> {
     Ok(found)
 }
 
-/// Apply a transformation to a parameter value (mapping entries act on values once).
+/// Apply a transformation to a parameter value (mapping entries act on values once; on an
+/// array's, on each).
 pub(super) fn apply(t: &Transform, value: Value, what: &str) -> Result<Value> {
     Ok(match (t, value) {
         (Transform::None, v) => v,
+        (t, Value::Array(values)) => Value::Array(
+            values
+                .into_iter()
+                .map(|v| apply(t, v, what))
+                .collect::<Result<_>>()?,
+        ),
         (Transform::Linear(l), Value::Real(v)) => Value::Real(l.apply(v)),
         (Transform::Linear(l), Value::Integer(v)) => Value::Real(l.apply(v as f64)),
         (Transform::BooleanMap(m), Value::Boolean(b)) => {
@@ -190,8 +197,46 @@ fn parameter_value(p: Node, units: &[Unit], what: &str) -> Result<(Value, Option
         .find(|n| n.is_element() && n.tag_name().name() != "Annotations")
         .with_context(|| format!("{what} has no value element"))?;
     let tag = typed.tag_name().name();
+    if tag == "Binary" {
+        bail!(
+            "{what}: parameter type <Binary> cannot be mapped: cosim sets Binary values from --set or String values"
+        );
+    }
+    let listed: Vec<&str> = elements(typed, "Value")
+        .map(|v| required(v, "value", &format!("{what}: a <{tag}><Value>")))
+        .collect::<Result<_>>()?;
+    if !listed.is_empty() {
+        if typed.attribute("value").is_some() {
+            bail!(
+                "{what}: <{tag}> has both a value attribute and <Value> elements (SSP 2.0 allows one)"
+            );
+        }
+        let values = match tag {
+            "String" => listed
+                .iter()
+                .map(|t| Value::String(t.to_string()))
+                .collect(),
+            "Enumeration" => listed
+                .iter()
+                .map(|t| Value::Enumeration(t.to_string()))
+                .collect(),
+            other => bail!(
+                "{what}: <Value> elements in <{other}> (SSP 2.0 has them in String, Enumeration and Binary only; numbers and Booleans are one list in `value`)"
+            ),
+        };
+        return Ok((one_or_array(values, p, what)?, None));
+    }
     let text = required(typed, "value", &format!("{what}: <{tag}>"))?;
     let mut unit = None;
+    // SSP 2.0 writes an array parameter's numbers and Booleans as one list, row-major.
+    let items: Vec<&str> = text.split_whitespace().collect();
+    let each = |parse: &dyn Fn(&str) -> Result<Value>| -> Result<Value> {
+        let values = items.iter().map(|t| parse(t)).collect::<Result<Vec<_>>>()?;
+        if values.is_empty() {
+            bail!("{what}: <{tag} value=\"\"> holds no value");
+        }
+        one_or_array(values, p, what)
+    };
     let value = match tag {
         "Real" | "Float64" | "Float32" => {
             only_attributes(typed, &["value", "unit"], what)?;
@@ -201,22 +246,47 @@ fn parameter_value(p: Node, units: &[Unit], what: &str) -> Result<(Value, Option
                     base: None,
                 }));
             }
-            Value::Real(real(text, what)?)
+            each(&|t| Ok(Value::Real(real(t, what)?)))?
         }
         "Integer" | "Int8" | "UInt8" | "Int16" | "UInt16" | "Int32" | "Int64" | "UInt32"
-        | "UInt64" => Value::Integer(integer(text, tag, what)?),
-        "Boolean" => Value::Boolean(boolean(text, what)?),
+        | "UInt64" => each(&|t| Ok(Value::Integer(integer(t, tag, what)?)))?,
+        "Boolean" => each(&|t| Ok(Value::Boolean(boolean(t, what)?)))?,
         "String" => Value::String(text.to_string()),
         // The item name; `name` (the enumeration type) is checked against the FMU later.
         "Enumeration" => Value::Enumeration(text.to_string()),
-        "Binary" => bail!(
-            "{what}: parameter type <Binary> cannot be mapped: cosim sets Binary values from --set or String values"
-        ),
         other => bail!(
             "{what}: parameter type <{other}> is not supported (Real, Integer, Boolean, String, Enumeration; SSP 2.0: Float64, Float32, Int8 to Int64, UInt8 to UInt64)"
         ),
     };
     Ok((value, unit))
+}
+
+/// One value, or an array's values; an array's `<ssc:Dimension size>` elements must hold as many.
+fn one_or_array(mut values: Vec<Value>, parameter: Node, what: &str) -> Result<Value> {
+    let dimensions: Vec<Node> = elements(parameter, "Dimension").collect();
+    if !dimensions.is_empty() {
+        let mut size: u64 = 1;
+        for d in &dimensions {
+            let s = required(*d, "size", &format!("{what}: a <Dimension>"))?;
+            size *= s
+                .trim()
+                .parse::<u64>()
+                .ok()
+                .with_context(|| format!("{what}: <Dimension size=\"{s}\"> is not a size"))?;
+        }
+        if size != values.len() as u64 {
+            bail!(
+                "{what}: its <Dimension> elements make {size} elements, and it gives {} values",
+                values.len()
+            );
+        }
+        return Ok(Value::Array(values));
+    }
+    Ok(if values.len() == 1 {
+        values.remove(0)
+    } else {
+        Value::Array(values)
+    })
 }
 
 /// An `ssv:ParameterSet` root: (name, value, unit) in file order.

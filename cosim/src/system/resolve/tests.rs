@@ -193,3 +193,55 @@ fn clock_connectors_are_checked_against_the_fmus_clocks_and_clocks_carry_no_valu
         "{e}"
     );
 }
+
+#[test]
+fn an_array_parameter_sets_each_element_row_major() {
+    let fmi3 = ModelDescription::parse(
+        r#"<fmiModelDescription fmiVersion="3.0" modelName="M" instantiationToken="t">
+          <CoSimulation modelIdentifier="M"/>
+          <UnitDefinitions><Unit name="m"><BaseUnit m="1"/></Unit><Unit name="mm"><BaseUnit m="1" factor="0.001"/></Unit></UnitDefinitions>
+          <ModelVariables>
+            <Float64 name="time" valueReference="0" causality="independent"/>
+            <Float64 name="A" valueReference="1" causality="parameter" variability="fixed" unit="m" start="0 0 0 0 0 0">
+              <Dimension start="2"/><Dimension start="3"/></Float64>
+            <Int32 name="k" valueReference="2" causality="parameter" variability="fixed" start="0"/>
+          </ModelVariables>
+        </fmiModelDescription>"#,
+    )
+    .unwrap();
+    let bound = |parameters: &str| {
+        let s = system(&format!(
+            r#"<ssd:System name="S"><ssd:Elements><ssd:Component name="a" source="A.fmu"><ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="2.0" name="p"><ssv:Parameters>{parameters}</ssv:Parameters><ssv:Units><ssv:Unit name="mm"><ssv:BaseUnit m="1" factor="0.001"/></ssv:Unit></ssv:Units></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings></ssd:Component></ssd:Elements></ssd:System>"#
+        ));
+        resolve(&s, &[&fmi3]).map_err(|e| format!("{e:#}"))
+    };
+    let r = bound(
+        r#"<ssv:Parameter name="A"><ssv:Float64 value="1 2 3 4 5 6" unit="mm"/></ssv:Parameter>"#,
+    )
+    .unwrap();
+    let starts: Vec<(String, Value)> = r
+        .starts
+        .iter()
+        .map(|s| (s.variable.clone(), s.value.clone()))
+        .collect();
+    let expected: Vec<(String, Value)> =
+        ["A[1,1]", "A[1,2]", "A[1,3]", "A[2,1]", "A[2,2]", "A[2,3]"]
+            .iter()
+            .zip(1..)
+            .map(|(n, v)| (n.to_string(), Value::Real(f64::from(v) * 0.001)))
+            .collect();
+    assert_eq!(starts, expected, "row-major, each in the variable's unit");
+    let short =
+        bound(r#"<ssv:Parameter name="A"><ssv:Float64 value="1 2"/></ssv:Parameter>"#).unwrap_err();
+    assert!(
+        short.contains("parameter a.A (")
+            && short.contains("the array A has 6 elements, and the parameter gives 2 value(s)"),
+        "{short}"
+    );
+    let scalar =
+        bound(r#"<ssv:Parameter name="k"><ssv:Int32 value="1 2"/></ssv:Parameter>"#).unwrap_err();
+    assert!(
+        scalar.contains("k is Integer, the value [1, 2] does not fit"),
+        "{scalar}"
+    );
+}

@@ -337,6 +337,55 @@ fn ssp2_reads_fmi3_connector_and_parameter_types_and_clock_connectors() {
 }
 
 #[test]
+fn ssp2_array_parameters_are_read_row_major() {
+    use super::super::Value::{Array, Boolean, Enumeration, Integer, Real, String as Text};
+    let text = ssd2(&component_with(
+        "",
+        r#"<ssv:Parameter name="A"><ssv:Float64 value="1 2.5 -3 4"/><ssc:Dimension size="2"/><ssc:Dimension size="2"/></ssv:Parameter>
+           <ssv:Parameter name="n"><ssv:Int32 value="7 8"/></ssv:Parameter>
+           <ssv:Parameter name="b"><ssv:Boolean value="true 0"/></ssv:Parameter>
+           <ssv:Parameter name="s"><ssv:String><ssv:Value value="x y"/><ssv:Value value="z"/></ssv:String></ssv:Parameter>
+           <ssv:Parameter name="e"><ssv:Enumeration><ssv:Value value="Option 2"/></ssv:Enumeration></ssv:Parameter>
+           <ssv:Parameter name="one"><ssv:Float64 value="5"/><ssc:Dimension size="1"/></ssv:Parameter>"#,
+    ));
+    let s = parse(&text, Path::new("/base"), None).unwrap();
+    let values: Vec<_> = s.assignments.iter().map(|a| a.value.clone()).collect();
+    assert_eq!(
+        values,
+        [
+            Array(vec![Real(1.0), Real(2.5), Real(-3.0), Real(4.0)]),
+            Array(vec![Integer(7), Integer(8)]),
+            Array(vec![Boolean(true), Boolean(false)]),
+            Array(vec![Text("x y".into()), Text("z".into())]),
+            Enumeration("Option 2".into()),
+            Array(vec![Real(5.0)]),
+        ]
+    );
+    assert_eq!(values[0].to_string(), "[1, 2.5, -3, 4]");
+    for (parameter, message) in [
+        (
+            r#"<ssv:Parameter name="A"><ssv:Float64 value="1 2 3"/><ssc:Dimension size="2"/><ssc:Dimension size="2"/></ssv:Parameter>"#,
+            "parameter A: its <Dimension> elements make 4 elements, and it gives 3 values",
+        ),
+        (
+            r#"<ssv:Parameter name="s"><ssv:String value="a"><ssv:Value value="b"/></ssv:String></ssv:Parameter>"#,
+            "parameter s: <String> has both a value attribute and <Value> elements",
+        ),
+        (
+            r#"<ssv:Parameter name="k"><ssv:Float64 value="1 x"/></ssv:Parameter>"#,
+            "parameter k: `x` is not a number",
+        ),
+        (
+            r#"<ssv:Parameter name="k"><ssv:Float64 value=" "/></ssv:Parameter>"#,
+            "parameter k: <Float64 value=\"\"> holds no value",
+        ),
+    ] {
+        let e = parse_err(&ssd2(&component_with("", parameter)));
+        assert!(e.contains(message), "{e}\nexpected: {message}");
+    }
+}
+
+#[test]
 fn ssp2_refuses_what_it_cannot_map_by_name() {
     let cases = [
         (
