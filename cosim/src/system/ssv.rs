@@ -268,11 +268,13 @@ fn one_or_array(mut values: Vec<Value>, parameter: Node, what: &str) -> Result<V
         let mut size: u64 = 1;
         for d in &dimensions {
             let s = required(*d, "size", &format!("{what}: a <Dimension>"))?;
-            size *= s
+            let n = s
                 .trim()
                 .parse::<u64>()
                 .ok()
                 .with_context(|| format!("{what}: <Dimension size=\"{s}\"> is not a size"))?;
+            // Saturated: a product past u64 is a length mismatch, never an overflow.
+            size = size.saturating_mul(n);
         }
         if size != values.len() as u64 {
             bail!(
