@@ -196,7 +196,18 @@ pub(super) fn parse(root: Node, sizes: &HashMap<String, u64>) -> Result<ModelDes
         let types = (&enumerations[..], &declared, &clocks[..]);
         match scalar(r, (&read, &by_vr), types, sizes)? {
             Ok((v, Some((dims, resized)))) => {
-                let len: u64 = dims.iter().product();
+                // Each element takes a value reference of its own: an array past what is left
+                // is refused before any is made.
+                let len = dims
+                    .iter()
+                    .try_fold(1u64, |a, &d| a.checked_mul(d))
+                    .filter(|&len| next_vr + len <= u64::from(u32::MAX) + 1)
+                    .with_context(|| {
+                        format!(
+                            "variable {}: an array of dimensions {dims:?} has more elements than value references are left (2^32 in all)",
+                            r.name
+                        )
+                    })?;
                 let starts: Vec<&str> = match &v.start {
                     Some(s) if !resized => s.split_whitespace().collect(),
                     _ => Vec::new(),

@@ -286,7 +286,17 @@ fn model_exchange_states_come_from_continuous_state_derivatives() {
 #[test]
 fn what_has_no_sound_reading_is_refused_by_name() {
     let out = r#"<Float64 name="y" valueReference="1" causality="output"/>"#;
-    let cases: [(&str, &str, &str); 10] = [
+    let cases: [(&str, &str, &str); 12] = [
+        (
+            r#"<Float64 name="big" valueReference="1"><Dimension start="4294967296"/><Dimension start="4294967296"/></Float64>"#,
+            "",
+            "variable big: an array of dimensions [4294967296, 4294967296] has more elements than value references are left",
+        ),
+        (
+            r#"<Float64 name="big" valueReference="1"><Dimension start="4294967295"/></Float64>"#,
+            "",
+            "variable big: an array of dimensions [4294967295] has more elements",
+        ),
         (
             r#"<Float128 name="q" valueReference="1"/>"#,
             "",
