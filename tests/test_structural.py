@@ -210,3 +210,4 @@ def test_inspect_lists_structural_parameters_and_the_shapes_they_set(cosim, resi
     assert "| scale | Float64 | structuralParameter | fixed |" in p.stdout
     assert "| y[2] | Float64 | output |" in p.stdout
     assert "Structural parameters that size arrays" in p.stdout and "\n- n: 2\n" in p.stdout
+    assert "\n- k: 2 (k[1] ... k[2])\n- u: 2 (u[1] ... u[2])\n- y: 2 (y[1] ... y[2])\n" in p.stdout, p.stdout

@@ -494,6 +494,14 @@ def test_fmi2_fmi3_fmi2_feedthrough_chain_carries_every_exchanged_type(cosim, tm
     assert float(last["b.Float64_discrete_output"]) == -3.5
 
 
+def test_inspect_shows_statespace_array_shapes_and_the_parameters_that_size_them(cosim):
+    fmu = thirdparty("reference-fmus-3/StateSpace.fmu")
+    text = subprocess.run([cosim, "inspect", fmu], capture_output=True, text=True, check=True).stdout
+    assert "\n- A: 3 x 3 (A[1,1] ... A[3,3])\n" in text and "\n- y: 3 (y[1] ... y[3])\n" in text, text
+    assert "| n | UInt64 | structuralParameter | tunable |" in text
+    assert "Structural parameters that size arrays" in text and "\n- n: 3\n" in text
+
+
 def test_array_elements_are_set_and_recorded_as_fmpy_sets_the_arrays(cosim, tmp_path):
     """StateSpace's arrays (sized by its structural parameters' start values): elements set with
     --set VAR[i,j] and recorded with --record (commas inside brackets do not separate) give what FMPy

@@ -125,6 +125,16 @@ pub fn describe_fmu(md: &ModelDescription) -> String {
             cell(v.description.as_deref().unwrap_or(""))
         );
     }
+    let arrays = array_shapes(md);
+    if !arrays.is_empty() {
+        let _ = writeln!(
+            out,
+            "\nArrays (exchanged element by element, one CSV column each, row-major):"
+        );
+        for (array, first, last, shape) in arrays {
+            let _ = writeln!(out, "- {}: {shape} ({first} ... {last})", cell(array));
+        }
+    }
     if !md.clocks.is_empty() {
         let _ = writeln!(out, "\nClocks:");
         for c in &md.clocks {
@@ -169,6 +179,33 @@ pub fn describe_fmu(md: &ModelDescription) -> String {
         for (name, why) in &md.not_exchanged {
             let _ = writeln!(out, "- {}: {why}", cell(name));
         }
+    }
+    out
+}
+
+/// Each FMI 3.0 array as (name, first element, last element, shape `2 x 3`), in the order of the
+/// variables; the last element's indices are the array's dimensions.
+fn array_shapes(md: &ModelDescription) -> Vec<(&str, &str, &str, String)> {
+    let name_of = |vr: u32| {
+        md.variables
+            .iter()
+            .find(|v| v.value_reference == vr)
+            .map(|v| v.name.as_str())
+    };
+    let mut out = Vec::new();
+    for e in md.array_elements.iter().filter(|e| e.index == 0) {
+        let last_vr = md
+            .array_elements
+            .iter()
+            .find(|x| x.array == e.array && x.index + 1 == x.len)
+            .map(|x| x.value_reference);
+        let (Some(first), Some(last)) = (name_of(e.value_reference), last_vr.and_then(name_of))
+        else {
+            continue;
+        };
+        let (array, indices) = last.split_once('[').unwrap_or((last, ""));
+        let shape = indices.trim_end_matches(']').replace(',', " x ");
+        out.push((array, first, last, shape));
     }
     out
 }
