@@ -68,7 +68,7 @@ pub(super) fn load_members(system: &SystemStructure, options: &Options) -> Resul
 /// give the structural parameters that size `md`'s arrays, where they differ from the sizes it
 /// was read at: its description is read again with them. A value that reaches a structural
 /// parameter another way (through a system connector) is checked against the sizes later
-/// (`check_sizes`).
+/// (`check_starts`).
 fn resized_by(
     system: &SystemStructure,
     options: &Options,
@@ -100,7 +100,7 @@ fn resized_by(
         };
         let what = format!("parameter {c}.{connector} ({})", a.origin);
         let size = size_of(v, &a.value, &what)?;
-        let rank = (a.level, usize::MAX - order);
+        let rank = resolve::precedence(a.level, order);
         match chosen.get(connector.as_str()) {
             Some((r, _)) if *r <= rank => {}
             _ => {

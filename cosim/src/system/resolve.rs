@@ -695,6 +695,12 @@ fn array_named(md: &ModelDescription, name: &str) -> Option<Vec<usize>> {
     Some(elements.into_iter().map(|(_, vi)| vi).collect())
 }
 
+/// Which of two bindings of one variable wins: the smaller key, the lowest level (the root
+/// system's is 0), then the latest in document order.
+pub fn precedence(level: usize, order: usize) -> (usize, usize) {
+    (level, usize::MAX - order)
+}
+
 /// One start value per variable: the lowest level wins, then the latest binding; in binding
 /// order, each checked settable and coerced to the variable's type.
 fn choose_starts(lookup: &Lookup, ranked: Vec<Ranked>) -> Result<Vec<Start>> {
@@ -702,7 +708,7 @@ fn choose_starts(lookup: &Lookup, ranked: Vec<Ranked>) -> Result<Vec<Start>> {
     for (level, order, s) in ranked {
         let key = (s.component.clone(), s.variable.clone());
         match chosen.get(&key) {
-            Some((l, o, _)) if (*l, usize::MAX - *o) <= (level, usize::MAX - order) => {}
+            Some((l, o, _)) if precedence(*l, *o) <= precedence(level, order) => {}
             _ => {
                 chosen.insert(key, (level, order, s));
             }

@@ -4,9 +4,11 @@
 //! as Real; Int8 to Int64 and UInt8 to UInt64 as Integer, which is 64-bit signed (a UInt64 value
 //! above 2^63 - 1 is refused by name when read or set); Enumeration; Boolean; String; Binary as
 //! hexadecimal text), clocked ones with the clocks they tick with; arrays element by element;
-//! clocks are listed apart (`clocks`). What cosim does not exchange yet (some arrays, structural
-//! parameters) is listed in `not_exchanged` with the reason, never dropped in silence. Value references are
-//! unique across all types in FMI 3.0 and are checked to be.
+//! clocks are listed apart (`clocks`). Arrays sized by structural parameters take the sizes
+//! `parse` is given for them, else their start values. What cosim does not exchange yet (clocked,
+//! String and Binary arrays, arrays whose size has no value) is listed in `not_exchanged` with the
+//! reason, never dropped in silence. Value references are unique across all types in FMI 3.0 and
+//! are checked to be.
 
 use super::{
     Causality, EnumerationType, FmiVersion, ModelDescription, ScalarVariable, VarType, Variability,
@@ -214,12 +216,8 @@ pub(super) fn parse(root: Node, sizes: &HashMap<String, u64>) -> Result<ModelDes
                 };
                 let mut indices = Vec::new();
                 for flat in 0..len {
-                    let vr = u32::try_from(next_vr).ok().with_context(|| {
-                        format!(
-                            "variable {}: no value references are left for its elements",
-                            r.name
-                        )
-                    })?;
+                    // In range: `len` was checked against the value references left.
+                    let vr = next_vr as u32;
                     next_vr += 1;
                     indices.push(variables.len());
                     array_elements.push(ArrayElement {
@@ -477,17 +475,15 @@ fn scalar(
                 )));
             }
             None => {
-                let unsized_by: Vec<&String> =
-                    dims.iter().filter_map(|d| d.as_ref().err()).collect();
+                let unsized_by: Vec<&str> = dims
+                    .iter()
+                    .filter_map(|d| d.as_ref().err().map(String::as_str))
+                    .collect();
                 return Ok(Err(format!(
                     "an array ({} [{}]) sized by a structural parameter without a value (give {} one: --set or a parameter binding)",
                     r.ty.name(),
                     described.join(", "),
-                    unsized_by
-                        .iter()
-                        .map(|n| n.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
+                    unsized_by.join(", ")
                 )));
             }
         }
