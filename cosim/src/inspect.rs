@@ -282,6 +282,15 @@ fn describe_system(path: &Path, interfaces: &[(String, Choice)]) -> Result<Strin
             }
         );
     }
+    if !resolved.clock_links.is_empty() {
+        let _ = writeln!(
+            out,
+            "\nclock connections (the input clock ticks where the output clock does):"
+        );
+        for k in &resolved.clock_links {
+            let _ = writeln!(out, "  {}", k.label());
+        }
+    }
     let _ = writeln!(out, "\nstart values:");
     for s in &resolved.starts {
         let _ = writeln!(

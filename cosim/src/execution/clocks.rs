@@ -1,10 +1,10 @@
-//! The time-based input clocks of one FMI 3.0 Model Exchange instance, which `cosim` activates at
-//! their ticks, and the clocked variables around them. A clocked variable can be set or read only
-//! while one of its clocks ticks (FMI 3.0, 2.2.9): between ticks its inputs are not passed on (the
-//! next tick's exchange sets them) and its outputs read as they were at their last tick (sample and
-//! hold). The execution makes every tick a point where the whole system exchanges its values
-//! (`Slave::next_tick`), so that a sampled-data controller sees the plant at its own sample times
-//! whatever the communication step.
+//! The clocks of one FMI 3.0 instance (Model Exchange, or Co-Simulation in Event Mode) and the
+//! clocked variables around them. `cosim` activates the time-based input clocks at their ticks and
+//! a triggered input clock when the output clock of another FMU that the system connects to it
+//! ticks; it reads the output clocks (`fmi3GetClock`) at every event of the FMU. The execution
+//! makes every tick a point where the whole system exchanges its values (`Slave::next_tick`, and
+//! `waiting_at` for an output clock that ticks inside a step), so that a sampled-data controller
+//! sees the plant at its own sample times whatever the communication step.
 
 use super::fmu_calls::{Interval, ModelExchangeCalls};
 use crate::system::model_description::{Causality, ClockTiming, ModelDescription, VarType};
@@ -28,9 +28,23 @@ struct InputClock {
     base: f64,
     k: u64,
     next: Option<f64>,
+    /// A triggered clock whose source ticked: due at the exchange point now.
+    triggered: bool,
 }
 
 impl InputClock {
+    fn new(vr: u32, timing: ClockTiming) -> InputClock {
+        InputClock {
+            vr,
+            timing,
+            interval: None,
+            base: 0.0,
+            k: 0,
+            next: None,
+            triggered: false,
+        }
+    }
+
     fn schedule_periodic(&mut self, base: f64, interval: f64) {
         self.interval = Some(interval);
         self.base = base;
@@ -39,11 +53,12 @@ impl InputClock {
     }
 
     fn is_due(&self, t: f64) -> bool {
-        self.next.is_some_and(|n| same_time(n, t) || n < t)
+        self.triggered || self.next.is_some_and(|n| same_time(n, t) || n < t)
     }
 
     /// After a tick at `t`: the next one, as far as the master knows it.
     fn ticked(&mut self, t: f64) {
+        self.triggered = false;
         match (self.timing, self.interval) {
             (ClockTiming::Countdown, _) | (_, None) => self.next = None,
             (_, Some(interval)) => {
@@ -61,14 +76,23 @@ impl InputClock {
 enum Phase {
     /// Instantiated or in Initialization Mode: clocked variables pass as any other.
     Initializing,
-    /// These clocks tick now (Event Mode): clocked variables pass.
+    /// These clocks (input and output) tick now (Event Mode): their clocked variables pass.
     Ticking(Vec<u32>),
     /// No clock ticks: clocked inputs are held back, clocked outputs read as last ticked.
     Between,
 }
 
-pub(super) struct InputClocks {
+pub(super) struct Clocks {
     clocks: Vec<InputClock>,
+    /// Output clocks, read at every event of the FMU.
+    outputs: Vec<u32>,
+    /// The output clocks the system connects to other FMUs' input clocks.
+    linked: Vec<u32>,
+    /// Linked output clocks that ticked, not yet taken by the execution.
+    output_ticks: Vec<u32>,
+    /// The FMU waits in Event Mode at this time for the exchange of its linked output clocks'
+    /// ticks (the event's update comes after it).
+    waiting: Option<f64>,
     /// Clocked inputs: value reference -> the clocks it ticks with.
     clocked_inputs: HashMap<u32, Vec<u32>>,
     /// Clocked outputs: value reference -> (bus class, the clocks it ticks with).
@@ -77,30 +101,35 @@ pub(super) struct InputClocks {
     held_integer: HashMap<u32, i64>,
     held_string: HashMap<u32, String>,
     phase: Phase,
+    /// Out of Initialization Mode: ticks are scheduled.
+    started: bool,
 }
 
-impl InputClocks {
-    /// The time-based input clocks of `md`, or `None` where it has none.
-    pub(super) fn of(md: &ModelDescription) -> Option<InputClocks> {
+impl Clocks {
+    /// The input and output clocks of `md`, or `None` where it has none.
+    pub(super) fn of(md: &ModelDescription) -> Option<Clocks> {
         let clocks: Vec<InputClock> = md
             .clocks
             .iter()
-            .filter(|c| c.causality == Causality::Input && c.timing.is_time_based())
-            .map(|c| InputClock {
-                vr: c.value_reference,
-                timing: c.timing,
-                interval: None,
-                base: 0.0,
-                k: 0,
-                next: None,
-            })
+            .filter(|c| c.causality == Causality::Input)
+            .map(|c| InputClock::new(c.value_reference, c.timing))
             .collect();
-        if clocks.is_empty() {
+        let outputs: Vec<u32> = md
+            .clocks
+            .iter()
+            .filter(|c| c.causality == Causality::Output)
+            .map(|c| c.value_reference)
+            .collect();
+        if clocks.is_empty() && outputs.is_empty() {
             return None;
         }
         let clocked = md.variables.iter().filter(|v| !v.clocks.is_empty());
-        Some(InputClocks {
+        Some(Clocks {
             clocks,
+            outputs,
+            linked: Vec::new(),
+            output_ticks: Vec::new(),
+            waiting: None,
             clocked_inputs: clocked
                 .clone()
                 .filter(|v| v.causality == Causality::Input)
@@ -114,7 +143,44 @@ impl InputClocks {
             held_integer: HashMap::new(),
             held_string: HashMap::new(),
             phase: Phase::Initializing,
+            started: false,
         })
+    }
+
+    /// The system connects output clock `vr` to another FMU's input clock: a tick of it stops the
+    /// FMU where it ticks, for the exchange. False where `vr` is none of its output clocks.
+    pub(super) fn link_output(&mut self, vr: u32) -> bool {
+        let known = self.outputs.contains(&vr);
+        if known && !self.linked.contains(&vr) {
+            self.linked.push(vr);
+        }
+        known
+    }
+
+    /// Input clock `vr` ticks at this exchange point (its source ticked). False where `vr` is
+    /// none of its triggered input clocks.
+    pub(super) fn trigger(&mut self, vr: u32) -> bool {
+        match self
+            .clocks
+            .iter_mut()
+            .find(|c| c.vr == vr && c.timing == ClockTiming::Triggered)
+        {
+            Some(c) => {
+                c.triggered = true;
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// The linked output clocks that ticked since the last call, appended to `into`.
+    pub(super) fn take_output_ticks(&mut self, into: &mut Vec<u32>) {
+        into.append(&mut self.output_ticks);
+    }
+
+    /// Where the FMU waits in Event Mode for the exchange of an output clock's tick.
+    pub(super) fn waiting_at(&self) -> Option<f64> {
+        self.waiting
     }
 
     /// Does every variable pass to the FMU now (Initialization Mode)?
@@ -161,9 +227,9 @@ impl InputClocks {
             .then(|| self.held_string.get(&vr).cloned().unwrap_or_default())
     }
 
-    /// The earliest time a clock ticks next, once initialized.
+    /// The earliest time a time-based input clock ticks next, once initialized.
     pub(super) fn next_tick(&self) -> Option<f64> {
-        if self.phase == Phase::Initializing {
+        if !self.started {
             return None;
         }
         self.clocks
@@ -196,13 +262,21 @@ impl InputClocks {
                 ClockTiming::Triggered => c.next = None,
             }
         }
-        let all: Vec<u32> = self.clocks.iter().map(|c| c.vr).collect();
+        let all: Vec<u32> = self
+            .clocks
+            .iter()
+            .map(|c| c.vr)
+            .chain(self.outputs.iter().copied())
+            .collect();
         self.read_outputs(fmu, &all, t0)
     }
 
     /// Initialization is over: from here on clocked variables pass only at ticks.
     pub(super) fn initialized(&mut self) {
-        self.phase = Phase::Between;
+        self.started = true;
+        if self.phase == Phase::Initializing {
+            self.phase = Phase::Between;
+        }
     }
 
     /// Are clocks active now (Event Mode, between their activation and the update)?
@@ -210,12 +284,20 @@ impl InputClocks {
         matches!(self.phase, Phase::Ticking(_))
     }
 
-    /// Does a clock tick at `t` (or did one fall due before it)?
+    /// Does an input clock tick at `t` (or did one fall due before it)?
     pub(super) fn any_due(&self, t: f64) -> bool {
-        self.phase != Phase::Initializing && self.clocks.iter().any(|c| c.is_due(t))
+        self.started && self.clocks.iter().any(|c| c.is_due(t))
     }
 
-    /// In Event Mode at `t`: activate the clocks due now. Returns whether any is.
+    fn now_ticking(&mut self, vrs: &[u32]) {
+        match &mut self.phase {
+            Phase::Ticking(due) => due.extend_from_slice(vrs),
+            _ => self.phase = Phase::Ticking(vrs.to_vec()),
+        }
+    }
+
+    /// In Event Mode at `t`: activate the input clocks due now (those not already active in
+    /// this event). Returns whether any is.
     pub(super) fn activate_due<F: ModelExchangeCalls>(
         &mut self,
         fmu: &mut F,
@@ -224,15 +306,49 @@ impl InputClocks {
         let due: Vec<u32> = self
             .clocks
             .iter()
-            .filter(|c| c.is_due(t))
+            .filter(|c| c.is_due(t) && !self.ticks_with(&[c.vr]))
             .map(|c| c.vr)
             .collect();
         if due.is_empty() {
             return Ok(false);
         }
         fmu.activate_clocks(&due, t)?;
-        self.phase = Phase::Ticking(due);
+        self.now_ticking(&due);
         Ok(true)
+    }
+
+    /// In Event Mode at `t`, before the update: which output clocks tick (their clocked outputs
+    /// read and held). Returns whether a linked one does: then the FMU waits in Event Mode for
+    /// the exchange (the execution takes the ticks and triggers the input clocks they feed).
+    pub(super) fn read_output_clocks<F: ModelExchangeCalls>(
+        &mut self,
+        fmu: &mut F,
+        t: f64,
+    ) -> Result<bool> {
+        if self.outputs.is_empty() {
+            return Ok(false);
+        }
+        let mut active = vec![false; self.outputs.len()];
+        fmu.ticking_output_clocks(&self.outputs, &mut active, t)?;
+        let ticked: Vec<u32> = self
+            .outputs
+            .iter()
+            .zip(&active)
+            .filter(|(_, a)| **a)
+            .map(|(vr, _)| *vr)
+            .collect();
+        if ticked.is_empty() {
+            return Ok(false);
+        }
+        self.now_ticking(&ticked);
+        self.read_outputs(fmu, &ticked, t)?;
+        let before = self.output_ticks.len();
+        self.output_ticks
+            .extend(ticked.iter().filter(|vr| self.linked.contains(vr)));
+        if self.output_ticks.len() > before {
+            self.waiting = Some(t);
+        }
+        Ok(self.output_ticks.len() > before)
     }
 
     /// The ticking clocks' inputs are set: their outputs read (before the update commits the tick
@@ -252,13 +368,17 @@ impl InputClocks {
     /// After the event iteration at `t` (still in Event Mode): the ticked clocks scheduled on,
     /// and what the FMU now says of the intervals it may change.
     pub(super) fn after_event<F: ModelExchangeCalls>(&mut self, fmu: &mut F, t: f64) -> Result<()> {
-        if self.phase == Phase::Initializing {
-            return Ok(());
-        }
+        self.waiting = None;
         let ticked = match std::mem::replace(&mut self.phase, Phase::Between) {
             Phase::Ticking(due) => due,
-            _ => Vec::new(),
+            other => {
+                self.phase = other;
+                Vec::new()
+            }
         };
+        if !self.started {
+            return Ok(());
+        }
         for c in &mut self.clocks {
             if ticked.contains(&c.vr) {
                 c.ticked(t);
@@ -323,95 +443,16 @@ impl InputClocks {
     /// Back to the instantiated state (after `fmi3Reset`).
     pub(super) fn reset(&mut self) {
         self.phase = Phase::Initializing;
+        self.started = false;
+        self.waiting = None;
+        self.output_ticks.clear();
         for c in &mut self.clocks {
             c.next = None;
             c.interval = None;
+            c.triggered = false;
         }
     }
 }
-
-/// Values of `vrs` while clocks do not tick: clocked outputs as held at their last tick, the
-/// others read.
-pub(super) fn get_held<T: Clone>(
-    vrs: &[u32],
-    out: &mut [T],
-    held: impl Fn(u32) -> Option<T>,
-    mut read: impl FnMut(&[u32], &mut [T]) -> Result<()>,
-) -> Result<()> {
-    for (vr, o) in vrs.iter().zip(out) {
-        match held(*vr) {
-            Some(v) => *o = v,
-            None => read(std::slice::from_ref(vr), std::slice::from_mut(o))?,
-        }
-    }
-    Ok(())
-}
-
-/// Values set between ticks: the clocked ones wait for the next tick's exchange, the others pass.
-pub(super) fn set_unclocked<T>(
-    vrs: &[u32],
-    values: &[T],
-    held: impl Fn(u32) -> bool,
-    mut write: impl FnMut(&[u32], &[T]) -> Result<()>,
-) -> Result<()> {
-    for (vr, v) in vrs.iter().zip(values) {
-        if !held(*vr) {
-            write(std::slice::from_ref(vr), std::slice::from_ref(v))?;
-        }
-    }
-    Ok(())
-}
-
-/// A slave's value functions over its `fmu` and `clocks: Option<InputClocks>` fields: clocked
-/// variables pass only while their clocks tick, the others (and all, without clocks or in
-/// Initialization Mode) straight through.
-macro_rules! clocked_values {
-    () => {
-        $crate::execution::clocks::clocked_values!(get get_real, f64, held_real);
-        $crate::execution::clocks::clocked_values!(get get_integer, i64, held_integer);
-        $crate::execution::clocks::clocked_values!(get get_boolean, i32, held_boolean);
-        $crate::execution::clocks::clocked_values!(get get_string, String, held_string);
-        $crate::execution::clocks::clocked_values!(set set_real, f64);
-        $crate::execution::clocks::clocked_values!(set set_integer, i64);
-        $crate::execution::clocks::clocked_values!(set set_boolean, i32);
-        $crate::execution::clocks::clocked_values!(set set_string, String);
-    };
-    (get $name:ident, $t:ty, $held:ident) => {
-        #[inline]
-        fn $name(&mut self, vrs: &[u32], out: &mut [$t], t: f64) -> anyhow::Result<()> {
-            match &self.clocks {
-                Some(c) if !c.all_pass() => {
-                    let fmu = &mut self.fmu;
-                    $crate::execution::clocks::get_held(
-                        vrs,
-                        out,
-                        |vr| c.$held(vr),
-                        |v, o| fmu.$name(v, o, t),
-                    )
-                }
-                _ => self.fmu.$name(vrs, out, t),
-            }
-        }
-    };
-    (set $name:ident, $t:ty) => {
-        #[inline]
-        fn $name(&mut self, vrs: &[u32], values: &[$t], t: f64) -> anyhow::Result<()> {
-            match &self.clocks {
-                Some(c) if !c.all_pass() => {
-                    let fmu = &mut self.fmu;
-                    $crate::execution::clocks::set_unclocked(
-                        vrs,
-                        values,
-                        |vr| c.holds_input(vr),
-                        |v, x| fmu.$name(v, x, t),
-                    )
-                }
-                _ => self.fmu.$name(vrs, values, t),
-            }
-        }
-    };
-}
-pub(super) use clocked_values;
 
 #[cfg(test)]
 mod tests {
@@ -419,14 +460,7 @@ mod tests {
 
     #[test]
     fn periodic_ticks_are_multiples_of_the_interval_not_sums() {
-        let mut c = InputClock {
-            vr: 1,
-            timing: ClockTiming::Fixed,
-            interval: None,
-            base: 0.0,
-            k: 0,
-            next: None,
-        };
+        let mut c = InputClock::new(1, ClockTiming::Fixed);
         c.schedule_periodic(0.0, 0.01);
         for _ in 0..1000 {
             let t = c.next.unwrap();
@@ -434,5 +468,31 @@ mod tests {
         }
         assert_eq!(c.next, Some(1000.0 * 0.01));
         assert!(same_time(0.1, 10.0 * 0.01) && !same_time(0.1, 0.1 + 1e-9));
+    }
+
+    #[test]
+    fn only_output_clocks_link_and_only_triggered_input_clocks_are_triggered() {
+        let md = ModelDescription::parse(
+            r#"<fmiModelDescription fmiVersion="3.0" modelName="R" instantiationToken="t">
+              <ModelExchange modelIdentifier="R"/><ModelVariables>
+              <Clock name="out" valueReference="1" causality="output" intervalVariability="triggered"/>
+              <Clock name="in" valueReference="2" causality="input" intervalVariability="triggered"/>
+              <Clock name="fixed" valueReference="3" causality="input" intervalVariability="fixed"/>
+              </ModelVariables></fmiModelDescription>"#,
+        )
+        .unwrap();
+        let mut c = Clocks::of(&md).unwrap();
+        assert!(c.link_output(1) && !c.link_output(2) && !c.link_output(3));
+        assert!(!c.trigger(1) && !c.trigger(3));
+        c.initialized();
+        assert!(!c.any_due(0.5));
+        assert!(c.trigger(2));
+        // Due now whatever the time; no tick of its own to schedule.
+        assert!(c.any_due(0.5) && c.next_tick().is_none());
+        let mut ticks = Vec::new();
+        c.take_output_ticks(&mut ticks);
+        assert!(ticks.is_empty() && c.waiting_at().is_none());
+        c.reset();
+        assert!(!c.any_due(0.5));
     }
 }

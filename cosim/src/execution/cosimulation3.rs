@@ -5,7 +5,8 @@
 //!   point; and cosim activates the FMU's time-based input clocks at their ticks, each tick an
 //!   exchange point of the whole system, as in Model Exchange.
 
-use super::clocks::{InputClocks, clocked_values, same_time};
+use super::clocked_values::clocked_values;
+use super::clocks::{Clocks, same_time};
 use super::fmu_calls::{FmuCalls, ModelExchangeCalls, delegate_phases, settle};
 use super::fmu3::Fmu3;
 use super::slave::{Slave, Terminated};
@@ -26,8 +27,8 @@ pub(super) struct CoSimulation3 {
     terminate_requested: Option<(f64, &'static str)>,
     /// Instantiated with `eventModeUsed` and `earlyReturnAllowed`.
     event_mode: bool,
-    /// With Event Mode: the time-based input clocks cosim activates.
-    clocks: Option<InputClocks>,
+    /// With Event Mode: the input clocks cosim activates and the output clocks it reads.
+    clocks: Option<Clocks>,
 }
 
 impl CoSimulation3 {
@@ -36,11 +37,16 @@ impl CoSimulation3 {
             fmu,
             terminate_requested: None,
             event_mode,
-            clocks: if event_mode {
-                InputClocks::of(md)
-            } else {
-                None
-            },
+            clocks: if event_mode { Clocks::of(md) } else { None },
+        }
+    }
+
+    /// In Event Mode at `t`: the output clocks read; true where a linked one ticks (the FMU
+    /// waits in Event Mode for the system's exchange at `t`).
+    fn output_clock_ticked(&mut self, t: f64) -> Result<bool> {
+        match &mut self.clocks {
+            Some(c) => c.read_output_clocks(&mut self.fmu, t),
+            None => Ok(false),
         }
     }
 
@@ -83,6 +89,10 @@ impl CoSimulation3 {
             if outcome.event_handling_needed {
                 log::debug!("{}: event at t = {reached}", self.fmu.name());
                 self.fmu.enter_event_mode(reached)?;
+                if self.output_clock_ticked(reached)? {
+                    // The step ends here; the exchange at `reached` finishes the event.
+                    return Ok(());
+                }
                 match self.finish_event(reached) {
                     Err(e) if e.is::<Terminated>() => {
                         self.terminate_requested = Some((reached, Fmu3::TERMINATED_IN_UPDATE));
@@ -116,8 +126,8 @@ impl Slave for CoSimulation3 {
             c.initialize(&mut self.fmu, t0)?;
         }
         self.fmu.exit_initialization(t0)?;
-        if self.event_mode {
-            // With Event Mode the FMU leaves initialization in Event Mode.
+        // With Event Mode the FMU leaves initialization in Event Mode.
+        if self.event_mode && !self.output_clock_ticked(t0)? {
             self.finish_event(t0)?;
         }
         if let Some(c) = &mut self.clocks {
@@ -130,12 +140,15 @@ impl Slave for CoSimulation3 {
         self.clocks.is_some()
     }
 
-    /// A clock ticks at this exchange point: Event Mode, the clock activated, before the inputs.
+    /// A clock ticks at this exchange point: Event Mode (unless an output clock's tick stopped
+    /// the step here, in it), the input clocks due activated, before the inputs.
     fn before_inputs(&mut self, t: f64) -> Result<()> {
         if let Some(c) = &mut self.clocks
             && c.any_due(t)
         {
-            self.fmu.enter_event_mode(t)?;
+            if c.waiting_at().is_none() {
+                self.fmu.enter_event_mode(t)?;
+            }
             c.activate_due(&mut self.fmu, t)?;
         }
         Ok(())
@@ -143,7 +156,11 @@ impl Slave for CoSimulation3 {
 
     fn after_inputs(&mut self, t: f64) -> Result<()> {
         match &mut self.clocks {
-            Some(c) if c.ticking() => {
+            Some(c) if c.ticking() || c.waiting_at().is_some() => {
+                // A linked output clock that ticks now waits for another exchange at `t`.
+                if c.read_output_clocks(&mut self.fmu, t)? {
+                    return Ok(());
+                }
                 c.before_update(&mut self.fmu, t)?;
                 self.finish_event(t)
             }
@@ -174,12 +191,12 @@ impl Slave for CoSimulation3 {
         Ok(())
     }
 
-    fn has_clocks(&self) -> bool {
-        self.clocks.is_some()
+    fn clocks(&self) -> Option<&Clocks> {
+        self.clocks.as_ref()
     }
 
-    fn next_tick(&self) -> Option<f64> {
-        self.clocks.as_ref().and_then(InputClocks::next_tick)
+    fn clocks_mut(&mut self) -> Option<&mut Clocks> {
+        self.clocks.as_mut()
     }
 
     fn reset(&mut self) -> Result<()> {

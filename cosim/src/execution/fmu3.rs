@@ -74,6 +74,7 @@ impl Fmu3 {
             event_mode,
             clocked: (md.interface == Interface::ModelExchange || event_mode)
                 && !md.clocks.is_empty(),
+            output_clocks: md.clocks.iter().any(|c| c.causality == Causality::Output),
             configured: md
                 .variables
                 .iter()
@@ -616,6 +617,11 @@ impl ModelExchangeCalls for Fmu3 {
     fn activate_clocks(&mut self, vrs: &[u32], t: f64) -> Result<()> {
         let r = self.instance.set_clocks(vrs, &vec![true; vrs.len()]);
         self.check("fmi3SetClock", t, r)
+    }
+
+    fn ticking_output_clocks(&mut self, vrs: &[u32], active: &mut [bool], t: f64) -> Result<()> {
+        let r = self.instance.get_clocks(vrs, active);
+        self.check("fmi3GetClock", t, r)
     }
 
     fn clock_interval(&mut self, vr: u32, t: f64) -> Result<Interval> {

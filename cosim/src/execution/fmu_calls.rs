@@ -86,6 +86,14 @@ pub(super) trait ModelExchangeCalls: FmuCalls {
             self.name()
         )
     }
+    /// Which of the output clocks `vrs` tick now (`fmi3GetClock`, once per tick).
+    fn ticking_output_clocks(&mut self, vrs: &[u32], active: &mut [bool], t: f64) -> Result<()> {
+        let _ = (vrs, active);
+        anyhow::bail!(
+            "{}: internal: output clocks read at t = {t} of an FMU without clocks",
+            self.name()
+        )
+    }
     fn clock_interval(&mut self, vr: u32, t: f64) -> Result<Interval> {
         let _ = vr;
         anyhow::bail!(

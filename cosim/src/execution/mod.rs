@@ -3,6 +3,7 @@
 //! preallocated value buffers, one get/set call per FMU, type and direction per step. Every FMU
 //! is stepped through one slave interface (`slave.rs`), whatever its FMI interface.
 
+mod clocked_values;
 mod clocks;
 mod cosimulation;
 mod cosimulation3;
@@ -30,6 +31,9 @@ use crate::system::{SystemStructure, Value};
 use anyhow::{Context, Result, anyhow, bail};
 use exchange::{BusRef, Exchange, Stage};
 use member::Member;
+
+/// Exchanges at one time before output clocks that keep ticking count as a cycle.
+const MAX_CLOCK_ROUNDS: usize = 100;
 
 /// How a recorded column is written.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -123,6 +127,10 @@ pub struct Execution {
     receiving: Vec<usize>,
     /// The members with clocks: their ticks between communication points are exchange points.
     clocked: Vec<usize>,
+    /// Output clocks that trigger other members' input clocks, and the members they are of
+    /// (stepped first: a tick inside a step ends the step there for everyone).
+    clock_links: Vec<wiring::ClockLink>,
+    clock_sources: Vec<usize>,
     /// Co-Simulation members that cannot take a step of another size (named for the refusal).
     fixed_step: Vec<String>,
     exchange: Exchange,
@@ -148,6 +156,10 @@ impl Execution {
         let resolved = resolve::resolve(system, &mds)?;
         let system_starts = wiring::system_starts(&resolved, &members)?;
         let links = wiring::links(&resolved, &mut members)?;
+        let clock_links = wiring::clock_links(&resolved, &mut members)?;
+        let mut clock_sources: Vec<usize> = clock_links.iter().map(|l| l.src).collect();
+        clock_sources.sort_unstable();
+        clock_sources.dedup();
         let (stage_lists, loops) = stage_order(&members, &resolved.connections, options.scheme);
         // Recorded variables take the read slots after the connected outputs'.
         let wanted = wiring::recorded_variables(options.record.as_deref(), &members)?;
@@ -194,6 +206,8 @@ impl Execution {
             clocked: (0..members.len())
                 .filter(|&i| members[i].slave.has_clocks())
                 .collect(),
+            clock_links,
+            clock_sources,
             fixed_step: members
                 .iter()
                 .filter(|m| !m.md.capabilities.can_handle_variable_step)
@@ -417,9 +431,32 @@ impl Execution {
     }
 
     /// The values exchanged at `t`; new inputs are an event for FMUs that have events (Model
-    /// Exchange), and where a clock ticks at `t` it is activated there.
+    /// Exchange), and where a clock ticks at `t` it is activated there. Where output clocks
+    /// trigger input clocks, the exchange is repeated at `t` (superdense time) while a source's
+    /// output clock ticks anew (each round triggers the input clocks the last one's ticks feed).
     #[inline(always)]
     fn exchange_point(&mut self, t: f64) -> Result<()> {
+        if self.clock_links.is_empty() {
+            return self.exchange_round(t);
+        }
+        for _ in 0..MAX_CLOCK_ROUNDS {
+            self.trigger_linked_clocks(t)?;
+            self.exchange_round(t)?;
+            if self
+                .clock_sources
+                .iter()
+                .all(|&i| self.members[i].slave.stopped_at().is_none())
+            {
+                return Ok(());
+            }
+        }
+        bail!(
+            "at t = {t}, output clocks kept ticking through {MAX_CLOCK_ROUNDS} exchanges in a row (a cycle of clock connections?)"
+        )
+    }
+
+    #[inline(always)]
+    fn exchange_round(&mut self, t: f64) -> Result<()> {
         for &i in &self.receiving {
             self.members[i].slave.before_inputs(t)?;
         }
@@ -430,11 +467,56 @@ impl Execution {
         Ok(())
     }
 
-    /// From `t` to `t + h` with every clock tick in between an exchange point (not recorded).
+    /// The input clocks fed by the output clocks that ticked, triggered for the exchange at `t`.
+    fn trigger_linked_clocks(&mut self, t: f64) -> Result<()> {
+        let mut ticked = Vec::new();
+        for &src in &self.clock_sources {
+            ticked.clear();
+            if let Some(c) = self.members[src].slave.clocks_mut() {
+                c.take_output_ticks(&mut ticked);
+            }
+            for link in self.clock_links.iter().filter(|l| l.src == src) {
+                if !ticked.contains(&link.src_clock) {
+                    continue;
+                }
+                log::debug!("t = {t}: clock tick {}", link.label);
+                let dst = &mut self.members[link.dst];
+                if !dst
+                    .slave
+                    .clocks_mut()
+                    .is_some_and(|c| c.trigger(link.dst_clock))
+                {
+                    bail!(
+                        "internal: clock {} of {} is no triggered input clock",
+                        link.dst_clock,
+                        dst.name
+                    );
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Member `i` from `now` to `to`; a step that spans the whole communication step `(t, h,
+    /// end)` keeps its `h` exactly.
+    fn step_member(
+        &mut self,
+        i: usize,
+        now: f64,
+        to: f64,
+        (t, h, end): (f64, f64, f64),
+    ) -> Result<()> {
+        let size = if now == t && to == end { h } else { to - now };
+        self.members[i].slave.step(now, size)
+    }
+
+    /// From `t` to `t + h` with every clock tick in between an exchange point (not recorded): the
+    /// input clocks' known ticks, and the ticks of output clocks that trigger other FMUs' input
+    /// clocks, which end the step where they happen (their FMUs are stepped first).
     #[inline(never)]
     fn step_through_ticks(&mut self, t: f64, h: f64) -> Result<()> {
         let end = t + h;
-        let mut now = t;
+        let (mut now, mut in_place) = (t, 0);
         loop {
             let tick = self
                 .clocked
@@ -442,21 +524,66 @@ impl Execution {
                 .filter_map(|&i| self.members[i].slave.next_tick())
                 .filter(|&tick| tick > now && !clocks::same_time(tick, now))
                 .min_by(f64::total_cmp);
-            match tick {
-                Some(tick) if tick < end && !clocks::same_time(tick, end) => {
-                    if !self.fixed_step.is_empty() {
+            let mut to = match tick {
+                Some(tick) if tick < end && !clocks::same_time(tick, end) => tick,
+                // The last piece ends at t + h as computed by the caller's grid.
+                _ => end,
+            };
+            // Clock sources first: one whose linked output clock ticks stops there.
+            let mut stopped_by: Option<usize> = None;
+            for n in 0..self.clock_sources.len() {
+                let i = self.clock_sources[n];
+                self.step_member(i, now, to, (t, h, end))?;
+                if let Some(at) = self.members[i].slave.stopped_at()
+                    && at < to
+                    && !clocks::same_time(at, to)
+                {
+                    if n > 0 {
+                        let ahead: Vec<&str> = self.clock_sources[..n]
+                            .iter()
+                            .map(|&j| self.members[j].name.as_str())
+                            .collect();
                         bail!(
-                            "a clock ticks at t = {tick}, between the communication points {t} and {end}, and {} cannot handle variable communication step sizes: use a communication step that the clock intervals are multiples of",
-                            self.fixed_step.join(", ")
+                            "an output clock of {} ticked at t = {at}, inside a step that {} had already taken to t = {to}; cosim cannot step an FMU back: use a communication step no longer than the time between their clocks' ticks",
+                            self.members[i].name,
+                            ahead.join(", ")
                         );
                     }
-                    self.step(now, tick - now)?;
-                    self.exchange_point(tick)?;
-                    now = tick;
+                    to = at;
+                    stopped_by = Some(i);
                 }
-                // The last piece ends at t + h as computed by the caller's grid.
-                _ => return self.step(now, if now == t { h } else { end - now }),
             }
+            if to != end && !self.fixed_step.is_empty() {
+                let what = match stopped_by {
+                    Some(i) => format!("an output clock of {} ticks", self.members[i].name),
+                    None => "a clock ticks".to_string(),
+                };
+                bail!(
+                    "{what} at t = {to}, between the communication points {t} and {end}, and {} cannot handle variable communication step sizes: use a communication step that the clock intervals are multiples of",
+                    self.fixed_step.join(", ")
+                );
+            }
+            // An output clock ticking where the step began: another exchange there, no step.
+            in_place = if clocks::same_time(to, now) {
+                in_place + 1
+            } else {
+                0
+            };
+            if in_place > MAX_CLOCK_ROUNDS {
+                bail!(
+                    "at t = {now}, output clocks kept ticking at the start of every step ({MAX_CLOCK_ROUNDS} times in a row)"
+                );
+            }
+            for i in (0..self.members.len()).filter(|_| in_place == 0) {
+                if !self.clock_sources.contains(&i) {
+                    self.step_member(i, now, to, (t, h, end))?;
+                }
+            }
+            if to == end {
+                return Ok(());
+            }
+            self.exchange_point(to)?;
+            now = to;
         }
     }
 

@@ -4,7 +4,8 @@
 //! (from the completed-integrator-step call) and the event iteration, as chapter 3 of both
 //! standards describes.
 
-use super::clocks::{InputClocks, clocked_values};
+use super::clocked_values::clocked_values;
+use super::clocks::Clocks;
 use super::fmu_calls::{ModelExchangeCalls, delegate_phases, settle};
 use super::slave::{Slave, Terminated};
 use super::tolerance::DEFAULT_ME_RTOL;
@@ -19,8 +20,8 @@ pub(super) struct ModelExchange<F> {
     derivative_names: Vec<String>,
     event_indicators: usize,
     continuous: Option<Continuous>,
-    /// FMI 3.0 time-based input clocks, activated at their ticks.
-    clocks: Option<InputClocks>,
+    /// FMI 3.0 clocks: input clocks activated at their ticks, output clocks read at events.
+    clocks: Option<Clocks>,
 }
 
 impl<F: ModelExchangeCalls> ModelExchange<F> {
@@ -34,7 +35,7 @@ impl<F: ModelExchangeCalls> ModelExchange<F> {
                 .collect(),
             event_indicators: md.number_of_event_indicators,
             continuous: None,
-            clocks: InputClocks::of(md),
+            clocks: Clocks::of(md),
         }
     }
 }
@@ -50,12 +51,12 @@ impl<F: ModelExchangeCalls> Slave for ModelExchange<F> {
         self.fmu.reset()
     }
 
-    fn has_clocks(&self) -> bool {
-        self.clocks.is_some()
+    fn clocks(&self) -> Option<&Clocks> {
+        self.clocks.as_ref()
     }
 
-    fn next_tick(&self) -> Option<f64> {
-        self.clocks.as_ref().and_then(InputClocks::next_tick)
+    fn clocks_mut(&mut self) -> Option<&mut Clocks> {
+        self.clocks.as_mut()
     }
 
     fn exit_initialization(
@@ -87,7 +88,10 @@ impl<F: ModelExchangeCalls> Slave for ModelExchange<F> {
     }
 
     fn before_inputs(&mut self, t: f64) -> Result<()> {
-        self.fmu.enter_event_mode(t)?;
+        // An output clock's tick stopped the step here, in Event Mode.
+        if self.stopped_at().is_none() {
+            self.fmu.enter_event_mode(t)?;
+        }
         if let Some(c) = &mut self.clocks {
             c.activate_due(&mut self.fmu, t)?;
         }
@@ -96,6 +100,10 @@ impl<F: ModelExchangeCalls> Slave for ModelExchange<F> {
 
     fn after_inputs(&mut self, t: f64) -> Result<()> {
         if let Some(c) = &mut self.clocks {
+            // A linked output clock that ticks now waits for another exchange at `t`.
+            if c.read_output_clocks(&mut self.fmu, t)? {
+                return Ok(());
+            }
             c.before_update(&mut self.fmu, t)?;
         }
         self.with_continuous(t, |c, me| finish_event(me, c, t))
@@ -262,12 +270,15 @@ impl Continuous {
             events: 0,
         };
         set_tolerances(&mut me.fmu, &mut c, t0)?;
-        finish_event(me, &mut c, t0)?;
+        if !c.output_clock_ticked(me, t0)? {
+            finish_event(me, &mut c, t0)?;
+        }
         Ok(c)
     }
 
     /// Integrate from `t` to `t_end` with the inputs held, handling every event on the way. The
-    /// FMU is left at `t_end` with the states there, so its outputs are read at `t_end`.
+    /// FMU is left at `t_end` with the states there, so its outputs are read at `t_end`; or, where
+    /// a linked output clock ticks, in Event Mode at that event (`Clocks::waiting_at`).
     fn advance<F: ModelExchangeCalls>(
         &mut self,
         me: &mut ModelExchange<F>,
@@ -284,7 +295,9 @@ impl Continuous {
                 let at = te.max(t);
                 self.put(me, at)?;
                 log::debug!("{}: time event at t = {at}", me.fmu.name());
-                self.handle_event(me, at)?;
+                if !self.handle_event(me, at)? {
+                    return Ok(());
+                }
                 t = at;
                 continue;
             }
@@ -305,7 +318,9 @@ impl Continuous {
             if crossed(&self.z, &self.z_trial) {
                 let at = self.locate(me, t, t_new)?;
                 log::info!("{}: state event at t = {at}", me.fmu.name());
-                self.handle_event(me, at)?;
+                if !self.handle_event(me, at)? {
+                    return Ok(());
+                }
                 t = at;
                 continue;
             }
@@ -323,7 +338,9 @@ impl Continuous {
             if step_event || time_event {
                 let kind = if step_event { "step" } else { "time" };
                 log::debug!("{}: {kind} event at t = {t}", me.fmu.name());
-                self.handle_event(me, t)?;
+                if !self.handle_event(me, t)? {
+                    return Ok(());
+                }
             }
         }
         Ok(())
@@ -369,13 +386,31 @@ impl Continuous {
         Ok(hi)
     }
 
+    /// The event at `t`; false where a linked output clock ticks in it and the FMU waits in
+    /// Event Mode for the system's exchange (the step ends there).
     fn handle_event<F: ModelExchangeCalls>(
         &mut self,
         me: &mut ModelExchange<F>,
         t: f64,
-    ) -> Result<()> {
+    ) -> Result<bool> {
         me.fmu.enter_event_mode(t)?;
-        finish_event(me, self, t)
+        if self.output_clock_ticked(me, t)? {
+            return Ok(false);
+        }
+        finish_event(me, self, t)?;
+        Ok(true)
+    }
+
+    /// In Event Mode: the output clocks read; true where a linked one ticks.
+    fn output_clock_ticked<F: ModelExchangeCalls>(
+        &mut self,
+        me: &mut ModelExchange<F>,
+        t: f64,
+    ) -> Result<bool> {
+        match &mut me.clocks {
+            Some(clocks) => clocks.read_output_clocks(&mut me.fmu, t),
+            None => Ok(false),
+        }
     }
 }
 

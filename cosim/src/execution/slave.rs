@@ -3,6 +3,7 @@
 //! phases, the events around a communication point's inputs, the step. Every call returns a
 //! `Result` whose error already names the instance, the model, the call and the time.
 
+use super::clocks::Clocks;
 use crate::solver::Stats;
 use crate::system::model_description::Interface;
 use anyhow::Result;
@@ -53,13 +54,25 @@ pub(super) trait Slave: Send {
     /// Back to the instantiated state, ready for `setup`.
     fn reset(&mut self) -> Result<()>;
     fn terminate(&mut self, t: f64) -> Result<()>;
-    /// Has clocks the master activates (then it receives the events of every exchange point).
-    fn has_clocks(&self) -> bool {
-        false
-    }
-    /// The next time one of its clocks ticks: the system exchanges its values there too.
-    fn next_tick(&self) -> Option<f64> {
+    /// The FMI 3.0 clocks the master activates and reads, where the slave has any (then it
+    /// receives the events of every exchange point).
+    fn clocks(&self) -> Option<&Clocks> {
         None
+    }
+    fn clocks_mut(&mut self) -> Option<&mut Clocks> {
+        None
+    }
+    fn has_clocks(&self) -> bool {
+        self.clocks().is_some()
+    }
+    /// The next time one of its input clocks ticks: the system exchanges its values there too.
+    fn next_tick(&self) -> Option<f64> {
+        self.clocks().and_then(Clocks::next_tick)
+    }
+    /// A step that ended early, where a linked output clock ticked: the time it reached (the
+    /// system exchanges its values there before the FMU's event is finished).
+    fn stopped_at(&self) -> Option<f64> {
+        self.clocks().and_then(Clocks::waiting_at)
     }
     /// The embedded solver's counts and event iterations, where the master integrates the FMU.
     fn solver_report(&self) -> Option<(Stats, u64)> {

@@ -228,6 +228,72 @@ pub(super) fn links(resolved: &Resolved, members: &mut [Member]) -> Result<Vec<L
     Ok(links)
 }
 
+/// An output clock of `src` that triggers an input clock of `dst` (value references).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(super) struct ClockLink {
+    pub src: usize,
+    pub src_clock: u32,
+    pub dst: usize,
+    pub dst_clock: u32,
+    /// `a.out -> b.in`.
+    pub label: String,
+}
+
+/// The system's clock connections between members, each end's slave able to take part: the
+/// source reads its output clocks at its events (Model Exchange, or Co-Simulation in Event
+/// Mode), the destination activates its input clocks.
+pub(super) fn clock_links(resolved: &Resolved, members: &mut [Member]) -> Result<Vec<ClockLink>> {
+    let mut links = Vec::new();
+    for k in &resolved.clock_links {
+        let label = format!("clock connection {}", k.label());
+        let src = find_instance(&k.from.0, members).context(label.clone())?;
+        let dst = find_instance(&k.to.0, members).context(label.clone())?;
+        let vr_of = |m: &Member, name: &str| {
+            m.md.clocks
+                .iter()
+                .find(|c| c.name == name)
+                .map(|c| c.value_reference)
+                .with_context(|| format!("{label}: {} has no clock {name}", m.md.model_identifier))
+        };
+        let (src_clock, dst_clock) = (
+            vr_of(&members[src], &k.from.1)?,
+            vr_of(&members[dst], &k.to.1)?,
+        );
+        for (i, role) in [
+            (src, "reads output clocks"),
+            (dst, "activates input clocks"),
+        ] {
+            if members[i].slave.clocks().is_none() {
+                let m = &members[i];
+                bail!(
+                    "{label}: {} ({}) is a Co-Simulation FMU without Event Mode (no hasEventMode=\"true\"), and cosim {role} only in Event Mode",
+                    m.name,
+                    m.md.model_identifier
+                );
+            }
+        }
+        let known = members[src]
+            .slave
+            .clocks_mut()
+            .is_some_and(|c| c.link_output(src_clock));
+        if !known {
+            bail!(
+                "{label}: internal: {} is no output clock of {}",
+                k.from.1,
+                k.from.0
+            );
+        }
+        links.push(ClockLink {
+            src,
+            src_clock,
+            dst,
+            dst_clock,
+            label: k.label(),
+        });
+    }
+    Ok(links)
+}
+
 fn link(k: &Connection, members: &mut [Member], earlier: &[Link]) -> Result<Link> {
     let src = find_instance(&k.from.0, members)?;
     let dst = find_instance(&k.to.0, members)?;

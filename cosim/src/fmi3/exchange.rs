@@ -31,6 +31,16 @@ impl Instance {
         })
     }
 
+    /// Which of `vrs` (output clocks) tick now; the FMU deactivates an output clock once read.
+    pub fn get_clocks(&mut self, vrs: &[u32], active: &mut [bool]) -> Status {
+        assert_eq!(vrs.len(), active.len(), "fmi3GetClock: lengths differ");
+        // SAFETY: as for fmi3SetClock; both arrays hold vrs.len() elements.
+        Status::from_raw(unsafe {
+            self.binding
+                .fmi3GetClock(self.instance, vrs.as_ptr(), vrs.len(), active.as_mut_ptr())
+        })
+    }
+
     /// The interval of one clock and what the FMU says of it.
     pub fn interval(&mut self, vr: u32) -> (Status, f64, Qualifier) {
         let (mut interval, mut qualifier) = (0.0, 0);

@@ -68,6 +68,8 @@ pub struct Use {
     pub event_mode: bool,
     /// The clock functions are called.
     pub clocked: bool,
+    /// Among the clocks are output clocks (read with `fmi3GetClock`).
+    pub output_clocks: bool,
     /// Structural parameters are set, in Configuration Mode.
     pub configured: bool,
 }
@@ -109,6 +111,9 @@ fn missing_symbols(b: &binding::Fmi3Binding, how: Use) -> Vec<&'static str> {
     }
     if how.clocked {
         need!(fmi3SetClock, fmi3GetIntervalDecimal, fmi3GetShiftDecimal);
+        if how.output_clocks {
+            need!(fmi3GetClock);
+        }
     }
     if how.configured {
         need!(fmi3EnterConfigurationMode, fmi3ExitConfigurationMode);

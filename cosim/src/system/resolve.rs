@@ -25,6 +25,8 @@ pub struct Start {
 #[derive(Debug, Default)]
 pub struct Resolved {
     pub connections: Vec<Connection>,
+    /// FMI 3.0 output clocks connected to other FMUs' triggered input clocks (clock names).
+    pub clock_links: Vec<Connection>,
     pub starts: Vec<Start>,
 }
 
@@ -736,6 +738,25 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
     let names: Vec<String> = system.components.iter().map(|c| c.name.clone()).collect();
     let lookup = Lookup { names: &names, mds };
     check_connectors(system, &lookup)?;
+    let (clock_links, value_wires) = split_clock_wires(system, &lookup)?;
+    // The value connections are traced without the clock wires.
+    let without_clocks;
+    let system = if clock_links.is_empty() {
+        system
+    } else {
+        without_clocks = SystemStructure {
+            name: system.name.clone(),
+            components: system.components.clone(),
+            system_connectors: system.system_connectors.clone(),
+            wires: value_wires,
+            assignments: system.assignments.clone(),
+            unmatched: system.unmatched.clone(),
+            start_time: system.start_time,
+            stop_time: system.stop_time,
+            _unpacked: None,
+        };
+        &without_clocks
+    };
     // SSP 1.0 lets an importer ignore these; a misspelt name must not pass unnoticed.
     let mut unmatched: Vec<String> = system
         .unmatched
@@ -771,8 +792,92 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
     let starts = choose_starts(&lookup, ranked)?;
     Ok(Resolved {
         connections,
+        clock_links,
         starts,
     })
+}
+
+/// The wires between clocks, as clock links (output clock -> triggered input clock), checked;
+/// and the other wires.
+fn split_clock_wires(
+    system: &SystemStructure,
+    lookup: &Lookup,
+) -> Result<(Vec<Connection>, Vec<super::Wire>)> {
+    let clock_of = |e: &Endpoint| match e {
+        Endpoint::Component {
+            component,
+            connector,
+        } => lookup.md(component).ok().and_then(|md| {
+            md.clocks
+                .iter()
+                .find(|c| &c.name == connector)
+                .map(|c| (md, c))
+        }),
+        Endpoint::System { .. } => None,
+    };
+    let mut links: Vec<Connection> = Vec::new();
+    let mut others = Vec::new();
+    for w in &system.wires {
+        let label = format!("connection {} -> {}", w.start, w.end);
+        let (a, b) = (clock_of(&w.start), clock_of(&w.end));
+        if a.is_none() && b.is_none() {
+            others.push(w.clone());
+            continue;
+        }
+        let (Some(a), Some(b)) = (a, b) else {
+            let (clock, other) = if a.is_some() {
+                (&w.start, &w.end)
+            } else {
+                (&w.end, &w.start)
+            };
+            bail!(
+                "{label}: {clock} is a clock and {other} is not: a clock connects only to a clock of another FMU (clock connections through system connectors are not supported)"
+            );
+        };
+        let ((from_md, _), (to_md, to), from_end, to_end) = match (a.1.causality, b.1.causality) {
+            (Causality::Output, Causality::Input) => (a, b, &w.start, &w.end),
+            (Causality::Input, Causality::Output) => (b, a, &w.end, &w.start),
+            (x, y) => bail!(
+                "{label}: the clocks are {} and {}: a clock connection goes from an output clock to an input clock",
+                x.name(),
+                y.name()
+            ),
+        };
+        if to.timing.is_time_based() {
+            bail!(
+                "{label}: {to_end} ({}) is a time-based input clock ({}), which cosim activates at its own ticks; only a triggered input clock (intervalVariability=\"triggered\") takes the ticks of {from_end} ({})",
+                to_md.model_identifier,
+                to.timing.describe(),
+                from_md.model_identifier
+            );
+        }
+        if !matches!(w.transform, Transform::None) {
+            bail!("{label}: a clock connection carries no value, so it takes no transformation");
+        }
+        let (
+            Endpoint::Component {
+                component: fc,
+                connector: fk,
+            },
+            Endpoint::Component {
+                component: tc,
+                connector: tk,
+            },
+        ) = (from_end, to_end)
+        else {
+            unreachable!("clocks are component connectors");
+        };
+        let link = Connection::plain((fc, fk), (tc, tk));
+        if let Some(other) = links.iter().find(|l| l.to == link.to) {
+            bail!(
+                "{tc}.{tk} has more than one source clock: {}.{} and {fc}.{fk}",
+                other.from.0,
+                other.from.1
+            );
+        }
+        links.push(link);
+    }
+    Ok((links, others))
 }
 
 /// The ordering constraints of the connections: `to` reads after `from` where the destination

@@ -189,7 +189,69 @@ fn clock_connectors_are_checked_against_the_fmus_clocks_and_clocks_carry_no_valu
     let link = r#"<ssd:Connection startElement="c" startConnector="y" endElement="c" endConnector="tick"/>"#;
     let e = format!("{:#}", resolve_clocked("", link).unwrap_err());
     assert!(
-        e.contains("`c.tick` (C) is a clock (periodic, interval fixed by the FMU), not a value"),
+        e.contains("c.tick is a clock and c.y is not: a clock connects only to a clock"),
+        "{e}"
+    );
+}
+
+/// `a` and `b` of an FMI 3.0 description with a triggered output clock `out`, a triggered input
+/// clock `in`, a fixed input clock `fixed` and a value `y` clocked by `out`.
+fn resolve_clock_links(connections: &str) -> Result<Resolved> {
+    let md = ModelDescription::parse(
+        r#"<fmiModelDescription fmiVersion="3.0" modelName="R" instantiationToken="t">
+          <ModelExchange modelIdentifier="R"/><ModelVariables>
+          <Clock name="out" valueReference="1" causality="output" intervalVariability="triggered"/>
+          <Clock name="in" valueReference="2" causality="input" intervalVariability="triggered"/>
+          <Clock name="fixed" valueReference="3" causality="input" intervalVariability="fixed"/>
+          <Float64 name="y" valueReference="4" causality="output" variability="discrete" clocks="1"/>
+          <Float64 name="u" valueReference="5" causality="input" variability="discrete" clocks="2" start="0"/>
+          </ModelVariables></fmiModelDescription>"#,
+    )
+    .unwrap();
+    let s = system(&format!(
+        r#"<ssd:System name="S"><ssd:Elements><ssd:Component name="a" source="R.fmu"/><ssd:Component name="b" source="R.fmu"/></ssd:Elements><ssd:Connections>{connections}</ssd:Connections></ssd:System>"#
+    ));
+    resolve(&s, &[&md, &md])
+}
+
+fn connect(from: &str, to: &str) -> String {
+    let (a, x) = from.split_once('.').unwrap();
+    let (b, y) = to.split_once('.').unwrap();
+    format!(
+        r#"<ssd:Connection startElement="{a}" startConnector="{x}" endElement="{b}" endConnector="{y}"/>"#
+    )
+}
+
+#[test]
+fn an_output_clock_connects_to_a_triggered_input_clock_and_carries_no_value() {
+    // Written either way round, the link goes from the output clock; the values stay connections.
+    let r = resolve_clock_links(&(connect("b.in", "a.out") + &connect("a.y", "b.u"))).unwrap();
+    assert_eq!(
+        r.clock_links,
+        vec![Connection::plain(("a", "out"), ("b", "in"))]
+    );
+    assert_eq!(
+        r.connections,
+        vec![Connection::plain(("a", "y"), ("b", "u"))]
+    );
+    let refused =
+        |connections: String| format!("{:#}", resolve_clock_links(&connections).unwrap_err());
+    let e = refused(connect("a.out", "b.fixed"));
+    assert!(
+        e.contains("b.fixed (R) is a time-based input clock (periodic, interval fixed by the FMU), which cosim activates at its own ticks; only a triggered input clock"),
+        "{e}"
+    );
+    let e = refused(connect("a.in", "b.in"));
+    assert!(e.contains("the clocks are input and input"), "{e}");
+    let e = refused(connect("a.out", "b.in") + &connect("b.out", "b.in"));
+    assert!(
+        e.contains("b.in has more than one source clock: a.out and b.out"),
+        "{e}"
+    );
+    let linear = r#"<ssd:Connection startElement="a" startConnector="out" endElement="b" endConnector="in"><ssc:LinearTransformation xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" factor="2"/></ssd:Connection>"#;
+    let e = refused(linear.to_string());
+    assert!(
+        e.contains("a clock connection carries no value, so it takes no transformation"),
         "{e}"
     );
 }
