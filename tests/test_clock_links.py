@@ -126,6 +126,19 @@ def test_an_ssp2_system_with_clock_connectors_runs_as_the_ssp1_one(cosim, relay_
     assert rows[-1][header.index("c.received_at")] == pytest.approx(1.8, abs=1e-12)
 
 
+def test_two_clock_sources_ticking_apart_inside_one_step_are_refused_by_name(cosim, relay_fmu, tmp_path):
+    """a ticks every 0.3 s and d every 0.35 s, each triggering its own receiver: the step from 0.3
+    takes a to its next tick at 0.6 before d stops at 0.35. cosim does not step an FMU back, so it
+    stops there naming both, rather than exchanging with a ahead of the others."""
+    components = [("a", relay_fmu, None, {"period": ("Real", 0.3)}), ("b", relay_fmu, None, {}),
+                  ("d", relay_fmu, None, {"period": ("Real", 0.35)}), ("e", relay_fmu, None, {})]
+    ssd = write_ssd(tmp_path / "two.ssd", components, link("a", "b") + link("d", "e"))
+    p = run(cosim, ssd, tmp_path / "two.csv", 2.0, 1.0)
+    assert p.returncode == 1
+    assert ("an output clock of d ticked at t = 0.35, inside a step that a had already taken to t = 0.6; "
+            "cosim cannot step an FMU back") in p.stderr
+
+
 def test_inspect_lists_the_clock_connections(cosim, relay_fmu, tmp_path):
     p = subprocess.run([cosim, "inspect", str(chain(tmp_path, relay_fmu, (None,) * 3))], capture_output=True,
                        text=True, check=True)
