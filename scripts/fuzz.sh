@@ -35,13 +35,18 @@ limit="-max_total_time=$seconds"
 # The loaders also start from the third-party FMUs' model descriptions (read, not copied in).
 mkdir -p target/fuzz-corpus/loaders
 "${PYTHON:-python3}" scripts/loader_seeds.py --thirdparty target/fuzz-corpus/loaders
+# A unit's time limit: a hang still fails the run, but a valid slow input must not. Long runs drive
+# the plant's angles towards 1e300, whose trigonometry (argument reduction, with coverage
+# instrumentation) took 6.3 s for one input of 64 ops on a loaded two-core machine; at 10 s that
+# failed a run that found nothing wrong.
+unit_timeout=60
 for target in plant controller plant3 controller3 controller_clocked3 loaders; do
     step "fuzzing $target ($sanitizer sanitizer, ${runs:-$seconds s})"
     mkdir -p "target/fuzz-corpus/$target"
     log="target/fuzz-$target.log"
     (cd fuzz && cargo fuzz run -s "$sanitizer" "$target" \
         "$ROOT/target/fuzz-corpus/$target" "corpus/$target" -- \
-        "$limit" -timeout=10 -rss_limit_mb=4096 -close_fd_mask=2 -print_final_stats=1) > "$log" 2>&1 || {
+        "$limit" -timeout="$unit_timeout" -rss_limit_mb=4096 -close_fd_mask=2 -print_final_stats=1) > "$log" 2>&1 || {
         tail -60 "$log" >&2
         echo "fuzzing $target failed: see $log" >&2
         exit 1

@@ -575,12 +575,12 @@ def test_64_bit_integers_pass_digit_for_digit_and_what_does_not_fit_is_refused_b
         and "does not fit FMI 2.0's 32-bit Integer" in p.stderr, p.stderr
 
 
-@pytest.mark.parametrize("name", ["BouncingBall", "Dahlquist", "Feedthrough", "Resource", "Roberts", "Stair",
-                                  "StateSpace", "VanDerPol"])
+@pytest.mark.parametrize("name", ["BouncingBall", "Clocks", "Dahlquist", "Feedthrough", "Resource", "Roberts",
+                                  "Stair", "StateSpace", "VanDerPol"])
 def test_fmi3_reference_fmus_break_no_rule_of_the_variable_tables(cosim, name):
     """The FMI 3.0 rules (FMI 2.0's causality/variability and initial tables, one independent
     variable, start values, units) find nothing in the Reference FMUs, which `fmpy validate`
-    passes (Clocks, Scheduled Execution only, is refused before)."""
+    passes."""
     p = subprocess.run([cosim, "inspect", thirdparty(f"reference-fmus-3/{name}.fmu")], capture_output=True,
                        text=True, check=True)
     assert "rule)" not in p.stdout, p.stdout

@@ -15,6 +15,23 @@ fn cell(s: &str) -> String {
 }
 
 /// An FMU's variables, interfaces, capabilities and default experiment, as text.
+/// "Co-Simulation and Model Exchange", and the like.
+fn offered_interfaces(md: &ModelDescription) -> String {
+    let offered: Vec<&str> = [
+        (md.co_simulation.is_some(), "Co-Simulation"),
+        (md.model_exchange.is_some(), "Model Exchange"),
+        (md.scheduled_execution.is_some(), "Scheduled Execution"),
+    ]
+    .into_iter()
+    .filter_map(|(has, name)| has.then_some(name))
+    .collect();
+    match offered.split_last() {
+        Some((last, [])) => (*last).to_string(),
+        Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
+        None => String::new(),
+    }
+}
+
 pub fn describe_fmu(md: &ModelDescription) -> String {
     let mut out = String::new();
     let c = &md.capabilities;
@@ -24,11 +41,7 @@ pub fn describe_fmu(md: &ModelDescription) -> String {
         md.model_name,
         md.model_identifier,
         md.fmi_version.name(),
-        match (&md.co_simulation, &md.model_exchange) {
-            (Some(_), Some(_)) => "Co-Simulation and Model Exchange".to_string(),
-            (Some(_), None) => "Co-Simulation".to_string(),
-            _ => "Model Exchange".to_string(),
-        },
+        offered_interfaces(md),
         match md.fmi_version {
             FmiVersion::V2 => "GUID",
             FmiVersion::V3 => "instantiationToken",

@@ -41,18 +41,24 @@ pub(super) fn set_unclocked<T>(
 /// Initialization Mode) straight through.
 macro_rules! clocked_values {
     () => {
-        $crate::execution::clocked_values::clocked_values!(get get_real, f64, held_real);
-        $crate::execution::clocked_values::clocked_values!(get get_integer, i64, held_integer);
-        $crate::execution::clocked_values::clocked_values!(get get_boolean, i32, held_boolean);
-        $crate::execution::clocked_values::clocked_values!(get get_string, String, held_string);
+        $crate::execution::clocked_values::clocked_values!(before_get);
+    };
+    // `$prepare(t)`, a method of the slave, runs before every read (Scheduled Execution runs the
+    // due partitions there, once their inputs are set).
+    (before_get $($prepare:ident)?) => {
+        $crate::execution::clocked_values::clocked_values!(get get_real, f64, held_real $(, $prepare)?);
+        $crate::execution::clocked_values::clocked_values!(get get_integer, i64, held_integer $(, $prepare)?);
+        $crate::execution::clocked_values::clocked_values!(get get_boolean, i32, held_boolean $(, $prepare)?);
+        $crate::execution::clocked_values::clocked_values!(get get_string, String, held_string $(, $prepare)?);
         $crate::execution::clocked_values::clocked_values!(set set_real, f64);
         $crate::execution::clocked_values::clocked_values!(set set_integer, i64);
         $crate::execution::clocked_values::clocked_values!(set set_boolean, i32);
         $crate::execution::clocked_values::clocked_values!(set set_string, String);
     };
-    (get $name:ident, $t:ty, $held:ident) => {
+    (get $name:ident, $t:ty, $held:ident $(, $prepare:ident)?) => {
         #[inline]
         fn $name(&mut self, vrs: &[u32], out: &mut [$t], t: f64) -> anyhow::Result<()> {
+            $(self.$prepare(t)?;)?
             match &self.clocks {
                 Some(c) if !c.all_pass() => {
                     let fmu = &mut self.fmu;

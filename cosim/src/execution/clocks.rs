@@ -18,6 +18,17 @@ pub(super) fn same_time(a: f64, b: f64) -> bool {
     (a - b).abs() <= SAME_TIME * a.abs().max(b.abs()).max(1.0)
 }
 
+/// A periodic clock's interval from the FMU is positive (a countdown's may be zero: now).
+fn periodic_interval(fmu: &str, vr: u32, interval: f64) -> Result<()> {
+    if interval > 0.0 {
+        Ok(())
+    } else {
+        anyhow::bail!(
+            "{fmu}: fmi3GetIntervalDecimal gave the periodic clock {vr} the interval {interval}: a periodic clock's interval is positive"
+        )
+    }
+}
+
 /// One input clock and when it ticks next.
 #[derive(Debug)]
 struct InputClock {
@@ -249,6 +260,7 @@ impl Clocks {
                 ClockTiming::Fixed | ClockTiming::Tunable | ClockTiming::Changing => {
                     match fmu.clock_interval(c.vr, t0)? {
                         Interval::Changed(i) | Interval::Unchanged(i) => {
+                            periodic_interval(fmu.name(), c.vr, i)?;
                             let shift = fmu.clock_shift(c.vr, t0)?;
                             c.schedule_periodic(t0 + shift, i);
                         }
@@ -296,6 +308,21 @@ impl Clocks {
         }
     }
 
+    /// The input clocks due at `t` that are not yet active in this event, now counted as
+    /// ticking (their clocked inputs pass).
+    pub(super) fn take_due(&mut self, t: f64) -> Vec<u32> {
+        let due: Vec<u32> = self
+            .clocks
+            .iter()
+            .filter(|c| c.is_due(t) && !self.ticks_with(&[c.vr]))
+            .map(|c| c.vr)
+            .collect();
+        if !due.is_empty() {
+            self.now_ticking(&due);
+        }
+        due
+    }
+
     /// In Event Mode at `t`: activate the input clocks due now (those not already active in
     /// this event). Returns whether any is.
     pub(super) fn activate_due<F: ModelExchangeCalls>(
@@ -303,18 +330,39 @@ impl Clocks {
         fmu: &mut F,
         t: f64,
     ) -> Result<bool> {
-        let due: Vec<u32> = self
-            .clocks
-            .iter()
-            .filter(|c| c.is_due(t) && !self.ticks_with(&[c.vr]))
-            .map(|c| c.vr)
-            .collect();
+        let due = self.take_due(t);
         if due.is_empty() {
             return Ok(false);
         }
         fmu.activate_clocks(&due, t)?;
-        self.now_ticking(&due);
         Ok(true)
+    }
+
+    /// Scheduled Execution: input clock `vr`'s partition ran at `t`: its clocked outputs read
+    /// and held, its next tick scheduled.
+    pub(super) fn partition_ran<F: ModelExchangeCalls>(
+        &mut self,
+        fmu: &mut F,
+        vr: u32,
+        t: f64,
+    ) -> Result<()> {
+        self.read_outputs(fmu, &[vr], t)?;
+        if let Some(c) = self.clocks.iter_mut().find(|c| c.vr == vr) {
+            c.ticked(t);
+        }
+        Ok(())
+    }
+
+    /// Scheduled Execution: the ticks of this time are over (their values are held).
+    pub(super) fn activations_done(&mut self) {
+        if self.started {
+            self.phase = Phase::Between;
+        }
+    }
+
+    /// Scheduled Execution: the exchange that carried the output clocks' ticks has begun.
+    pub(super) fn stop_waiting(&mut self) {
+        self.waiting = None;
     }
 
     /// In Event Mode at `t`, before the update: which output clocks tick (their clocked outputs
@@ -379,18 +427,30 @@ impl Clocks {
         if !self.started {
             return Ok(());
         }
+        for c in self.clocks.iter_mut().filter(|c| ticked.contains(&c.vr)) {
+            c.ticked(t);
+        }
+        self.ask_intervals(fmu, t)
+    }
+
+    /// At an event at `t`: the intervals of the clocks whose interval the FMU may change, asked;
+    /// a changed one counts from `t`.
+    pub(super) fn ask_intervals<F: ModelExchangeCalls>(
+        &mut self,
+        fmu: &mut F,
+        t: f64,
+    ) -> Result<()> {
         for c in &mut self.clocks {
-            if ticked.contains(&c.vr) {
-                c.ticked(t);
-            }
             let asks = matches!(
                 c.timing,
                 ClockTiming::Tunable | ClockTiming::Changing | ClockTiming::Countdown
             );
             if asks && let Interval::Changed(i) = fmu.clock_interval(c.vr, t)? {
                 match c.timing {
+                    // Zero: it ticks now.
                     ClockTiming::Countdown => c.next = Some(t + i),
                     _ => {
+                        periodic_interval(fmu.name(), c.vr, i)?;
                         // The new interval counts from this event.
                         c.schedule_periodic(t, i);
                         c.ticked(t);

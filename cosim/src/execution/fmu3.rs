@@ -72,7 +72,7 @@ impl Fmu3 {
         let how = Use {
             interface: md.interface,
             event_mode,
-            clocked: (md.interface == Interface::ModelExchange || event_mode)
+            clocked: (md.interface != Interface::CoSimulation || event_mode)
                 && !md.clocks.is_empty(),
             output_clocks: md.clocks.iter().any(|c| c.causality == Causality::Output),
             configured: md
@@ -174,6 +174,14 @@ impl Fmu3 {
     }
 
     #[inline]
+    /// Scheduled Execution: the model partition of input clock `clock`, run at `t`; whether the
+    /// FMU called `clockUpdate` meanwhile.
+    pub(super) fn activate_model_partition(&mut self, clock: u32, t: f64) -> Result<bool> {
+        let r = self.instance.activate_model_partition(clock, t);
+        self.check("fmi3ActivateModelPartition", t, r)?;
+        Ok(self.instance.take_clock_update())
+    }
+
     pub(super) fn check(&self, function: &str, time: f64, status: Status) -> Result<()> {
         match status {
             Status::Ok => Ok(()),
@@ -627,11 +635,12 @@ impl ModelExchangeCalls for Fmu3 {
     fn clock_interval(&mut self, vr: u32, t: f64) -> Result<Interval> {
         let (r, interval, qualifier) = self.instance.interval(vr);
         self.check("fmi3GetIntervalDecimal", t, r)?;
-        let valid = interval > 0.0 && interval.is_finite();
+        // Zero is a countdown clock ticking now; a periodic one is checked where it is scheduled.
+        let valid = interval >= 0.0 && interval.is_finite();
         Ok(match qualifier {
             Qualifier::NotYetKnown => Interval::NotYetKnown,
             _ if !valid => bail!(
-                "{} ({}): fmi3GetIntervalDecimal at t = {t} gave clock {vr} the interval {interval}: an interval is positive and finite",
+                "{} ({}): fmi3GetIntervalDecimal at t = {t} gave clock {vr} the interval {interval}: an interval is finite and not negative",
                 self.name,
                 self.model_identifier
             ),

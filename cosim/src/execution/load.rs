@@ -6,6 +6,7 @@ use super::cosimulation3::CoSimulation3;
 use super::fmu2;
 use super::fmu3::Fmu3;
 use super::model_exchange::ModelExchange;
+use super::scheduled::ScheduledExecution;
 use super::slave::{Choice, Slave};
 use crate::fmi2::archive;
 use crate::system::files::{self, FileKind};
@@ -104,6 +105,13 @@ pub(super) fn load(
         (FmiVersion::V3, Interface::ModelExchange) => {
             let fmu = Fmu3::open(name, &library, dir, &md, logging, false)?;
             Box::new(ModelExchange::new(fmu, &md))
+        }
+        (FmiVersion::V3, Interface::ScheduledExecution) => {
+            let fmu = Fmu3::open(name, &library, dir, &md, logging, false)?;
+            Box::new(ScheduledExecution::new(fmu, &md))
+        }
+        (FmiVersion::V2, Interface::ScheduledExecution) => {
+            bail!("component {name}: FMI 2.0 has no Scheduled Execution")
         }
     };
     Ok((md, slave))

@@ -15,6 +15,7 @@ mod load;
 mod member;
 mod model_exchange;
 mod options;
+mod scheduled;
 mod slave;
 mod tolerance;
 mod wiring;

@@ -136,8 +136,9 @@ impl std::str::FromStr for Choice {
             "any" => Ok(Choice::Any),
             "CoSimulation" | "cs" => Ok(Choice::Only(Interface::CoSimulation)),
             "ModelExchange" | "me" => Ok(Choice::Only(Interface::ModelExchange)),
+            "ScheduledExecution" | "se" => Ok(Choice::Only(Interface::ScheduledExecution)),
             other => Err(format!(
-                "`{other}` is not an interface: use cs (CoSimulation), me (ModelExchange) or any"
+                "`{other}` is not an interface: use cs (CoSimulation), me (ModelExchange), se (ScheduledExecution, FMI 3.0) or any"
             )),
         }
     }

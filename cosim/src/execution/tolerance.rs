@@ -53,7 +53,9 @@ impl Tolerances {
             (None, None, Interface::ModelExchange) => {
                 (Some(DEFAULT_ME_RTOL), Origin::SolverDefault)
             }
-            (None, None, Interface::CoSimulation) => (None, Origin::None),
+            (None, None, Interface::CoSimulation | Interface::ScheduledExecution) => {
+                (None, Origin::None)
+            }
         }
     }
 }

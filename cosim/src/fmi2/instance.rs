@@ -95,6 +95,8 @@ fn missing_symbols(b: &binding::Fmi2Binding, interface: Interface) -> Vec<&'stat
             fmi2GetDerivatives,
             fmi2GetNominalsOfContinuousStates
         ),
+        // Refused at instantiation: FMI 2.0 has no such interface.
+        Interface::ScheduledExecution => Vec::new(),
     };
     common.into_iter().chain(specific).collect()
 }
@@ -230,14 +232,16 @@ impl Instance {
         let c_guid = CString::new(guid).map_err(|_| anyhow!("the GUID contains NUL"))?;
         let c_resources = CString::new(file_uri(resources))
             .map_err(|_| anyhow!("the resource path contains NUL"))?;
+        let kind = match interface {
+            Interface::CoSimulation => binding::fmi2Type_fmi2CoSimulation,
+            Interface::ModelExchange => binding::fmi2Type_fmi2ModelExchange,
+            Interface::ScheduledExecution => bail!("FMI 2.0 has no Scheduled Execution"),
+        };
         // SAFETY: all pointers are valid C strings; the callbacks outlive the instance.
         let component = unsafe {
             binding.fmi2Instantiate(
                 c_name.as_ptr(),
-                match interface {
-                    Interface::CoSimulation => binding::fmi2Type_fmi2CoSimulation,
-                    Interface::ModelExchange => binding::fmi2Type_fmi2ModelExchange,
-                },
+                kind,
                 c_guid.as_ptr(),
                 c_resources.as_ptr(),
                 &*callbacks,

@@ -1,7 +1,8 @@
 //! One FMI 3.0 instance over the `fmi` crate's raw bindings: instantiation for Co-Simulation
 //! (without Event Mode: the FMU handles its events inside `fmi3DoStep`, as FMPy's default does; or
-//! with Event Mode and early return, the importer handling them) or Model Exchange (the event
-//! calls in `exchange.rs`), the initialization calls, typed getters and setters, and the step with
+//! with Event Mode and early return, the importer handling them), Model Exchange (the event
+//! calls in `exchange.rs`) or Scheduled Execution (model partitions activated at their clocks'
+//! ticks, the FMU's clock updates noted by a callback), the initialization calls, typed getters and setters, and the step with
 //! its out-flags. Every call returns the FMU's status; the slave decides what it means.
 
 use crate::c_text::{c_strings, copy_out, lossy};
@@ -11,6 +12,7 @@ use anyhow::{Result, anyhow, bail};
 use fmi::fmi3::binding;
 use std::ffi::{CString, c_char};
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// The status of one call, as FMI 3.0 names it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -86,6 +88,10 @@ fn missing_symbols(b: &binding::Fmi3Binding, how: Use) -> Vec<&'static str> {
     }
     match how.interface {
         Interface::CoSimulation => need!(fmi3InstantiateCoSimulation, fmi3DoStep),
+        Interface::ScheduledExecution => need!(
+            fmi3InstantiateScheduledExecution,
+            fmi3ActivateModelPartition
+        ),
         Interface::ModelExchange => need!(
             fmi3InstantiateModelExchange,
             fmi3EnterEventMode,
@@ -155,10 +161,12 @@ pub struct Instance {
     log: Box<Logged>,
 }
 
-/// The instance's name (FMI 3.0's logger callback does not pass it) and its kept lines.
+/// The instance's name (FMI 3.0's logger callback does not pass it), its kept lines, and
+/// whether it called `clockUpdate` (Scheduled Execution) since last asked.
 struct Logged {
     name: String,
     lines: FmuLog,
+    clock_update: AtomicBool,
 }
 
 // Used by one thread at a time, as FMI asks of an importer.
@@ -228,6 +236,7 @@ impl Instance {
         let log = Box::new(Logged {
             name: name.to_string(),
             lines: FmuLog::default(),
+            clock_update: AtomicBool::new(false),
         });
         let c_name = CString::new(name).map_err(|_| anyhow!("instance name contains NUL"))?;
         let c_token =
@@ -265,6 +274,18 @@ impl Instance {
                     environment,
                     Some(log_message),
                 ),
+                Interface::ScheduledExecution => binding.fmi3InstantiateScheduledExecution(
+                    c_name.as_ptr(),
+                    c_token.as_ptr(),
+                    c_resources.as_ptr(),
+                    false,
+                    logging,
+                    environment,
+                    Some(log_message),
+                    Some(clock_update),
+                    Some(no_preemption),
+                    Some(no_preemption),
+                ),
             }
         };
         if instance.is_null() {
@@ -284,6 +305,20 @@ impl Instance {
     /// The last lines this instance logged.
     pub fn log(&self) -> &FmuLog {
         &self.log.lines
+    }
+
+    /// Scheduled Execution: did the FMU call `clockUpdate` since the last call of this?
+    pub fn take_clock_update(&self) -> bool {
+        self.log.clock_update.swap(false, Ordering::Relaxed)
+    }
+
+    /// Scheduled Execution: run the model partition of input clock `clock` at `time`.
+    pub fn activate_model_partition(&mut self, clock: u32, time: f64) -> Status {
+        // SAFETY: a live instance whose binding has the function (checked for this interface).
+        Status::from_raw(unsafe {
+            self.binding
+                .fmi3ActivateModelPartition(self.instance, clock, time)
+        })
     }
 
     pub fn enter_initialization_mode(
@@ -515,6 +550,19 @@ impl Drop for Instance {
         unsafe { self.binding.fmi3FreeInstance(self.instance) }
     }
 }
+
+/// Scheduled Execution's `clockUpdate`: the FMU's clocks changed (an output clock ticked, an
+/// interval is known); noted for the importer, which asks after the activation returns.
+unsafe extern "C" fn clock_update(environment: binding::fmi3InstanceEnvironment) {
+    // SAFETY: as in `log_message`; an atomic store cannot unwind.
+    if let Some(logged) = unsafe { environment.cast::<Logged>().as_ref() } {
+        logged.clock_update.store(true, Ordering::Relaxed);
+    }
+}
+
+/// Scheduled Execution's preemption locks: cosim activates one partition at a time, on one
+/// thread, so nothing preempts and there is nothing to lock.
+unsafe extern "C" fn no_preemption() {}
 
 /// FMI 3.0's logger: kept by the instance's log and shown with its name as target. NULL strings
 /// and unknown statuses are tolerated; no panic may unwind into the FMU.

@@ -160,19 +160,21 @@ pub struct Capabilities {
     pub has_event_mode: bool,
 }
 
-/// The FMI 2.0 interface an instance is driven through.
+/// The interface an instance is driven through (FMI 3.0 adds Scheduled Execution).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Interface {
     CoSimulation,
     ModelExchange,
+    ScheduledExecution,
 }
 
 impl Interface {
-    /// As FMI 2.0 writes it.
+    /// As the standard writes it.
     pub fn name(self) -> &'static str {
         match self {
             Interface::CoSimulation => "CoSimulation",
             Interface::ModelExchange => "ModelExchange",
+            Interface::ScheduledExecution => "ScheduledExecution",
         }
     }
 }
@@ -197,6 +199,8 @@ pub struct ModelDescription {
     pub interface: Interface,
     pub co_simulation: Option<InterfaceInfo>,
     pub model_exchange: Option<InterfaceInfo>,
+    /// FMI 3.0 only.
+    pub scheduled_execution: Option<InterfaceInfo>,
     pub capabilities: Capabilities,
     pub number_of_event_indicators: usize,
     /// Model Exchange: (state, derivative) variable indices in the order of the state vector.
@@ -346,7 +350,8 @@ impl ModelDescription {
             ),
         }
         let (co_simulation, model_exchange) = interfaces(root)?;
-        let Some((interface, chosen)) = default_interface(&co_simulation, &model_exchange) else {
+        let Some((interface, chosen)) = default_interface(&co_simulation, &model_exchange, &None)
+        else {
             bail!(
                 "the FMU has neither a <CoSimulation> nor a <ModelExchange> element: it offers no FMI 2.0 interface"
             );
@@ -388,6 +393,7 @@ impl ModelDescription {
             interface,
             co_simulation,
             model_exchange,
+            scheduled_execution: None,
             capabilities: chosen.capabilities,
             number_of_event_indicators,
             states,
@@ -428,6 +434,7 @@ impl ModelDescription {
         let info = match interface {
             Interface::CoSimulation => &self.co_simulation,
             Interface::ModelExchange => &self.model_exchange,
+            Interface::ScheduledExecution => &self.scheduled_execution,
         };
         let Some(info) = info.clone() else {
             bail!(
@@ -685,15 +692,18 @@ fn interfaces(root: Node) -> Result<(Option<InterfaceInfo>, Option<InterfaceInfo
 }
 
 /// The interface an FMU runs through by default: Co-Simulation where it has it, as FMPy and
-/// OMSimulator choose; `None` where it has neither.
+/// OMSimulator choose, then Model Exchange, then (FMI 3.0) Scheduled Execution; `None` where it
+/// has none.
 fn default_interface(
     co_simulation: &Option<InterfaceInfo>,
     model_exchange: &Option<InterfaceInfo>,
+    scheduled_execution: &Option<InterfaceInfo>,
 ) -> Option<(Interface, InterfaceInfo)> {
-    match (co_simulation, model_exchange) {
-        (Some(cs), _) => Some((Interface::CoSimulation, cs.clone())),
-        (None, Some(me)) => Some((Interface::ModelExchange, me.clone())),
-        (None, None) => None,
+    match (co_simulation, model_exchange, scheduled_execution) {
+        (Some(cs), _, _) => Some((Interface::CoSimulation, cs.clone())),
+        (None, Some(me), _) => Some((Interface::ModelExchange, me.clone())),
+        (None, None, Some(se)) => Some((Interface::ScheduledExecution, se.clone())),
+        (None, None, None) => None,
     }
 }
 

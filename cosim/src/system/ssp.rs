@@ -239,9 +239,13 @@ impl Reader<'_> {
             ),
         }
         let implementation = c.attribute("implementation").unwrap_or("any");
-        if !matches!(implementation, "any" | "CoSimulation" | "ModelExchange") {
+        // SSP 2.0 adds ScheduledExecution (FMI 3.0).
+        if !matches!(
+            implementation,
+            "any" | "CoSimulation" | "ModelExchange" | "ScheduledExecution"
+        ) {
             bail!(
-                "{what}: implementation=\"{implementation}\" is not one of any, CoSimulation, ModelExchange"
+                "{what}: implementation=\"{implementation}\" is not one of any, CoSimulation, ModelExchange, ScheduledExecution"
             );
         }
         let source = required(c, "source", &what)?;

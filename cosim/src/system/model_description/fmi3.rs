@@ -12,8 +12,8 @@
 
 use super::{
     Causality, EnumerationType, FmiVersion, ModelDescription, ScalarVariable, VarType, Variability,
-    default_interface, element, elements, interfaces, number, parse_default_experiment,
-    parse_enumeration, parse_units,
+    default_interface, element, elements, interface_info, interfaces, number,
+    parse_default_experiment, parse_enumeration, parse_units,
 };
 use anyhow::{Context, Result, bail};
 use roxmltree::Node;
@@ -152,14 +152,14 @@ struct Read<'a, 'i> {
 
 pub(super) fn parse(root: Node, sizes: &HashMap<String, u64>) -> Result<ModelDescription> {
     let (co_simulation, model_exchange) = interfaces(root)?;
-    let Some((interface, chosen)) = default_interface(&co_simulation, &model_exchange) else {
-        if element(root, "ScheduledExecution").is_some() {
-            bail!(
-                "the FMU offers FMI 3.0 Scheduled Execution only, which cosim does not run (it runs Co-Simulation and Model Exchange)"
-            );
-        }
+    let scheduled_execution = element(root, "ScheduledExecution")
+        .map(|n| interface_info(n, "<ScheduledExecution>"))
+        .transpose()?;
+    let Some((interface, chosen)) =
+        default_interface(&co_simulation, &model_exchange, &scheduled_execution)
+    else {
         bail!(
-            "the FMU has neither a <CoSimulation> nor a <ModelExchange> element: it offers no interface cosim runs"
+            "the FMU has no <CoSimulation>, <ModelExchange> or <ScheduledExecution> element: it offers no interface cosim runs"
         );
     };
     let token = root
@@ -324,6 +324,7 @@ pub(super) fn parse(root: Node, sizes: &HashMap<String, u64>) -> Result<ModelDes
         interface,
         co_simulation,
         model_exchange,
+        scheduled_execution,
         capabilities: chosen.capabilities,
         number_of_event_indicators,
         states,

@@ -49,6 +49,8 @@ pub struct Clock {
     pub value_reference: u32,
     pub causality: Causality,
     pub timing: ClockTiming,
+    /// Scheduled Execution: the order partitions run in at one time (lower first).
+    pub priority: Option<u32>,
 }
 
 /// A `<Clock>` variable: its causality and when it ticks.
@@ -94,5 +96,6 @@ pub(super) fn clock(node: Node, name: &str, value_reference: u32) -> Result<Cloc
         value_reference,
         causality,
         timing,
+        priority: number::<u32>(node, "priority", &what)?,
     })
 }

@@ -149,6 +149,7 @@ fn every_type_travels_in_the_class_that_holds_it_or_is_listed_with_the_reason() 
                 interval: 1.0,
                 shift: 0.0
             },
+            priority: None,
         }]
     );
     assert_eq!(md.variables[md.index_of("clocked").unwrap()].clocks, [12]);
@@ -383,9 +384,29 @@ fn what_has_no_sound_reading_is_refused_by_name() {
     let no_token = xml(CS, "", "", "").replace(r#"instantiationToken="{tok}""#, "");
     let e = format!("{:#}", ModelDescription::parse(&no_token).unwrap_err());
     assert!(e.contains("no instantiationToken"), "{e}");
-    let scheduled = xml(r#"<ScheduledExecution modelIdentifier="M"/>"#, "", "", "");
-    let e = format!("{:#}", ModelDescription::parse(&scheduled).unwrap_err());
-    assert!(e.contains("Scheduled Execution only"), "{e}");
+    // Scheduled Execution is the interface where it is the only one, and chosen by name.
+    let scheduled = xml(r#"<ScheduledExecution modelIdentifier="S"/>"#, "", "", "");
+    let md = ModelDescription::parse(&scheduled).unwrap();
+    assert_eq!(
+        (md.interface, md.model_identifier.as_str()),
+        (Interface::ScheduledExecution, "S")
+    );
+    let mut both = ModelDescription::parse(&xml(
+        &format!(r#"{CS}<ScheduledExecution modelIdentifier="S"/>"#),
+        "",
+        "",
+        "",
+    ))
+    .unwrap();
+    assert_eq!(both.interface, Interface::CoSimulation);
+    both.select(Interface::ScheduledExecution).unwrap();
+    assert_eq!(both.model_identifier, "S");
+    let none = xml("", "", "", "");
+    let e = format!("{:#}", ModelDescription::parse(&none).unwrap_err());
+    assert!(
+        e.contains("no <CoSimulation>, <ModelExchange> or <ScheduledExecution>"),
+        "{e}"
+    );
     let four = xml(CS, "", "", "").replace(r#"fmiVersion="3.0""#, r#"fmiVersion="4.0""#);
     let e = format!("{:#}", ModelDescription::parse(&four).unwrap_err());
     assert!(
