@@ -26,11 +26,14 @@ RELAY_XML = """<?xml version="1.0" encoding="UTF-8"?>
     <Float64 name="received_at" valueReference="7" causality="output" variability="discrete"/>
     <Int32 name="count" valueReference="8" causality="output" variability="discrete"/>
     <Int32 name="ticks" valueReference="9" causality="output" variability="discrete"/>
+    <Float64 name="history" valueReference="10" causality="output" variability="discrete" clocks="2">
+      <Dimension start="2"/>
+    </Float64>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="5" dependencies="4"/><Output valueReference="6" dependencies=""/>
     <Output valueReference="7" dependencies=""/><Output valueReference="8" dependencies=""/>
-    <Output valueReference="9" dependencies=""/>
+    <Output valueReference="9" dependencies=""/><Output valueReference="10" dependencies="4"/>
   </ModelStructure>
 </fmiModelDescription>"""
 
@@ -91,6 +94,10 @@ def test_an_output_clock_triggers_the_input_clocks_it_feeds_where_it_ticks(cosim
             assert row[col[f"{name}.received_at"]] == pytest.approx(last, abs=1e-12), (name, t)
         assert row[col["a.ticks"]] == row[col["b.ticks"]] == row[col["c.ticks"]] == len(ticks)
         assert row[col["a.count"]] == 0
+        # A clocked array, read whole at its clock's ticks and held between them.
+        for name in "abc":
+            assert row[col[f"{name}.history[1]"]] == row[col[f"{name}.stamp"]], (name, t)
+            assert row[col[f"{name}.history[2]"]] == len(ticks), (name, t)
     log = p.stdout + p.stderr
     assert log.count("clock tick a.out -> b.in") == log.count("clock tick b.out -> c.in") == 6
 

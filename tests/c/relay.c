@@ -4,7 +4,8 @@
    same event). Its clocked output `stamp` is the tick's time, or at a relayed tick the value of `u`
    that `in` brought. `u` is an input clocked by `in`; at each tick of `in` (as the tick's partition
    computes them) `count` counts it, `received_at` is its time and `received` the u set at it;
-   `ticks` counts `out`'s ticks as they happen. Model Exchange (its own ticks
+   `ticks` counts `out`'s ticks as they happen. `history` (Float64[2], clocked by `out`) is
+   {stamp, ticks}, read whole. Model Exchange (its own ticks
    are time events) and Co-Simulation with Event Mode (fmi3DoStep returns early at its own ticks
    with eventHandlingNeeded). fmi3GetClock reports a tick once, as the standard says. Every call out
    of place returns fmi3Error: a clocked variable between its ticks, a clock outside Event Mode,
@@ -20,7 +21,8 @@
 
 typedef int Status;
 enum { OK = 0, ERROR = 3 };
-enum { PERIOD = 1, OUT = 2, IN = 3, U = 4, STAMP = 5, RECEIVED = 6, RECEIVED_AT = 7, COUNT = 8, TICKS = 9 };
+enum { PERIOD = 1, OUT = 2, IN = 3, U = 4, STAMP = 5, RECEIVED = 6, RECEIVED_AT = 7, COUNT = 8, TICKS = 9,
+       HISTORY = 10 };
 enum { INSTANTIATED, INITIALIZATION, EVENT, CONTINUOUS, STEP };
 
 typedef void (*LogMessage)(void *, Status, const char *, const char *);
@@ -187,21 +189,28 @@ static bool ticking(Relay *r, uint32_t clock) {
 
 Status fmi3GetFloat64(void *i, const uint32_t vr[], size_t n, double v[], size_t nv) {
     Relay *r = i;
-    (void)nv;
+    size_t at = 0;
     for (size_t k = 0; k < n; k++) {
+        if (at >= nv) return fail(r, "fmi3GetFloat64: nValues too small");
         switch (vr[k]) {
-        case 0: v[k] = r->time; break;
-        case PERIOD: v[k] = r->period; break;
+        case 0: v[at++] = r->time; break;
+        case PERIOD: v[at++] = r->period; break;
         case STAMP:
             if (!ticking(r, OUT)) return fail(r, "fmi3GetFloat64 of stamp between ticks of `out`");
-            v[k] = r->out_relayed ? r->u : r->stamp;
+            v[at++] = r->out_relayed ? r->u : r->stamp;
             break;
-        case RECEIVED: v[k] = r->received; break;
-        case RECEIVED_AT: v[k] = r->received_at; break;
+        case HISTORY:
+            if (!ticking(r, OUT)) return fail(r, "fmi3GetFloat64 of history between ticks of `out`");
+            if (nv < at + 2) return fail(r, "fmi3GetFloat64: history is read whole");
+            v[at++] = r->out_relayed ? r->u : r->stamp;
+            v[at++] = r->ticks;
+            break;
+        case RECEIVED: v[at++] = r->received; break;
+        case RECEIVED_AT: v[at++] = r->received_at; break;
         default: return fail(r, "fmi3GetFloat64: unknown value reference");
         }
     }
-    return OK;
+    return at == nv ? OK : fail(r, "fmi3GetFloat64: nValues does not match");
 }
 
 Status fmi3GetInt32(void *i, const uint32_t vr[], size_t n, int32_t v[], size_t nv) {

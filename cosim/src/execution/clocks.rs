@@ -114,6 +114,8 @@ pub(super) struct Clocks {
     phase: Phase,
     /// Out of Initialization Mode: ticks are scheduled.
     started: bool,
+    /// An output clock ticked (its clocked outputs were read anew) since last asked.
+    outputs_changed: bool,
 }
 
 impl Clocks {
@@ -155,6 +157,7 @@ impl Clocks {
             held_string: HashMap::new(),
             phase: Phase::Initializing,
             started: false,
+            outputs_changed: false,
         })
     }
 
@@ -187,6 +190,11 @@ impl Clocks {
     /// The linked output clocks that ticked since the last call, appended to `into`.
     pub(super) fn take_output_ticks(&mut self, into: &mut Vec<u32>) {
         into.append(&mut self.output_ticks);
+    }
+
+    /// Did an output clock tick since the last call (its clocked outputs hold new values)?
+    pub(super) fn take_outputs_changed(&mut self) -> bool {
+        std::mem::take(&mut self.outputs_changed)
     }
 
     /// Where the FMU waits in Event Mode for the exchange of an output clock's tick.
@@ -390,6 +398,7 @@ impl Clocks {
         }
         self.now_ticking(&ticked);
         self.read_outputs(fmu, &ticked, t)?;
+        self.outputs_changed = true;
         let before = self.output_ticks.len();
         self.output_ticks
             .extend(ticked.iter().filter(|vr| self.linked.contains(vr)));

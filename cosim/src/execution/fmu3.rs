@@ -28,14 +28,17 @@ pub(super) struct Fmu3 {
     int32s: Vec<i32>,
     /// No Boolean array elements: a Boolean list is one fmi3GetBoolean call.
     booleans_are_scalars: bool,
-    /// Some String-class variables are Binaries (hex on the bus): a String list goes one by one.
-    has_binaries: bool,
+    /// Some String-class variables are Binaries (hex on the bus) or array elements: a String list
+    /// goes one by one.
+    texts_one_by_one: bool,
     /// Array elements (their own value references) -> the array, their position, its length.
     elements: HashMap<u32, ArrayElement>,
     /// The values last given to each settable array (starting from its start values): an element
     /// is set by setting the whole array.
     shadow_real: HashMap<u32, Vec<f64>>,
     shadow_integer: HashMap<u32, Vec<i64>>,
+    /// Strings, and Binaries as hex.
+    shadow_text: HashMap<u32, Vec<String>>,
     /// The experiment as `setup` gives it; FMI 3.0 takes it at fmi3EnterInitializationMode.
     experiment: (Option<f64>, f64),
     /// The unpacked FMU (its binary and resources), alive as long as the instance.
@@ -93,12 +96,20 @@ impl Fmu3 {
             .map(|e| (e.value_reference, *e))
             .collect();
         let (mut shadow_real, mut shadow_integer) = (HashMap::new(), HashMap::new());
+        let mut shadow_text: HashMap<u32, Vec<String>> = HashMap::new();
         for v in md
             .variables
             .iter()
             .filter(|v| elements.contains_key(&v.value_reference))
         {
             let e = elements[&v.value_reference];
+            if v.var_type == VarType::String {
+                shadow_text
+                    .entry(e.array)
+                    .or_insert_with(|| vec![String::new(); e.len])[e.index] =
+                    v.start.clone().unwrap_or_default();
+                continue;
+            }
             let start = v.start.as_deref().unwrap_or("0").trim();
             match v.var_type {
                 VarType::Real => {
@@ -163,11 +174,12 @@ impl Fmu3 {
                 && !element_of(VarType::Enumeration),
             int32s: Vec::new(),
             booleans_are_scalars: !element_of(VarType::Boolean),
-            has_binaries,
+            texts_one_by_one: has_binaries || element_of(VarType::String),
             types,
             elements,
             shadow_real,
             shadow_integer,
+            shadow_text,
             experiment: (None, f64::INFINITY),
             _unpacked: dir,
         })
@@ -369,6 +381,65 @@ impl Fmu3 {
         result
     }
 
+    /// The `len` values of `vr` of a String-class type: Strings, or Binaries as hex.
+    fn read_texts(&mut self, vr: u32, ty: Fmi3Type, len: usize, t: f64) -> Result<Vec<String>> {
+        if ty == Fmi3Type::Binary {
+            let mut bytes = vec![Vec::new(); len];
+            let r = self.instance.get_binary(&[vr], &mut bytes);
+            self.check("fmi3GetBinary", t, r)?;
+            return Ok(bytes.iter().map(|b| hex(b)).collect());
+        }
+        let mut texts = vec![String::new(); len];
+        let r = self.instance.get_string(&[vr], &mut texts);
+        self.check("fmi3GetString", t, r)?;
+        Ok(texts)
+    }
+
+    fn write_texts(&mut self, vr: u32, ty: Fmi3Type, values: &[String], t: f64) -> Result<()> {
+        if ty == Fmi3Type::Binary {
+            let bytes = values
+                .iter()
+                .map(|v| {
+                    unhex(v).ok_or_else(|| {
+                        anyhow!(
+                            "{}: `{v}` is not a Binary value for valueReference {vr} (hexadecimal digits, two per byte)",
+                            self.name
+                        )
+                    })
+                })
+                .collect::<Result<Vec<_>>>()?;
+            let r = self.instance.set_binary(&[vr], &bytes);
+            return self.check("fmi3SetBinary", t, r);
+        }
+        let r = self.instance.set_string(&[vr], values)?;
+        self.check("fmi3SetString", t, r)
+    }
+
+    fn get_one_text(&mut self, vr: u32, t: f64) -> Result<String> {
+        let ty = self.type_of(vr)?;
+        let (fmu_vr, index, len) = self.locate(vr);
+        Ok(std::mem::take(
+            &mut self.read_texts(fmu_vr, ty, len, t)?[index],
+        ))
+    }
+
+    /// One String or Binary; an array element by setting its whole array.
+    fn set_one_text(&mut self, vr: u32, value: &str, t: f64) -> Result<()> {
+        let ty = self.type_of(vr)?;
+        let (fmu_vr, index, len) = self.locate(vr);
+        if len == 1 && !self.elements.contains_key(&vr) {
+            return self.write_texts(fmu_vr, ty, &[value.to_string()], t);
+        }
+        let mut array = self
+            .shadow_text
+            .remove(&fmu_vr)
+            .unwrap_or_else(|| vec![String::new(); len]);
+        value.clone_into(&mut array[index]);
+        let result = self.write_texts(fmu_vr, ty, &array, t);
+        self.shadow_text.insert(fmu_vr, array);
+        result
+    }
+
     /// Co-Simulation in Event Mode: back to stepping.
     pub(super) fn enter_step_mode(&mut self, t: f64) -> Result<()> {
         let r = self.instance.enter_step_mode();
@@ -428,21 +499,12 @@ impl FmuCalls for Fmu3 {
     }
 
     fn get_string(&mut self, vrs: &[u32], out: &mut [String], t: f64) -> Result<()> {
-        if !self.has_binaries {
+        if !self.texts_one_by_one {
             let r = self.instance.get_string(vrs, out);
             return self.check("fmi3GetString", t, r);
         }
         for (vr, o) in vrs.iter().zip(out) {
-            let one = std::slice::from_ref(vr);
-            if self.type_of(*vr)? == Fmi3Type::Binary {
-                let mut bytes = [Vec::new()];
-                let r = self.instance.get_binary(one, &mut bytes);
-                self.check("fmi3GetBinary", t, r)?;
-                *o = hex(&bytes[0]);
-            } else {
-                let r = self.instance.get_string(one, std::slice::from_mut(o));
-                self.check("fmi3GetString", t, r)?;
-            }
+            *o = self.get_one_text(*vr, t)?;
         }
         Ok(())
     }
@@ -484,25 +546,12 @@ impl FmuCalls for Fmu3 {
     }
 
     fn set_string(&mut self, vrs: &[u32], values: &[String], t: f64) -> Result<()> {
-        if !self.has_binaries {
+        if !self.texts_one_by_one {
             let r = self.instance.set_string(vrs, values)?;
             return self.check("fmi3SetString", t, r);
         }
         for (vr, v) in vrs.iter().zip(values) {
-            let one = std::slice::from_ref(vr);
-            if self.type_of(*vr)? == Fmi3Type::Binary {
-                let bytes = unhex(v).ok_or_else(|| {
-                    anyhow!(
-                        "{}: `{v}` is not a Binary value for valueReference {vr} (hexadecimal digits, two per byte)",
-                        self.name
-                    )
-                })?;
-                let r = self.instance.set_binary(one, &[bytes]);
-                self.check("fmi3SetBinary", t, r)?;
-            } else {
-                let r = self.instance.set_string(one, std::slice::from_ref(v))?;
-                self.check("fmi3SetString", t, r)?;
-            }
+            self.set_one_text(*vr, v, t)?;
         }
         Ok(())
     }

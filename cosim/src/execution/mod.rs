@@ -432,22 +432,31 @@ impl Execution {
     }
 
     /// The values exchanged at `t`; new inputs are an event for FMUs that have events (Model
-    /// Exchange), and where a clock ticks at `t` it is activated there. Where output clocks
-    /// trigger input clocks, the exchange is repeated at `t` (superdense time) while a source's
-    /// output clock ticks anew (each round triggers the input clocks the last one's ticks feed).
+    /// Exchange), and where a clock ticks at `t` it is activated there. Where an output clock
+    /// ticks in the exchange, it is repeated at `t` (superdense time): the input clocks the tick
+    /// feeds are triggered in the next round, and the values it clocks are exchanged (and
+    /// recorded) as they are after it; until no output clock ticks anew.
     #[inline(always)]
     fn exchange_point(&mut self, t: f64) -> Result<()> {
-        if self.clock_links.is_empty() {
+        if self.clocked.is_empty() {
             return self.exchange_round(t);
         }
         for _ in 0..MAX_CLOCK_ROUNDS {
             self.trigger_linked_clocks(t)?;
+            // Only the ticks of this round's events count.
+            for &i in &self.clocked {
+                if let Some(c) = self.members[i].slave.clocks_mut() {
+                    c.take_outputs_changed();
+                }
+            }
             self.exchange_round(t)?;
-            if self
-                .clock_sources
-                .iter()
-                .all(|&i| self.members[i].slave.stopped_at().is_none())
-            {
+            let mut again = false;
+            for &i in &self.clocked {
+                let slave = &mut self.members[i].slave;
+                again |= slave.stopped_at().is_some();
+                again |= slave.clocks_mut().is_some_and(|c| c.take_outputs_changed());
+            }
+            if !again {
                 return Ok(());
             }
         }

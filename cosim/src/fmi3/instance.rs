@@ -446,10 +446,12 @@ impl Instance {
     }
 
     /// Strings are copied out at once: the FMU's pointers live only until its next call.
+    /// One value per scalar, or an array's values behind its one value reference (as for the
+    /// other types, nValues = out.len()).
     pub fn get_string(&mut self, vrs: &[u32], out: &mut [String]) -> Status {
-        assert_eq!(vrs.len(), out.len(), "fmi3GetString: lengths differ");
-        let mut raw: Vec<*const c_char> = vec![std::ptr::null(); vrs.len()];
-        // SAFETY: a live instance; `raw` holds vrs.len() pointers.
+        assert!(out.len() >= vrs.len(), "fmi3GetString: too few values");
+        let mut raw: Vec<*const c_char> = vec![std::ptr::null(); out.len()];
+        // SAFETY: a live instance; `raw` holds nValues pointers.
         let s = Status::from_raw(unsafe {
             self.binding.fmi3GetString(
                 self.instance,
@@ -466,10 +468,10 @@ impl Instance {
     }
 
     pub fn set_string(&mut self, vrs: &[u32], values: &[String]) -> Result<Status> {
-        assert_eq!(vrs.len(), values.len(), "fmi3SetString: lengths differ");
+        assert!(values.len() >= vrs.len(), "fmi3SetString: too few values");
         let owned = c_strings(values)?;
         let ptrs: Vec<*const c_char> = owned.iter().map(|c| c.as_ptr()).collect();
-        // SAFETY: both arrays hold vrs.len() elements; the strings live across the call.
+        // SAFETY: `ptrs` holds nValues pointers; the strings live across the call.
         Ok(Status::from_raw(unsafe {
             self.binding.fmi3SetString(
                 self.instance,
@@ -499,11 +501,11 @@ impl Instance {
 
     /// Binary values, copied out at once (the FMU's pointers live until its next call).
     pub fn get_binary(&mut self, vrs: &[u32], out: &mut [Vec<u8>]) -> Status {
-        assert_eq!(vrs.len(), out.len(), "fmi3GetBinary: lengths differ");
-        let mut sizes = vec![0usize; vrs.len()];
-        let mut values: Vec<*const u8> = vec![std::ptr::null(); vrs.len()];
+        assert!(out.len() >= vrs.len(), "fmi3GetBinary: too few values");
+        let mut sizes = vec![0usize; out.len()];
+        let mut values: Vec<*const u8> = vec![std::ptr::null(); out.len()];
         // SAFETY: a live instance whose binding has the function (checked by the caller with
-        // `has_binary`); the arrays hold vrs.len() sizes and pointers.
+        // `has_binary`); the arrays hold nValues sizes and pointers.
         let s = Status::from_raw(unsafe {
             self.binding.fmi3GetBinary(
                 self.instance,
@@ -527,7 +529,7 @@ impl Instance {
     }
 
     pub fn set_binary(&mut self, vrs: &[u32], values: &[Vec<u8>]) -> Status {
-        assert_eq!(vrs.len(), values.len(), "fmi3SetBinary: lengths differ");
+        assert!(values.len() >= vrs.len(), "fmi3SetBinary: too few values");
         let sizes: Vec<usize> = values.iter().map(Vec::len).collect();
         let pointers: Vec<*const u8> = values.iter().map(|v| v.as_ptr()).collect();
         // SAFETY: as above; the bytes live across the call.

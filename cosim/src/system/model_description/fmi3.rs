@@ -5,9 +5,8 @@
 //! above 2^63 - 1 is refused by name when read or set); Enumeration; Boolean; String; Binary as
 //! hexadecimal text), clocked ones with the clocks they tick with; arrays element by element;
 //! clocks are listed apart (`clocks`). Arrays sized by structural parameters take the sizes
-//! `parse` is given for them, else their start values. What cosim does not exchange yet (clocked,
-//! String and Binary arrays, arrays whose size has no value) is listed in `not_exchanged` with the
-//! reason, never dropped in silence. Value references are unique across all types in FMI 3.0 and
+//! `parse` is given for them, else their start values. What cosim does not exchange (arrays whose
+//! size has no value) is listed in `not_exchanged` with the reason, never dropped in silence. Value references are unique across all types in FMI 3.0 and
 //! are checked to be.
 
 use super::{
@@ -210,9 +209,17 @@ pub(super) fn parse(root: Node, sizes: &HashMap<String, u64>) -> Result<ModelDes
                             r.name
                         )
                     })?;
-                let starts: Vec<&str> = match &v.start {
-                    Some(s) if !resized => s.split_whitespace().collect(),
-                    _ => Vec::new(),
+                let starts: Vec<String> = match &v.start {
+                    _ if resized => Vec::new(),
+                    // One <Start value> per element: a String may hold spaces.
+                    Some(_) if matches!(r.ty, Fmi3Type::String | Fmi3Type::Binary) => {
+                        elements(r.node, "Start")
+                            .filter_map(|s| s.attribute("value"))
+                            .map(str::to_string)
+                            .collect()
+                    }
+                    Some(s) => s.split_whitespace().map(str::to_string).collect(),
+                    None => Vec::new(),
                 };
                 let mut indices = Vec::new();
                 for flat in 0..len {
@@ -229,7 +236,7 @@ pub(super) fn parse(root: Node, sizes: &HashMap<String, u64>) -> Result<ModelDes
                     variables.push(ScalarVariable {
                         name: element_name(&r.name, &dims, flat),
                         value_reference: vr,
-                        start: starts.get(flat as usize).map(|s| s.to_string()),
+                        start: starts.get(flat as usize).cloned(),
                         derivative: None,
                         ..v.clone()
                     });
@@ -461,19 +468,9 @@ fn scalar(
             .collect();
         let fixed: Option<Vec<Size>> = dims.iter().map(|s| s.as_ref().ok().copied()).collect();
         match fixed {
-            Some(dims)
-                if node.attribute("clocks").is_none()
-                    && !matches!(r.ty, Fmi3Type::String | Fmi3Type::Binary) =>
-            {
+            Some(dims) => {
                 let resized = dims.iter().any(|d| d.resized);
                 Some((dims.iter().map(|d| d.size).collect(), resized))
-            }
-            Some(_) => {
-                return Ok(Err(format!(
-                    "an array ({} [{}]) of a kind cosim does not exchange yet (clocked, String or Binary)",
-                    r.ty.name(),
-                    described.join(", ")
-                )));
             }
             None => {
                 let unsized_by: Vec<&str> = dims
