@@ -75,3 +75,50 @@ def test_arrays_connect_element_by_element_and_binaries_pass_unchanged(cosim, te
     row = last_row(cosim, ssd, tmp_path, "--set", "a.names[2]=é ü", "--set", "a.blobs[2]=00000001")
     assert (row["b.echo[1]"], row["b.echo[2]"], row["b.joined"]) == ("é ü", "a", "a|é ü")
     assert (row["b.bytes[1]"], row["b.bytes[2]"], row["b.total"]) == ("00000001", "00ff", "6")
+
+
+def ssp2(tmp_path, texts_fmu, parameters, connectors_b=""):
+    """a -> b (a's bytes into b's blobs, element by element) as SSP 2.0, with `parameters` bound to
+    a and b's connectors declared as given."""
+    binding = ("<ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>"
+               f'<ssv:ParameterSet version="2.0" name="p"><ssv:Parameters>{parameters}</ssv:Parameters>'
+               "</ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>")
+    connections = "".join(
+        f'<ssd:Connection startElement="a" startConnector="bytes[{k}]" endElement="b" endConnector="blobs[{k}]"/>'
+        for k in (1, 2))
+    path = tmp_path / "binary2.ssd"
+    path.write_text(
+        '<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
+        'xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" '
+        'xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="2.0" name="T">'
+        f'<ssd:System name="T"><ssd:Elements><ssd:Component name="a" source="{texts_fmu}">{binding}</ssd:Component>'
+        f'<ssd:Component name="b" source="{texts_fmu}"><ssd:Connectors>{connectors_b}</ssd:Connectors></ssd:Component>'
+        f'</ssd:Elements><ssd:Connections>{connections}</ssd:Connections></ssd:System>'
+        '</ssd:SystemStructureDescription>')
+    return path
+
+
+def test_ssp2_binary_parameters_and_connectors(cosim, texts_fmu, tmp_path):
+    """<ssv:Binary> sets a Binary array element by element (<ssv:Value>, either case of hex digits)
+    and a scalar-bound <ssv:Binary value> one element; <ssc:Binary> connectors are checked against
+    the FMU's variables. A String value for a Binary variable, a Binary for a String, and a Binary
+    connector on a String variable are refused by name."""
+    binary_in = "".join(f'<ssd:Connector name="blobs[{k}]" kind="input"><ssc:Binary/></ssd:Connector>' for k in (1, 2))
+    ssd = ssp2(tmp_path, texts_fmu, '<ssv:Parameter name="blobs"><ssv:Binary><ssv:Value value="0A0B"/>'
+               '<ssv:Value value="ff"/></ssv:Binary></ssv:Parameter>', binary_in)
+    row = last_row(cosim, ssd, tmp_path)
+    assert (row["a.bytes[1]"], row["a.bytes[2]"], row["a.total"]) == ("ff", "0a0b", "3")
+    assert (row["b.bytes[1]"], row["b.bytes[2]"], row["b.total"]) == ("0a0b", "ff", "3")
+
+    def refused(parameters, connectors=""):
+        p = subprocess.run([cosim, "run", str(ssp2(tmp_path, texts_fmu, parameters, connectors)), "--stop", "1", "--out",
+                            str(tmp_path / "x.csv")], capture_output=True, text=True)
+        assert p.returncode == 1, p.stdout
+        return p.stderr
+
+    assert "blobs[1] is Binary: its value is given as <ssv:Binary>" in refused(
+        '<ssv:Parameter name="blobs[1]"><ssv:String value="00"/></ssv:Parameter>')
+    assert "names[1] is a String: a Binary value (<ssv:Binary>) does not fit it" in refused(
+        '<ssv:Parameter name="names[1]"><ssv:Binary value="00"/></ssv:Parameter>')
+    assert "connector names[1] is declared Binary but the FMU's variable is String" in refused(
+        "", '<ssd:Connector name="names[1]" kind="input"><ssc:Binary/></ssd:Connector>')

@@ -107,7 +107,8 @@ impl Member {
             Value::Real(v) => s.set_real(&vr, &[*v], t),
             Value::Integer(v) => s.set_integer(&vr, &[*v], t),
             Value::Boolean(v) => s.set_boolean(&vr, &[i32::from(*v)], t),
-            Value::String(v) => s.set_string(&vr, std::slice::from_ref(v), t),
+            // A Binary travels as its hexadecimal text, as on the bus.
+            Value::String(v) | Value::Binary(v) => s.set_string(&vr, std::slice::from_ref(v), t),
             Value::Enumeration(e) => bail!("internal: enumeration {e} not resolved"),
             Value::Array(_) => bail!("internal: array value {value} not set element by element"),
         }

@@ -24,6 +24,9 @@ pub enum Value {
     String(String),
     /// An enumeration item by name (SSV) or by its number as text (command line).
     Enumeration(String),
+    /// SSP 2.0 `ssv:Binary`: bytes as lowercase hexadecimal (as Binaries travel on the bus); only
+    /// a Binary variable takes one.
+    Binary(String),
     /// An SSP 2.0 array parameter's values, row-major as FMI 3.0 orders an array's elements:
     /// bound to an FMI 3.0 array, it sets each element.
     Array(Vec<Value>),
@@ -37,6 +40,7 @@ impl std::fmt::Display for Value {
             Value::Boolean(v) => write!(f, "{v}"),
             Value::String(v) => write!(f, "\"{v}\""),
             Value::Enumeration(v) => write!(f, "{v}"),
+            Value::Binary(v) => write!(f, "0x{v}"),
             Value::Array(values) => {
                 let list: Vec<String> = values.iter().map(Value::to_string).collect();
                 write!(f, "[{}]", list.join(", "))
@@ -78,6 +82,8 @@ pub struct Connector {
     pub unit: Option<Unit>,
     /// SSP 2.0 `ssc:Clock`: the connector is one of the FMU's clocks, not a value.
     pub clock: bool,
+    /// SSP 2.0 `ssc:Binary`: a Binary value (its bus class is String's, as hexadecimal text).
+    pub binary: bool,
 }
 
 /// An FMU instance of the system.

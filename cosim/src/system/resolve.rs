@@ -98,6 +98,10 @@ fn in_range(v: &ScalarVariable, value: i64) -> Result<i64> {
     }
 }
 
+fn is_binary(v: &ScalarVariable) -> bool {
+    v.fmi3_type == Some(Fmi3Type::Binary)
+}
+
 /// A value as the variable's own type: Integer into Real is exact, a whole Real into Integer too;
 /// enumerations by item name or number; nothing else converts.
 pub fn coerce(md: &ModelDescription, v: &ScalarVariable, value: &Value) -> Result<Value> {
@@ -123,7 +127,16 @@ pub fn coerce(md: &ModelDescription, v: &ScalarVariable, value: &Value) -> Resul
             Value::Integer(enumeration_value(md, v, &i.to_string())?)
         }
         (VarType::Boolean, Value::Boolean(b)) => Value::Boolean(*b),
-        (VarType::String, Value::String(s)) => Value::String(s.clone()),
+        // A Binary never lands in a String variable, nor a String in a Binary one.
+        (VarType::String, Value::String(_)) if is_binary(v) => bail!(
+            "{} is Binary: its value is given as <ssv:Binary> (hexadecimal bytes), not as a String",
+            v.name
+        ),
+        (VarType::String, Value::Binary(_)) if !is_binary(v) => bail!(
+            "{} is a String: a Binary value (<ssv:Binary>) does not fit it",
+            v.name
+        ),
+        (VarType::String, Value::String(s) | Value::Binary(s)) => Value::String(s.clone()),
         _ => return Err(mismatch()),
     })
 }
@@ -259,6 +272,15 @@ fn check_connectors(system: &SystemStructure, lookup: &Lookup) -> Result<()> {
                     k.name,
                     k.kind,
                     v.causality.name()
+                );
+            }
+            if k.var_type.is_some() && k.binary != is_binary(v) {
+                bail!(
+                    "component {}: connector {} is declared {} but the FMU's variable is {}",
+                    c.name,
+                    k.name,
+                    if k.binary { "Binary" } else { "String" },
+                    v.fmi3_type.map_or(v.var_type.name(), Fmi3Type::name)
                 );
             }
             if let Some(t) = k.var_type
@@ -487,8 +509,7 @@ fn connection(
             sink_var.var_type.name()
         );
     }
-    let binary = |v: &ScalarVariable| v.fmi3_type == Some(Fmi3Type::Binary);
-    if binary(src_var) != binary(sink_var) {
+    if is_binary(src_var) != is_binary(sink_var) {
         bail!(
             "{label}: type mismatch, a Binary connects to a Binary only ({c}.{v} is {}, {component}.{connector} is {})",
             src_var

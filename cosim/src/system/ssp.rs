@@ -117,10 +117,8 @@ fn connector_type(tag: &str) -> Result<VarType, String> {
         "Int8" | "UInt8" | "Int16" | "UInt16" | "Int32" | "Int64" | "UInt32" | "UInt64" => {
             Ok(VarType::Integer)
         }
-        "Binary" => Err(
-            "type <Binary> cannot be mapped: cosim passes Binary values between FMUs, not through SSP connectors yet"
-                .to_string(),
-        ),
+        // Flagged as Binary by the caller: only a Binary variable matches.
+        "Binary" => Ok(VarType::String),
         other => Err(format!(
             "type <{other}> is not an SSP 1.0 or 2.0 connector type"
         )),
@@ -294,7 +292,7 @@ impl Reader<'_> {
             }
             let mut var_type = None;
             let mut unit = None;
-            let mut clock = false;
+            let (mut clock, mut binary) = (false, false);
             for t in c.children().filter(|n| n.is_element()) {
                 let tag = t.tag_name().name();
                 if matches!(tag, "Annotations" | "ConnectorGeometry") {
@@ -311,6 +309,7 @@ impl Reader<'_> {
                     continue;
                 }
                 var_type = Some(connector_type(tag).map_err(|why| anyhow::anyhow!("{cw}: {why}"))?);
+                binary = tag == "Binary";
                 only_attributes(t, &["unit", "name", "mime-type"], &cw)?;
                 if let Some(u) = t.attribute("unit") {
                     unit = Some(self.unit(u));
@@ -325,6 +324,7 @@ impl Reader<'_> {
                 var_type,
                 unit,
                 clock,
+                binary,
             });
         }
         Ok(out)

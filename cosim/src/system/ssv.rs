@@ -190,6 +190,15 @@ pub(super) fn apply(t: &Transform, value: Value, what: &str) -> Result<Value> {
     })
 }
 
+/// An `xs:hexBinary` value (either case, two digits a byte) as a Binary.
+fn binary(text: &str, what: &str) -> Result<Value> {
+    let t = text.trim();
+    if !t.len().is_multiple_of(2) || !t.bytes().all(|b| b.is_ascii_hexdigit()) {
+        bail!("{what}: <Binary value=\"{text}\">: not hexadecimal bytes (two digits each)");
+    }
+    Ok(Value::Binary(t.to_ascii_lowercase()))
+}
+
 /// The typed value element of an `ssv:Parameter`.
 fn parameter_value(p: Node, units: &[Unit], what: &str) -> Result<(Value, Option<Unit>)> {
     let typed = p
@@ -197,11 +206,6 @@ fn parameter_value(p: Node, units: &[Unit], what: &str) -> Result<(Value, Option
         .find(|n| n.is_element() && n.tag_name().name() != "Annotations")
         .with_context(|| format!("{what} has no value element"))?;
     let tag = typed.tag_name().name();
-    if tag == "Binary" {
-        bail!(
-            "{what}: parameter type <Binary> cannot be mapped: cosim sets Binary values from --set or String values"
-        );
-    }
     let listed: Vec<&str> = elements(typed, "Value")
         .map(|v| required(v, "value", &format!("{what}: a <{tag}><Value>")))
         .collect::<Result<_>>()?;
@@ -220,6 +224,10 @@ fn parameter_value(p: Node, units: &[Unit], what: &str) -> Result<(Value, Option
                 .iter()
                 .map(|t| Value::Enumeration(t.to_string()))
                 .collect(),
+            "Binary" => listed
+                .iter()
+                .map(|t| binary(t, what))
+                .collect::<Result<_>>()?,
             other => bail!(
                 "{what}: <Value> elements in <{other}> (SSP 2.0 has them in String, Enumeration and Binary only; numbers and Booleans are one list in `value`)"
             ),
@@ -254,6 +262,10 @@ fn parameter_value(p: Node, units: &[Unit], what: &str) -> Result<(Value, Option
         "String" => Value::String(text.to_string()),
         // The item name; `name` (the enumeration type) is checked against the FMU later.
         "Enumeration" => Value::Enumeration(text.to_string()),
+        "Binary" => {
+            only_attributes(typed, &["value", "mime-type"], what)?;
+            binary(text, what)?
+        }
         other => bail!(
             "{what}: parameter type <{other}> is not supported (Real, Integer, Boolean, String, Enumeration; SSP 2.0: Float64, Float32, Int8 to Int64, UInt8 to UInt64)"
         ),

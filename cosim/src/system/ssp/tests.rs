@@ -157,9 +157,9 @@ fn refuses_what_it_does_not_implement_by_name() {
         ),
         (
             ssd(
-                r#"<ssd:System name="S"><ssd:Elements><ssd:Component name="a" source="A.fmu"><ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="p"><ssv:Parameters><ssv:Parameter name="k"><ssv:Binary value="00"/></ssv:Parameter></ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings></ssd:Component></ssd:Elements></ssd:System>"#,
+                r#"<ssd:System name="S"><ssd:Elements><ssd:Component name="a" source="A.fmu"><ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="p"><ssv:Parameters><ssv:Parameter name="k"><ssv:Binary value="0g"/></ssv:Parameter></ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings></ssd:Component></ssd:Elements></ssd:System>"#,
             ),
-            "parameter type <Binary> cannot be mapped: cosim sets Binary values from --set or String values",
+            "<Binary value=\"0g\">: not hexadecimal bytes",
         ),
         (
             ssd(
@@ -308,21 +308,25 @@ fn ssp2_reads_fmi3_connector_and_parameter_types_and_clock_connectors() {
         r#"<ssd:Connector name="u" kind="input"><ssc:Float64 unit="m"/></ssd:Connector>
            <ssd:Connector name="f" kind="output"><ssc:Float32/></ssd:Connector>
            <ssd:Connector name="n" kind="parameter"><ssc:Int16/></ssd:Connector>
-           <ssd:Connector name="tick" kind="input"><ssc:Clock/></ssd:Connector>"#,
+           <ssd:Connector name="tick" kind="input"><ssc:Clock/></ssd:Connector>
+           <ssd:Connector name="blob" kind="input"><ssc:Binary mime-type="application/octet-stream"/></ssd:Connector>"#,
         r#"<ssv:Parameter name="k"><ssv:Float64 value="2.5"/></ssv:Parameter>
-           <ssv:Parameter name="n"><ssv:Int16 value="-3"/></ssv:Parameter>"#,
+           <ssv:Parameter name="n"><ssv:Int16 value="-3"/></ssv:Parameter>
+           <ssv:Parameter name="blob"><ssv:Binary value="00FFa0"/></ssv:Parameter>
+           <ssv:Parameter name="blobs"><ssv:Binary><ssv:Value value="01"/><ssv:Value value=""/></ssv:Binary></ssv:Parameter>"#,
     ));
     let s = parse(&text, Path::new("/base"), None).unwrap();
     let c = &s.components[0].connectors;
     assert_eq!(
         c.iter()
-            .map(|k| (k.name.as_str(), k.var_type, k.clock))
+            .map(|k| (k.name.as_str(), k.var_type, k.clock, k.binary))
             .collect::<Vec<_>>(),
         [
-            ("u", Some(VarType::Real), false),
-            ("f", Some(VarType::Real), false),
-            ("n", Some(VarType::Integer), false),
-            ("tick", None, true)
+            ("u", Some(VarType::Real), false, false),
+            ("f", Some(VarType::Real), false, false),
+            ("n", Some(VarType::Integer), false, false),
+            ("tick", None, true, false),
+            ("blob", Some(VarType::String), false, true)
         ]
     );
     assert_eq!(c[0].unit.as_ref().map(|u| u.name.as_str()), Some("m"));
@@ -331,7 +335,12 @@ fn ssp2_reads_fmi3_connector_and_parameter_types_and_clock_connectors() {
         values,
         [
             super::super::Value::Real(2.5),
-            super::super::Value::Integer(-3)
+            super::super::Value::Integer(-3),
+            super::super::Value::Binary("00ffa0".into()),
+            super::super::Value::Array(vec![
+                super::super::Value::Binary("01".into()),
+                super::super::Value::Binary(String::new())
+            ]),
         ]
     );
 }
@@ -388,13 +397,6 @@ fn ssp2_array_parameters_are_read_row_major() {
 #[test]
 fn ssp2_refuses_what_it_cannot_map_by_name() {
     let cases = [
-        (
-            component_with(
-                r#"<ssd:Connector name="w" kind="output"><ssc:Binary/></ssd:Connector>"#,
-                "",
-            ),
-            "connector w: type <Binary> cannot be mapped",
-        ),
         (
             component_with(
                 r#"<ssd:Connector name="v" kind="output"><ssc:Float64><ssc:Dimension size="3"/></ssc:Float64></ssd:Connector>"#,
