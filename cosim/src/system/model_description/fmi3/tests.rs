@@ -191,6 +191,38 @@ fn every_type_travels_in_the_class_that_holds_it_or_is_listed_with_the_reason() 
 }
 
 #[test]
+fn string_binary_and_clocked_arrays_are_exchanged_element_by_element() {
+    let md = parse(
+        r#"<Clock name="tick" valueReference="1" causality="input" intervalVariability="fixed"/>
+        <String name="names" valueReference="2" causality="input"><Dimension start="2"/><Start value="a"/><Start value="b c"/></String>
+        <Binary name="blobs" valueReference="3" causality="input"><Dimension start="2"/><Start value="00ff"/><Start value=""/></Binary>
+        <Float64 name="held" valueReference="4" causality="output" variability="discrete" clocks="1"><Dimension start="2"/></Float64>"#,
+        r#"<Output valueReference="4"/>"#,
+    )
+    .unwrap();
+    assert!(md.not_exchanged.is_empty(), "{:?}", md.not_exchanged);
+    let start = |name: &str| {
+        let v = &md.variables[md.index_of(name).unwrap()];
+        (v.start.clone(), v.fmi3_type)
+    };
+    // One <Start value> per element: spaces are the value's, not separators.
+    assert_eq!(
+        start("names[2]"),
+        (Some("b c".into()), Some(Fmi3Type::String))
+    );
+    assert_eq!(
+        start("blobs[1]"),
+        (Some("00ff".into()), Some(Fmi3Type::Binary))
+    );
+    assert_eq!(
+        start("blobs[2]"),
+        (Some(String::new()), Some(Fmi3Type::Binary))
+    );
+    let held = &md.variables[md.index_of("held[2]").unwrap()];
+    assert_eq!(held.clocks, [1]);
+}
+
+#[test]
 fn structural_parameters_given_a_value_resize_the_arrays_they_size() {
     let variables = r#"
         <Float64 name="time" valueReference="0" causality="independent" variability="continuous"/>
