@@ -132,6 +132,9 @@ def test_a_system_binding_sizes_the_arrays_and_connections_use_the_new_elements(
         for i in (1, 2, 3))
     ssd = write_ssd(tmp_path / "two.ssd", [("a", resizable, None, {"n": ("Integer", 3)}),
                                            ("b", resizable, None, {"n": ("Integer", 3)})], connections)
+    inspected = subprocess.run([cosim, "inspect", str(ssd)], capture_output=True, text=True, check=True).stdout
+    assert "runs as CoSimulation (implementation any); arrays sized by n = 3" in inspected
+    assert "  a.y[3] -> b.u[3]" in inspected
     header, rows, log = run(cosim, ssd, tmp_path / "a.csv", "--record", "a.y[3],b.y[3],b.total")
     assert header == ["time", "a.y[3]", "b.y[3]", "b.total"]
     assert "component a: arrays sized by n = 3" in log and "component b: arrays sized by n = 3" in log

@@ -101,8 +101,9 @@ def ssp2(tmp_path, texts_fmu, parameters, connectors_b=""):
 def test_ssp2_binary_parameters_and_connectors(cosim, texts_fmu, tmp_path):
     """<ssv:Binary> sets a Binary array element by element (<ssv:Value>, either case of hex digits)
     and a scalar-bound <ssv:Binary value> one element; <ssc:Binary> connectors are checked against
-    the FMU's variables. A String value for a Binary variable, a Binary for a String, and a Binary
-    connector on a String variable are refused by name."""
+    the FMU's variables. A Binary value for a String variable, a String that is not hexadecimal
+    bytes for a Binary one (SSP 1.0 has no Binary: hex text sets one), and a Binary connector on a
+    String variable are refused by name."""
     binary_in = "".join(f'<ssd:Connector name="blobs[{k}]" kind="input"><ssc:Binary/></ssd:Connector>' for k in (1, 2))
     ssd = ssp2(tmp_path, texts_fmu, '<ssv:Parameter name="blobs"><ssv:Binary><ssv:Value value="0A0B"/>'
                '<ssv:Value value="ff"/></ssv:Binary></ssv:Parameter>', binary_in)
@@ -116,8 +117,8 @@ def test_ssp2_binary_parameters_and_connectors(cosim, texts_fmu, tmp_path):
         assert p.returncode == 1, p.stdout
         return p.stderr
 
-    assert "blobs[1] is Binary: its value is given as <ssv:Binary>" in refused(
-        '<ssv:Parameter name="blobs[1]"><ssv:String value="00"/></ssv:Parameter>')
+    assert "blobs[1] is Binary: `0g` is not hexadecimal bytes" in refused(
+        '<ssv:Parameter name="blobs[1]"><ssv:String value="0g"/></ssv:Parameter>')
     assert "names[1] is a String: a Binary value (<ssv:Binary>) does not fit it" in refused(
         '<ssv:Parameter name="names[1]"><ssv:Binary value="00"/></ssv:Parameter>')
     assert "connector names[1] is declared Binary but the FMU's variable is String" in refused(

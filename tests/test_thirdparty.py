@@ -498,6 +498,8 @@ def test_inspect_shows_statespace_array_shapes_and_the_parameters_that_size_them
     fmu = thirdparty("reference-fmus-3/StateSpace.fmu")
     text = subprocess.run([cosim, "inspect", fmu], capture_output=True, text=True, check=True).stdout
     assert "\n- A: 3 x 3 (A[1,1] ... A[3,3])\n" in text and "\n- y: 3 (y[1] ... y[3])\n" in text, text
+    # Its states are an array: counted element by element.
+    assert "Model Exchange: 3 continuous states (x[1], x[2], x[3])" in text, text
     assert "| n | UInt64 | structuralParameter | tunable |" in text
     assert "Structural parameters that size arrays" in text and "\n- n: 3\n" in text
 

@@ -241,10 +241,16 @@ fn describe_system(path: &Path, interfaces: &[(String, Choice)]) -> Result<Strin
     let system = ssp::load(path)?;
     let mut mds = Vec::new();
     for c in &system.components {
-        mds.push(
-            files::read_model_description(&c.fmu)
-                .with_context(|| format!("component {}", c.name))?,
-        );
+        let what = || format!("component {}", c.name);
+        let mut md = files::read_model_description(&c.fmu).with_context(what)?;
+        // Arrays at the sizes the system's bindings give them, as a run has them.
+        let sizes =
+            crate::execution::system_array_sizes(&system, &c.name, &md).with_context(what)?;
+        if !sizes.is_empty() {
+            let xml = files::model_description_text(&c.fmu).with_context(what)?;
+            md = ModelDescription::parse_sized(&xml, &sizes).with_context(what)?;
+        }
+        mds.push(md);
     }
     let refs: Vec<&ModelDescription> = mds.iter().collect();
     let resolved = resolve::resolve(&system, &refs)?;
@@ -262,9 +268,17 @@ fn describe_system(path: &Path, interfaces: &[(String, Choice)]) -> Result<Strin
             Some((_, ch)) => (*ch, "--interface"),
             None => (from_system, "implementation"),
         };
+        let sized: Vec<String> = md
+            .array_sizes
+            .iter()
+            .map(|(n, size)| match size {
+                Some(size) => format!("{n} = {size}"),
+                None => format!("{n} without a value"),
+            })
+            .collect();
         let _ = writeln!(
             out,
-            "  {}: {} ({}), {origin} {}, runs as {}",
+            "  {}: {} ({}), {origin} {}, runs as {}{}",
             c.name,
             md.model_identifier,
             c.fmu.file_name().unwrap_or_default().to_string_lossy(),
@@ -272,7 +286,12 @@ fn describe_system(path: &Path, interfaces: &[(String, Choice)]) -> Result<Strin
                 Choice::Any => "any",
                 Choice::Only(i) => i.name(),
             },
-            interface_of(md, choice)
+            interface_of(md, choice),
+            if sized.is_empty() {
+                String::new()
+            } else {
+                format!("; arrays sized by {}", sized.join(", "))
+            }
         );
     }
     let _ = writeln!(out, "\nconnections:");

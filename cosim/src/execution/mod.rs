@@ -70,6 +70,17 @@ impl ColumnKind {
     }
 }
 
+/// The sizes the system's parameter bindings give the structural parameters that size the arrays
+/// of `component` (description `md`), where they differ from those it was read at
+/// (`ModelDescription::parse_sized` reads it at them; `cosim inspect` shows a system so).
+pub fn system_array_sizes(
+    system: &SystemStructure,
+    component: &str,
+    md: &crate::system::model_description::ModelDescription,
+) -> Result<std::collections::HashMap<String, u64>> {
+    wiring::resized_by(system, &[], component, md)
+}
+
 /// The stages in stepping order and which of them are algebraic loops: Gauss-Seidel from the
 /// direct feedthrough of the connections, Jacobi one stage per member and no loops.
 fn stage_order(

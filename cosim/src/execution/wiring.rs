@@ -38,7 +38,7 @@ pub(super) fn load_members(system: &SystemStructure, options: &Options) -> Resul
             choice,
             options.fmu_logging,
             options.event_mode,
-            &|md| resized_by(system, options, &c.name, md),
+            &|md| resized_by(system, &options.overrides, &c.name, md),
         )?;
         report_violations(&c.name, &c.fmu, &md, options.strict)?;
         if let Some(other) = members.iter().find(|m| m.md.guid == md.guid)
@@ -69,9 +69,9 @@ pub(super) fn load_members(system: &SystemStructure, options: &Options) -> Resul
 /// was read at: its description is read again with them. A value that reaches a structural
 /// parameter another way (through a system connector) is checked against the sizes later
 /// (`check_starts`).
-fn resized_by(
+pub(super) fn resized_by(
     system: &SystemStructure,
-    options: &Options,
+    overrides: &[super::Override],
     component: &str,
     md: &ModelDescription,
 ) -> Result<HashMap<String, u64>> {
@@ -108,7 +108,7 @@ fn resized_by(
             }
         }
     }
-    for o in &options.overrides {
+    for o in overrides {
         let full = format!("{}.{}", o.instance, o.variable);
         let Some(name) = full.strip_prefix(&format!("{component}.")) else {
             continue;

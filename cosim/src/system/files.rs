@@ -113,12 +113,18 @@ pub fn read_model_description(fmu: &Path) -> Result<ModelDescription> {
 
 /// The model description of a file already known to be an FMU.
 pub(crate) fn model_description_in(fmu: &Path) -> Result<ModelDescription> {
+    ModelDescription::parse(&model_description_text(fmu)?)
+        .with_context(|| fmu.display().to_string())
+}
+
+/// The text of an FMU's modelDescription.xml.
+pub fn model_description_text(fmu: &Path) -> Result<String> {
     let mut zip = zip::ZipArchive::new(std::fs::File::open(fmu)?)?;
     let mut text = String::new();
     zip.by_name("modelDescription.xml")?
         .read_to_string(&mut text)
         .with_context(|| format!("{}: reading modelDescription.xml", fmu.display()))?;
-    ModelDescription::parse(&text).with_context(|| fmu.display().to_string())
+    Ok(text)
 }
 
 /// What was loaded: a system, or one FMU wrapped as a system of one instance.

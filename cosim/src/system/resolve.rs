@@ -127,11 +127,18 @@ pub fn coerce(md: &ModelDescription, v: &ScalarVariable, value: &Value) -> Resul
             Value::Integer(enumeration_value(md, v, &i.to_string())?)
         }
         (VarType::Boolean, Value::Boolean(b)) => Value::Boolean(*b),
-        // A Binary never lands in a String variable, nor a String in a Binary one.
-        (VarType::String, Value::String(_)) if is_binary(v) => bail!(
-            "{} is Binary: its value is given as <ssv:Binary> (hexadecimal bytes), not as a String",
-            v.name
-        ),
+        // SSP 1.0 has no Binary values: a String of hexadecimal bytes sets a Binary.
+        (VarType::String, Value::String(text)) if is_binary(v) => {
+            let t = text.trim();
+            if !t.len().is_multiple_of(2) || !t.bytes().all(|b| b.is_ascii_hexdigit()) {
+                bail!(
+                    "{} is Binary: `{text}` is not hexadecimal bytes (two digits each; SSP 2.0 has <ssv:Binary>)",
+                    v.name
+                );
+            }
+            Value::String(t.to_ascii_lowercase())
+        }
+        // A Binary never lands in a String variable.
         (VarType::String, Value::Binary(_)) if !is_binary(v) => bail!(
             "{} is a String: a Binary value (<ssv:Binary>) does not fit it",
             v.name

@@ -237,7 +237,7 @@ pub(super) fn parse(root: Node, sizes: &HashMap<String, u64>) -> Result<ModelDes
                         name: element_name(&r.name, &dims, flat),
                         value_reference: vr,
                         start: starts.get(flat as usize).cloned(),
-                        derivative: None,
+                        // Paired element by element with the state array's once all are read.
                         ..v.clone()
                     });
                 }
@@ -274,6 +274,7 @@ pub(super) fn parse(root: Node, sizes: &HashMap<String, u64>) -> Result<ModelDes
     // `derivative` was read as an index into `read`: the state's index in `variables`, or none
     // where the state is not exchanged (the derivative's own entry says it had one).
     let had_derivative: Vec<bool> = variables.iter().map(|v| v.derivative.is_some()).collect();
+    let read_derivative: Vec<Option<usize>> = variables.iter().map(|v| v.derivative).collect();
     for v in &mut variables {
         v.derivative = v
             .derivative
@@ -304,16 +305,33 @@ pub(super) fn parse(root: Node, sizes: &HashMap<String, u64>) -> Result<ModelDes
         .flat_map(|s| elements(s, "ContinuousStateDerivative"))
     {
         let vr = structure_vr(u, "ContinuousStateDerivative", &by_vr)?;
-        // Array states are counted by the FMU (fmi3GetNumberOfContinuousStates).
-        if let [d] = indices_of_vr(vr)[..] {
-            if !had_derivative[d] {
-                bail!(
-                    "ModelStructure/ContinuousStateDerivative valueReference=\"{vr}\" names {}, which has no derivative attribute",
-                    variables[d].name
-                );
-            }
+        let derivatives = indices_of_vr(vr);
+        if let Some(&d) = derivatives.first()
+            && !had_derivative[d]
+        {
+            bail!(
+                "ModelStructure/ContinuousStateDerivative valueReference=\"{vr}\" names {}, which has no derivative attribute",
+                variables[d].name
+            );
+        }
+        if let [d] = derivatives[..] {
             if let Some(state) = variables[d].derivative {
                 states.push((state, d));
+            }
+            continue;
+        }
+        // An array of derivatives: element by element with the state array of the same shape
+        // (the FMU counts its states itself, fmi3GetNumberOfContinuousStates, and is asked).
+        let Some(&first) = derivatives.first() else {
+            continue;
+        };
+        let array_states = read_derivative[first]
+            .and_then(|r| exchanged.get(&r))
+            .filter(|xs| xs.len() == derivatives.len());
+        if let Some(xs) = array_states.cloned() {
+            for (&x, &d) in xs.iter().zip(&derivatives) {
+                variables[d].derivative = Some(x);
+                states.push((x, d));
             }
         }
     }

@@ -314,6 +314,25 @@ fn model_exchange_states_come_from_continuous_state_derivatives() {
         [(idx("h"), idx("der(h)")), (idx("v"), idx("der(v)"))]
     );
     assert_eq!(md.number_of_event_indicators, 1);
+    // An array of states pairs with its array of derivatives element by element.
+    let arrays = r#"
+        <Float64 name="x" valueReference="1" causality="local"><Dimension start="2"/></Float64>
+        <Float64 name="der(x)" valueReference="2" causality="local" derivative="1"><Dimension start="2"/></Float64>"#;
+    let md = ModelDescription::parse(&xml(
+        me,
+        "",
+        arrays,
+        r#"<ContinuousStateDerivative valueReference="2"/>"#,
+    ))
+    .unwrap();
+    let idx = |n: &str| md.index_of(n).unwrap();
+    assert_eq!(
+        md.states,
+        [
+            (idx("x[1]"), idx("der(x)[1]")),
+            (idx("x[2]"), idx("der(x)[2]"))
+        ]
+    );
 }
 
 #[test]
