@@ -226,15 +226,6 @@ Status fmi3SetTime(void *i, double time) {
     return OK;
 }
 
-Status fmi3GetNumberOfContinuousStates(void *i, size_t *n) { (void)i; *n = 0; return OK; }
-Status fmi3GetNumberOfEventIndicators(void *i, size_t *n) { (void)i; *n = 0; return OK; }
-
-Status fmi3CompletedIntegratorStep(void *i, bool no_set, bool *enter, bool *terminate) {
-    (void)i; (void)no_set;
-    *enter = *terminate = false;
-    return OK;
-}
-
 Status fmi3Terminate(void *i) { (void)i; return OK; }
 
 Status fmi3Reset(void *i) {
@@ -252,13 +243,4 @@ Status fmi3Reset(void *i) {
 EMPTY_BUT_FLOAT64_AND_INT32
 EMPTY(fmi3SetInt32, const int32_t)
 
-#define NO_STATES(name, type)                                                                 \
-    Status name(void *i, type x[], size_t n) {                                                \
-        (void)x;                                                                              \
-        return n == 0 ? OK : fail(i, #name ": there are no continuous states");             \
-    }
-NO_STATES(fmi3SetContinuousStates, const double)
-NO_STATES(fmi3GetContinuousStates, double)
-NO_STATES(fmi3GetContinuousStateDerivatives, double)
-NO_STATES(fmi3GetNominalsOfContinuousStates, double)
-NO_STATES(fmi3GetEventIndicators, double)
+NO_CONTINUOUS_STATES

@@ -36,4 +36,24 @@
     EMPTY(fmi3SetInt64, const int64_t)                                                        \
     EMPTY(fmi3SetBoolean, const bool)                                                         \
     EMPTY(fmi3SetString, const char *const)
+/* Model Exchange for a model without continuous states or event indicators: counts of 0, empty
+   vectors (anything else refused), and integrator steps that ask for nothing. */
+#define NO_STATES(name, type)                                                                 \
+    Status name(void *i, type x[], size_t n) {                                                \
+        (void)x;                                                                              \
+        return n == 0 ? OK : fail(i, #name ": there are no continuous states");             \
+    }
+#define NO_CONTINUOUS_STATES                                                                  \
+    Status fmi3GetNumberOfContinuousStates(void *i, size_t *n) { (void)i; *n = 0; return OK; } \
+    Status fmi3GetNumberOfEventIndicators(void *i, size_t *n) { (void)i; *n = 0; return OK; }  \
+    Status fmi3CompletedIntegratorStep(void *i, bool no_set, bool *enter, bool *terminate) {  \
+        (void)i; (void)no_set;                                                                \
+        *enter = *terminate = false;                                                          \
+        return OK;                                                                            \
+    }                                                                                         \
+    NO_STATES(fmi3SetContinuousStates, const double)                                          \
+    NO_STATES(fmi3GetContinuousStates, double)                                                \
+    NO_STATES(fmi3GetContinuousStateDerivatives, double)                                      \
+    NO_STATES(fmi3GetNominalsOfContinuousStates, double)                                      \
+    NO_STATES(fmi3GetEventIndicators, double)
 #endif
