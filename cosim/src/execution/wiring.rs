@@ -110,7 +110,12 @@ pub(super) fn resized_by(
     }
     for o in overrides {
         let full = format!("{}.{}", o.instance, o.variable);
-        let Some(name) = full.strip_prefix(&format!("{component}.")) else {
+        // The component a run sets it on (`split_name`'s rule: the longest name that fits).
+        let names = system.components.iter().map(|c| c.name.as_str());
+        let Some(name) = owner(names, &full)
+            .filter(|(owner, _)| *owner == component)
+            .map(|(_, rest)| rest)
+        else {
             continue;
         };
         let Some(v) = variable(name).filter(|_| sizing(name).is_some()) else {
@@ -382,13 +387,23 @@ pub(super) fn split_name(
     variable: &str,
 ) -> Result<(usize, String)> {
     let full = format!("{instance}.{variable}");
-    members
+    let (name, rest) = owner(members.iter().map(|m| m.name.as_str()), &full)
+        .ok_or_else(|| find_instance(instance, members).unwrap_err())?;
+    let i = members
         .iter()
-        .enumerate()
-        .filter(|(_, m)| full.starts_with(&format!("{}.", m.name)))
-        .max_by_key(|(_, m)| m.name.len())
-        .map(|(i, m)| (i, full[m.name.len() + 1..].to_string()))
-        .ok_or_else(|| find_instance(instance, members).unwrap_err())
+        .position(|m| m.name == name)
+        .unwrap_or_default();
+    Ok((i, rest.to_string()))
+}
+
+/// Of `names`, the longest that `full` begins with followed by a dot, and what follows it.
+fn owner<'n, 'f>(
+    names: impl Iterator<Item = &'n str>,
+    full: &'f str,
+) -> Option<(&'n str, &'f str)> {
+    names
+        .filter_map(|n| Some((n, full.strip_prefix(n)?.strip_prefix('.')?)))
+        .max_by_key(|(n, _)| n.len())
 }
 
 #[cfg(test)]

@@ -75,3 +75,21 @@ fn a_structural_parameter_that_sizes_arrays_keeps_its_size_once_loaded() {
         "{changed}"
     );
 }
+
+#[test]
+fn a_set_sizes_the_arrays_of_the_component_a_run_sets_it_on() {
+    // Components `a` and `a.b`: `--set a.b.n=3` is `a.b`'s n (the longest name that fits, as
+    // `split_name` decides when it sets the value), not a variable `b.n` of `a`.
+    let mut system = crate::system::SystemStructure::new("S");
+    system.component("a", "R.fmu").component("a.b", "R.fmu");
+    let set: Vec<crate::execution::Override> = vec!["a.b.n=3".parse().unwrap()];
+    let md = sized(2);
+    let for_a = super::resized_by(&system, &set, "a", &md).unwrap();
+    let for_ab = super::resized_by(&system, &set, "a.b", &md).unwrap();
+    assert!(for_a.is_empty(), "{for_a:?}");
+    assert_eq!(for_ab.get("n"), Some(&3));
+    let names = ["a", "a.b", "ab"];
+    assert_eq!(super::owner(names.into_iter(), "a.b.n"), Some(("a.b", "n")));
+    assert_eq!(super::owner(names.into_iter(), "ab.x"), Some(("ab", "x")));
+    assert_eq!(super::owner(names.into_iter(), "abc.x"), None);
+}
