@@ -8,13 +8,14 @@ import csv
 import subprocess
 
 import pytest
-from made_fmus import build_fmu
+from made_fmus import build_fmu, with_description
 from test_model_exchange import write_ssd
 
 RELAY_XML = """<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="3.0" modelName="Relay" instantiationToken="{relay}">
   <ModelExchange modelIdentifier="Relay"/>
-  <CoSimulation modelIdentifier="Relay" canHandleVariableCommunicationStepSize="true" hasEventMode="true"/>
+  <CoSimulation modelIdentifier="Relay" canHandleVariableCommunicationStepSize="true" hasEventMode="true"
+                canGetAndSetFMUState="true"/>
   <ModelVariables>
     <Float64 name="time" valueReference="0" causality="independent" variability="continuous"/>
     <Float64 name="period" valueReference="1" causality="parameter" variability="fixed" start="0"/>
@@ -133,12 +134,38 @@ def test_an_ssp2_system_with_clock_connectors_runs_as_the_ssp1_one(cosim, relay_
     assert rows[-1][header.index("c.received_at")] == pytest.approx(1.8, abs=1e-12)
 
 
-def test_two_clock_sources_ticking_apart_inside_one_step_are_refused_by_name(cosim, relay_fmu, tmp_path):
-    """a ticks every 0.3 s and d every 0.35 s, each triggering its own receiver: the step from 0.3
-    takes a to its next tick at 0.6 before d stops at 0.35. cosim does not step an FMU back, so it
-    stops there naming both, rather than exchanging with a ahead of the others."""
-    components = [("a", relay_fmu, None, {"period": ("Real", 0.3)}), ("b", relay_fmu, None, {}),
-                  ("d", relay_fmu, None, {"period": ("Real", 0.35)}), ("e", relay_fmu, None, {})]
+@pytest.mark.parametrize("interfaces", [("CoSimulation", "CoSimulation"), ("ModelExchange", "CoSimulation"),
+                                        ("CoSimulation", "ModelExchange")])
+def test_two_clock_sources_ticking_apart_inside_one_step_each_tick_where_they_do(cosim, relay_fmu, tmp_path,
+                                                                                 interfaces):
+    """a ticks every 0.3 s and d every 0.35 s, each triggering its own receiver, at steps of 1 s: a
+    source that can get and set its FMU state (Co-Simulation here) tries its step first and puts it
+    back (fmi3GetFMUState, fmi3DoStep, fmi3SetFMUState), so that the step ends at the earlier
+    tick for all; one that cannot (Model Exchange) steps for real before it. b and e tick at
+    their sources' times exactly."""
+    components = [("a", relay_fmu, interfaces[0], {"period": ("Real", 0.3)}), ("b", relay_fmu, None, {}),
+                  ("d", relay_fmu, interfaces[1], {"period": ("Real", 0.35)}), ("e", relay_fmu, None, {})]
+    ssd = write_ssd(tmp_path / "two.ssd", components, link("a", "b") + link("d", "e"))
+    out = tmp_path / "two.csv"
+    p = run(cosim, ssd, out, 2.0, 1.0)
+    assert p.returncode == 0, p.stderr
+    header, rows = table(out)
+    for row in rows:
+        for receiver, period in (("b", 0.3), ("e", 0.35)):
+            ticks = [k * period for k in range(1, 8) if k * period <= row[0] + 1e-12]
+            assert row[header.index(f"{receiver}.count")] == len(ticks), (receiver, row[0])
+            assert row[header.index(f"{receiver}.received_at")] == pytest.approx(ticks[-1] if ticks else 0.0,
+                                                                                abs=1e-12), (receiver, row[0])
+
+
+def test_two_clock_sources_that_cannot_try_a_step_ticking_apart_are_refused_by_name(cosim, relay_fmu, tmp_path):
+    """The same as Co-Simulation FMUs that cannot get and set their state: the step from 0.3 takes
+    a to its next tick at 0.6 before d stops at 0.35. cosim does not step an FMU back, so it stops
+    there naming both, rather than exchanging with a ahead of the others."""
+    stateless = with_description(relay_fmu, tmp_path / "Stateless.fmu",
+                                 lambda xml: xml.replace('canGetAndSetFMUState="true"', ""))
+    components = [("a", stateless, "CoSimulation", {"period": ("Real", 0.3)}), ("b", relay_fmu, None, {}),
+                  ("d", stateless, "CoSimulation", {"period": ("Real", 0.35)}), ("e", relay_fmu, None, {})]
     ssd = write_ssd(tmp_path / "two.ssd", components, link("a", "b") + link("d", "e"))
     p = run(cosim, ssd, tmp_path / "two.csv", 2.0, 1.0)
     assert p.returncode == 1

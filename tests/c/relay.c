@@ -7,7 +7,8 @@
    `ticks` counts `out`'s ticks as they happen. `history` (Float64[2], clocked by `out`) is
    {stamp, ticks}, read whole. Model Exchange (its own ticks
    are time events) and Co-Simulation with Event Mode (fmi3DoStep returns early at its own ticks
-   with eventHandlingNeeded). fmi3GetClock reports a tick once, as the standard says. Every call out
+   with eventHandlingNeeded). fmi3GetClock reports a tick once, as the standard says. Its state can
+   be saved and set back (fmi3GetFMUState, fmi3SetFMUState: a copy of the whole instance). Every call out
    of place returns fmi3Error: a clocked variable between its ticks, a clock outside Event Mode,
    Event Mode left with a tick unread, a step that does not start where the last one ended. */
 #include <math.h>
@@ -249,6 +250,27 @@ Status fmi3GetIntervalDecimal(void *i, const uint32_t vr[], size_t n, double int
 Status fmi3GetShiftDecimal(void *i, const uint32_t vr[], size_t n, double shifts[]) {
     (void)vr; (void)shifts;
     return n == 0 ? OK : fail(i, "fmi3GetShiftDecimal: the clocks are triggered");
+}
+
+Status fmi3GetFMUState(void *i, void **state) {
+    Relay *copy = *state ? *state : malloc(sizeof *copy);
+    if (!copy) return fail(i, "fmi3GetFMUState: out of memory");
+    memcpy(copy, i, sizeof *copy);
+    *state = copy;
+    return OK;
+}
+
+Status fmi3SetFMUState(void *i, void *state) {
+    if (!state) return fail(i, "fmi3SetFMUState: no state");
+    memcpy(i, state, sizeof(Relay));
+    return OK;
+}
+
+Status fmi3FreeFMUState(void *i, void **state) {
+    (void)i;
+    free(*state);
+    *state = NULL;
+    return OK;
 }
 
 Status fmi3Terminate(void *i) { (void)i; return OK; }

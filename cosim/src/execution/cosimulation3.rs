@@ -29,15 +29,20 @@ pub(super) struct CoSimulation3 {
     event_mode: bool,
     /// With Event Mode: the input clocks cosim activates and the output clocks it reads.
     clocks: Option<Clocks>,
+    /// With Event Mode, and the FMU can get and set its state: a step can be tried and undone.
+    can_probe: bool,
 }
 
 impl CoSimulation3 {
     pub(super) fn new(fmu: Fmu3, md: &ModelDescription, event_mode: bool) -> CoSimulation3 {
         CoSimulation3 {
-            fmu,
             terminate_requested: None,
             event_mode,
             clocks: if event_mode { Clocks::of(md) } else { None },
+            can_probe: event_mode
+                && md.capabilities.can_get_and_set_state
+                && fmu.instance.has_fmu_state(),
+            fmu,
         }
     }
 
@@ -193,6 +198,33 @@ impl Slave for CoSimulation3 {
 
     fn clocks(&self) -> Option<&Clocks> {
         self.clocks.as_ref()
+    }
+
+    fn can_probe(&self) -> bool {
+        self.can_probe
+    }
+
+    /// `fmi3DoStep` tried from a saved FMU state (`fmi3GetFMUState`) and undone
+    /// (`fmi3SetFMUState`): where the FMU would return early, if it would.
+    fn probe(&mut self, t: f64, h: f64) -> Result<Option<f64>> {
+        let (got, state) = self.fmu.instance.get_fmu_state();
+        self.fmu.check("fmi3GetFMUState", t, got)?;
+        let Some(state) = state else {
+            bail!(
+                "{} ({}): fmi3GetFMUState at t = {t} gave no state",
+                self.fmu.name(),
+                self.fmu.model_identifier()
+            );
+        };
+        let outcome = self.fmu.instance.do_step(t, h);
+        let set = self.fmu.instance.set_fmu_state(&state);
+        let freed = self.fmu.instance.free_fmu_state(state);
+        self.fmu.check("fmi3DoStep", t, outcome.status)?;
+        self.fmu.check("fmi3SetFMUState", t, set)?;
+        self.fmu.check("fmi3FreeFMUState", t, freed)?;
+        let (end, at) = (t + h, outcome.last_successful_time);
+        let inside = at > t && at < end && !same_time(at, t) && !same_time(at, end);
+        Ok((outcome.early_return && inside).then_some(at))
     }
 
     fn clocks_mut(&mut self) -> Option<&mut Clocks> {

@@ -33,6 +33,12 @@ use anyhow::{Context, Result, anyhow, bail};
 use exchange::{BusRef, Exchange, Stage};
 use member::Member;
 
+/// The size of a step from `now` to `to` within the communication step `(t, h, end)`: one that
+/// spans it whole keeps its `h` exactly (as the grid computed it).
+fn piece(now: f64, to: f64, (t, h, end): (f64, f64, f64)) -> f64 {
+    if now == t && to == end { h } else { to - now }
+}
+
 /// Exchanges at one time before output clocks that keep ticking count as a cycle.
 const MAX_CLOCK_ROUNDS: usize = 100;
 
@@ -172,6 +178,8 @@ impl Execution {
         let mut clock_sources: Vec<usize> = clock_links.iter().map(|l| l.src).collect();
         clock_sources.sort_unstable();
         clock_sources.dedup();
+        // Those that cannot try a step first step for real first (stable: index order within).
+        clock_sources.sort_by_key(|&i| members[i].slave.can_probe());
         let (stage_lists, loops) = stage_order(&members, &resolved.connections, options.scheme);
         // Recorded variables take the read slots after the connected outputs'.
         let wanted = wiring::recorded_variables(options.record.as_deref(), &members)?;
@@ -518,17 +526,9 @@ impl Execution {
         Ok(())
     }
 
-    /// Member `i` from `now` to `to`; a step that spans the whole communication step `(t, h,
-    /// end)` keeps its `h` exactly.
-    fn step_member(
-        &mut self,
-        i: usize,
-        now: f64,
-        to: f64,
-        (t, h, end): (f64, f64, f64),
-    ) -> Result<()> {
-        let size = if now == t && to == end { h } else { to - now };
-        self.members[i].slave.step(now, size)
+    /// Member `i` from `now` to `to` (see `piece`).
+    fn step_member(&mut self, i: usize, now: f64, to: f64, step: (f64, f64, f64)) -> Result<()> {
+        self.members[i].slave.step(now, piece(now, to, step))
     }
 
     /// From `t` to `t + h` with every clock tick in between an exchange point (not recorded): the
@@ -550,6 +550,22 @@ impl Execution {
                 // The last piece ends at t + h as computed by the caller's grid.
                 _ => end,
             };
+            // With more than one clock source, those that can try a step say where theirs would
+            // end early: the step ends at the first such event for all of them.
+            if self.clock_sources.len() > 1 {
+                for n in 0..self.clock_sources.len() {
+                    let i = self.clock_sources[n];
+                    if !self.members[i].slave.can_probe() {
+                        continue;
+                    }
+                    let size = piece(now, to, (t, h, end));
+                    if let Some(at) = self.members[i].slave.probe(now, size)?
+                        && at < to
+                    {
+                        to = at;
+                    }
+                }
+            }
             // Clock sources first: one whose linked output clock ticks stops there.
             let mut stopped_by: Option<usize> = None;
             for n in 0..self.clock_sources.len() {

@@ -128,6 +128,11 @@ impl Slave for ScheduledExecution {
         Ok(())
     }
 
+    /// Nothing happens inside a step: its clocks tick at exchange points only.
+    fn can_probe(&self) -> bool {
+        true
+    }
+
     fn clocks(&self) -> Option<&Clocks> {
         self.clocks.as_ref()
     }

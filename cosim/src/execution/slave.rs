@@ -74,6 +74,15 @@ pub(super) trait Slave: Send {
     fn stopped_at(&self) -> Option<f64> {
         self.clocks().and_then(Clocks::waiting_at)
     }
+    /// Can it tell where a step would end early without taking it (`probe`)?
+    fn can_probe(&self) -> bool {
+        false
+    }
+    /// Where a step from `t` of `h` would end early (the FMU's first event inside it), the slave
+    /// left as it was.
+    fn probe(&mut self, _t: f64, _h: f64) -> Result<Option<f64>> {
+        Ok(None)
+    }
     /// The embedded solver's counts and event iterations, where the master integrates the FMU.
     fn solver_report(&self) -> Option<(Stats, u64)> {
         None

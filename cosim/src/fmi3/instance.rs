@@ -172,6 +172,9 @@ struct Logged {
 // Used by one thread at a time, as FMI asks of an importer.
 unsafe impl Send for Instance {}
 
+/// An FMU state of one instance (`fmi3GetFMUState`), to be set back or freed by it.
+pub struct FmuState(binding::fmi3FMUState);
+
 /// A typed pair of getter and setter over the binding, lengths checked by the caller's slices.
 macro_rules! typed {
     ($get:ident, $set:ident, $t:ty, $fget:ident, $fset:ident) => {
@@ -492,6 +495,36 @@ impl Instance {
             && self.binding.fmi3SetUInt32.is_ok()
             && self.binding.fmi3GetUInt64.is_ok()
             && self.binding.fmi3SetUInt64.is_ok()
+    }
+
+    /// Does the FMU export the FMU state functions (used only where it says it can)?
+    pub fn has_fmu_state(&self) -> bool {
+        self.binding.fmi3GetFMUState.is_ok()
+            && self.binding.fmi3SetFMUState.is_ok()
+            && self.binding.fmi3FreeFMUState.is_ok()
+    }
+
+    /// `fmi3GetFMUState`: a copy of the instance's state (checked by the caller with
+    /// `has_fmu_state`), `None` where the FMU gave none.
+    pub fn get_fmu_state(&mut self) -> (Status, Option<FmuState>) {
+        let mut state: binding::fmi3FMUState = std::ptr::null_mut();
+        // SAFETY: a live instance whose binding has the function; one out-pointer.
+        let s =
+            Status::from_raw(unsafe { self.binding.fmi3GetFMUState(self.instance, &mut state) });
+        (s, (!state.is_null()).then_some(FmuState(state)))
+    }
+
+    /// `fmi3SetFMUState`: back to a state this instance gave.
+    pub fn set_fmu_state(&mut self, state: &FmuState) -> Status {
+        // SAFETY: as above; the state came from this instance and is not freed yet.
+        Status::from_raw(unsafe { self.binding.fmi3SetFMUState(self.instance, state.0) })
+    }
+
+    /// `fmi3FreeFMUState`.
+    pub fn free_fmu_state(&mut self, state: FmuState) -> Status {
+        let mut raw = state.0;
+        // SAFETY: as above; the state is freed once (it is moved in).
+        Status::from_raw(unsafe { self.binding.fmi3FreeFMUState(self.instance, &mut raw) })
     }
 
     /// Does the FMU export the Binary getter and setter (needed only by models with Binaries)?
