@@ -570,6 +570,10 @@ impl Execution {
             let mut stopped_by: Option<usize> = None;
             for n in 0..self.clock_sources.len() {
                 let i = self.clock_sources[n];
+                // An earlier source ticked where the step began: the others wait there with it.
+                if clocks::same_time(to, now) {
+                    continue;
+                }
                 self.step_member(i, now, to, (t, h, end))?;
                 if let Some(at) = self.members[i].slave.stopped_at()
                     && at < to
@@ -581,7 +585,7 @@ impl Execution {
                             .map(|&j| self.members[j].name.as_str())
                             .collect();
                         bail!(
-                            "an output clock of {} ticked at t = {at}, inside a step that {} had already taken to t = {to}; cosim cannot step an FMU back: use a communication step no longer than the time between their clocks' ticks",
+                            "an output clock of {} ticked at t = {at}, inside a step that {} had already taken to t = {to}; cosim cannot step an FMU back: use a communication step no longer than the time between their clocks' ticks, or FMUs that can get and set their state (canGetAndSetFMUState), which cosim tries a step with first",
                             self.members[i].name,
                             ahead.join(", ")
                         );
