@@ -73,13 +73,14 @@ pub struct Coupling {
 
 #[derive(Args, Clone)]
 pub struct InterfaceArgs {
-    /// Run INSTANCE through this interface: cs (CoSimulation), me (ModelExchange) or any;
-    /// overrides the system's implementation attribute (repeatable; for one FMU: cs|me|any).
-    #[arg(long = "interface", value_name = "INSTANCE=cs|me|any", value_parser = interface_choice)]
+    /// Run INSTANCE through this interface: cs (CoSimulation), me (ModelExchange), se
+    /// (ScheduledExecution, FMI 3.0) or any; overrides the system's implementation attribute
+    /// (repeatable; for one FMU: cs|me|se|any).
+    #[arg(long = "interface", value_name = "INSTANCE=cs|me|se|any", value_parser = interface_choice)]
     pub interface: Vec<(String, Choice)>,
 }
 
-/// `INSTANCE=cs|me|any`, or a bare choice (the instance left empty: one FMU run alone).
+/// `INSTANCE=cs|me|se|any`, or a bare choice (the instance left empty: one FMU run alone).
 fn interface_choice(s: &str) -> Result<(String, Choice), String> {
     match s.split_once('=') {
         Some((name, choice)) => Ok((name.trim().to_string(), choice.trim().parse()?)),
@@ -96,7 +97,7 @@ fn interfaces_for(
         .map(|(name, choice)| match (name.is_empty(), single) {
             (true, Some(instance)) => Ok((instance.to_string(), *choice)),
             (true, None) => {
-                bail!("--interface: name the instance (INSTANCE=cs|me|any) for a system")
+                bail!("--interface: name the instance (INSTANCE=cs|me|se|any) for a system")
             }
             (false, _) => Ok((name.clone(), *choice)),
         })
