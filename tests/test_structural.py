@@ -145,6 +145,51 @@ def test_a_system_binding_sizes_the_arrays_and_connections_use_the_new_elements(
         assert b3 == pytest.approx(k3 * k3 * u3 * h * h * j * (j - 1) / 2, rel=1e-12, abs=1e-15)
 
 
+def test_a_connection_of_whole_arrays_is_one_per_element(cosim, resizable, tmp_path):
+    """`a.y -> b.u` between arrays of one shape (n = 3 for both) is the three element connections;
+    in SSP 2.0 its connectors may be declared arrays (<ssc:Dimension size>), checked against the
+    FMU's. Arrays of different shapes, an array to a scalar, and a declared shape the FMU's array
+    does not have are refused by name."""
+    bound = {"n": ("Integer", 3)}
+    elements = "".join(
+        f'<ssd:Connection startElement="a" startConnector="y[{i}]" endElement="b" endConnector="u[{i}]"/>'
+        for i in (1, 2, 3))
+    whole = '<ssd:Connection startElement="a" startConnector="y" endElement="b" endConnector="u"/>'
+    by_element = write_ssd(tmp_path / "elements.ssd", [("a", resizable, None, bound), ("b", resizable, None, bound)],
+                           elements)
+    by_array = write_ssd(tmp_path / "whole.ssd", [("a", resizable, None, bound), ("b", resizable, None, bound)],
+                         whole)
+    _, expected, _ = run(cosim, by_element, tmp_path / "e.csv")
+    header, rows, _ = run(cosim, by_array, tmp_path / "w.csv")
+    assert rows == expected and "b.y[3]" in header
+    declared = by_array.read_text()
+    dims = '<ssd:Connectors><ssd:Connector name="{}" kind="{}"><ssc:Float64><ssc:Dimension size="{}"/>' \
+           '</ssc:Float64></ssd:Connector></ssd:Connectors>'
+    two = (declared.replace('version="1.0" name="T">', 'version="2.0" name="T" '
+                            'xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon">', 1)
+           .replace(f'<ssd:Component name="a" source="{resizable}">',
+                    f'<ssd:Component name="a" source="{resizable}">' + dims.format("y", "output", 3), 1)
+           .replace(f'<ssd:Component name="b" source="{resizable}">',
+                    f'<ssd:Component name="b" source="{resizable}">' + dims.format("u", "input", 3), 1))
+    (tmp_path / "two.ssd").write_text(two)
+    _, rows2, _ = run(cosim, tmp_path / "two.ssd", tmp_path / "2.csv")
+    assert rows2 == expected
+
+    def refused(ssd_text):
+        (tmp_path / "bad.ssd").write_text(ssd_text)
+        p = subprocess.run([cosim, "run", str(tmp_path / "bad.ssd"), "--stop", "1", "--out", str(tmp_path / "b.csv")],
+                           capture_output=True, text=True)
+        assert p.returncode == 1, p.stdout
+        return p.stderr
+
+    assert "connector y is declared an array of 2, and the FMU's is 3" in refused(
+        two.replace('<ssc:Dimension size="3"/>', '<ssc:Dimension size="2"/>', 1))
+    n4 = by_array.read_text().replace('<ssv:Integer value="3"/>', '<ssv:Integer value="4"/>', 1)
+    assert "connection a.y -> b.u: the arrays' shapes differ (4 and 3)" in refused(n4)
+    assert "connection a.y -> b.total: a.y is an array (3); b.total is not an array" in refused(
+        by_array.read_text().replace('endConnector="u"', 'endConnector="total"'))
+
+
 def test_an_ssp2_array_parameter_sets_the_resized_array_whole(cosim, resizable, tmp_path):
     """SSP 2.0 binds an array with one list, row-major: n = 3 and k, u given as lists in an SSP 2.0
     system give the CSV of the same values set element by element with --set."""

@@ -84,6 +84,8 @@ pub struct Connector {
     pub clock: bool,
     /// SSP 2.0 `ssc:Binary`: a Binary value (its bus class is String's, as hexadecimal text).
     pub binary: bool,
+    /// SSP 2.0 `<ssc:Dimension size>`s: an FMI 3.0 array of this shape (empty: a scalar).
+    pub dims: Vec<u64>,
 }
 
 /// An FMU instance of the system.

@@ -216,13 +216,13 @@ fn check_transform(t: &Transform, from: VarType, to: VarType, label: &str) -> Re
     Ok(())
 }
 
-struct Lookup<'a> {
+pub(super) struct Lookup<'a> {
     names: &'a [String],
     mds: &'a [&'a ModelDescription],
 }
 
 impl<'a> Lookup<'a> {
-    fn md(&self, component: &str) -> Result<&'a ModelDescription> {
+    pub(super) fn md(&self, component: &str) -> Result<&'a ModelDescription> {
         self.names
             .iter()
             .position(|n| n == component)
@@ -269,9 +269,13 @@ fn check_connectors(system: &SystemStructure, lookup: &Lookup) -> Result<()> {
                 }
                 continue;
             }
-            let v = lookup
-                .variable(&c.name, &k.name)
-                .with_context(|| format!("component {} declares connector {}", c.name, k.name))?;
+            let v = if k.dims.is_empty() {
+                lookup.variable(&c.name, &k.name).with_context(|| {
+                    format!("component {} declares connector {}", c.name, k.name)
+                })?
+            } else {
+                array_connector(lookup.md(&c.name)?, &c.name, k)?
+            };
             if k.kind != v.causality.name() {
                 bail!(
                     "component {}: connector {} is declared kind=\"{}\" but the FMU's variable is causality=\"{}\"",
@@ -306,6 +310,36 @@ fn check_connectors(system: &SystemStructure, lookup: &Lookup) -> Result<()> {
     Ok(())
 }
 
+/// An SSP 2.0 array connector against the FMU: an array of that name and shape, whose first
+/// element stands for the kind and type checks.
+fn array_connector<'a>(
+    md: &'a ModelDescription,
+    component: &str,
+    k: &super::Connector,
+) -> Result<&'a ScalarVariable> {
+    let declared: Vec<String> = k.dims.iter().map(u64::to_string).collect();
+    let declared = declared.join(" x ");
+    let Some(elements) = array_named(md, &k.name) else {
+        bail!(
+            "component {component}: connector {} is declared an array ({declared}), and {} has no array {}",
+            k.name,
+            md.model_identifier,
+            k.name
+        );
+    };
+    let shape = wires::shape(md, &elements);
+    if shape != declared {
+        bail!(
+            "component {component}: connector {} is declared an array of {declared}, and the FMU's is {shape}",
+            k.name
+        );
+    }
+    let first = elements
+        .first()
+        .with_context(|| format!("{}: an empty array", k.name))?;
+    Ok(&md.variables[*first])
+}
+
 /// The unit at a component end: the SSD connector's if it names one, else the FMU variable's.
 fn endpoint_unit(
     system: &SystemStructure,
@@ -313,11 +347,22 @@ fn endpoint_unit(
     component: &str,
     variable: &str,
 ) -> Result<Option<Unit>> {
+    // An array element takes its array connector's unit.
+    let array = variable.split_once('[').map(|(a, _)| a);
     let declared = system
         .components
         .iter()
         .find(|c| c.name == component)
-        .and_then(|c| c.connectors.iter().find(|k| k.name == variable))
+        .and_then(|c| {
+            c.connectors
+                .iter()
+                .find(|k| k.name == variable)
+                .or_else(|| {
+                    c.connectors
+                        .iter()
+                        .find(|k| !k.dims.is_empty() && Some(k.name.as_str()) == array)
+                })
+        })
         .and_then(|k| k.unit.clone());
     let md = lookup.md(component)?;
     let v = lookup.variable(component, variable)?;
@@ -694,7 +739,7 @@ fn in_unit(
 }
 
 /// The elements of the FMI 3.0 array `name`, as variable indices in row-major order.
-fn array_named(md: &ModelDescription, name: &str) -> Option<Vec<usize>> {
+pub(super) fn array_named(md: &ModelDescription, name: &str) -> Option<Vec<usize>> {
     let first = md.variables.iter().find(|v| {
         v.name
             .strip_prefix(name)
@@ -766,10 +811,11 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
     let names: Vec<String> = system.components.iter().map(|c| c.name.clone()).collect();
     let lookup = Lookup { names: &names, mds };
     check_connectors(system, &lookup)?;
-    let (clock_links, value_wires) = split_clock_wires(system, &lookup)?;
-    // The value connections are traced without the clock wires.
+    let (clock_links, value_wires) = wires::split_clock_wires(system, &lookup)?;
+    let (value_wires, expanded) = wires::expand_array_wires(value_wires, &lookup)?;
+    // The value connections are traced without the clock wires, arrays element by element.
     let without_clocks;
-    let system = if clock_links.is_empty() {
+    let system = if clock_links.is_empty() && !expanded {
         system
     } else {
         without_clocks = SystemStructure {
@@ -825,89 +871,6 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
     })
 }
 
-/// The wires between clocks, as clock links (output clock -> triggered input clock), checked;
-/// and the other wires.
-fn split_clock_wires(
-    system: &SystemStructure,
-    lookup: &Lookup,
-) -> Result<(Vec<Connection>, Vec<super::Wire>)> {
-    let clock_of = |e: &Endpoint| match e {
-        Endpoint::Component {
-            component,
-            connector,
-        } => lookup.md(component).ok().and_then(|md| {
-            md.clocks
-                .iter()
-                .find(|c| &c.name == connector)
-                .map(|c| (md, c))
-        }),
-        Endpoint::System { .. } => None,
-    };
-    let mut links: Vec<Connection> = Vec::new();
-    let mut others = Vec::new();
-    for w in &system.wires {
-        let label = format!("connection {} -> {}", w.start, w.end);
-        let (a, b) = (clock_of(&w.start), clock_of(&w.end));
-        if a.is_none() && b.is_none() {
-            others.push(w.clone());
-            continue;
-        }
-        let (Some(a), Some(b)) = (a, b) else {
-            let (clock, other) = if a.is_some() {
-                (&w.start, &w.end)
-            } else {
-                (&w.end, &w.start)
-            };
-            bail!(
-                "{label}: {clock} is a clock and {other} is not: a clock connects only to a clock of another FMU (clock connections through system connectors are not supported)"
-            );
-        };
-        let ((from_md, _), (to_md, to), from_end, to_end) = match (a.1.causality, b.1.causality) {
-            (Causality::Output, Causality::Input) => (a, b, &w.start, &w.end),
-            (Causality::Input, Causality::Output) => (b, a, &w.end, &w.start),
-            (x, y) => bail!(
-                "{label}: the clocks are {} and {}: a clock connection goes from an output clock to an input clock",
-                x.name(),
-                y.name()
-            ),
-        };
-        if to.timing.is_time_based() {
-            bail!(
-                "{label}: {to_end} ({}) is a time-based input clock ({}), which cosim activates at its own ticks; only a triggered input clock (intervalVariability=\"triggered\") takes the ticks of {from_end} ({})",
-                to_md.model_identifier,
-                to.timing.describe(),
-                from_md.model_identifier
-            );
-        }
-        if !matches!(w.transform, Transform::None) {
-            bail!("{label}: a clock connection carries no value, so it takes no transformation");
-        }
-        let (
-            Endpoint::Component {
-                component: fc,
-                connector: fk,
-            },
-            Endpoint::Component {
-                component: tc,
-                connector: tk,
-            },
-        ) = (from_end, to_end)
-        else {
-            unreachable!("clocks are component connectors");
-        };
-        let link = Connection::plain((fc, fk), (tc, tk));
-        if let Some(other) = links.iter().find(|l| l.to == link.to) {
-            bail!(
-                "{tc}.{tk} has more than one source clock: {}.{} and {fc}.{fk}",
-                other.from.0,
-                other.from.1
-            );
-        }
-        links.push(link);
-    }
-    Ok((links, others))
-}
-
 /// The ordering constraints of the connections: `to` reads after `from` where the destination
 /// FMU has an output depending directly on the connected input.
 pub fn feedthrough_dependencies(
@@ -951,6 +914,8 @@ pub fn check_settable(v: &ScalarVariable) -> Result<()> {
     }
     Ok(())
 }
+
+mod wires;
 
 #[cfg(test)]
 mod tests;

@@ -106,6 +106,18 @@ pub fn parse(text: &str, base: &Path, jail: Option<&Path>) -> Result<SystemStruc
     Ok(out)
 }
 
+/// One `<ssc:Dimension size="N">` of an array connector (a size given by another connector is
+/// refused by name).
+fn dimension_size(d: Node, what: &str) -> Result<u64> {
+    only_attributes(d, &["size"], &format!("{what}: <Dimension>"))?;
+    let size = required(d, "size", &format!("{what}: <Dimension>"))?;
+    size.trim()
+        .parse::<u64>()
+        .ok()
+        .filter(|n| *n > 0)
+        .with_context(|| format!("{what}: <Dimension size=\"{size}\"> is not a positive size"))
+}
+
 /// The bus class of a connector type: SSP 1.0's (Real, Integer, ...) and SSP 2.0's FMI 3.0 ones
 /// where cosim exchanges them.
 fn connector_type(tag: &str) -> Result<VarType, String> {
@@ -293,15 +305,23 @@ impl Reader<'_> {
             let mut var_type = None;
             let mut unit = None;
             let (mut clock, mut binary) = (false, false);
+            let mut dims = Vec::new();
             for t in c.children().filter(|n| n.is_element()) {
                 let tag = t.tag_name().name();
                 if matches!(tag, "Annotations" | "ConnectorGeometry") {
                     continue;
                 }
-                if tag == "Dimension" || elements(t, "Dimension").next().is_some() {
-                    bail!(
-                        "{cw}: an array connector (<Dimension>); cosim does not exchange arrays yet"
-                    );
+                // SSP 2.0 array connectors: <ssc:Dimension size> in the type (or beside it).
+                let dimensions: Vec<_> = if tag == "Dimension" {
+                    vec![t]
+                } else {
+                    elements(t, "Dimension").collect()
+                };
+                for d in &dimensions {
+                    dims.push(dimension_size(*d, &cw)?);
+                }
+                if tag == "Dimension" {
+                    continue;
                 }
                 if tag == "Clock" {
                     // The FMU's own clock: checked against it; its timing comes from the FMU.
@@ -325,6 +345,7 @@ impl Reader<'_> {
                 unit,
                 clock,
                 binary,
+                dims,
             });
         }
         Ok(out)

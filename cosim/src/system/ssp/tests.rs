@@ -309,7 +309,8 @@ fn ssp2_reads_fmi3_connector_and_parameter_types_and_clock_connectors() {
            <ssd:Connector name="f" kind="output"><ssc:Float32/></ssd:Connector>
            <ssd:Connector name="n" kind="parameter"><ssc:Int16/></ssd:Connector>
            <ssd:Connector name="tick" kind="input"><ssc:Clock/></ssd:Connector>
-           <ssd:Connector name="blob" kind="input"><ssc:Binary mime-type="application/octet-stream"/></ssd:Connector>"#,
+           <ssd:Connector name="blob" kind="input"><ssc:Binary mime-type="application/octet-stream"/></ssd:Connector>
+           <ssd:Connector name="A" kind="output"><ssc:Float64><ssc:Dimension size="2"/><ssc:Dimension size="3"/></ssc:Float64></ssd:Connector>"#,
         r#"<ssv:Parameter name="k"><ssv:Float64 value="2.5"/></ssv:Parameter>
            <ssv:Parameter name="n"><ssv:Int16 value="-3"/></ssv:Parameter>
            <ssv:Parameter name="blob"><ssv:Binary value="00FFa0"/></ssv:Parameter>
@@ -326,9 +327,12 @@ fn ssp2_reads_fmi3_connector_and_parameter_types_and_clock_connectors() {
             ("f", Some(VarType::Real), false, false),
             ("n", Some(VarType::Integer), false, false),
             ("tick", None, true, false),
-            ("blob", Some(VarType::String), false, true)
+            ("blob", Some(VarType::String), false, true),
+            ("A", Some(VarType::Real), false, false)
         ]
     );
+    assert_eq!(c[5].dims, [2, 3]);
+    assert!(c[0].dims.is_empty());
     assert_eq!(c[0].unit.as_ref().map(|u| u.name.as_str()), Some("m"));
     let values: Vec<_> = s.assignments.iter().map(|a| a.value.clone()).collect();
     assert_eq!(
@@ -399,10 +403,17 @@ fn ssp2_refuses_what_it_cannot_map_by_name() {
     let cases = [
         (
             component_with(
-                r#"<ssd:Connector name="v" kind="output"><ssc:Float64><ssc:Dimension size="3"/></ssc:Float64></ssd:Connector>"#,
+                r#"<ssd:Connector name="v" kind="output"><ssc:Float64><ssc:Dimension sizeConnector="n"/></ssc:Float64></ssd:Connector>"#,
                 "",
             ),
-            "connector v: an array connector (<Dimension>)",
+            "connector v: <Dimension>: attribute sizeConnector=\"n\" is not supported by cosim",
+        ),
+        (
+            component_with(
+                r#"<ssd:Connector name="v" kind="output"><ssc:Float64><ssc:Dimension size="0"/></ssc:Float64></ssd:Connector>"#,
+                "",
+            ),
+            "connector v: <Dimension size=\"0\"> is not a positive size",
         ),
         (
             component_with(
