@@ -106,6 +106,9 @@ def ours(folder):
     write(folder, b"\x00<fmiModelDescription fmiVersion=\"2.0\"/>")
     write(folder, b"\x00<fmiModelDescription fmiVersion=\"3.0\" instantiationToken=\"t\"/>")
     write(folder, b"\x00" + EVERY_FMI3_TYPE.encode())
+    for system in SYSTEMS3:
+        write(folder, b"\x01" + system.encode())
+        write(folder, b"\x03" + EVERY_FMI3_TYPE.encode() + b"\x00" + system.encode())
 
 
 # FMI 3.0 as the Reference FMUs use it: every type, an alias, arrays sized by a structural
@@ -128,9 +131,40 @@ EVERY_FMI3_TYPE = (
     '<Int32 name="k" valueReference="11" causality="output" clocks="10"/>'
     '<UInt64 name="n" valueReference="12" causality="structuralParameter" variability="fixed" start="2"/>'
     '<Float64 name="a" valueReference="13" causality="output"><Dimension valueReference="12"/><Dimension start="2"/></Float64>'
+    '<Clock name="out" valueReference="14" causality="output" intervalVariability="triggered"/>'
+    '<Clock name="in" valueReference="15" causality="input" intervalVariability="triggered" priority="1"/>'
+    '<Float64 name="ua" valueReference="16" causality="input" start="0 0 0 0"><Dimension start="2"/><Dimension start="2"/>'
+    '</Float64>'
+    '<String name="names" valueReference="17" causality="input"><Dimension start="2"/><Start value="a b"/><Start value=""/>'
+    '</String><Binary name="blobs" valueReference="18" causality="input"><Dimension start="2"/><Start value="00"/>'
+    '<Start value="ff"/></Binary>'
+    '<Float64 name="held" valueReference="19" causality="output" clocks="14"><Dimension start="2"/></Float64>'
     '</ModelVariables><ModelStructure><Output valueReference="2" dependencies="1 4"/><Output valueReference="5"/>'
     '<ContinuousStateDerivative valueReference="3"/><InitialUnknown valueReference="2"/><EventIndicator valueReference="2"/>'
     '</ModelStructure></fmiModelDescription>')
+
+def version2(text):
+    return text.replace('version="1.0"', 'version="2.0"')
+
+
+# SSP 2.0 systems of two instances of EVERY_FMI3_TYPE: a clock connection, whole-array connections
+# with array connectors, Binary and array parameters.
+SYSTEMS3 = [
+    version2(ssd('<ssd:System name="S"><ssd:Elements><ssd:Component name="a" source="A.fmu" implementation="ScheduledExecution">'
+             '<ssd:Connectors><ssd:Connector name="a" kind="output"><ssc:Float64><ssc:Dimension size="2"/>'
+             '<ssc:Dimension size="2"/></ssc:Float64></ssd:Connector><ssd:Connector name="out" kind="output"><ssc:Clock/>'
+             '</ssd:Connector><ssd:Connector name="bin" kind="input"><ssc:Binary/></ssd:Connector></ssd:Connectors>'
+             + values([("bin", "Binary", "0A0b"), ("ua", "Float64", "1 2 3 4")]) + '</ssd:Component>'
+             '<ssd:Component name="b" source="A.fmu"/></ssd:Elements><ssd:Connections>'
+             '<ssd:Connection startElement="a" startConnector="out" endElement="b" endConnector="in"/>'
+             '<ssd:Connection startElement="a" startConnector="a" endElement="b" endConnector="ua"/>'
+             '</ssd:Connections></ssd:System>')),
+    version2(ssd('<ssd:System name="S"><ssd:Elements><ssd:Component name="a" source="A.fmu"/>'
+             '<ssd:Component name="b" source="A.fmu"/></ssd:Elements><ssd:Connections>'
+             '<ssd:Connection startElement="a" startConnector="out" endElement="b" endConnector="c"/>'
+             '<ssd:Connection startElement="a" startConnector="held" endElement="b" endConnector="f"/>'
+             '</ssd:Connections></ssd:System>')),
+]
 
 
 def thirdparty(folder):
