@@ -4,7 +4,9 @@
 use crate::algorithm;
 use crate::execution::Choice;
 use crate::system::files::{self, FileKind};
-use crate::system::model_description::{FmiVersion, Interface, ModelDescription, VarType};
+use crate::system::model_description::{
+    FmiVersion, Interface, ModelDescription, VarType, array_shape,
+};
 use crate::system::{resolve, ssp};
 use anyhow::{Context, Result};
 use std::fmt::Write;
@@ -216,8 +218,7 @@ fn array_shapes(md: &ModelDescription) -> Vec<(&str, &str, &str, String)> {
         else {
             continue;
         };
-        let (array, indices) = last.split_once('[').unwrap_or((last, ""));
-        let shape = indices.trim_end_matches(']').replace(',', " x ");
+        let (array, shape) = array_shape(last);
         out.push((array, first, last, shape));
     }
     out

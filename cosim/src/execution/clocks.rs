@@ -29,6 +29,18 @@ fn periodic_interval(fmu: &str, vr: u32, interval: f64) -> Result<()> {
     }
 }
 
+/// A slave's output clocks read in Event Mode at `t` (`Clocks::read_output_clocks`), where it
+/// has clocks; true where a linked one ticks and the FMU waits for the system's exchange.
+pub(super) fn output_clock_ticked<F: ModelExchangeCalls>(
+    clocks: &mut Option<Clocks>,
+    fmu: &mut F,
+    t: f64,
+) -> Result<bool> {
+    clocks
+        .as_mut()
+        .map_or(Ok(false), |c| c.read_output_clocks(fmu, t))
+}
+
 /// One input clock and when it ticks next.
 #[derive(Debug)]
 struct InputClock {
@@ -399,13 +411,16 @@ impl Clocks {
         self.now_ticking(&ticked);
         self.read_outputs(fmu, &ticked, t)?;
         self.outputs_changed = true;
-        let before = self.output_ticks.len();
-        self.output_ticks
-            .extend(ticked.iter().filter(|vr| self.linked.contains(vr)));
-        if self.output_ticks.len() > before {
-            self.waiting = Some(t);
+        let linked: Vec<u32> = ticked
+            .into_iter()
+            .filter(|vr| self.linked.contains(vr))
+            .collect();
+        if linked.is_empty() {
+            return Ok(false);
         }
-        Ok(self.output_ticks.len() > before)
+        self.output_ticks.extend(linked);
+        self.waiting = Some(t);
+        Ok(true)
     }
 
     /// The ticking clocks' inputs are set: their outputs read (before the update commits the tick

@@ -6,7 +6,7 @@
 //!   exchange point of the whole system, as in Model Exchange.
 
 use super::clocked_values::clocked_values;
-use super::clocks::{Clocks, same_time};
+use super::clocks::{Clocks, output_clock_ticked, same_time};
 use super::fmu_calls::{FmuCalls, ModelExchangeCalls, delegate_phases, settle};
 use super::fmu3::Fmu3;
 use super::slave::{Slave, Terminated};
@@ -43,15 +43,6 @@ impl CoSimulation3 {
                 && md.capabilities.can_get_and_set_state
                 && fmu.instance.has_fmu_state(),
             fmu,
-        }
-    }
-
-    /// In Event Mode at `t`: the output clocks read; true where a linked one ticks (the FMU
-    /// waits in Event Mode for the system's exchange at `t`).
-    fn output_clock_ticked(&mut self, t: f64) -> Result<bool> {
-        match &mut self.clocks {
-            Some(c) => c.read_output_clocks(&mut self.fmu, t),
-            None => Ok(false),
         }
     }
 
@@ -94,7 +85,7 @@ impl CoSimulation3 {
             if outcome.event_handling_needed {
                 log::debug!("{}: event at t = {reached}", self.fmu.name());
                 self.fmu.enter_event_mode(reached)?;
-                if self.output_clock_ticked(reached)? {
+                if output_clock_ticked(&mut self.clocks, &mut self.fmu, reached)? {
                     // The step ends here; the exchange at `reached` finishes the event.
                     return Ok(());
                 }
@@ -132,7 +123,7 @@ impl Slave for CoSimulation3 {
         }
         self.fmu.exit_initialization(t0)?;
         // With Event Mode the FMU leaves initialization in Event Mode.
-        if self.event_mode && !self.output_clock_ticked(t0)? {
+        if self.event_mode && !output_clock_ticked(&mut self.clocks, &mut self.fmu, t0)? {
             self.finish_event(t0)?;
         }
         if let Some(c) = &mut self.clocks {

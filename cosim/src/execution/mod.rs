@@ -615,9 +615,11 @@ impl Execution {
                     "at t = {now}, output clocks kept ticking at the start of every step ({MAX_CLOCK_ROUNDS} times in a row)"
                 );
             }
-            for i in (0..self.members.len()).filter(|_| in_place == 0) {
-                if !self.clock_sources.contains(&i) {
-                    self.step_member(i, now, to, (t, h, end))?;
+            if in_place == 0 {
+                for i in 0..self.members.len() {
+                    if !self.clock_sources.contains(&i) {
+                        self.step_member(i, now, to, (t, h, end))?;
+                    }
                 }
             }
             if to == end {

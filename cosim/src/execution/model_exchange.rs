@@ -5,7 +5,7 @@
 //! standards describes.
 
 use super::clocked_values::clocked_values;
-use super::clocks::Clocks;
+use super::clocks::{Clocks, output_clock_ticked};
 use super::fmu_calls::{ModelExchangeCalls, delegate_phases, settle};
 use super::slave::{Slave, Terminated};
 use super::tolerance::DEFAULT_ME_RTOL;
@@ -270,7 +270,7 @@ impl Continuous {
             events: 0,
         };
         set_tolerances(&mut me.fmu, &mut c, t0)?;
-        if !c.output_clock_ticked(me, t0)? {
+        if !output_clock_ticked(&mut me.clocks, &mut me.fmu, t0)? {
             finish_event(me, &mut c, t0)?;
         }
         Ok(c)
@@ -394,23 +394,11 @@ impl Continuous {
         t: f64,
     ) -> Result<bool> {
         me.fmu.enter_event_mode(t)?;
-        if self.output_clock_ticked(me, t)? {
+        if output_clock_ticked(&mut me.clocks, &mut me.fmu, t)? {
             return Ok(false);
         }
         finish_event(me, self, t)?;
         Ok(true)
-    }
-
-    /// In Event Mode: the output clocks read; true where a linked one ticks.
-    fn output_clock_ticked<F: ModelExchangeCalls>(
-        &mut self,
-        me: &mut ModelExchange<F>,
-        t: f64,
-    ) -> Result<bool> {
-        match &mut me.clocks {
-            Some(clocks) => clocks.read_output_clocks(&mut me.fmu, t),
-            None => Ok(false),
-        }
     }
 }
 

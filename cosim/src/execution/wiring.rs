@@ -113,7 +113,7 @@ pub(super) fn resized_by(
         // The component a run sets it on (`split_name`'s rule: the longest name that fits).
         let names = system.components.iter().map(|c| c.name.as_str());
         let Some(name) = owner(names, &full)
-            .filter(|(owner, _)| *owner == component)
+            .filter(|&(i, _)| system.components[i].name == component)
             .map(|(_, rest)| rest)
         else {
             continue;
@@ -387,23 +387,19 @@ pub(super) fn split_name(
     variable: &str,
 ) -> Result<(usize, String)> {
     let full = format!("{instance}.{variable}");
-    let (name, rest) = owner(members.iter().map(|m| m.name.as_str()), &full)
+    let (i, rest) = owner(members.iter().map(|m| m.name.as_str()), &full)
         .ok_or_else(|| find_instance(instance, members).unwrap_err())?;
-    let i = members
-        .iter()
-        .position(|m| m.name == name)
-        .unwrap_or_default();
     Ok((i, rest.to_string()))
 }
 
-/// Of `names`, the longest that `full` begins with followed by a dot, and what follows it.
-fn owner<'n, 'f>(
-    names: impl Iterator<Item = &'n str>,
-    full: &'f str,
-) -> Option<(&'n str, &'f str)> {
+/// Of `names`, the longest that `full` begins with followed by a dot: its position, and what
+/// follows it.
+fn owner<'n, 'f>(names: impl Iterator<Item = &'n str>, full: &'f str) -> Option<(usize, &'f str)> {
     names
-        .filter_map(|n| Some((n, full.strip_prefix(n)?.strip_prefix('.')?)))
-        .max_by_key(|(n, _)| n.len())
+        .enumerate()
+        .filter_map(|(i, n)| Some((i, n.len(), full.strip_prefix(n)?.strip_prefix('.')?)))
+        .max_by_key(|&(_, len, _)| len)
+        .map(|(i, _, rest)| (i, rest))
 }
 
 #[cfg(test)]

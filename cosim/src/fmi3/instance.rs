@@ -2,8 +2,9 @@
 //! (without Event Mode: the FMU handles its events inside `fmi3DoStep`, as FMPy's default does; or
 //! with Event Mode and early return, the importer handling them), Model Exchange (the event
 //! calls in `exchange.rs`) or Scheduled Execution (model partitions activated at their clocks'
-//! ticks, the FMU's clock updates noted by a callback), the initialization calls, typed getters and setters, and the step with
-//! its out-flags. Every call returns the FMU's status; the slave decides what it means.
+//! ticks, the FMU's clock updates noted by a callback), the initialization calls, the FMU state,
+//! typed getters and setters, and the step with its out-flags. Every call returns the FMU's
+//! status; the slave decides what it means.
 
 use crate::c_text::{c_strings, copy_out, lossy};
 use crate::logging::FmuLog;

@@ -32,6 +32,14 @@ pub enum Value {
     Array(Vec<Value>),
 }
 
+/// Text as a Binary value: `xs:hexBinary` (two digits a byte, either case) trimmed and in lowercase,
+/// as Binaries travel on the bus; `None` where it is not.
+pub(crate) fn hex_binary(text: &str) -> Option<String> {
+    let t = text.trim();
+    (t.len().is_multiple_of(2) && t.bytes().all(|b| b.is_ascii_hexdigit()))
+        .then(|| t.to_ascii_lowercase())
+}
+
 impl std::fmt::Display for Value {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {

@@ -860,7 +860,7 @@ fn parse_outputs(root: Node, variables: &[ScalarVariable]) -> Result<(Outputs, V
 
 mod fmi3;
 mod rules;
-pub use fmi3::{ArrayElement, Clock, ClockTiming, Fmi3Type};
+pub use fmi3::{ArrayElement, Clock, ClockTiming, Fmi3Type, array_shape};
 pub use rules::Violation;
 
 #[cfg(test)]

@@ -129,14 +129,12 @@ pub fn coerce(md: &ModelDescription, v: &ScalarVariable, value: &Value) -> Resul
         (VarType::Boolean, Value::Boolean(b)) => Value::Boolean(*b),
         // SSP 1.0 has no Binary values: a String of hexadecimal bytes sets a Binary.
         (VarType::String, Value::String(text)) if is_binary(v) => {
-            let t = text.trim();
-            if !t.len().is_multiple_of(2) || !t.bytes().all(|b| b.is_ascii_hexdigit()) {
-                bail!(
+            Value::String(super::hex_binary(text).with_context(|| {
+                format!(
                     "{} is Binary: `{text}` is not hexadecimal bytes (two digits each; SSP 2.0 has <ssv:Binary>)",
                     v.name
-                );
-            }
-            Value::String(t.to_ascii_lowercase())
+                )
+            })?)
         }
         // A Binary never lands in a String variable.
         (VarType::String, Value::Binary(_)) if !is_binary(v) => bail!(
@@ -814,11 +812,11 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
     let (clock_links, value_wires) = wires::split_clock_wires(system, &lookup)?;
     let (value_wires, expanded) = wires::expand_array_wires(value_wires, &lookup)?;
     // The value connections are traced without the clock wires, arrays element by element.
-    let without_clocks;
+    let rewired;
     let system = if clock_links.is_empty() && !expanded {
         system
     } else {
-        without_clocks = SystemStructure {
+        rewired = SystemStructure {
             name: system.name.clone(),
             components: system.components.clone(),
             system_connectors: system.system_connectors.clone(),
@@ -829,7 +827,7 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
             stop_time: system.stop_time,
             _unpacked: None,
         };
-        &without_clocks
+        &rewired
     };
     // SSP 1.0 lets an importer ignore these; a misspelt name must not pass unnoticed.
     let mut unmatched: Vec<String> = system

@@ -192,11 +192,9 @@ pub(super) fn apply(t: &Transform, value: Value, what: &str) -> Result<Value> {
 
 /// An `xs:hexBinary` value (either case, two digits a byte) as a Binary.
 fn binary(text: &str, what: &str) -> Result<Value> {
-    let t = text.trim();
-    if !t.len().is_multiple_of(2) || !t.bytes().all(|b| b.is_ascii_hexdigit()) {
-        bail!("{what}: <Binary value=\"{text}\">: not hexadecimal bytes (two digits each)");
-    }
-    Ok(Value::Binary(t.to_ascii_lowercase()))
+    super::hex_binary(text).map(Value::Binary).with_context(|| {
+        format!("{what}: <Binary value=\"{text}\">: not hexadecimal bytes (two digits each)")
+    })
 }
 
 /// The typed value element of an `ssv:Parameter`.

@@ -89,7 +89,7 @@ fn a_set_sizes_the_arrays_of_the_component_a_run_sets_it_on() {
     assert!(for_a.is_empty(), "{for_a:?}");
     assert_eq!(for_ab.get("n"), Some(&3));
     let names = ["a", "a.b", "ab"];
-    assert_eq!(super::owner(names.into_iter(), "a.b.n"), Some(("a.b", "n")));
-    assert_eq!(super::owner(names.into_iter(), "ab.x"), Some(("ab", "x")));
+    assert_eq!(super::owner(names.into_iter(), "a.b.n"), Some((1, "n")));
+    assert_eq!(super::owner(names.into_iter(), "ab.x"), Some((2, "x")));
     assert_eq!(super::owner(names.into_iter(), "abc.x"), None);
 }

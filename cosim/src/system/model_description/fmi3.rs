@@ -6,8 +6,8 @@
 //! hexadecimal text), clocked ones with the clocks they tick with; arrays element by element;
 //! clocks are listed apart (`clocks`). Arrays sized by structural parameters take the sizes
 //! `parse` is given for them, else their start values. What cosim does not exchange (arrays whose
-//! size has no value) is listed in `not_exchanged` with the reason, never dropped in silence. Value references are unique across all types in FMI 3.0 and
-//! are checked to be.
+//! size has no value) is listed in `not_exchanged` with the reason, never dropped in silence.
+//! Value references are unique across all types in FMI 3.0 and are checked to be.
 
 use super::{
     Causality, EnumerationType, FmiVersion, ModelDescription, ScalarVariable, VarType, Variability,
@@ -273,7 +273,6 @@ pub(super) fn parse(root: Node, sizes: &HashMap<String, u64>) -> Result<ModelDes
     }
     // `derivative` was read as an index into `read`: the state's index in `variables`, or none
     // where the state is not exchanged (the derivative's own entry says it had one).
-    let had_derivative: Vec<bool> = variables.iter().map(|v| v.derivative.is_some()).collect();
     let read_derivative: Vec<Option<usize>> = variables.iter().map(|v| v.derivative).collect();
     for v in &mut variables {
         v.derivative = v
@@ -307,7 +306,7 @@ pub(super) fn parse(root: Node, sizes: &HashMap<String, u64>) -> Result<ModelDes
         let vr = structure_vr(u, "ContinuousStateDerivative", &by_vr)?;
         let derivatives = indices_of_vr(vr);
         if let Some(&d) = derivatives.first()
-            && !had_derivative[d]
+            && read_derivative[d].is_none()
         {
             bail!(
                 "ModelStructure/ContinuousStateDerivative valueReference=\"{vr}\" names {}, which has no derivative attribute",
@@ -667,6 +666,13 @@ fn element_name(name: &str, dims: &[u64], flat: u64) -> String {
     }
     let list: Vec<String> = index.iter().map(u64::to_string).collect();
     format!("{name}[{}]", list.join(","))
+}
+
+/// An array's name and shape (`2 x 3`) from its last element's name (`A[2,3]`, as
+/// `element_name` writes it).
+pub fn array_shape(last_element: &str) -> (&str, String) {
+    let (array, indices) = last_element.split_once('[').unwrap_or((last_element, ""));
+    (array, indices.trim_end_matches(']').replace(',', " x "))
 }
 
 fn structure_vr(u: Node, list: &str, by_vr: &HashMap<u32, usize>) -> Result<u32> {

@@ -3,7 +3,7 @@
 //! FMI 3.0 arrays (one wire per element, in row-major order, the shapes checked).
 
 use super::{Lookup, array_named};
-use crate::system::model_description::{Causality, ModelDescription};
+use crate::system::model_description::{Causality, ModelDescription, array_shape};
 use crate::system::{Connection, Endpoint, SystemStructure, Transform, Wire};
 use anyhow::{Result, bail};
 
@@ -115,10 +115,16 @@ fn array_end(e: &Endpoint, lookup: &Lookup) -> Option<(Vec<String>, String)> {
 pub(super) fn shape(md: &ModelDescription, elements: &[usize]) -> String {
     elements
         .last()
-        .and_then(|&i| md.variables[i].name.split_once('['))
-        .map_or(String::new(), |(_, i)| {
-            i.trim_end_matches(']').replace(',', " x ")
-        })
+        .map_or(String::new(), |&i| array_shape(&md.variables[i].name).1)
+}
+
+/// Why an array end cannot be wired to `other`, an end that is no array.
+fn unmatched(array: &Endpoint, shape: &str, other: &Endpoint) -> String {
+    let why = match other {
+        Endpoint::System { .. } => "array connections through system connectors are not supported: connect the two FMUs' arrays directly, or their elements".to_string(),
+        _ => format!("{other} is not an array"),
+    };
+    format!("{array} is an array ({shape}); {why}")
 }
 
 /// Each wire between two FMI 3.0 arrays of one shape as one wire per element (row-major), with
@@ -158,18 +164,8 @@ pub(super) fn expand_array_wires(wires: Vec<Wire>, lookup: &Lookup) -> Result<(V
                 }
                 expanded = true;
             }
-            (Some((_, shape)), None) | (None, Some((_, shape))) => {
-                let (array, other) = if array_end(&w.start, lookup).is_some() {
-                    (&w.start, &w.end)
-                } else {
-                    (&w.end, &w.start)
-                };
-                let why = match other {
-                    Endpoint::System { .. } => "array connections through system connectors are not supported: connect the two FMUs' arrays directly, or their elements".to_string(),
-                    _ => format!("{other} is not an array"),
-                };
-                bail!("{label}: {array} is an array ({shape}); {why}");
-            }
+            (Some((_, shape)), None) => bail!("{label}: {}", unmatched(&w.start, &shape, &w.end)),
+            (None, Some((_, shape))) => bail!("{label}: {}", unmatched(&w.end, &shape, &w.start)),
         }
     }
     Ok((out, expanded))
