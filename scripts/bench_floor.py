@@ -9,6 +9,7 @@ Markdown section.
 Usage: python3 scripts/bench_floor.py [--rounds 5] [--steps 3000000] [--h 0.001]
 (after `cargo run --release -p build-tools -- package` and `cargo build --release -p experiments`)."""
 import argparse
+import os
 import pathlib
 import re
 import statistics
@@ -18,7 +19,7 @@ import xml.etree.ElementTree as ET
 import zipfile
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
-COSIM = ROOT / "target/release/cosim"
+COSIM = pathlib.Path(os.environ.get("COSIM_BINARY") or ROOT / "target" / "release" / "cosim")
 SSP = ROOT / "target/fmu/SphereRobot.ssp"
 LOOP_SOURCE = ROOT / "cosim/benches/c_loop.c"
 LOOP = ROOT / "target/bench/c_loop"
@@ -134,7 +135,7 @@ def main() -> None:
             return
         # Each loop as the command that runs `n` steps of h and prints its ns per step.
         commands = {
-            "cosim": lambda n: [str(COSIM), "run", str(SSP), "--stop", repr(n * a.h), "--step", repr(a.h), "-q"],
+            "cosim": lambda n: [str(COSIM), "run", str(SSP), "--stop", repr(n * a.h), "--step", repr(a.h)],
             "C loop": lambda n: [str(LOOP), str(plan_file), str(n), repr(a.h)],
             "floor": lambda n: [str(LOOP), str(floor_plan), str(n), repr(a.h)],
             **{f"C {instance}": (lambda n, f=swapped[instance]: [str(LOOP), str(f), str(n), repr(a.h)])

@@ -9,6 +9,7 @@ Usage: .venv/bin/python scripts/bench_model_exchange.py [--runs 5]
 """
 import argparse
 import csv
+import os
 import pathlib
 import statistics
 import subprocess
@@ -19,14 +20,14 @@ import numpy as np
 from fmpy import simulate_fmu
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
-COSIM = ROOT / "target" / "release" / "cosim"
+COSIM = pathlib.Path(os.environ.get("COSIM_BINARY") or ROOT / "target" / "release" / "cosim")
 SSP = ROOT / "target" / "fmu" / "SphereRobot.ssp"
 PLANT = ROOT / "target" / "fmu" / "SpherePlant.fmu"
 STOP, H, RTOL = 60.0, 0.01, 1e-8
 
 
 def cosim_ns_per_step(out, *extra):
-    text = subprocess.run([str(COSIM), "-q", "run", str(SSP), "--stop", str(STOP), "--step", str(H), "--out", str(out),
+    text = subprocess.run([str(COSIM), "run", str(SSP), "--stop", str(STOP), "--step", str(H), "--out", str(out),
                            "--rtol", str(RTOL), *extra], capture_output=True, text=True, check=True).stdout
     return float(text.split(" ns per step")[0].split(" in ")[-1])
 

@@ -20,12 +20,12 @@ import time
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
 FMU = ROOT / "target" / "fmu"
-COSIM = ROOT / "target" / "release" / "cosim"
+COSIM = pathlib.Path(os.environ.get("COSIM_BINARY") or ROOT / "target" / "release" / "cosim")
 
 
 def ours(stop, h):
     # Pinned like libcosim; nothing recorded (no --out), as the FMPy loop and libcosim record nothing.
-    out = subprocess.run(["taskset", "-c", "0", str(COSIM), "-q", "run", str(FMU / "SphereRobot.ssp"), "--stop",
+    out = subprocess.run(["taskset", "-c", "0", str(COSIM), "run", str(FMU / "SphereRobot.ssp"), "--stop",
                           str(stop), "--step", str(h)], capture_output=True, text=True, check=True).stdout
     return float(re.search(r"in (\d+) ns per step", out).group(1))
 

@@ -15,6 +15,7 @@ file system, or the same checkout built on each machine).
 import argparse
 import csv
 import io
+import os
 import pathlib
 import subprocess
 import sys
@@ -68,7 +69,7 @@ def main(argv=None) -> int:
     p.add_argument("--scheduler", help="address of a running Dask scheduler (default: a LocalCluster)")
     p.add_argument("--workers", type=int, default=2, help="LocalCluster worker processes (default 2)")
     p.add_argument("--chunks", type=int, default=0, help="number of chunks (default: 2 per worker)")
-    p.add_argument("--cosim", default=str(ROOT / "target" / "release" / "cosim"))
+    p.add_argument("--cosim", default=os.environ.get("COSIM_BINARY") or str(ROOT / "target" / "release" / "cosim"))
     p.add_argument("--ssp", default=str(ROOT / "target" / "fmu" / "SphereRobot.ssp"))
     args = p.parse_args(argv)
     from dask.distributed import Client, LocalCluster

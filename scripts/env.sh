@@ -60,10 +60,10 @@ await() {
     fi
 }
 
-# Every Debian package the later steps install, ahead: the win64 toolchain the packager needs
-# (build-tools/debian-windows-packages.txt) and the platform tests' wine and debootstrap.
+# Every Debian package the packaging and the platform tests need, in one apt-get call: the win64
+# toolchain (build-tools/debian-windows-packages.txt) and the platform tests' wine and debootstrap.
 debian_packages_ahead() {
-    step "installing the Debian packages of the win64 build and the platform tests (background)"
+    step "installing the Debian packages of the win64 build and the platform tests"
     need_apt_all $(grep -v '^#' "$ROOT/build-tools/debian-windows-packages.txt" | cut -f1) "${PLATFORM_TEST_PACKAGES[@]}"
 }
 
@@ -83,10 +83,6 @@ ensure_rust() {
     need_apt gcc gcc            # the C importer of tests/c
 }
 
-ensure_platform_tools() {
-    need_apt_all "${PLATFORM_TEST_PACKAGES[@]}"
-}
-
 # The pinned Python test environment in .venv, rebuilt when tests/requirements.txt changes.
 ensure_venv() {
     local stamp="$VENV/.requirements.sha256" want
@@ -104,7 +100,7 @@ ensure_venv() {
 # them the tests that need them are skipped by name; under CI (CI=true) that is a failure.
 ensure_testdata() {
     step "third-party test data (testdata status; fetch what is missing)"
-    if cargo run --release -q -p testdata -- fetch --missing; then return 0; fi
+    if cargo run -q -p testdata -- fetch --missing; then return 0; fi
     if [ "${CI:-}" = true ] || [ "${CI:-}" = 1 ]; then
         echo "third-party test data missing and CI=true: failing (see README, Test data)" >&2
         exit 1
@@ -118,7 +114,8 @@ run_paper() {
     cargo run --release -q -p experiments --bin cosim -- paper --out-dir "${1:-results}"
 }
 
+# package_fmus [--platforms linux64]: the FMUs and SphereRobot.ssp into target/fmu.
 package_fmus() {
-    step "packaging the FMUs into target/fmu"
-    cargo run --release -q -p build-tools -- package
+    step "packaging the FMUs into target/fmu $*"
+    cargo run --release -q -p build-tools -- package "$@"
 }

@@ -8,14 +8,15 @@ import shutil
 import subprocess
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
-FETCH_COMMAND = "cargo run --release -p testdata -- fetch"
+FETCH_COMMAND = "cargo run -p testdata -- fetch"
 
 
 def locate(*paths):
     """{path: (absolute path or None, reason when missing)} for dataset-relative paths."""
-    command = ["cargo", "run", "--release", "-q", "-p", "testdata", "--", "locate", *paths]
+    # The test profile's build, which ./test.sh makes first (cargo test builds its library anyway).
+    command = ["cargo", "run", "-q", "-p", "testdata", "--", "locate", *paths]
     if shutil.which("cargo") is None:
-        command = [str(ROOT / "target" / "release" / "testdata"), "locate", *paths]
+        command = [str(ROOT / "target" / "debug" / "testdata"), "locate", *paths]
     out = subprocess.run(command, cwd=ROOT, check=True, capture_output=True, text=True).stdout
     answer = json.loads(out)
     return {p: (a.get("path"), a.get("missing")) for p, a in answer.items()}

@@ -1,4 +1,5 @@
 """Shared fixtures: the packaged FMUs under target/fmu (built on demand)."""
+import os
 import pathlib
 import sys
 import subprocess
@@ -6,6 +7,13 @@ import subprocess
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
+
+
+def pytest_configure(config):
+    config.addinivalue_line(
+        "markers",
+        "slow: left out of ./test.sh --quick (wine, the Debian 11 root, valgrind, a Dask cluster, "
+        "libcosim and the container FMU)")
 FMU_DIR = ROOT / "target" / "fmu"
 
 
@@ -53,7 +61,10 @@ def plant_either(request) -> str:
 
 @pytest.fixture(scope="session")
 def cosim() -> str:
-    """The master's binary, built in release mode when missing."""
+    """The master's binary: $COSIM_BINARY (./test.sh passes the one its `cargo test` built), else
+    the release build, made when missing."""
+    if os.environ.get("COSIM_BINARY"):
+        return os.environ["COSIM_BINARY"]
     path = ROOT / "target" / "release" / "cosim"
     if not path.exists():
         subprocess.run(["cargo", "build", "--release", "-q", "-p", "experiments", "--bin", "cosim"], cwd=ROOT, check=True)

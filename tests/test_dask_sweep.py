@@ -4,6 +4,11 @@ import pathlib
 import subprocess
 import time
 
+import pytest
+
+# a Dask cluster: not in ./test.sh --quick.
+pytestmark = pytest.mark.slow
+
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 
 

@@ -24,14 +24,19 @@ def test_each_fmu_documents_its_model(plant_fmu, controller_fmu):
             assert f"<code>{variable}</code>" in html, f"{name}: {variable} undocumented"
 
 
-def test_readme_describes_the_model_and_points_nowhere_outside():
+def test_readme_is_a_front_page_that_holds_the_model_and_points_nowhere_outside():
     readme = (ROOT / "README.md").read_text()
+    assert len(readme.splitlines()) <= 250, "README.md is the front page: the manual is docs/book"
     for heading in ["## The model", "### Frames and configuration", "### Kinematics (SpherePlant)",
-                    "### Controller (SphereController)", "### Experiments and metrics", "## Platforms"]:
+                    "### Controller (SphereController)", "### Experiments and metrics"]:
         assert heading in readme
     assert "SPEC" not in readme
+    # The book shows the parts of the README it includes (one text, two places).
+    for marker in ["<!-- model:start -->", "<!-- model:end -->", "<!-- results:start -->", "<!-- results:end -->"]:
+        assert marker in readme, marker
+    assert (ROOT / "docs" / "book" / "platforms.md").exists()
     # Links and paths stay inside the repository.
     for target in re.findall(r"\]\(([^)]+)\)", readme) + re.findall(r"`(\.\./[^`]+)`", readme):
         assert not target.startswith("../"), target
         if not target.startswith("#") and "://" not in target:
-            assert (ROOT / target).exists(), target
+            assert (ROOT / target.split("#")[0]).exists(), target

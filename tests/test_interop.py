@@ -10,6 +10,9 @@ import pytest
 
 from sphere import SCENARIOS
 
+# libcosim and the container FMU: not in ./test.sh --quick.
+pytestmark = pytest.mark.slow
+
 CONNECTIONS = [("plant", v, "controller", v) for v in ("x", "y", "psi", "beta")] + \
               [("controller", v, "plant", v) for v in ("motor1_speed", "motor2_speed")]
 COMPARED = ["plant.x", "plant.y", "plant.psi", "controller.motor1_speed", "controller.motor2_speed",

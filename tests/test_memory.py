@@ -11,6 +11,9 @@ import zipfile
 import pytest
 from fmpy import read_model_description
 
+# valgrind: not in ./test.sh --quick.
+pytestmark = pytest.mark.slow
+
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 CYCLES = 1000
 

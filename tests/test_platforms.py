@@ -16,6 +16,9 @@ import pytest
 
 from conftest import ROOT
 
+# wine and a Debian 11 root: not in ./test.sh --quick.
+pytestmark = pytest.mark.slow
+
 PROGRAMS = ROOT / "target" / "platform-check"
 WINE = pathlib.Path("/usr/lib/wine/wine64")  # Debian's wine64 keeps its loader off PATH
 WINE_PREFIX = ROOT / "target" / "wine"

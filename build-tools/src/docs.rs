@@ -6,7 +6,7 @@ fn escape(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
-use crate::fmu::Standard;
+use crate::standard::Standard;
 
 /// One variable of either version: FMI 2.0 wraps the typed element in a ScalarVariable, FMI 3.0
 /// names the element by its type. (variable, typed element)

@@ -1,9 +1,10 @@
 //! Checking one built library against its modelDescription.xml and zipping the .fmu.
 
+use crate::standard::Standard;
 use crate::toolchain::Platform;
 use anyhow::{Context, Result, bail, ensure};
-use fmi2_slave::ffi::{fmi2CoSimulation, fmi2Component, fmi2False, fmi2String, fmi2Type};
-use fmi2_slave::ffi3::{
+use fmi_export::fmi2::ffi::{fmi2CoSimulation, fmi2Component, fmi2False, fmi2String, fmi2Type};
+use fmi_export::fmi3::ffi::{
     fmi3False, fmi3InstantiateCoSimulationTYPE, fmi3InstantiateModelExchangeTYPE,
 };
 use std::collections::BTreeSet;
@@ -35,59 +36,6 @@ fn run(program: &str, args: &[&str]) -> Result<String> {
         String::from_utf8_lossy(&out.stderr)
     );
     Ok(String::from_utf8_lossy(&out.stdout).into_owned())
-}
-
-/// The FMI version an archive is packaged for; both come from one binary.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Standard {
-    Fmi2,
-    Fmi3,
-}
-
-/// The FMUs built for both versions from one binary.
-pub const BOTH: &[Standard] = &[Standard::Fmi2, Standard::Fmi3];
-
-impl Standard {
-    /// The C functions of this version.
-    fn functions(self) -> &'static [&'static str] {
-        match self {
-            Standard::Fmi2 => &fmi2_slave::ffi::FMI2_FUNCTIONS,
-            Standard::Fmi3 => &fmi2_slave::ffi3::FMI3_FUNCTIONS,
-        }
-    }
-
-    /// The committed (generated, test-checked) model description.
-    pub fn model_description(self, root: &Path, id: &str) -> PathBuf {
-        match self {
-            Standard::Fmi2 => root.join(format!("modelDescription/{id}.xml")),
-            Standard::Fmi3 => root.join(format!("modelDescription/fmi3/{id}.xml")),
-        }
-    }
-
-    /// The attribute the binary checks at instantiation.
-    fn token_attribute(self) -> &'static str {
-        match self {
-            Standard::Fmi2 => "guid",
-            Standard::Fmi3 => "instantiationToken",
-        }
-    }
-
-    /// The platform folder under binaries/ (FMI 3.0 names them by architecture and system).
-    fn binary_folder(self, platform: Platform) -> &'static str {
-        match (self, platform) {
-            (Standard::Fmi2, Platform::Linux64) => "linux64",
-            (Standard::Fmi2, Platform::Win64) => "win64",
-            (Standard::Fmi3, Platform::Linux64) => "x86_64-linux",
-            (Standard::Fmi3, Platform::Win64) => "x86_64-windows",
-        }
-    }
-
-    pub fn label(self) -> &'static str {
-        match self {
-            Standard::Fmi2 => "FMI 2.0",
-            Standard::Fmi3 => "FMI 3.0",
-        }
-    }
 }
 
 /// Every function a binary of ours exports: all of each FMI version it is built for.
@@ -159,7 +107,7 @@ type Instantiate = unsafe extern "C" fn(
     fmi2Type,
     fmi2String,
     fmi2String,
-    *const fmi2_slave::ffi::fmi2CallbackFunctions,
+    *const fmi_export::fmi2::ffi::fmi2CallbackFunctions,
     i32,
     i32,
 ) -> fmi2Component;
@@ -171,8 +119,8 @@ pub fn check_guid(lib: &Path, standard: Standard, guid: &str, cs: bool) -> Resul
     if standard == Standard::Fmi3 {
         return check_token(lib, guid, cs);
     }
-    let sink = Box::new(fmi2_slave::testkit::LogSink::default());
-    let callbacks = fmi2_slave::testkit::callbacks(&sink);
+    let sink = Box::new(fmi_export::fmi2::testkit::LogSink::default());
+    let callbacks = fmi_export::fmi2::testkit::callbacks(&sink);
     let guid_c = std::ffi::CString::new(guid)?;
     // SAFETY: loading our own freshly built FMU library and calling its documented entry points.
     unsafe {

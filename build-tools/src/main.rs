@@ -3,6 +3,7 @@
 mod docs;
 mod fmu;
 mod ssp;
+mod standard;
 mod toolchain;
 
 use anyhow::{Context, Result};
@@ -11,14 +12,14 @@ use std::path::PathBuf;
 use toolchain::Platform;
 
 /// The FMUs of this workspace: (cargo package, modelIdentifier, the FMI versions it is for).
-pub const FMUS: &[(&str, &str, &[fmu::Standard])] = &[
-    ("fmu-plant", "SpherePlant", fmu::BOTH),
-    ("fmu-controller", "SphereController", fmu::BOTH),
+pub const FMUS: &[(&str, &str, &[standard::Standard])] = &[
+    ("fmu-plant", "SpherePlant", standard::BOTH),
+    ("fmu-controller", "SphereController", standard::BOTH),
     // Clocks exist in FMI 3.0 only.
     (
         "fmu-controller-clocked",
         "SphereControllerClocked",
-        &[fmu::Standard::Fmi3],
+        &[standard::Standard::Fmi3],
     ),
 ];
 
@@ -65,7 +66,7 @@ fn main() -> Result<()> {
             } else {
                 root.join(out_dir)
             };
-            let available: Vec<(&str, &str, &[fmu::Standard])> = FMUS
+            let available: Vec<(&str, &str, &[standard::Standard])> = FMUS
                 .iter()
                 .copied()
                 .filter(|(_, id, standards)| {
@@ -75,15 +76,12 @@ fn main() -> Result<()> {
                 })
                 .collect();
             let packages: Vec<&str> = available.iter().map(|f| f.0).collect();
-            let mut folders = Vec::new();
-            for platform in &platforms {
-                folders.push((*platform, platform.build(&root, &packages)?));
-            }
+            let folders = Platform::build_all(&platforms, &root, &packages)?;
             // One binary per model and platform serves both versions; FMI 3.0 under fmi3/.
-            for standard in [fmu::Standard::Fmi2, fmu::Standard::Fmi3] {
+            for standard in [standard::Standard::Fmi2, standard::Standard::Fmi3] {
                 let dir = match standard {
-                    fmu::Standard::Fmi2 => out_dir.clone(),
-                    fmu::Standard::Fmi3 => out_dir.join("fmi3"),
+                    standard::Standard::Fmi2 => out_dir.clone(),
+                    standard::Standard::Fmi3 => out_dir.join("fmi3"),
                 };
                 std::fs::create_dir_all(&dir)?;
                 for &(package, id, standards) in &available {
@@ -116,8 +114,7 @@ fn main() -> Result<()> {
         }
         Cmd::TestProgram { platforms } => {
             let root = workspace_root();
-            for platform in platforms {
-                let folder = platform.build(&root, &["platform-check"])?;
+            for (platform, folder) in Platform::build_all(&platforms, &root, &["platform-check"])? {
                 let exe = platform.executable("platform-check");
                 let dest = root.join("target/platform-check").join(platform.folder());
                 std::fs::create_dir_all(&dest)?;

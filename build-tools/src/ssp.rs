@@ -2,7 +2,7 @@
 //! (no Enumerations: some third-party masters abort on them). The same system for the FMI 2.0 and
 //! the FMI 3.0 FMUs: SSP 1.0 takes either.
 
-use crate::fmu::Standard;
+use crate::standard::Standard;
 use anyhow::{Context, Result};
 use sphere_math::scenario::{CONNECTIONS, Scenario, StartValue, settings};
 use std::io::Write;

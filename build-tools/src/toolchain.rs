@@ -60,6 +60,31 @@ impl Platform {
         }
     }
 
+    /// `packages` built for every platform of `platforms` at once (their builds are independent
+    /// and each leaves a core idle for long stretches: the link-time optimization of one crate at a
+    /// time); the release folders in `platforms`' order.
+    pub fn build_all(
+        platforms: &[Platform],
+        root: &Path,
+        packages: &[&str],
+    ) -> Result<Vec<(Platform, PathBuf)>> {
+        std::thread::scope(|scope| {
+            let builds: Vec<_> = platforms
+                .iter()
+                .map(|&p| (p, scope.spawn(move || p.build(root, packages))))
+                .collect();
+            builds
+                .into_iter()
+                .map(|(p, build)| {
+                    let folder = build.join().unwrap_or_else(|_| {
+                        Err(anyhow::anyhow!("the {} build panicked", p.folder()))
+                    })?;
+                    Ok((p, folder))
+                })
+                .collect()
+        })
+    }
+
     /// The file name of a cdylib crate's library.
     pub fn library(self, package: &str) -> String {
         let stem = package.replace('-', "_");

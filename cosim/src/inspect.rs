@@ -3,7 +3,7 @@
 
 use crate::algorithm;
 use crate::execution::Choice;
-use crate::system::files::{self, FileKind};
+use crate::system::file_kind::{self, FileKind};
 use crate::system::model_description::{
     FmiVersion, Interface, ModelDescription, VarType, array_shape,
 };
@@ -243,12 +243,12 @@ fn describe_system(path: &Path, interfaces: &[(String, Choice)]) -> Result<Strin
     let mut mds = Vec::new();
     for c in &system.components {
         let what = || format!("component {}", c.name);
-        let mut md = files::read_model_description(&c.fmu).with_context(what)?;
+        let mut md = file_kind::read_model_description(&c.fmu).with_context(what)?;
         // Arrays at the sizes the system's bindings give them, as a run has them.
         let sizes =
             crate::execution::system_array_sizes(&system, &c.name, &md).with_context(what)?;
         if !sizes.is_empty() {
-            let xml = files::model_description_text(&c.fmu).with_context(what)?;
+            let xml = file_kind::model_description_text(&c.fmu).with_context(what)?;
             md = ModelDescription::parse_sized(&xml, &sizes).with_context(what)?;
         }
         mds.push(md);
@@ -358,8 +358,8 @@ fn describe_system(path: &Path, interfaces: &[(String, Choice)]) -> Result<Strin
 
 /// The text of `cosim inspect PATH`: an FMU, or a system's components, connections, step order and loops.
 pub fn inspect(path: &Path, interfaces: &[(String, Choice)]) -> Result<String> {
-    match files::kind(path)? {
-        FileKind::Fmu => Ok(describe_fmu(&files::model_description_in(path)?)),
+    match file_kind::kind(path)? {
+        FileKind::Fmu => Ok(describe_fmu(&file_kind::model_description_in(path)?)),
         FileKind::Ssp | FileKind::Ssd => describe_system(path, interfaces),
     }
 }

@@ -1,5 +1,6 @@
-//! `cosim`: a co-simulation engine for FMI 2.0 FMUs (Co-Simulation, and Model Exchange integrated
-//! by its own Dormand-Prince solver with events) described in SSP 1.0 or built in code.
+//! `cosim`: a co-simulation engine for FMI 2.0 and 3.0 FMUs from any exporter (Co-Simulation, Model
+//! Exchange integrated by its own solver with events, FMI 3.0 Scheduled Execution, clocks and
+//! arrays), coupled in systems described in SSP 1.0 or 2.0, or built in code.
 //!
 //! The pieces, by concept: [`system`] (what a system is: SSP loading, model descriptions, units,
 //! the resolution into FMU-to-FMU connections), [`algorithm`] (the stepping order), [`execution`]
@@ -70,6 +71,7 @@
 //! ```
 
 pub mod algorithm;
+mod archive;
 mod c_text;
 pub mod execution;
 mod fmi2;

@@ -81,9 +81,9 @@ pub fn init(verbosity: i8) {
         2 => log::LevelFilter::Debug,
         _ => log::LevelFilter::Trace,
     };
+    // No timestamps: env_logger is built without them (its `humantime` feature).
     let _ = env_logger::Builder::new()
         .filter_level(level)
-        .format_timestamp(None)
         .parse_env("COSIM_LOG")
         .try_init();
 }

@@ -298,6 +298,50 @@ fn ssd(
 }
 
 #[test]
+fn quiet_prints_nothing_and_a_large_system_is_summarised() {
+    let dir = tempfile::tempdir().unwrap();
+    let names: Vec<String> = (1..=6).map(|i| format!("p{i}")).collect();
+    let components: Vec<(&str, &str)> = names
+        .iter()
+        .map(|n| (n.as_str(), "SpherePlant.fmu"))
+        .collect();
+    let system = ssd(dir.path(), &components, &[]);
+    let args = [
+        "run",
+        system.to_str().unwrap(),
+        "--stop",
+        "0.1",
+        "--step",
+        "0.01",
+    ];
+    let said = ok(&args);
+    // Six FMUs are more than a handful: one line for all that got the same tolerance.
+    assert!(
+        said.contains("6 FMUs (p1, p2, p3 and 3 more): no tolerance (none declared"),
+        "{said}"
+    );
+    assert!(!said.contains("p4: no tolerance"), "{said}");
+    assert!(said.contains("ns per step"), "{said}");
+    let mut quiet = vec!["-q"];
+    quiet.extend_from_slice(&args);
+    assert_eq!(ok(&quiet), "", "-q prints errors only");
+    // A handful or fewer: a line each.
+    let two = ssd(dir.path(), &components[..2], &[]);
+    let said = ok(&[
+        "run",
+        two.to_str().unwrap(),
+        "--stop",
+        "0.1",
+        "--step",
+        "0.01",
+    ]);
+    assert!(
+        said.contains("p1: no tolerance") && said.contains("p2: no tolerance"),
+        "{said}"
+    );
+}
+
+#[test]
 fn refusals_say_what_is_wrong() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
@@ -895,7 +939,6 @@ fn the_noise_study_is_reproducible_and_matches_the_paper_run() {
     let ssp = fmu_dir().join("SphereRobot.ssp");
     let run = |jobs: &str, out: &Path| {
         ok(&[
-            "-q",
             "noise-study",
             "line",
             "--periods",

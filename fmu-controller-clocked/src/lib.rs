@@ -10,8 +10,8 @@
 
 pub mod variables;
 
-use fmi2_slave::codec::{DecodeError, Decoder, Encoder};
-use fmi2_slave::{Model, ModelInfo, Notes, Values};
+use fmi_export::codec::{DecodeError, Decoder, Encoder};
+use fmi_export::{Model, ModelInfo, Notes, Values};
 use sphere_controller::SphereController;
 
 /// The controller, sampled at the clock's ticks (one sample per tick, committed by
@@ -59,4 +59,4 @@ impl Model for SphereControllerClocked {
     }
 }
 
-fmi2_slave::export_fmi3!(crate::SphereControllerClocked);
+fmi_export::export_fmi3!(crate::SphereControllerClocked);

@@ -1,7 +1,7 @@
 //! The clocked controller's table: the controller's, and the clock's interval.
 
-use fmi2_slave::variables::concat;
-use fmi2_slave::{ModelInfo, SampleClock, Variable};
+use fmi_export::variables::concat;
+use fmi_export::{ModelInfo, SampleClock, Variable};
 use sphere_controller::variables::TABLE;
 
 /// The Real value reference of `sample_period`: after the controller's Reals.

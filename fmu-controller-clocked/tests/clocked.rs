@@ -3,12 +3,12 @@
 //! ticks, its interval and shift, what it refuses), and its ticks giving the samples of the FMI 2.0
 //! controller bit for bit.
 
-use fmi2_slave::Interface;
-use fmi2_slave::ffi3::*;
-use fmi2_slave::fmi3 as x;
-use fmi2_slave::fmi3::references::References;
-use fmi2_slave::testkit::Slave;
-use fmi2_slave::testkit3::{
+use fmi_export::Interface;
+use fmi_export::fmi2::testkit::Slave;
+use fmi_export::fmi3 as x;
+use fmi_export::fmi3::ffi::*;
+use fmi_export::fmi3::references::References;
+use fmi_export::fmi3::testkit::{
     Reach, Slave3, check_hostile_calls, check_state_machine, instantiation_refused,
 };
 use fmu_controller_clocked::SphereControllerClocked as C;
@@ -101,7 +101,7 @@ fn tick(s: &Slave3<C>, t: f64, q: &[f64; 4], first: bool) -> Vec<f64> {
 
 #[test]
 fn model_description_is_generated_from_the_variable_table() {
-    fmi2_slave::testkit::check_committed_fmi3_model_description(
+    fmi_export::fmi2::testkit::check_committed_fmi3_model_description(
         &INFO,
         concat!(
             env!("CARGO_MANIFEST_DIR"),

@@ -1,7 +1,7 @@
 //! SphereController through its exported C functions (set the measurement, get the commands, step)
 //! against the same sample as pure Rust, in one run.
 use criterion::{Criterion, criterion_group, criterion_main};
-use fmi2_slave::testkit::{LogSink, callbacks};
+use fmi_export::fmi2::testkit::{LogSink, callbacks};
 use fmu_controller::fmi2_exports::*;
 use fmu_controller::variables::vr;
 use sphere_math::controller::ControllerState;

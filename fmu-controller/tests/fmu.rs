@@ -2,10 +2,10 @@
 
 // Tests compare against the platform's own math library.
 #![allow(clippy::disallowed_methods)]
-use fmi2_slave::State;
-use fmi2_slave::ffi::fmi2Status::*;
-use fmi2_slave::state::Machine;
-use fmi2_slave::testkit::{Slave, check_all_calls, check_state_machine};
+use fmi_export::State;
+use fmi_export::fmi2::ffi::fmi2Status::*;
+use fmi_export::fmi2::testkit::{Slave, check_all_calls, check_state_machine};
+use fmi_export::state::Machine;
 use fmu_controller::SphereController;
 use sphere_math::controller::position_error;
 use sphere_math::kinematics::{CompensatedConfig, Hold, advance, tracked_pseudo_inverse};
@@ -27,7 +27,7 @@ fn speeds(c: &C) -> [f64; 2] {
 
 #[test]
 fn model_description_is_generated_from_the_variable_table() {
-    fmi2_slave::testkit::check_committed_model_description(
+    fmi_export::fmi2::testkit::check_committed_model_description(
         &fmu_controller::variables::INFO,
         concat!(
             env!("CARGO_MANIFEST_DIR"),
@@ -38,7 +38,7 @@ fn model_description_is_generated_from_the_variable_table() {
 
 #[test]
 fn fmi3_model_description_is_generated_from_the_variable_table() {
-    fmi2_slave::testkit::check_committed_fmi3_model_description(
+    fmi_export::fmi2::testkit::check_committed_fmi3_model_description(
         &fmu_controller::variables::INFO,
         concat!(
             env!("CARGO_MANIFEST_DIR"),
@@ -431,9 +431,9 @@ fn instances_stepped_in_parallel_threads_equal_a_sequential_run() {
 
 #[test]
 fn model_exchange_is_refused_the_controller_being_sampled() {
-    use fmi2_slave::ffi::fmi2ModelExchange;
+    use fmi_export::fmi2::ffi::fmi2ModelExchange;
     use std::ffi::CString;
-    let guid = CString::new(<SphereController as fmi2_slave::Model>::info().guid()).unwrap();
+    let guid = CString::new(<SphereController as fmi_export::Model>::info().guid()).unwrap();
     let name = CString::new("c").unwrap();
     let log = C::instantiate(Some(&name), fmi2ModelExchange, Some(&guid), None)
         .err()
@@ -447,7 +447,8 @@ fn model_exchange_is_refused_the_controller_being_sampled() {
         .err()
         .unwrap();
     assert!(log.iter().any(|m| m.contains("fmuType 7")), "{log:?}");
-    let xml = fmi2_slave::xml::model_description(<SphereController as fmi2_slave::Model>::info());
+    let xml =
+        fmi_export::fmi2::xml::model_description(<SphereController as fmi_export::Model>::info());
     assert!(!xml.contains("<ModelExchange") && !xml.contains("<Derivatives>"));
     // The Model Exchange functions are exported and refuse a Co-Simulation instance.
     let c = C::new("cs");

@@ -1,7 +1,7 @@
 //! SpherePlant through its exported C functions (set the inputs, step, get the outputs) against the
 //! same step as pure Rust, in one run: the FFI and runtime cost.
 use criterion::{Criterion, criterion_group, criterion_main};
-use fmi2_slave::testkit::{LogSink, callbacks};
+use fmi_export::fmi2::testkit::{LogSink, callbacks};
 use fmu_plant::fmi2_exports::*;
 use sphere_math::kinematics::{CompensatedConfig, Config, Hold, advance};
 use std::ffi::CString;

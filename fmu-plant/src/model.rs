@@ -4,8 +4,8 @@
 //! solver the hybrid ODE of `sphere_math::hybrid` (the stop as a discrete mode).
 #![forbid(unsafe_code)]
 
-use fmi2_slave::codec::{DecodeError, Decoder, Encoder};
-use fmi2_slave::{
+use fmi_export::codec::{DecodeError, Decoder, Encoder};
+use fmi_export::{
     Depends, EventUpdate, Model, ModelInfo, Notes, Values, Variable, all_finite,
     decode_finite_array,
 };

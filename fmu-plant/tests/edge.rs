@@ -3,8 +3,8 @@
 
 // Tests compare against the platform's own math library.
 #![allow(clippy::disallowed_methods)]
-use fmi2_slave::ffi::fmi2Status::*;
-use fmi2_slave::testkit::Slave;
+use fmi_export::fmi2::ffi::fmi2Status::*;
+use fmi_export::fmi2::testkit::Slave;
 use fmu_plant::SpherePlant;
 
 type S = Slave<SpherePlant>;

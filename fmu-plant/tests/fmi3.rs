@@ -1,11 +1,11 @@
 //! SpherePlant through its FMI 3.0 functions: the hostile-call table and the state machine in
 //! both interfaces, and the Co-Simulation step equal to the FMI 2.0 one bit for bit.
 
-use fmi2_slave::Interface;
-use fmi2_slave::ffi3::*;
-use fmi2_slave::fmi3 as x;
-use fmi2_slave::testkit::Slave;
-use fmi2_slave::testkit3::{Reach, Slave3, check_hostile_calls, check_state_machine};
+use fmi_export::Interface;
+use fmi_export::fmi2::testkit::Slave;
+use fmi_export::fmi3 as x;
+use fmi_export::fmi3::ffi::*;
+use fmi_export::fmi3::testkit::{Reach, Slave3, check_hostile_calls, check_state_machine};
 use fmu_plant::SpherePlant;
 
 #[test]

@@ -2,10 +2,10 @@
 
 // Tests compare against the platform's own math library.
 #![allow(clippy::disallowed_methods)]
-use fmi2_slave::State;
-use fmi2_slave::ffi::fmi2Status::*;
-use fmi2_slave::state::Machine;
-use fmi2_slave::testkit::{LogSink, Slave, callbacks, check_all_calls, check_state_machine};
+use fmi_export::State;
+use fmi_export::fmi2::ffi::fmi2Status::*;
+use fmi_export::fmi2::testkit::{LogSink, Slave, callbacks, check_all_calls, check_state_machine};
+use fmi_export::state::Machine;
 use fmu_plant::SpherePlant;
 use sphere_math::kinematics::{CompensatedConfig, Config, Hold, advance};
 
@@ -20,7 +20,7 @@ fn outputs(s: &S) -> Vec<f64> {
 
 #[test]
 fn model_description_is_generated_from_the_variable_table() {
-    fmi2_slave::testkit::check_committed_model_description(
+    fmi_export::fmi2::testkit::check_committed_model_description(
         &fmu_plant::model::INFO,
         concat!(
             env!("CARGO_MANIFEST_DIR"),
@@ -31,7 +31,7 @@ fn model_description_is_generated_from_the_variable_table() {
 
 #[test]
 fn fmi3_model_description_is_generated_from_the_variable_table() {
-    fmi2_slave::testkit::check_committed_fmi3_model_description(
+    fmi_export::fmi2::testkit::check_committed_fmi3_model_description(
         &fmu_plant::model::INFO,
         concat!(
             env!("CARGO_MANIFEST_DIR"),

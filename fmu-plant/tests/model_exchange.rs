@@ -1,9 +1,9 @@
 //! SpherePlant as a Model Exchange FMU, through its FMI functions: the hybrid lean stop, the FMU
 //! state holding the mode, the exact Jacobian against finite differences, and refused calls.
 
-use fmi2_slave::ffi::fmi2Status::*;
-use fmi2_slave::ffi::{fmi2False, fmi2True};
-use fmi2_slave::testkit::Slave;
+use fmi_export::fmi2::ffi::fmi2Status::*;
+use fmi_export::fmi2::ffi::{fmi2False, fmi2True};
+use fmi_export::fmi2::testkit::Slave;
 use fmu_plant::SpherePlant;
 use fmu_plant::model::vr;
 use sphere_math::hybrid::{self, LeanMode};
@@ -42,7 +42,7 @@ fn hold(s: &S) -> Hold {
 
 #[test]
 fn model_exchange_is_declared_beside_co_simulation() {
-    let xml = fmi2_slave::xml::model_description(&fmu_plant::model::INFO);
+    let xml = fmi_export::fmi2::xml::model_description(&fmu_plant::model::INFO);
     assert!(xml.contains(r#"<ModelExchange modelIdentifier="SpherePlant""#));
     assert!(xml.contains(r#"<CoSimulation modelIdentifier="SpherePlant""#));
     assert!(xml.contains(r#"numberOfEventIndicators="2""#));
@@ -180,7 +180,7 @@ fn the_directional_derivatives_are_the_exact_jacobian() {
 #[test]
 fn bad_model_exchange_calls_are_refused_with_a_reason() {
     let s = running(0.3, 1.0, 0.1);
-    let check = |status: fmi2_slave::ffi::fmi2Status, needle: &str| {
+    let check = |status: fmi_export::fmi2::ffi::fmi2Status, needle: &str| {
         assert_eq!(status, fmi2Error);
         assert!(s.last_message().contains(needle), "{}", s.last_message());
     };
@@ -265,8 +265,10 @@ fn model_exchange_functions_follow_the_state_table() {
         }
         s
     };
-    type Call = fn(&S) -> fmi2_slave::ffi::fmi2Status;
-    fn status<T>(r: Result<T, fmi2_slave::ffi::fmi2Status>) -> fmi2_slave::ffi::fmi2Status {
+    type Call = fn(&S) -> fmi_export::fmi2::ffi::fmi2Status;
+    fn status<T>(
+        r: Result<T, fmi_export::fmi2::ffi::fmi2Status>,
+    ) -> fmi_export::fmi2::ffi::fmi2Status {
         r.map_or_else(|e| e, |_| fmi2OK)
     }
     let calls: [(&str, Call, &[At]); 11] = [

@@ -2,11 +2,11 @@
 //! `LoadLibrary`/`dlopen`, every function bound once. Statuses stay plain integers so that a
 //! wrong answer is reported, not undefined behaviour.
 
-use fmi2_slave::ffi::{
+use fmi_export::fmi2::ffi::{
     fmi2Boolean, fmi2Byte, fmi2CallbackFunctions, fmi2Component, fmi2FMUstate, fmi2Integer,
     fmi2Real, fmi2StatusKind, fmi2String, fmi2Type, fmi2ValueReference,
 };
-use fmi2_slave::testkit::{LogSink, callbacks};
+use fmi_export::fmi2::testkit::{LogSink, callbacks};
 use std::ffi::{CString, c_int};
 use std::path::{Path, PathBuf};
 
@@ -219,7 +219,7 @@ impl Fmu {
         let uri = CString::new(self.resource_uri.as_str()).expect("URI");
         self.instantiate_with(
             name,
-            fmi2_slave::ffi::fmi2CoSimulation,
+            fmi_export::fmi2::ffi::fmi2CoSimulation,
             Some(&guid),
             Some(&uri),
         )

@@ -1,5 +1,5 @@
 //! Through the C ABI of a loaded binary: every function in every state an importer reaches by
-//! legal calls (against the standard's chart in `fmi2_slave::testkit::standard_allows`), then the
+//! legal calls (against the standard's chart in `fmi_export::fmi2::testkit::standard_allows`), then the
 //! hostile calls a careless importer makes. Every line is printed, so the report of one platform
 //! can be compared with another's; a mismatch with the expectation is a failure.
 
@@ -7,12 +7,12 @@ use crate::library::{DISCARD, ERROR, Fmu, FmuState, Instance, OK, Status, status
 
 /// A hostile call: its label, the call, a text its log must contain.
 type Case<'a> = (&'static str, Box<dyn Fn() -> Status + 'a>, &'static str);
-use fmi2_slave::ffi::{
+use fmi_export::fmi2::ffi::{
     fmi2CoSimulation, fmi2DoStepStatus, fmi2FMUstate, fmi2LastSuccessfulTime, fmi2ModelExchange,
     fmi2PendingStatus, fmi2String, fmi2Terminated,
 };
-use fmi2_slave::state::{Machine, State};
-use fmi2_slave::testkit::{Call, standard_allows};
+use fmi_export::fmi2::testkit::{Call, standard_allows};
+use fmi_export::state::{Machine, State};
 use std::ffi::CString;
 
 pub struct Report {

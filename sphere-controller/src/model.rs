@@ -3,8 +3,8 @@
 #![forbid(unsafe_code)]
 
 use crate::variables::{INFO, TRAJECTORY_CIRCLE, TRAJECTORY_EXTERNAL, TRAJECTORY_LINE, vi, vr};
-use fmi2_slave::codec::{DecodeError, Decoder, Encoder};
-use fmi2_slave::{Model, ModelInfo, Notes, Values, all_finite, decode_finite_array};
+use fmi_export::codec::{DecodeError, Decoder, Encoder};
+use fmi_export::{Model, ModelInfo, Notes, Values, all_finite, decode_finite_array};
 use sphere_math::controller::{
     ControllerParams, ControllerState, MotorLimit, Sample, Shunting, position_error,
 };

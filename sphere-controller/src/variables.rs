@@ -1,7 +1,7 @@
 //! The controller's variable table (SPEC section 5): the source of modelDescription.xml.
 
-use fmi2_slave::variables::concat;
-use fmi2_slave::{Depends, ModelInfo, Variable};
+use fmi_export::variables::concat;
+use fmi_export::{Depends, ModelInfo, Variable};
 use sphere_math::scenario::{DEFAULT_MAGNIFICATION, MOTORS, SHUNTING, SPHERE_RADIUS};
 
 /// Real value references.

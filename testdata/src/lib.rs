@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 /// The environment variable naming a folder laid out like `../shared/thirdparty`.
 pub const ENV_VAR: &str = "SPHERE_FMU_TESTDATA";
 /// The one command that fetches every dataset into the cache.
-pub const FETCH_COMMAND: &str = "cargo run --release -p testdata -- fetch";
+pub const FETCH_COMMAND: &str = "cargo run -p testdata -- fetch";
 
 /// Where a dataset comes from upstream.
 #[derive(Debug, Clone, Copy)]

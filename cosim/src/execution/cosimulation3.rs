@@ -7,9 +7,10 @@
 
 use super::clocked_values::clocked_values;
 use super::clocks::{Clocks, output_clock_ticked, same_time};
+use super::errors::Terminated;
 use super::fmu_calls::{FmuCalls, ModelExchangeCalls, delegate_phases, settle};
 use super::fmu3::Fmu3;
-use super::slave::{Slave, Terminated};
+use super::slave::Slave;
 use crate::fmi3::Status;
 use crate::system::model_description::ModelDescription;
 use anyhow::{Result, bail};

@@ -46,7 +46,7 @@ impl Fmu2 {
             Status::Pending => "fmi2Pending (asynchronous steps are not supported)".to_string(),
             other => other.name(),
         };
-        super::slave::call_failed(
+        super::errors::call_failed(
             &self.name,
             &self.model_identifier,
             function,

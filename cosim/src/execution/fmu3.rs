@@ -4,8 +4,8 @@
 //! Enumeration (Int64 in the C API), range-checked on the way in (and UInt64 on the way out: the
 //! bus's integers are 64-bit signed).
 
+use super::errors::call_failed;
 use super::fmu_calls::{DiscreteStates, FmuCalls, Interval, ModelExchangeCalls, narrow, widen};
-use super::slave::call_failed;
 use crate::fmi3::{Instance, Qualifier, Status, Use};
 use crate::system::model_description::{
     ArrayElement, Causality, Fmi3Type, Interface, ModelDescription, VarType,

@@ -3,7 +3,7 @@
 //! run's phases (`FmuCalls`), and Model Exchange's calls (`ModelExchangeCalls`), so that the Model
 //! Exchange slave and its solver are written once for FMI 2.0 and 3.0.
 
-use super::slave::Terminated;
+use super::errors::Terminated;
 use anyhow::{Result, anyhow};
 
 /// Rounds of the discrete-state update before an event iteration counts as not settling.

@@ -1,15 +1,15 @@
 //! From an FMU file to the slave the execution steps: the file checked, unpacked, its model
 //! description read, and the implementation of [`Slave`] for its interface instantiated.
 
-use super::cosimulation::CoSimulation2;
+use super::cosimulation2::CoSimulation2;
 use super::cosimulation3::CoSimulation3;
 use super::fmu2;
 use super::fmu3::Fmu3;
 use super::model_exchange::ModelExchange;
 use super::scheduled::ScheduledExecution;
 use super::slave::{Choice, Slave};
-use crate::fmi2::archive;
-use crate::system::files::{self, FileKind};
+use crate::archive;
+use crate::system::file_kind::{self, FileKind};
 use crate::system::model_description::{FmiVersion, Interface, ModelDescription};
 use anyhow::{Context, Result, bail};
 use std::collections::HashMap;
@@ -34,7 +34,7 @@ pub(super) fn load(
             fmu.display()
         );
     }
-    let kind = files::kind(fmu).with_context(|| format!("component {name}"))?;
+    let kind = file_kind::kind(fmu).with_context(|| format!("component {name}"))?;
     if kind != FileKind::Fmu {
         bail!(
             "component {name}: {} is {}, not an FMU",

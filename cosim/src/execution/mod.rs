@@ -5,8 +5,9 @@
 
 mod clocked_values;
 mod clocks;
-mod cosimulation;
+mod cosimulation2;
 mod cosimulation3;
+mod errors;
 mod exchange;
 mod fmu2;
 mod fmu3;
@@ -20,9 +21,10 @@ mod slave;
 mod tolerance;
 mod wiring;
 
+pub use errors::Terminated;
 pub use exchange::{LoopSettings, LoopStats};
 pub use options::{Options, Override};
-pub use slave::{Choice, Terminated};
+pub use slave::Choice;
 pub use tolerance::{DEFAULT_ME_RTOL, Origin, Tolerances};
 
 use crate::algorithm::{self, Scheme};

@@ -6,8 +6,9 @@
 
 use super::clocked_values::clocked_values;
 use super::clocks::{Clocks, output_clock_ticked};
+use super::errors::Terminated;
 use super::fmu_calls::{ModelExchangeCalls, delegate_phases, settle};
-use super::slave::{Slave, Terminated};
+use super::slave::Slave;
 use super::tolerance::DEFAULT_ME_RTOL;
 use crate::solver::{Dopri5, Rhs, Stats};
 use crate::system::model_description::ModelDescription;

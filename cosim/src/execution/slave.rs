@@ -49,7 +49,8 @@ pub(super) trait Slave: Send {
     fn after_inputs(&mut self, _t: f64) -> Result<()> {
         Ok(())
     }
-    /// From `t` to `t + h`; an FMU that ends the simulation returns a [`Terminated`] error.
+    /// From `t` to `t + h`; an FMU that ends the simulation returns a
+    /// [`Terminated`](super::errors::Terminated) error.
     fn step(&mut self, t: f64, h: f64) -> Result<()>;
     /// Back to the instantiated state, ready for `setup`.
     fn reset(&mut self) -> Result<()>;
@@ -87,47 +88,6 @@ pub(super) trait Slave: Send {
     fn solver_report(&self) -> Option<(Stats, u64)> {
         None
     }
-}
-
-/// An FMU ended the simulation: the run stops there, cleanly.
-#[derive(Debug)]
-pub struct Terminated {
-    pub instance: String,
-    pub time: f64,
-    /// How the FMU said so (the call and its flag).
-    pub how: &'static str,
-}
-
-impl std::fmt::Display for Terminated {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "{} asked to terminate the simulation at t = {} ({})",
-            self.instance, self.time, self.how
-        )
-    }
-}
-
-impl std::error::Error for Terminated {}
-
-/// A call that failed: the instance, its model, the call, the time, the status and what the FMU
-/// itself logged (both FMI versions report alike).
-pub(super) fn call_failed(
-    instance: &str,
-    model_identifier: &str,
-    function: &str,
-    time: f64,
-    status: &str,
-    logged: &[String],
-) -> anyhow::Error {
-    let log = if logged.is_empty() {
-        " (the FMU logged nothing)".to_string()
-    } else {
-        format!("; the FMU logged:\n    {}", logged.join("\n    "))
-    };
-    anyhow::anyhow!(
-        "{instance} ({model_identifier}): {function} at t = {time} failed: {status}{log}"
-    )
 }
 
 /// Which interface an instance is asked to use: the SSP `implementation` attribute, or the

@@ -5,7 +5,7 @@
 use super::exchange::{BusRef, Link};
 use super::load::load;
 use super::member::{Member, find_instance};
-use super::options::Options;
+use super::options::{Options, Override};
 use super::slave::Choice;
 use crate::system::model_description::{Causality, ModelDescription, ScalarVariable};
 use crate::system::resolve::{self, Resolved};
@@ -71,7 +71,7 @@ pub(super) fn load_members(system: &SystemStructure, options: &Options) -> Resul
 /// (`check_starts`).
 pub(super) fn resized_by(
     system: &SystemStructure,
-    overrides: &[super::Override],
+    overrides: &[Override],
     component: &str,
     md: &ModelDescription,
 ) -> Result<HashMap<String, u64>> {

@@ -1,7 +1,6 @@
-//! Importing FMI 2.0 FMUs (Co-Simulation and Model Exchange): archives unpacked safely, instances
-//! driven through the `fmi` crate's raw C bindings with every symbol checked before the first call.
+//! Importing FMI 2.0 FMUs (Co-Simulation and Model Exchange): instances driven through the `fmi`
+//! crate's raw C bindings with every symbol checked before the first call.
 
-pub mod archive;
 mod exchange;
 pub mod instance;
 

@@ -4,6 +4,7 @@
 //! values once the FMUs' model descriptions are known.
 
 mod builder;
+pub mod file_kind;
 pub mod files;
 pub mod model_description;
 pub mod resolve;

@@ -10,6 +10,7 @@ use super::model_description::{
 use super::units::{Linear, Unit, convert_or_warn};
 use super::{Assignment, Connection, Endpoint, SystemStructure, Transform, Value};
 use anyhow::{Context, Result, bail};
+use lookup::{Lookup, array_named};
 use std::collections::{HashMap, HashSet, VecDeque};
 
 /// A start value for one FMU variable, coerced to its type.
@@ -212,33 +213,6 @@ fn check_transform(t: &Transform, from: VarType, to: VarType, label: &str) -> Re
         );
     }
     Ok(())
-}
-
-pub(super) struct Lookup<'a> {
-    names: &'a [String],
-    mds: &'a [&'a ModelDescription],
-}
-
-impl<'a> Lookup<'a> {
-    pub(super) fn md(&self, component: &str) -> Result<&'a ModelDescription> {
-        self.names
-            .iter()
-            .position(|n| n == component)
-            .map(|i| self.mds[i])
-            .with_context(|| {
-                format!(
-                    "unknown component `{component}` (the system has: {})",
-                    self.names.join(", ")
-                )
-            })
-    }
-
-    fn variable(&self, component: &str, name: &str) -> Result<&'a ScalarVariable> {
-        let md = self.md(component)?;
-        md.index_of(name)
-            .map(|i| &md.variables[i])
-            .ok_or_else(|| md.unknown_variable(component, name))
-    }
 }
 
 /// The SSD's component connectors against the FMUs: existence, kind and type.
@@ -736,38 +710,6 @@ fn in_unit(
     })
 }
 
-/// The elements of the FMI 3.0 array `name`, as variable indices in row-major order.
-pub(super) fn array_named(md: &ModelDescription, name: &str) -> Option<Vec<usize>> {
-    let first = md.variables.iter().find(|v| {
-        v.name
-            .strip_prefix(name)
-            .is_some_and(|r| r.starts_with('['))
-            && md
-                .array_elements
-                .iter()
-                .any(|e| e.value_reference == v.value_reference)
-    })?;
-    let array = md
-        .array_elements
-        .iter()
-        .find(|e| e.value_reference == first.value_reference)?
-        .array;
-    let mut elements: Vec<(usize, usize)> = md
-        .array_elements
-        .iter()
-        .filter(|e| e.array == array)
-        .filter_map(|e| {
-            let vi = md
-                .variables
-                .iter()
-                .position(|v| v.value_reference == e.value_reference)?;
-            Some((e.index, vi))
-        })
-        .collect();
-    elements.sort_unstable();
-    Some(elements.into_iter().map(|(_, vi)| vi).collect())
-}
-
 /// Which of two bindings of one variable wins: the smaller key, the lowest level (the root
 /// system's is 0), then the latest in document order.
 pub fn precedence(level: usize, order: usize) -> (usize, usize) {
@@ -807,7 +749,7 @@ fn choose_starts(lookup: &Lookup, ranked: Vec<Ranked>) -> Result<Vec<Start>> {
 /// Resolve `system` against its FMUs' model descriptions (in component order).
 pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Resolved> {
     let names: Vec<String> = system.components.iter().map(|c| c.name.clone()).collect();
-    let lookup = Lookup { names: &names, mds };
+    let lookup = Lookup::new(&names, mds);
     check_connectors(system, &lookup)?;
     let (clock_links, value_wires) = wires::split_clock_wires(system, &lookup)?;
     let (value_wires, expanded) = wires::expand_array_wires(value_wires, &lookup)?;
@@ -913,6 +855,7 @@ pub fn check_settable(v: &ScalarVariable) -> Result<()> {
     Ok(())
 }
 
+mod lookup;
 mod wires;
 
 #[cfg(test)]

@@ -13,7 +13,7 @@ use super::units::Unit;
 use super::{
     Assignment, Component, Connector, Endpoint, SystemConnector, SystemStructure, Unmatched, Wire,
 };
-use crate::fmi2::archive;
+use crate::archive;
 use crate::system::model_description::{VarType, parse_units};
 use anyhow::{Context, Result, bail};
 use roxmltree::Node;
@@ -28,7 +28,7 @@ pub fn load(path: &Path) -> Result<SystemStructure> {
         );
     }
     // By content: an FMU or a stray file given as the system gets a message saying what it is.
-    let is_archive = super::files::require_system(path)? == super::files::FileKind::Ssp;
+    let is_archive = super::file_kind::require_system(path)? == super::file_kind::FileKind::Ssp;
     if is_archive {
         let dir = archive::unpack(path, "cosim-ssp")?;
         let ssd = dir.path().join("SystemStructure.ssd");

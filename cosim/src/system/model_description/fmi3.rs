@@ -9,130 +9,18 @@
 //! size has no value) is listed in `not_exchanged` with the reason, never dropped in silence.
 //! Value references are unique across all types in FMI 3.0 and are checked to be.
 
-use super::{
-    Causality, EnumerationType, FmiVersion, ModelDescription, ScalarVariable, VarType, Variability,
+use super::rules;
+use super::types::{
+    ArrayElement, Causality, Clock, EnumerationType, Fmi3Type, FmiVersion, ModelDescription,
+    ScalarVariable, VarType, Variability,
+};
+use super::xml::{
     default_interface, element, elements, interface_info, interfaces, number,
     parse_default_experiment, parse_enumeration, parse_units,
 };
 use anyhow::{Context, Result, bail};
 use roxmltree::Node;
 use std::collections::{HashMap, HashSet};
-
-/// The type elements of FMI 3.0's ModelVariables.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Fmi3Type {
-    Float32,
-    Float64,
-    Int8,
-    UInt8,
-    Int16,
-    UInt16,
-    Int32,
-    UInt32,
-    Int64,
-    UInt64,
-    Boolean,
-    String,
-    Binary,
-    Enumeration,
-    Clock,
-}
-
-impl Fmi3Type {
-    const ALL: [Fmi3Type; 15] = [
-        Fmi3Type::Float32,
-        Fmi3Type::Float64,
-        Fmi3Type::Int8,
-        Fmi3Type::UInt8,
-        Fmi3Type::Int16,
-        Fmi3Type::UInt16,
-        Fmi3Type::Int32,
-        Fmi3Type::UInt32,
-        Fmi3Type::Int64,
-        Fmi3Type::UInt64,
-        Fmi3Type::Boolean,
-        Fmi3Type::String,
-        Fmi3Type::Binary,
-        Fmi3Type::Enumeration,
-        Fmi3Type::Clock,
-    ];
-
-    /// As FMI 3.0 writes it.
-    pub fn name(self) -> &'static str {
-        match self {
-            Fmi3Type::Float32 => "Float32",
-            Fmi3Type::Float64 => "Float64",
-            Fmi3Type::Int8 => "Int8",
-            Fmi3Type::UInt8 => "UInt8",
-            Fmi3Type::Int16 => "Int16",
-            Fmi3Type::UInt16 => "UInt16",
-            Fmi3Type::Int32 => "Int32",
-            Fmi3Type::UInt32 => "UInt32",
-            Fmi3Type::Int64 => "Int64",
-            Fmi3Type::UInt64 => "UInt64",
-            Fmi3Type::Boolean => "Boolean",
-            Fmi3Type::String => "String",
-            Fmi3Type::Binary => "Binary",
-            Fmi3Type::Enumeration => "Enumeration",
-            Fmi3Type::Clock => "Clock",
-        }
-    }
-
-    pub fn parse(tag: &str) -> Option<Fmi3Type> {
-        Fmi3Type::ALL.into_iter().find(|t| t.name() == tag)
-    }
-
-    /// The values an integer type holds on cosim's bus (its Integer class is 64-bit signed, so a
-    /// UInt64 only up to 2^63 - 1); `None` for the other types.
-    pub fn integer_range(self) -> Option<(i128, i128)> {
-        Some(match self {
-            Fmi3Type::Int8 => (i8::MIN.into(), i8::MAX.into()),
-            Fmi3Type::UInt8 => (0, u8::MAX.into()),
-            Fmi3Type::Int16 => (i16::MIN.into(), i16::MAX.into()),
-            Fmi3Type::UInt16 => (0, u16::MAX.into()),
-            Fmi3Type::Int32 => (i32::MIN.into(), i32::MAX.into()),
-            Fmi3Type::UInt32 => (0, u32::MAX.into()),
-            Fmi3Type::Int64 => (i64::MIN.into(), i64::MAX.into()),
-            Fmi3Type::UInt64 => (0, i64::MAX.into()),
-            _ => return None,
-        })
-    }
-
-    /// The bus class whose values hold this type's losslessly, where cosim exchanges it.
-    pub fn class(self) -> Option<VarType> {
-        Some(match self {
-            Fmi3Type::Float32 | Fmi3Type::Float64 => VarType::Real,
-            Fmi3Type::Int8
-            | Fmi3Type::UInt8
-            | Fmi3Type::Int16
-            | Fmi3Type::UInt16
-            | Fmi3Type::Int32
-            | Fmi3Type::UInt32
-            | Fmi3Type::Int64
-            | Fmi3Type::UInt64 => VarType::Integer,
-            Fmi3Type::Enumeration => VarType::Enumeration,
-            Fmi3Type::Boolean => VarType::Boolean,
-            // Binary travels as its bytes in hexadecimal (so it is written to CSV as hex).
-            Fmi3Type::String | Fmi3Type::Binary => VarType::String,
-            Fmi3Type::Clock => return None,
-        })
-    }
-
-    fn is_float(self) -> bool {
-        matches!(self, Fmi3Type::Float32 | Fmi3Type::Float64)
-    }
-}
-
-/// One element of an FMI 3.0 array variable, exchanged as a scalar of its own (`name[i,j]`) under
-/// a value reference cosim gives it; the FMU is called with the array's.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct ArrayElement {
-    pub value_reference: u32,
-    pub array: u32,
-    /// Row-major position in the array, and the array's number of elements.
-    pub index: usize,
-    pub len: usize,
-}
 
 /// What a declared type (TypeDefinitions) gives its variables.
 #[derive(Default, Clone)]
@@ -363,7 +251,7 @@ pub(super) fn parse(root: Node, sizes: &HashMap<String, u64>) -> Result<ModelDes
         array_elements,
         array_sizes: array_sizes((&read, &by_vr), sizes)?,
     };
-    md.with_rules_checked(&unlisted_outputs)
+    rules::checked(md, &unlisted_outputs)
 }
 
 /// Enumeration types, and the unit and nominal of each Float32Type/Float64Type.
@@ -458,15 +346,28 @@ fn scalar(
         "structuralParameter" => Causality::StructuralParameter,
         other => bail!("{what}: causality=\"{other}\" is not an FMI 3.0 causality"),
     };
-    let variability = match node.attribute("variability") {
+    let stated_variability = match node.attribute("variability") {
         Some("constant") => Variability::Constant,
         Some("fixed") => Variability::Fixed,
         Some("tunable") => Variability::Tunable,
         Some("discrete") => Variability::Discrete,
         Some("continuous") => Variability::Continuous,
+        // The standard's defaults (2.4.7.4): parameters fixed, other floats continuous.
+        None if matches!(
+            causality,
+            Causality::Parameter | Causality::CalculatedParameter | Causality::StructuralParameter
+        ) =>
+        {
+            Variability::Fixed
+        }
         None if r.ty.is_float() => Variability::Continuous,
         None => Variability::Discrete,
         Some(other) => bail!("{what}: variability=\"{other}\" is not an FMI 3.0 variability"),
+    };
+    // Only floats may be continuous: any other type so stated is read as discrete.
+    let variability = match stated_variability {
+        Variability::Continuous if !r.ty.is_float() => Variability::Discrete,
+        v => v,
     };
     let dimensions: Vec<Node> = elements(node, "Dimension").collect();
     let shape = if dimensions.is_empty() {
@@ -557,6 +458,7 @@ fn scalar(
             var_type: class,
             causality,
             variability,
+            stated_variability,
             initial: node.attribute("initial").map(str::to_string),
             start,
             unit: node
@@ -747,7 +649,6 @@ fn parse_outputs(
 }
 
 mod clock;
-pub use clock::{Clock, ClockTiming};
 
 #[cfg(test)]
 mod tests;

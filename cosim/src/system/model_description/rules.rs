@@ -5,26 +5,10 @@
 //! error) and the FMU runs as the note says; one that leaves no sound reading refuses the FMU
 //! with the same message.
 
-use super::{Causality, FmiVersion, ModelDescription, ScalarVariable, VarType, Variability};
+use super::types::{
+    Causality, FmiVersion, ModelDescription, ScalarVariable, VarType, Variability, Violation,
+};
 use std::collections::{HashMap, HashSet};
-
-/// One broken rule: the variable (when it concerns one), the rule, and how the FMU is read.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Violation {
-    pub variable: Option<String>,
-    pub rule: String,
-    /// Can the FMU run anyway (the reading is in `rule`)?
-    pub clear: bool,
-}
-
-impl std::fmt::Display for Violation {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match &self.variable {
-            Some(v) => write!(f, "variable `{v}`: {}", self.rule),
-            None => write!(f, "{}", self.rule),
-        }
-    }
-}
 
 fn variability_name(v: Variability) -> &'static str {
     v.name()
@@ -35,7 +19,7 @@ fn variability_name(v: Variability) -> &'static str {
 fn combination(v: &ScalarVariable) -> Option<(&'static str, bool)> {
     use Causality::*;
     use Variability::*;
-    match (v.causality, v.variability) {
+    match (v.causality, v.stated_variability) {
         (Parameter | CalculatedParameter | Input, Constant) => Some((
             "constants are outputs or locals; read as a constant (it cannot be set)",
             v.causality != Input,
@@ -69,7 +53,7 @@ fn combination(v: &ScalarVariable) -> Option<(&'static str, bool)> {
 fn allowed_initial(v: &ScalarVariable, version: FmiVersion) -> &'static [&'static str] {
     use Causality::*;
     use Variability::*;
-    match (v.causality, v.variability) {
+    match (v.causality, v.stated_variability) {
         (Input, _) if version == FmiVersion::V3 => &["exact"],
         (Output | Local, Constant) => &["exact"],
         (Parameter | StructuralParameter, Fixed | Tunable) => &["exact"],
@@ -144,13 +128,17 @@ pub fn check(md: &ModelDescription, unlisted_outputs: &[usize]) -> Vec<Violation
         let pair = format!(
             "causality=\"{}\" with variability=\"{}\"",
             v.causality.name(),
-            variability_name(v.variability)
+            variability_name(v.stated_variability)
         );
-        if v.var_type != VarType::Real && v.variability == Variability::Continuous {
+        if v.var_type != VarType::Real && v.stated_variability == Variability::Continuous {
+            let default = match md.fmi_version {
+                FmiVersion::V2 => ", which is also the default where no variability is given",
+                FmiVersion::V3 => "",
+            };
             add(
                 name,
                 format!(
-                    "{} variables are never continuous ({section}); read as discrete",
+                    "{} variables are never continuous{default} ({section}); read as discrete",
                     v.fmi3_type.map_or(v.var_type.name(), |t| t.name())
                 ),
                 true,
@@ -257,4 +245,25 @@ pub fn check(md: &ModelDescription, unlisted_outputs: &[usize]) -> Vec<Violation
         });
     }
     found
+}
+
+/// The standard's rules checked (`unlisted_outputs`: outputs ModelStructure leaves out): the
+/// clear violations kept in `violations`, refused where one leaves no sound reading.
+pub(super) fn checked(
+    mut md: ModelDescription,
+    unlisted_outputs: &[usize],
+) -> anyhow::Result<ModelDescription> {
+    let (clear, unclear): (Vec<_>, Vec<_>) = check(&md, unlisted_outputs)
+        .into_iter()
+        .partition(|v| v.clear);
+    if !unclear.is_empty() {
+        let list: Vec<String> = unclear.iter().map(|v| v.to_string()).collect();
+        anyhow::bail!(
+            "the model description breaks {} rules and cannot be read soundly:\n  {}",
+            md.fmi_version.name(),
+            list.join("\n  ")
+        );
+    }
+    md.violations = clear;
+    Ok(md)
 }

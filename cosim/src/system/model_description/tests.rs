@@ -321,6 +321,56 @@ fn fmi2_rules_with_a_clear_meaning_are_warnings_naming_variable_and_rule() {
 }
 
 #[test]
+fn fmi2_rules_apply_the_standards_defaults() {
+    // No variability: continuous (2.2.7), which no Integer may be (Test-FMUs 0.0.1 Stair has such
+    // an output; `fmpy validate` names it). Read as discrete.
+    let found = violations(
+        r#"<ScalarVariable name="counter" valueReference="1" causality="output"><Integer/></ScalarVariable>"#,
+    );
+    assert!(
+        found.iter().any(|v| v.contains(
+            "variable `counter`: Integer variables are never continuous, which is also the default where no variability is given"
+        )),
+        "{found:?}"
+    );
+    let md = ModelDescription::parse(&with_variable(
+        r#"<ScalarVariable name="counter" valueReference="1" causality="output"><Integer/></ScalarVariable>"#,
+    ))
+    .unwrap();
+    assert_eq!(md.variables[1].variability, Variability::Discrete);
+    assert_eq!(md.variables[1].stated_variability, Variability::Continuous);
+    // A parameter without variability is a continuous parameter, which the table forbids.
+    let found = violations(
+        r#"<ScalarVariable name="k" valueReference="1" causality="parameter"><Real start="1"/></ScalarVariable>"#,
+    );
+    assert!(
+        found.iter().any(|v| v.contains(
+            r#"variable `k`: causality="parameter" with variability="continuous" is not allowed"#
+        )),
+        "{found:?}"
+    );
+    // No causality: local; no initial: the table's default (local, continuous: calculated), which
+    // allows no start value.
+    let found = violations(
+        r#"<ScalarVariable name="w" valueReference="1"><Real start="3"/></ScalarVariable>"#,
+    );
+    assert!(
+        found.iter().any(|v| v.contains(
+            r#"variable `w`: a start value is not allowed with causality="local" with variability="continuous", initial="calculated""#
+        )),
+        "{found:?}"
+    );
+    // What the defaults make valid stays valid: a Real output and a Real local without any of
+    // the three attributes, a Boolean input stated discrete with its start.
+    for fine in [
+        r#"<ScalarVariable name="w" valueReference="1"><Real/></ScalarVariable>"#,
+        r#"<ScalarVariable name="b" valueReference="1" causality="input" variability="discrete"><Boolean start="false"/></ScalarVariable>"#,
+    ] {
+        assert_eq!(violations(fine), Vec::<String>::new(), "{fine}");
+    }
+}
+
+#[test]
 fn fmi2_rules_without_a_sound_reading_refuse_the_fmu() {
     let err = ModelDescription::parse(&with_variable(
         r#"<ScalarVariable name="u" valueReference="1" causality="input" variability="fixed"><Real start="0"/></ScalarVariable>"#,

@@ -2,7 +2,7 @@
 //! clock to a triggered input clock, no transformation, one source per input clock) and between
 //! FMI 3.0 arrays (one wire per element, in row-major order, the shapes checked).
 
-use super::{Lookup, array_named};
+use super::lookup::{Lookup, array_named};
 use crate::system::model_description::{Causality, ModelDescription, array_shape};
 use crate::system::{Connection, Endpoint, SystemStructure, Transform, Wire};
 use anyhow::{Result, bail};

@@ -1,8 +1,9 @@
 //! FMI 3.0 model descriptions: every type read into its bus class, what is not exchanged listed
 //! with its reason, aliases, ModelStructure by value reference, and one refusal per rule.
 
-use super::super::{Causality, FmiVersion, Interface, ModelDescription, VarType};
-use super::{Clock, ClockTiming, Fmi3Type};
+use super::super::types::{
+    Causality, Clock, ClockTiming, Fmi3Type, FmiVersion, Interface, ModelDescription, VarType,
+};
 
 fn xml(interfaces: &str, types: &str, variables: &str, structure: &str) -> String {
     format!(
@@ -481,14 +482,19 @@ fn the_variable_tables_are_checked_as_fmpy_validate_checks_them() {
             .collect()
     };
     // What a well-formed description says raises nothing: an input with initial="exact" (FMI 3.0
-    // gives inputs that initial), an array input with its start values, an alias.
+    // gives inputs that initial), an array input with its start values, an alias; and the
+    // standard's defaults where attributes are left out (2.4.7.4): a parameter without
+    // variability is fixed, an Int32 output discrete, a Float64 local continuous.
     assert_eq!(
         violations(
             r#"<Float64 name="u" valueReference="1" causality="input" initial="exact" start="1">
                  <Alias name="u_alias"/></Float64>
                <Float64 name="A" valueReference="2" causality="input" start="1 2 3">
-                 <Dimension start="3"/></Float64>"#,
-            ""
+                 <Dimension start="3"/></Float64>
+               <Float64 name="p" valueReference="3" causality="parameter" start="2"/>
+               <Int32 name="count" valueReference="4" causality="output"/>
+               <Float64 name="w" valueReference="5"/>"#,
+            r#"<Output valueReference="4"/>"#
         ),
         Vec::<String>::new()
     );

@@ -1,0 +1,195 @@
+//! `cosim run`: a system, or one FMU alone, to CSV, with what each FMU got and how the run went.
+
+use crate::args::{Coupling, options, parse_record};
+use crate::ui::{progress_bar, say};
+use anyhow::{Context, Result, bail};
+use cosim::algorithm::Scheme;
+use cosim::execution::{Choice, Execution, Observer, Options, Origin};
+use cosim::observer::CsvObserver;
+use cosim::solver::Stats;
+use cosim::system::files;
+use sphere_math::scenario::STEP;
+use std::path::Path;
+
+pub fn run(
+    system: &Path,
+    stop: Option<f64>,
+    step: Option<f64>,
+    out: Option<&Path>,
+    record: &[String],
+    coupling: &Coupling,
+    quiet: bool,
+) -> Result<()> {
+    let loaded = files::load(system)?;
+    let structure = loaded.structure;
+    let single = loaded
+        .single
+        .as_ref()
+        .map(|(instance, _)| instance.as_str());
+    let stop = match (stop.or(structure.stop_time), single) {
+        (Some(s), _) => s,
+        // As fmpy simulate: one second when the model suggests nothing.
+        (None, Some(_)) => structure.start_time + 1.0,
+        (None, None) => bail!(
+            "no --stop given and {} has no DefaultExperiment stopTime",
+            system.display()
+        ),
+    };
+    let opts = options(coupling, quiet, single)?;
+    let step = match (step, &loaded.single) {
+        (Some(h), _) => h,
+        (None, Some((instance, md))) => {
+            // The interface it will run through, as --interface chooses it.
+            let interface = match opts.interfaces.iter().find(|(n, _)| n == instance) {
+                Some((_, Choice::Only(interface))) => *interface,
+                _ => md.interface,
+            };
+            files::default_step(md, interface, structure.start_time, stop)
+        }
+        (None, None) => STEP,
+    };
+    if out.is_none() && !record.is_empty() {
+        bail!("--record needs --out (the file to record into)");
+    }
+    let opts = Options {
+        // Without a file only the connected outputs are read.
+        record: if out.is_none() {
+            Some(Vec::new())
+        } else {
+            parse_record(record, single)?
+        },
+        ..opts
+    };
+    let mut execution = Execution::new(&structure, &opts)?;
+    // One FMU alone: columns by the bare variable names, as fmpy writes them.
+    let columns: Vec<String> = match single {
+        Some(instance) => execution
+            .columns()
+            .iter()
+            .map(|c| c[instance.len() + 1..].to_string())
+            .collect(),
+        None => execution.columns().to_vec(),
+    };
+    let mut csv = match out {
+        Some(out) => Some(CsvObserver::create_typed(
+            out,
+            &columns,
+            execution.column_kinds(),
+        )?),
+        None => None,
+    };
+    say_tolerances(&execution.tolerance_report());
+    let bar = progress_bar("simulating");
+    let observer = csv.as_mut().map(|c| c as &mut dyn Observer);
+    let result = execution.run(stop, step, observer, &|k, n| {
+        bar.set_length(n as u64);
+        bar.set_position(k as u64);
+    });
+    bar.finish_and_clear();
+    if let Some(csv) = csv.as_mut() {
+        csv.finish()?;
+    }
+    let elapsed = result.with_context(|| match out {
+        Some(out) => format!(
+            "the run stopped; the rows computed so far are in {}",
+            out.display()
+        ),
+        None => "the run stopped".to_string(),
+    })?;
+    let steps = execution.steps(stop, step)?;
+    say_solvers(&execution.solver_report());
+    if execution.has_loops() {
+        let l = execution.loop_stats();
+        say!(
+            "algebraic loops: {} solves, {:.2} iterations on average, {} at most",
+            l.solves,
+            l.iterations as f64 / l.solves.max(1) as f64,
+            l.max_iterations
+        );
+    }
+    say!(
+        "{}: {} steps of {step} s to t = {stop} in {:.0} ns per step ({} order: {}), {} columns -> {}",
+        system.display(),
+        steps,
+        elapsed.as_secs_f64() * 1e9 / steps as f64,
+        if opts.scheme == Scheme::Jacobi {
+            "Jacobi"
+        } else {
+            "Gauss-Seidel"
+        },
+        execution.order().join(", "),
+        execution.columns().len(),
+        out.map_or("not recorded (no --out)".to_string(), |o| o
+            .display()
+            .to_string())
+    );
+    Ok(())
+}
+
+/// Up to this many FMUs the report has a line for each; above, one line per kind of line.
+const HANDFUL: usize = 5;
+
+/// Each FMU's tolerance and where it came from; a large system's as counts per kind.
+fn say_tolerances(report: &[(String, Option<f64>, Origin)]) {
+    let line = |tolerance: &Option<f64>, origin: &Origin| match tolerance {
+        Some(t) => format!("relative tolerance {t} ({})", origin.describe()),
+        None => format!(
+            "no tolerance ({}; toleranceDefined = false: the FMU keeps its own)",
+            origin.describe()
+        ),
+    };
+    if report.len() <= HANDFUL {
+        for (name, tolerance, origin) in report {
+            say!("{name}: {}", line(tolerance, origin));
+        }
+        return;
+    }
+    for (what, names) in grouped(report.iter().map(|(n, t, o)| (line(t, o), n))) {
+        say!("{} FMUs ({}): {what}", names.len(), first_names(&names));
+    }
+}
+
+/// The Model Exchange solvers' counts, per instance or summed over a large system.
+fn say_solvers(report: &[(String, Stats, u64)]) {
+    if report.len() <= HANDFUL {
+        for (name, stats, events) in report {
+            say!(
+                "{name}: Model Exchange, Dormand-Prince 5(4): {} steps ({} rejected), {} derivative evaluations, {events} event iterations",
+                stats.accepted,
+                stats.rejected,
+                stats.evaluations
+            );
+        }
+        return;
+    }
+    let sum = |f: fn(&Stats) -> u64| report.iter().map(|(_, s, _)| f(s)).sum::<u64>();
+    let events: u64 = report.iter().map(|(_, _, e)| e).sum();
+    say!(
+        "{} Model Exchange FMUs, Dormand-Prince 5(4): {} steps ({} rejected), {} derivative evaluations, {events} event iterations in all",
+        report.len(),
+        sum(|s| s.accepted),
+        sum(|s| s.rejected),
+        sum(|s| s.evaluations)
+    );
+}
+
+/// Names by the line they would have had, in the order each line first appears.
+fn grouped<'a>(lines: impl Iterator<Item = (String, &'a String)>) -> Vec<(String, Vec<&'a str>)> {
+    let mut groups: Vec<(String, Vec<&str>)> = Vec::new();
+    for (line, name) in lines {
+        match groups.iter_mut().find(|(l, _)| *l == line) {
+            Some((_, names)) => names.push(name),
+            None => groups.push((line, vec![name])),
+        }
+    }
+    groups
+}
+
+/// The first few names of a group, and how many more there are.
+fn first_names(names: &[&str]) -> String {
+    let shown = names[..names.len().min(3)].join(", ");
+    match names.len() {
+        n if n > 3 => format!("{shown} and {} more", n - 3),
+        _ => shown,
+    }
+}
