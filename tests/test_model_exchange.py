@@ -155,9 +155,14 @@ def plant_and_stair(tmp_path, implementation):
                      [("stair", reference("Stair"), None, {}), ("plant", plant, implementation, starts)], link)
 
 
-def test_the_plant_as_model_exchange_matches_its_exact_step(cosim, plant_fmu, tmp_path):
+@pytest.mark.parametrize("solver", ["auto", "bdf"])
+def test_the_plant_as_model_exchange_matches_its_exact_step(cosim, plant_fmu, tmp_path, solver):
     run(cosim, plant_and_stair(tmp_path, "CoSimulation"), tmp_path / "cs.csv", 5.0, 0.05)
-    p = run(cosim, plant_and_stair(tmp_path, "ModelExchange"), tmp_path / "me.csv", 5.0, 0.05, "--rtol", "1e-8")
+    p = run(cosim, plant_and_stair(tmp_path, "ModelExchange"), tmp_path / "me.csv", 5.0, 0.05, "--rtol", "1e-8",
+            "--solver", solver)
+    if solver == "bdf":
+        # The plant gives its exact Jacobian (fmi2GetDirectionalDerivative).
+        assert "plant: Model Exchange, BDF:" in p.stdout and "directional derivatives" in p.stdout, p.stdout
     cs, me = columns(tmp_path / "cs.csv"), columns(tmp_path / "me.csv")
     for v in ["x", "y", "psi", "beta", "phi"]:
         scale = np.maximum(1.0, np.abs(cs[f"plant.{v}"]))

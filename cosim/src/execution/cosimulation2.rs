@@ -3,7 +3,7 @@
 use super::errors::Terminated;
 use super::fmu_calls::{FmuCalls, delegate_calls};
 use super::fmu2::Fmu2;
-use super::slave::Slave;
+use super::slave::{Integration, Slave};
 use crate::fmi2::Status;
 use anyhow::Result;
 
@@ -24,7 +24,7 @@ impl Slave for CoSimulation2 {
         self.fmu.reset()
     }
 
-    fn exit_initialization(&mut self, t0: f64, _: Option<f64>, _: Option<f64>) -> Result<()> {
+    fn exit_initialization(&mut self, t0: f64, _: &Integration) -> Result<()> {
         self.fmu.exit_initialization(t0)
     }
 

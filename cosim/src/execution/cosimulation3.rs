@@ -10,7 +10,7 @@ use super::clocks::{Clocks, output_clock_ticked, same_time};
 use super::errors::Terminated;
 use super::fmu_calls::{FmuCalls, ModelExchangeCalls, delegate_phases, settle};
 use super::fmu3::Fmu3;
-use super::slave::Slave;
+use super::slave::{Integration, Slave};
 use crate::fmi3::Status;
 use crate::system::model_description::ModelDescription;
 use anyhow::{Result, bail};
@@ -118,7 +118,7 @@ impl Slave for CoSimulation3 {
     delegate_phases!();
     clocked_values!();
 
-    fn exit_initialization(&mut self, t0: f64, _: Option<f64>, _: Option<f64>) -> Result<()> {
+    fn exit_initialization(&mut self, t0: f64, _: &Integration) -> Result<()> {
         if let Some(c) = &mut self.clocks {
             c.initialize(&mut self.fmu, t0)?;
         }

@@ -644,6 +644,31 @@ impl ModelExchangeCalls for Fmu3 {
         self.check("fmi3GetNominalsOfContinuousStates", t, r)
     }
 
+    fn has_directional_derivatives(&self) -> bool {
+        self.instance.has_directional_derivative()
+    }
+
+    fn directional_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        sensitivity: &mut [f64],
+        t: f64,
+    ) -> Result<()> {
+        match self
+            .instance
+            .directional_derivative(unknowns, knowns, seed, sensitivity)
+        {
+            Some(r) => self.check("fmi3GetDirectionalDerivative", t, r),
+            None => anyhow::bail!(
+                "{} ({}): internal: fmi3GetDirectionalDerivative called on a binary without it",
+                self.name,
+                self.model_identifier
+            ),
+        }
+    }
+
     fn enter_event_mode(&mut self, t: f64) -> Result<()> {
         let r = self.instance.enter_event_mode();
         self.check("fmi3EnterEventMode", t, r)

@@ -72,6 +72,17 @@ pub(super) trait ModelExchangeCalls: FmuCalls {
     fn get_derivatives(&mut self, dx: &mut [f64], t: f64) -> Result<()>;
     fn get_event_indicators(&mut self, z: &mut [f64], t: f64) -> Result<()>;
     fn get_nominals(&mut self, x: &mut [f64], t: f64) -> Result<()>;
+    /// Whether the binary exports the directional derivative (the description must say so too).
+    fn has_directional_derivatives(&self) -> bool;
+    /// `sensitivity` = (d `unknowns` / d `knowns`) `seed` at the time and states set.
+    fn directional_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        sensitivity: &mut [f64],
+        t: f64,
+    ) -> Result<()>;
     fn enter_event_mode(&mut self, t: f64) -> Result<()>;
     fn update_discrete_states(&mut self, t: f64) -> Result<DiscreteStates>;
     fn enter_continuous_time_mode(&mut self, t: f64) -> Result<()>;

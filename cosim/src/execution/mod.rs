@@ -12,6 +12,7 @@ mod exchange;
 mod fmu2;
 mod fmu3;
 mod fmu_calls;
+mod jacobian;
 mod load;
 mod member;
 mod model_exchange;
@@ -23,7 +24,7 @@ mod wiring;
 
 pub use errors::Terminated;
 pub use exchange::{LoopSettings, LoopStats};
-pub use options::{Options, Override};
+pub use options::{Options, Override, Solvers};
 pub use slave::Choice;
 pub use tolerance::{DEFAULT_ME_RTOL, Origin, Tolerances};
 
@@ -34,6 +35,7 @@ use crate::system::{SystemStructure, Value};
 use anyhow::{Context, Result, anyhow, bail};
 use exchange::{BusRef, Exchange, Stage};
 use member::Member;
+use slave::Integration;
 
 /// The size of a step from `now` to `to` within the communication step `(t, h, end)`: one that
 /// spans it whole keeps its `h` exactly (as the grid computed it).
@@ -162,6 +164,7 @@ pub struct Execution {
     texts: Vec<String>,
     strict: bool,
     tolerances: Tolerances,
+    solvers: Solvers,
     /// Where an FMU ended the last run early.
     pub terminated: Option<f64>,
     pub start_time: f64,
@@ -237,6 +240,7 @@ impl Execution {
                 .collect(),
             members,
             tolerances: options.tolerances,
+            solvers: options.solvers.clone(),
             connected_inputs: links.iter().map(|l| (l.dst, l.vr)).collect(),
             system_starts,
             stages: stage_lists,
@@ -330,8 +334,12 @@ impl Execution {
         self.exchange(t0)?;
         for m in &mut self.members {
             let (tolerance, _) = self.tolerances.for_fmu(&m.md);
-            m.slave
-                .exit_initialization(t0, tolerance, self.tolerances.atol)?;
+            let integration = Integration {
+                tolerance,
+                atol: self.tolerances.atol,
+                method: self.solvers.for_instance(&m.name),
+            };
+            m.slave.exit_initialization(t0, &integration)?;
         }
         for m in &mut self.members {
             for d in m.start_values_not_held(t0)? {
@@ -644,9 +652,8 @@ impl Execution {
             .collect()
     }
 
-    /// Per Model Exchange instance: (name, solver steps accepted, rejected, right-hand side
-    /// evaluations, events).
-    pub fn solver_report(&self) -> Vec<(String, crate::solver::Stats, u64)> {
+    /// Per Model Exchange instance: (name, what its solver took, event iterations).
+    pub fn solver_report(&self) -> Vec<(String, crate::solver::Report, u64)> {
         self.members
             .iter()
             .filter_map(|m| {

@@ -1,16 +1,19 @@
 //! A Model Exchange FMU (FMI 2.0 or 3.0) as a co-simulation slave: integrated by the embedded
-//! solver over each communication step with its inputs held, with state events (event-indicator
-//! sign changes located on the solver's dense output), time events (`nextEventTime`), step events
-//! (from the completed-integrator-step call) and the event iteration, as chapter 3 of both
-//! standards describes.
+//! solver (Dormand-Prince, BDF, or the one that starts explicit and moves to BDF where the model
+//! is stiff) over each communication step with its inputs held, with state events
+//! (event-indicator sign changes located on the solver's dense output), time events
+//! (`nextEventTime`), step events (from the completed-integrator-step call) and the event
+//! iteration, as chapter 3 of both standards describes. The implicit solver's Jacobian comes from
+//! the FMU's directional derivatives where it provides them (`jacobian.rs`).
 
 use super::clocked_values::clocked_values;
 use super::clocks::{Clocks, output_clock_ticked};
 use super::errors::Terminated;
 use super::fmu_calls::{ModelExchangeCalls, delegate_phases, settle};
-use super::slave::Slave;
+use super::jacobian::JacobianPlan;
+use super::slave::{Integration, Slave};
 use super::tolerance::DEFAULT_ME_RTOL;
-use crate::solver::{Dopri5, Rhs, Stats};
+use crate::solver::{Integrator, Jacobian, Report, Rhs};
 use crate::system::model_description::ModelDescription;
 use anyhow::{Result, anyhow, bail};
 
@@ -20,6 +23,9 @@ pub(super) struct ModelExchange<F> {
     /// The state derivatives' names, in the order of the state vector (for messages).
     derivative_names: Vec<String>,
     event_indicators: usize,
+    /// What the Jacobian is evaluated by (made when the number of states is known).
+    md: ModelDescription,
+    jacobian: Option<JacobianPlan>,
     continuous: Option<Continuous>,
     /// FMI 3.0 clocks: input clocks activated at their ticks, output clocks read at events.
     clocks: Option<Clocks>,
@@ -35,6 +41,8 @@ impl<F: ModelExchangeCalls> ModelExchange<F> {
                 .map(|&(_, derivative)| md.variables[derivative].name.clone())
                 .collect(),
             event_indicators: md.number_of_event_indicators,
+            md: md.clone(),
+            jacobian: None,
             continuous: None,
             clocks: Clocks::of(md),
         }
@@ -60,24 +68,22 @@ impl<F: ModelExchangeCalls> Slave for ModelExchange<F> {
         self.clocks.as_mut()
     }
 
-    fn exit_initialization(
-        &mut self,
-        t0: f64,
-        tolerance: Option<f64>,
-        atol: Option<f64>,
-    ) -> Result<()> {
+    fn exit_initialization(&mut self, t0: f64, integration: &Integration) -> Result<()> {
         if let Some(c) = &mut self.clocks {
             c.initialize(&mut self.fmu, t0)?;
         }
         self.fmu.exit_initialization(t0)?;
-        let rtol = tolerance.unwrap_or(DEFAULT_ME_RTOL);
+        let rtol = integration.tolerance.unwrap_or(DEFAULT_ME_RTOL);
         let declared = (self.derivative_names.len(), self.event_indicators);
         let (nx, nz) = self.fmu.sizes(declared, t0)?;
         if nx != self.derivative_names.len() {
             // Array states (FMI 3.0): the model description names fewer than the FMU has.
             self.derivative_names = (0..nx).map(|i| format!("derivative [{i}]")).collect();
         }
-        self.continuous = Some(Continuous::start(self, nx, nz, t0, rtol, atol)?);
+        let directional = self.md.capabilities.provides_directional_derivatives
+            && self.fmu.has_directional_derivatives();
+        self.jacobian = Some(JacobianPlan::new(&self.md, nx, directional));
+        self.continuous = Some(Continuous::start(self, nx, nz, t0, rtol, integration)?);
         if let Some(c) = &mut self.clocks {
             c.initialized();
         }
@@ -114,9 +120,11 @@ impl<F: ModelExchangeCalls> Slave for ModelExchange<F> {
         self.with_continuous(t, |c, me| c.advance(me, t, t + h))
     }
 
-    fn solver_report(&self) -> Option<(Stats, u64)> {
+    fn solver_report(&self) -> Option<(Report, u64)> {
         let c = self.continuous.as_ref()?;
-        Some((c.solver.stats, c.events))
+        let mut report = c.solver.report();
+        report.jacobian_by = self.jacobian.as_ref().map(JacobianPlan::describe);
+        Some((report, c.events))
     }
 }
 
@@ -146,7 +154,7 @@ struct Continuous {
     x: Vec<f64>,
     z: Vec<f64>,
     z_trial: Vec<f64>,
-    solver: Dopri5,
+    solver: Integrator,
     rtol: f64,
     /// For a state of nominal 1; `None`: `rtol`.
     atol: Option<f64>,
@@ -154,9 +162,25 @@ struct Continuous {
     events: u64,
 }
 
-/// The FMU as the solver's right-hand side: set time and states, get the derivatives.
+/// The FMU as the solver's right-hand side: set time and states, get the derivatives; and their
+/// Jacobian.
 struct FmuRhs<'a, F> {
     me: &'a mut ModelExchange<F>,
+}
+
+impl<F: ModelExchangeCalls> Jacobian for FmuRhs<'_, F> {
+    fn jacobian(&mut self, t: f64, x: &[f64], fx: &[f64], jac: &mut [f64]) -> Result<()> {
+        let me = &mut *self.me;
+        put(me, t, x)?;
+        let Some(plan) = me.jacobian.as_mut() else {
+            bail!(
+                "{} ({}): internal: a Jacobian asked before the end of initialization",
+                me.fmu.name(),
+                me.fmu.model_identifier()
+            );
+        };
+        plan.evaluate(&mut me.fmu, t, x, fx, jac)
+    }
 }
 
 impl<F: ModelExchangeCalls> Rhs for FmuRhs<'_, F> {
@@ -210,26 +234,36 @@ fn event_iteration<F: ModelExchangeCalls>(
     t: f64,
 ) -> Result<()> {
     c.events += 1;
+    let jacobian = &mut me.jacobian;
     settle(&mut me.fmu, t, |fmu, info| {
         c.next_time_event = info.next_time_event;
         if info.nominals_changed {
-            set_tolerances(fmu, c, t)?;
+            set_tolerances(fmu, jacobian.as_mut(), c, t)?;
         }
         Ok(())
     })
 }
 
-fn set_tolerances<F: ModelExchangeCalls>(fmu: &mut F, c: &mut Continuous, t: f64) -> Result<()> {
+fn set_tolerances<F: ModelExchangeCalls>(
+    fmu: &mut F,
+    jacobian: Option<&mut JacobianPlan>,
+    c: &mut Continuous,
+    t: f64,
+) -> Result<()> {
     let mut nominals = vec![1.0; c.x.len()];
     if !nominals.is_empty() {
         fmu.get_nominals(&mut nominals, t)?;
     }
     let atol = c.atol.unwrap_or(c.rtol);
     // A nonsensical nominal (zero, negative, NaN) falls back to 1.
-    c.solver.atol = nominals
+    let atol: Vec<f64> = nominals
         .iter()
         .map(|n| atol * if n.is_finite() && *n > 0.0 { *n } else { 1.0 })
         .collect();
+    if let Some(plan) = jacobian {
+        plan.set_typical(atol.iter().map(|a| a / c.rtol).collect());
+    }
+    c.solver.set_atol(atol);
     Ok(())
 }
 
@@ -258,19 +292,19 @@ impl Continuous {
         nz: usize,
         t0: f64,
         rtol: f64,
-        atol: Option<f64>,
+        integration: &Integration,
     ) -> Result<Continuous> {
         let mut c = Continuous {
             x: vec![0.0; nx],
             z: vec![0.0; nz],
             z_trial: vec![0.0; nz],
-            solver: Dopri5::new(nx, rtol, vec![rtol; nx]),
+            solver: Integrator::new(integration.method, nx, rtol, vec![rtol; nx]),
             rtol,
-            atol,
+            atol: integration.atol,
             next_time_event: None,
             events: 0,
         };
-        set_tolerances(&mut me.fmu, &mut c, t0)?;
+        set_tolerances(&mut me.fmu, me.jacobian.as_mut(), &mut c, t0)?;
         if !output_clock_ticked(&mut me.clocks, &mut me.fmu, t0)? {
             finish_event(me, &mut c, t0)?;
         }
@@ -310,8 +344,9 @@ impl Continuous {
             let t_new = if self.x.is_empty() {
                 target
             } else {
+                let who = me.fmu.name().to_string();
                 self.solver
-                    .step(&mut FmuRhs { me }, t, &mut self.x, target)
+                    .step(&mut FmuRhs { me }, t, &mut self.x, target, &who)
                     .map_err(|e| with_context(me, e, t))?
             };
             self.put(me, t_new)?;
@@ -363,7 +398,7 @@ impl Continuous {
     ) -> Result<f64> {
         let (mut lo, mut hi) = (lo, hi);
         let width = 1e-13 * hi.abs().max(1.0);
-        let interpolate = |solver: &Dopri5, t: f64, x: &mut [f64]| {
+        let interpolate = |solver: &Integrator, t: f64, x: &mut [f64]| {
             if !x.is_empty() {
                 solver.interpolate(t, x);
             }

@@ -1,10 +1,30 @@
 //! What a run is asked to do: the scheme, start values, what is recorded, logging, strictness,
-//! loop settings, interfaces and tolerances.
+//! loop settings, interfaces, tolerances and the Model Exchange solvers.
 
 use super::exchange::LoopSettings;
 use super::slave::Choice;
 use super::tolerance::Tolerances;
 use crate::algorithm::Scheme;
+use crate::solver::Method;
+
+/// `--solver`: how the Model Exchange instances are integrated.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Solvers {
+    /// For every instance not named in `per_instance`.
+    pub default: Method,
+    /// (instance, method); a later entry for the same instance wins.
+    pub per_instance: Vec<(String, Method)>,
+}
+
+impl Solvers {
+    pub fn for_instance(&self, name: &str) -> Method {
+        self.per_instance
+            .iter()
+            .rev()
+            .find(|(n, _)| n == name)
+            .map_or(self.default, |(_, m)| *m)
+    }
+}
 
 /// A start value override `instance.variable=value` (the instance may be `subsystem.instance`).
 #[derive(Debug, Clone)]
@@ -47,6 +67,7 @@ pub struct Options {
     /// `--interface INSTANCE=cs|me|any`: overrides the system's `implementation` per instance.
     pub interfaces: Vec<(String, Choice)>,
     pub tolerances: Tolerances,
+    pub solvers: Solvers,
     /// FMI 3.0 Co-Simulation FMUs that have Event Mode run in it, with early return: cosim
     /// handles their events where they occur. Without it only those with clocks do (they need it).
     pub event_mode: bool,
@@ -63,6 +84,7 @@ impl Default for Options {
             loops: LoopSettings::default(),
             interfaces: Vec::new(),
             tolerances: Tolerances::default(),
+            solvers: Solvers::default(),
             event_mode: false,
         }
     }

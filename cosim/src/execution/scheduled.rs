@@ -12,7 +12,7 @@ use super::clocked_values::clocked_values;
 use super::clocks::Clocks;
 use super::fmu_calls::{FmuCalls, delegate_phases};
 use super::fmu3::Fmu3;
-use super::slave::Slave;
+use super::slave::{Integration, Slave};
 use crate::system::model_description::ModelDescription;
 use anyhow::{Result, bail};
 use std::collections::HashMap;
@@ -85,7 +85,7 @@ impl Slave for ScheduledExecution {
     delegate_phases!();
     clocked_values!(before_get run_due_partitions);
 
-    fn exit_initialization(&mut self, t0: f64, _: Option<f64>, _: Option<f64>) -> Result<()> {
+    fn exit_initialization(&mut self, t0: f64, _: &Integration) -> Result<()> {
         if let Some(c) = &mut self.clocks {
             c.initialize(&mut self.fmu, t0)?;
         }

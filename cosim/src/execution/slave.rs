@@ -4,7 +4,7 @@
 //! `Result` whose error already names the instance, the model, the call and the time.
 
 use super::clocks::Clocks;
-use crate::solver::Stats;
+use crate::solver::{Method, Report};
 use crate::system::model_description::Interface;
 use anyhow::Result;
 
@@ -27,13 +27,8 @@ pub(super) trait Slave: Send {
     fn configuration_mode(&mut self, entering: bool, t0: f64) -> Result<()>;
     /// Start values set: the connected values are exchanged from here on.
     fn enter_initialization(&mut self, t0: f64) -> Result<()>;
-    /// Initialization done; `tolerance` as given to `setup`, `atol` for solvers.
-    fn exit_initialization(
-        &mut self,
-        t0: f64,
-        tolerance: Option<f64>,
-        atol: Option<f64>,
-    ) -> Result<()>;
+    /// Initialization done; how a Model Exchange slave integrates from here on.
+    fn exit_initialization(&mut self, t0: f64, integration: &Integration) -> Result<()>;
     /// Whether new inputs at a communication point are an event the slave must be told of
     /// (`before_inputs`, `after_inputs`): Model Exchange's are; a Co-Simulation FMU takes its
     /// inputs as they come.
@@ -85,9 +80,19 @@ pub(super) trait Slave: Send {
         Ok(None)
     }
     /// The embedded solver's counts and event iterations, where the master integrates the FMU.
-    fn solver_report(&self) -> Option<(Stats, u64)> {
+    fn solver_report(&self) -> Option<(Report, u64)> {
         None
     }
+}
+
+/// How a slave whose FMU the master integrates does it (Co-Simulation slaves pass it by).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Integration {
+    /// The relative tolerance as given to the FMU at setup (`None`: the solver's default).
+    pub tolerance: Option<f64>,
+    /// For a state of nominal 1 (`None`: the relative tolerance).
+    pub atol: Option<f64>,
+    pub method: Method,
 }
 
 /// Which interface an instance is asked to use: the SSP `implementation` attribute, or the

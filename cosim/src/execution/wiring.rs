@@ -61,6 +61,14 @@ pub(super) fn load_members(system: &SystemStructure, options: &Options) -> Resul
     {
         find_instance(name, &members).context("--interface")?;
     }
+    if let Some((name, _)) = options
+        .solvers
+        .per_instance
+        .iter()
+        .find(|(n, _)| !members.iter().any(|m| m.name == *n))
+    {
+        find_instance(name, &members).context("--solver")?;
+    }
     Ok(members)
 }
 

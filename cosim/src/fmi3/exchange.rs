@@ -198,4 +198,38 @@ impl Instance {
                 .fmi3GetNominalsOfContinuousStates(self.instance, x.as_mut_ptr(), x.len())
         })
     }
+
+    /// Whether the binary exports `fmi3GetDirectionalDerivative`.
+    pub fn has_directional_derivative(&self) -> bool {
+        self.binding.fmi3GetDirectionalDerivative.is_ok()
+    }
+
+    /// `sensitivity` = (d unknowns / d knowns) `seed` at the instance's time and states (scalar
+    /// variables: one value each); `None` where the binary lacks the function.
+    pub fn directional_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        sensitivity: &mut [f64],
+    ) -> Option<Status> {
+        let f = self.binding.fmi3GetDirectionalDerivative.as_ref().ok()?;
+        if seed.len() != knowns.len() || sensitivity.len() != unknowns.len() {
+            return Some(Status::Error);
+        }
+        // SAFETY: a live instance; each slice holds as many values as the count passed with it.
+        Some(Status::from_raw(unsafe {
+            f(
+                self.instance,
+                unknowns.as_ptr(),
+                unknowns.len(),
+                knowns.as_ptr(),
+                knowns.len(),
+                seed.as_ptr(),
+                seed.len(),
+                sensitivity.as_mut_ptr(),
+                sensitivity.len(),
+            )
+        }))
+    }
 }

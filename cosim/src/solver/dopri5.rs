@@ -48,6 +48,33 @@ const D5: f64 = 701980252875.0 / 199316789632.0;
 const D6: f64 = -1453857185.0 / 822651844.0;
 const D7: f64 = 69997945.0 / 29380423.0;
 
+/// The step size fell below what the time's precision allows: the equations are too stiff for an
+/// explicit method, or not smooth, or the solution blows up.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepTooSmall {
+    pub t: f64,
+    pub min_step: f64,
+}
+
+impl std::fmt::Display for StepTooSmall {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "the step size fell below {:e} at t = {}: the equations are too stiff or not smooth",
+            self.min_step, self.t
+        )
+    }
+}
+
+impl std::error::Error for StepTooSmall {}
+
+/// Hairer's stiffness test (DOPRI5): h |lambda| estimated from the last two stages, both at t + h;
+/// this many accepted steps at the edge of the stability region (3.25 on the negative real axis),
+/// with no run of `CALM_STEPS` steps inside it between them, and the problem counts as stiff.
+const STIFF_STEPS: u32 = 15;
+const CALM_STEPS: u32 = 6;
+const STABILITY_EDGE: f64 = 3.25;
+
 /// Counters for the report and the benchmarks.
 #[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
 pub struct Stats {
@@ -74,6 +101,10 @@ pub struct Dopri5 {
     /// Scratch for the stage arguments and the error estimate: no allocation per step.
     stage: Vec<f64>,
     err: Vec<f64>,
+    /// The stiffness test: steps at the stability edge, and calm steps since the last one.
+    at_edge: u32,
+    calm: u32,
+    stiff: bool,
     pub stats: Stats,
 }
 
@@ -94,6 +125,9 @@ impl Dopri5 {
             trial: v(),
             stage: v(),
             err: v(),
+            at_edge: 0,
+            calm: 0,
+            stiff: false,
             stats: Stats::default(),
         }
     }
@@ -173,9 +207,7 @@ impl Dopri5 {
                 h = span;
             }
             if h < min_h {
-                bail!(
-                    "the step size fell below {min_h:e} at t = {t}: the equations are too stiff or not smooth"
-                );
+                return Err(anyhow::Error::new(StepTooSmall { t, min_step: min_h }));
             }
             self.stages(rhs, t, x, h)?;
             let n = x.len();
@@ -204,6 +236,7 @@ impl Dopri5 {
             };
             if e <= 1.0 {
                 self.stats.accepted += 1;
+                self.test_stiffness(h);
                 self.set_dense(x, h);
                 self.t0 = t;
                 self.last_h = h;
@@ -218,6 +251,36 @@ impl Dopri5 {
             }
             self.stats.rejected += 1;
             self.h = h * factor.min(1.0);
+        }
+    }
+
+    /// Whether the stiffness test found the problem stiff (it stays so once found).
+    pub fn stiffness_detected(&self) -> bool {
+        self.stiff
+    }
+
+    /// After an accepted step of `h`: stage 6's argument is in `stage`, the solution in `trial`,
+    /// f at both in k[5] and k[6].
+    fn test_stiffness(&mut self, h: f64) {
+        let (mut num, mut den) = (0.0, 0.0);
+        for i in 0..self.trial.len() {
+            num += (self.k[6][i] - self.k[5][i]).powi(2);
+            den += (self.trial[i] - self.stage[i]).powi(2);
+        }
+        if den <= 0.0 {
+            return;
+        }
+        if h * (num / den).sqrt() > STABILITY_EDGE {
+            self.calm = 0;
+            self.at_edge += 1;
+            if self.at_edge >= STIFF_STEPS {
+                self.stiff = true;
+            }
+        } else {
+            self.calm += 1;
+            if self.calm == CALM_STEPS {
+                self.at_edge = 0;
+            }
         }
     }
 

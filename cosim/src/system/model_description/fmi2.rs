@@ -46,7 +46,7 @@ pub(super) fn parse(root: Node) -> Result<ModelDescription> {
     }
     let variables = parse_variables(root, &enumerations, &type_units)?;
     let (outputs, unlisted_outputs) = parse_outputs(root, &variables)?;
-    let states = parse_states(root, &variables)?;
+    let (states, state_dependencies) = parse_states(root, &variables)?;
     let default_experiment = parse_default_experiment(root)?;
     let md = ModelDescription {
         fmi_version: FmiVersion::V2,
@@ -62,6 +62,7 @@ pub(super) fn parse(root: Node) -> Result<ModelDescription> {
         capabilities: chosen.capabilities,
         number_of_event_indicators,
         states,
+        state_dependencies,
         variables,
         enumerations,
         units,
@@ -218,10 +219,15 @@ fn unknown_index<'a>(
     Ok((index - 1, raw))
 }
 
-/// The continuous states, from ModelStructure/Derivatives (their order is the state vector's).
-fn parse_states(root: Node, variables: &[ScalarVariable]) -> Result<Vec<(usize, usize)>> {
+/// The continuous states, from ModelStructure/Derivatives (their order is the state vector's),
+/// with what each derivative depends on (0-based variable indices; `None` where the attribute is
+/// absent or names no variable: a sparsity pattern read leniently, as a hint).
+type States = (Vec<(usize, usize)>, Vec<Option<Vec<usize>>>);
+
+fn parse_states(root: Node, variables: &[ScalarVariable]) -> Result<States> {
     let list = element(root, "ModelStructure").and_then(|s| element(s, "Derivatives"));
     let mut states = Vec::new();
+    let mut dependencies = Vec::new();
     for u in list.into_iter().flat_map(|l| elements(l, "Unknown")) {
         let (index, raw) = unknown_index(u, "Derivatives", variables)?;
         let v = &variables[index];
@@ -232,8 +238,18 @@ fn parse_states(root: Node, variables: &[ScalarVariable]) -> Result<Vec<(usize, 
             )
         })?;
         states.push((state, index));
+        dependencies.push(u.attribute("dependencies").and_then(|list| {
+            list.split_whitespace()
+                .map(|d| {
+                    d.parse::<usize>()
+                        .ok()
+                        .filter(|&d| d >= 1 && d <= variables.len())
+                        .map(|d| d - 1)
+                })
+                .collect::<Option<Vec<usize>>>()
+        }));
     }
-    Ok(states)
+    Ok((states, dependencies))
 }
 
 /// (output variable index, the input variable indices it depends on), per output.

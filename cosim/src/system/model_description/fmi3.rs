@@ -187,6 +187,7 @@ pub(super) fn parse(root: Node, sizes: &HashMap<String, u64>) -> Result<ModelDes
     let structure = element(root, "ModelStructure");
     let (outputs, unlisted_outputs) = parse_outputs(structure, &variables, &by_vr, &indices_of_vr)?;
     let mut states = Vec::new();
+    let mut state_dependencies = Vec::new();
     for u in structure
         .into_iter()
         .flat_map(|s| elements(s, "ContinuousStateDerivative"))
@@ -204,6 +205,16 @@ pub(super) fn parse(root: Node, sizes: &HashMap<String, u64>) -> Result<ModelDes
         if let [d] = derivatives[..] {
             if let Some(state) = variables[d].derivative {
                 states.push((state, d));
+                // A hint for the Jacobian's sparsity: unknown where it names no variable.
+                state_dependencies.push(u.attribute("dependencies").and_then(|list| {
+                    let mut deps = Vec::new();
+                    for vr in list.split_whitespace() {
+                        let vr = vr.parse::<u32>().ok()?;
+                        by_vr.get(&vr)?;
+                        deps.extend(indices_of_vr(vr));
+                    }
+                    Some(deps)
+                }));
             }
             continue;
         }
@@ -219,6 +230,7 @@ pub(super) fn parse(root: Node, sizes: &HashMap<String, u64>) -> Result<ModelDes
             for (&x, &d) in xs.iter().zip(&derivatives) {
                 variables[d].derivative = Some(x);
                 states.push((x, d));
+                state_dependencies.push(None);
             }
         }
     }
@@ -240,6 +252,7 @@ pub(super) fn parse(root: Node, sizes: &HashMap<String, u64>) -> Result<ModelDes
         capabilities: chosen.capabilities,
         number_of_event_indicators,
         states,
+        state_dependencies,
         variables,
         enumerations,
         units,

@@ -158,6 +158,8 @@ pub struct Capabilities {
     pub fixed_internal_step_size: Option<f64>,
     /// FMI 3.0 Co-Simulation: can be run with Event Mode (the importer handles its events).
     pub has_event_mode: bool,
+    /// `providesDirectionalDerivative` (FMI 2.0), `providesDirectionalDerivatives` (FMI 3.0).
+    pub provides_directional_derivatives: bool,
 }
 
 /// The interface an instance is driven through (FMI 3.0 adds Scheduled Execution).
@@ -205,6 +207,10 @@ pub struct ModelDescription {
     pub number_of_event_indicators: usize,
     /// Model Exchange: (state, derivative) variable indices in the order of the state vector.
     pub states: Vec<(usize, usize)>,
+    /// Per entry of `states`: the variables its derivative depends on (ModelStructure's
+    /// `dependencies`, states and inputs); `None` where not stated (every one). The implicit
+    /// solver's Jacobian is evaluated by these columns.
+    pub state_dependencies: Vec<Option<Vec<usize>>>,
     pub variables: Vec<ScalarVariable>,
     pub enumerations: Vec<EnumerationType>,
     pub units: Vec<Unit>,
@@ -451,10 +457,16 @@ impl ModelDescription {
                 Some((new_index[o]?, deps))
             })
             .collect();
-        self.states = std::mem::take(&mut self.states)
+        let (states, dependencies) = std::mem::take(&mut self.states)
             .into_iter()
-            .filter_map(|(x, dx)| Some((new_index[x]?, new_index[dx]?)))
-            .collect();
+            .zip(std::mem::take(&mut self.state_dependencies))
+            .filter_map(|((x, dx), deps)| {
+                let deps = deps.map(|d| d.into_iter().filter_map(|i| new_index[i]).collect());
+                Some(((new_index[x]?, new_index[dx]?), deps))
+            })
+            .unzip();
+        self.states = states;
+        self.state_dependencies = dependencies;
     }
 
     /// The index of the variable named `name` in `variables`.

@@ -159,6 +159,8 @@ pub(super) fn interface_info(node: Node, what: &str) -> Result<InterfaceInfo> {
         max_output_derivative_order: number(node, "maxOutputDerivativeOrder", what)?.unwrap_or(0),
         fixed_internal_step_size: number(node, "fixedInternalStepSize", what)?,
         has_event_mode: cs && flag(node, "hasEventMode")?,
+        provides_directional_derivatives: flag(node, "providesDirectionalDerivative")?
+            || flag(node, "providesDirectionalDerivatives")?,
     };
     Ok(InterfaceInfo {
         model_identifier,

@@ -4,7 +4,8 @@
 use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 use cosim::algorithm::Scheme;
-use cosim::execution::{Choice, LoopSettings, Options, Override, Tolerances};
+use cosim::execution::{Choice, LoopSettings, Options, Override, Solvers, Tolerances};
+use cosim::solver::Method;
 use sphere_math::scenario::STEP;
 use std::path::PathBuf;
 
@@ -64,6 +65,11 @@ pub struct Coupling {
     /// nominal value) [default: --rtol, as FMPy does].
     #[arg(long, value_name = "TOL", value_parser = positive)]
     pub atol: Option<f64>,
+    /// Model Exchange FMUs: dopri5 (explicit Dormand-Prince 5(4)), bdf (implicit, variable order
+    /// 1-5, for stiff models) or auto (Dormand-Prince, moving to BDF where the model turns out
+    /// stiff); for every instance, or INSTANCE=METHOD for one (repeatable) [default: auto].
+    #[arg(long = "solver", value_name = "[INSTANCE=]dopri5|bdf|auto", value_parser = solver_choice)]
+    pub solver: Vec<(String, Method)>,
     /// FMI 3.0 Co-Simulation FMUs with Event Mode run in it, with early return: fmi3DoStep stops
     /// at each of the FMU's events and cosim handles it there [default: only FMUs with clocks,
     /// which need it; the others handle their events inside fmi3DoStep, as FMPy runs them].
@@ -86,6 +92,27 @@ fn interface_choice(s: &str) -> Result<(String, Choice), String> {
         Some((name, choice)) => Ok((name.trim().to_string(), choice.trim().parse()?)),
         None => Ok((String::new(), s.trim().parse()?)),
     }
+}
+
+/// `INSTANCE=METHOD`, or a bare method (every instance; the instance left empty).
+fn solver_choice(s: &str) -> Result<(String, Method), String> {
+    match s.split_once('=') {
+        Some((name, method)) => Ok((name.trim().to_string(), method.trim().parse()?)),
+        None => Ok((String::new(), s.trim().parse()?)),
+    }
+}
+
+/// `--solver` as the engine takes it: a bare method for every instance, named ones per instance.
+fn solvers(list: &[(String, Method)]) -> Solvers {
+    let mut solvers = Solvers::default();
+    for (name, method) in list {
+        if name.is_empty() {
+            solvers.default = *method;
+        } else {
+            solvers.per_instance.push((name.clone(), *method));
+        }
+    }
+    solvers
 }
 
 /// Bare `--interface` choices belong to the one FMU; a system needs the instance named.
@@ -271,6 +298,7 @@ pub fn options(c: &Coupling, quiet: bool, single: Option<&str>) -> Result<Option
             rtol: c.rtol,
             atol: c.atol,
         },
+        solvers: solvers(&c.solver),
         event_mode: c.event_mode,
     })
 }

@@ -6,7 +6,7 @@ use anyhow::{Context, Result, bail};
 use cosim::algorithm::Scheme;
 use cosim::execution::{Choice, Execution, Observer, Options, Origin};
 use cosim::observer::CsvObserver;
-use cosim::solver::Stats;
+use cosim::solver::Report;
 use cosim::system::files;
 use sphere_math::scenario::STEP;
 use std::path::Path;
@@ -97,7 +97,7 @@ pub fn run(
         None => "the run stopped".to_string(),
     })?;
     let steps = execution.steps(stop, step)?;
-    say_solvers(&execution.solver_report());
+    say_solvers(&execution.solver_report(), steps as u64);
     if execution.has_loops() {
         let l = execution.loop_stats();
         say!(
@@ -149,28 +149,53 @@ fn say_tolerances(report: &[(String, Option<f64>, Origin)]) {
     }
 }
 
-/// The Model Exchange solvers' counts, per instance or summed over a large system.
-fn say_solvers(report: &[(String, Stats, u64)]) {
+/// The Model Exchange solvers' counts, per instance or summed over a large system, and where a
+/// solver took far more steps than the communication grid has: the sign of a stiff model under an
+/// explicit method, or of one that chatters.
+fn say_solvers(report: &[(String, Report, u64)], communication_steps: u64) {
+    let described = |r: &Report| {
+        let method = match r.switched_at {
+            Some(t) => format!("{} (from Dormand-Prince 5(4), stiff at t = {t})", r.method),
+            None => r.method.to_string(),
+        };
+        let jacobians = match (r.jacobians, r.jacobian_by) {
+            (0, _) => String::new(),
+            (n, Some(by)) => format!(", {n} Jacobians ({by})"),
+            (n, None) => format!(", {n} Jacobians"),
+        };
+        format!(
+            "{method}: {} steps ({} rejected), {} derivative evaluations{jacobians}",
+            r.accepted, r.rejected, r.evaluations
+        )
+    };
     if report.len() <= HANDFUL {
-        for (name, stats, events) in report {
+        for (name, r, events) in report {
             say!(
-                "{name}: Model Exchange, Dormand-Prince 5(4): {} steps ({} rejected), {} derivative evaluations, {events} event iterations",
-                stats.accepted,
-                stats.rejected,
-                stats.evaluations
+                "{name}: Model Exchange, {}, {events} event iterations",
+                described(r)
             );
         }
-        return;
+    } else {
+        let sum = |f: fn(&Report) -> u64| report.iter().map(|(_, r, _)| f(r)).sum::<u64>();
+        let events: u64 = report.iter().map(|(_, _, e)| e).sum();
+        let bdf = report.iter().filter(|(_, r, _)| r.method == "BDF").count();
+        say!(
+            "{} Model Exchange FMUs ({bdf} with BDF): {} steps ({} rejected), {} derivative evaluations, {} Jacobians, {events} event iterations in all",
+            report.len(),
+            sum(|r| r.accepted),
+            sum(|r| r.rejected),
+            sum(|r| r.evaluations),
+            sum(|r| r.jacobians)
+        );
     }
-    let sum = |f: fn(&Stats) -> u64| report.iter().map(|(_, s, _)| f(s)).sum::<u64>();
-    let events: u64 = report.iter().map(|(_, _, e)| e).sum();
-    say!(
-        "{} Model Exchange FMUs, Dormand-Prince 5(4): {} steps ({} rejected), {} derivative evaluations, {events} event iterations in all",
-        report.len(),
-        sum(|s| s.accepted),
-        sum(|s| s.rejected),
-        sum(|s| s.evaluations)
-    );
+    for (name, r, _) in report {
+        if r.accepted > 10_000 && r.accepted > 100 * communication_steps.max(1) {
+            say!(
+                "{name}: its solver took {} steps for {communication_steps} communication steps: a stiff model under an explicit method (try --solver bdf), or one that chatters",
+                r.accepted
+            );
+        }
+    }
 }
 
 /// Names by the line they would have had, in the order each line first appears.
