@@ -9,8 +9,8 @@
 #
 # Two chains of builds run side by side, each in build folders of its own, so that neither core
 # idles while the other links: the lints and the tests' build (target/debug), and the packaging with
-# the cross-platform test program (target/release, target/linux64, target/win64). The fuzzers run
-# beside pytest.
+# the cross-platform test program (target/release, target/linux64, target/win64) followed by the
+# fuzzers' instrumented build (fuzz/target) and their runs, which go on beside pytest.
 source "$(dirname "$0")/scripts/env.sh"
 cd "$ROOT"
 quick=0
@@ -24,49 +24,63 @@ ensure_rust
 background venv ensure_venv
 
 # The packaged FMUs (the master's tests and pytest use them) and, for the full run, the Debian
-# packages of the win64 build and of the platform tests, and the cross-platform test program.
+# packages of the win64 build and of the platform tests, and the cross-platform test program; then
+# (target/prepare/packaged marks that the tests may start) a short coverage-guided run per FMU (the
+# long runs are in RELIABILITY.md).
+PACKAGED="$ROOT/target/prepare/packaged"
+rm -f "$PACKAGED"
 release_builds() {
     if [ "$quick" = 1 ]; then
         package_fmus --platforms linux64
+        touch "$PACKAGED"
         return
     fi
     debian_packages_ahead
     package_fmus
     step "building the cross-platform test program (linux64 and win64)"
     cargo run --release -q -p build-tools -- test-program
+    touch "$PACKAGED"
+    step "fuzzing, ${FUZZ_SECONDS:-30} s per target"
+    bash scripts/fuzz.sh "${FUZZ_SECONDS:-30}"
+}
+
+# Until the packaging is done (its job may go on fuzzing); its log if it failed.
+await_packaging() {
+    local pid="${PREPARING[release]}"
+    while [ ! -e "$PACKAGED" ]; do
+        if ! kill -0 "$pid" 2>/dev/null; then
+            await release
+            echo "the packaging ended without packaging the FMUs" >&2
+            exit 1
+        fi
+        sleep 1
+    done
 }
 
 step "cargo fmt --check"
 cargo fmt --all -- --check
 cargo fmt --manifest-path fuzz/Cargo.toml -- --check
 
-step "packaging the FMUs (background: its log is shown when the tests need it)"
+step "packaging the FMUs and fuzzing (background: the log is shown at the end)"
 background release release_builds
 
 step "cargo clippy (warnings are errors)"
+# The fuzz targets are glue over fuzz-harness, which is linted here; their own build treats
+# warnings as errors (scripts/fuzz.sh).
 cargo clippy --workspace --all-targets -q -- -D warnings
-# The fuzz workspace shares the product's build folder: its dependencies are the product's crates.
-CARGO_TARGET_DIR="$ROOT/target" cargo clippy --manifest-path fuzz/Cargo.toml --all-targets -q -- -D warnings
 
 ensure_testdata
 
 step "building the Rust tests"
 cargo test --workspace --no-run -q
 
-await release
+await_packaging
 
 step "cargo test"
 mkdir -p target
 cargo test --workspace 2>&1 | tee target/cargo-test.log
 passed=$(grep -E '^test result: ok\.' target/cargo-test.log | awk '{s += $4} END {print s + 0}')
 [ "$passed" -gt 0 ] || { echo "cargo test ran no test" >&2; exit 1; }
-
-# A short coverage-guided run per FMU (the long runs are in RELIABILITY.md), beside pytest: the
-# fuzzers take one core, pytest mostly the other.
-if [ "$quick" = 0 ]; then
-    step "fuzzing, ${FUZZ_SECONDS:-30} s per target (background, beside pytest)"
-    background fuzz bash scripts/fuzz.sh "${FUZZ_SECONDS:-30}"
-fi
 
 await venv
 
@@ -84,7 +98,7 @@ rc=$?
 set -e
 [ "$rc" = 5 ] && { echo "pytest collected no test" >&2; exit 1; }
 [ "$rc" = 0 ] || exit "$rc"
-[ "$quick" = 1 ] || await fuzz
+await release
 echo
 skipped=$(grep -c '^SKIPPED ' target/cargo-test.log || true)
 echo "all tests passed: $passed Rust tests ($skipped skipped for missing test data), pytest above"

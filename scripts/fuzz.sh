@@ -29,6 +29,9 @@ if ! "$TOOLS/bin/cargo-fuzz" --version 2>/dev/null | grep -q "$CARGO_FUZZ_VERSIO
 fi
 export PATH="$TOOLS/bin:$PATH"
 [ "$sanitizer" = address ] && export RUSTC_BOOTSTRAP=1
+# The targets are glue over fuzz-harness (linted with the workspace): their build treats warnings
+# as errors instead (cargo fuzz adds its own flags to these).
+export RUSTFLAGS="${RUSTFLAGS:-} -D warnings"
 
 limit="-max_total_time=$seconds"
 [ -n "$runs" ] && limit="-runs=$runs"

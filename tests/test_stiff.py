@@ -36,13 +36,26 @@ def roberts():
 
 @pytest.fixture(scope="module")
 def roberts_reference(roberts):
-    """FMPy's CVODE at rtol 1e-10: y1, y2, y3 at each time."""
-    found = {}
-    for stop in ROBERTS_TIMES:
-        r = simulate_fmu(roberts, fmi_type="ModelExchange", stop_time=stop, relative_tolerance=1e-10,
-                         output=["y1", "y2", "y3"])
-        found[stop] = {v: r[v][-1] for v in ("y1", "y2", "y3")}
-    return found
+    """FMPy's CVODE at rtol 1e-10: y1, y2, y3 at each time. (FMPy allows CVODE 500 steps per
+    output interval, too few at this tolerance: the test allows it as many as it takes.)"""
+    import fmpy.sundials
+    original = fmpy.sundials.CVodeSolver
+
+    class Patient(original):
+        def __init__(self, *args, **kwargs):
+            kwargs["maxNumSteps"] = 10_000_000
+            super().__init__(*args, **kwargs)
+
+    fmpy.sundials.CVodeSolver = Patient
+    try:
+        found = {}
+        for stop in ROBERTS_TIMES:
+            r = simulate_fmu(roberts, fmi_type="ModelExchange", stop_time=stop, relative_tolerance=1e-10,
+                             output=["y1", "y2", "y3"])
+            found[stop] = {v: r[v][-1] for v in ("y1", "y2", "y3")}
+        return found
+    finally:
+        fmpy.sundials.CVodeSolver = original
 
 
 @pytest.mark.parametrize("solver", ["auto", "bdf"])
@@ -125,22 +138,42 @@ def test_a_stiff_linear_system_is_within_its_tolerance_at_every_output_point(cos
     assert (p.stderr.count("stiff at t =") == 1) == (solver == "auto"), p.stderr
 
 
-def test_the_solver_is_chosen_per_instance_and_refused_by_name(cosim, stiff_fmu, tmp_path):
-    fmu, _ = stiff_fmu
-    ssd = tmp_path / "two.ssd"
-    ssd.write_text(
+def two_instances(path, fmu, a_method="bdf"):
+    """Components a (its solver asked for by cosim's SSP annotation) and b (none asked for)."""
+    annotation = ('<ssd:Annotations><ssc:Annotation type="org.sphere-fmu.cosim">'
+                  f'<cosim:Solver xmlns:cosim="urn:sphere-fmu:cosim" method="{a_method}"/></ssc:Annotation></ssd:Annotations>')
+    path.write_text(
         '<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
-        'version="1.0" name="T"><ssd:System name="T"><ssd:Elements>'
-        f'<ssd:Component name="a" source="{fmu}"/><ssd:Component name="b" source="{fmu}"/>'
+        'xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" version="1.0" name="T">'
+        '<ssd:System name="T"><ssd:Elements>'
+        f'<ssd:Component name="a" source="{fmu}">{annotation}</ssd:Component><ssd:Component name="b" source="{fmu}"/>'
         '</ssd:Elements></ssd:System></ssd:SystemStructureDescription>')
-    base = [cosim, "run", str(ssd), "--stop", "0.05", "--step", "0.01", "--rtol", "1e-6"]
-    p = subprocess.run(base + ["--solver", "dopri5", "--solver", "b=bdf"], capture_output=True, text=True)
-    assert p.returncode == 0, p.stderr
-    assert "a: Model Exchange, Dormand-Prince 5(4):" in p.stdout and "b: Model Exchange, BDF:" in p.stdout, p.stdout
+    return path
+
+
+def test_the_solver_is_chosen_per_run_per_instance_and_in_the_system(cosim, stiff_fmu, tmp_path):
+    fmu, _ = stiff_fmu
+    ssd = two_instances(tmp_path / "two.ssd", fmu)
+
+    def methods(*solver):
+        p = subprocess.run([cosim, "run", str(ssd), "--stop", "0.05", "--step", "0.01", "--rtol", "1e-6", *solver],
+                           capture_output=True, text=True)
+        assert p.returncode == 0, p.stderr
+        return [re.search(rf"{i}: Model Exchange, (BDF|Dormand-Prince 5\(4\))", p.stdout).group(1) for i in "ab"]
+
+    # The system's annotation beats the run's default; a per-instance choice beats both.
+    assert methods("--solver", "dopri5") == ["BDF", "Dormand-Prince 5(4)"]
+    assert methods("--solver", "dopri5", "--solver", "a=dopri5") == ["Dormand-Prince 5(4)"] * 2
+    assert methods("--solver", "b=bdf") == ["BDF", "BDF"]
+    base = [cosim, "run", str(ssd), "--stop", "0.05", "--step", "0.01"]
     p = subprocess.run(base + ["--solver", "nobody=bdf"], capture_output=True, text=True)
     assert p.returncode == 1 and "--solver" in p.stderr and "unknown instance `nobody`" in p.stderr, p.stderr
     p = subprocess.run(base + ["--solver", "radau"], capture_output=True, text=True)
     assert p.returncode == 2 and "`radau` is not a solver" in p.stderr, p.stderr
+    bad = two_instances(tmp_path / "bad.ssd", fmu, "radau")
+    p = subprocess.run([cosim, "run", str(bad), "--stop", "0.05", "--step", "0.01"], capture_output=True, text=True)
+    assert p.returncode == 1 and 'component a: annotation org.sphere-fmu.cosim: <Solver method="radau">' in p.stderr, \
+        p.stderr
 
 
 def test_a_non_stiff_model_stays_explicit_under_auto(cosim, tmp_path):

@@ -21,6 +21,8 @@ pub(super) struct JacobianPlan {
     seed: Vec<f64>,
     column: Vec<f64>,
     perturbed: Vec<f64>,
+    /// The FMU calls Jacobians took: one per group each.
+    pub(super) calls: u64,
 }
 
 impl JacobianPlan {
@@ -63,6 +65,7 @@ impl JacobianPlan {
             seed: vec![0.0; n],
             column: vec![0.0; n],
             perturbed: vec![0.0; n],
+            calls: 0,
         }
     }
 
@@ -95,6 +98,7 @@ impl JacobianPlan {
         let n = self.n;
         jac.fill(0.0);
         for g in 0..self.groups.len() {
+            self.calls += 1;
             let group = &self.groups[g];
             if let Some((unknowns, knowns)) = &self.directional {
                 self.seed.fill(0.0);

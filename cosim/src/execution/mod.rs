@@ -240,7 +240,7 @@ impl Execution {
                 .collect(),
             members,
             tolerances: options.tolerances,
-            solvers: options.solvers.clone(),
+            solvers: with_system_solvers(&options.solvers, system),
             connected_inputs: links.iter().map(|l| (l.dst, l.vr)).collect(),
             system_starts,
             stages: stage_lists,
@@ -710,6 +710,21 @@ impl Execution {
         progress(n, n);
         self.terminate(self.terminated.unwrap_or(stop))?;
         Ok(elapsed)
+    }
+}
+
+/// The command line's solvers with the system's own (its components' annotations) between the
+/// run's default and the command line's per-instance choices, which win.
+fn with_system_solvers(given: &Solvers, system: &SystemStructure) -> Solvers {
+    let from_system = system.components.iter().filter_map(|c| {
+        let method = c.solver.as_deref()?.parse().ok()?;
+        Some((c.name.clone(), method))
+    });
+    Solvers {
+        default: given.default,
+        per_instance: from_system
+            .chain(given.per_instance.iter().cloned())
+            .collect(),
     }
 }
 

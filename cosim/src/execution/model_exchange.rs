@@ -123,7 +123,10 @@ impl<F: ModelExchangeCalls> Slave for ModelExchange<F> {
     fn solver_report(&self) -> Option<(Report, u64)> {
         let c = self.continuous.as_ref()?;
         let mut report = c.solver.report();
-        report.jacobian_by = self.jacobian.as_ref().map(JacobianPlan::describe);
+        if let Some(plan) = &self.jacobian {
+            report.jacobian_by = Some(plan.describe());
+            report.jacobian_calls = plan.calls;
+        }
         Some((report, c.events))
     }
 }

@@ -58,8 +58,10 @@ pub struct Report {
     pub rejected: u64,
     pub evaluations: u64,
     pub jacobians: u64,
-    /// How a Jacobian is evaluated, where the caller says (e.g. "directional derivatives").
+    /// How a Jacobian is evaluated, where the caller says (e.g. "directional derivatives"), and
+    /// the FMU calls that took (perturbed derivative evaluations or directional derivatives).
     pub jacobian_by: Option<&'static str>,
+    pub jacobian_calls: u64,
 }
 
 enum Active {
@@ -129,7 +131,7 @@ impl Integrator {
         let Active::Explicit(dopri) = &self.active else {
             return;
         };
-        log::warn!("{who}: stiff at t = {t} ({why}): integrating with BDF from here on");
+        log::warn!(target: who, "stiff at t = {t} ({why}): integrating with BDF from here on");
         self.switched = Some((t, dopri.stats));
         let n = self.atol.len();
         self.active = Active::Implicit(Bdf::new(n, self.rtol, self.atol.clone()));

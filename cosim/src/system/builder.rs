@@ -44,6 +44,7 @@ impl SystemStructure {
             fmu: fmu.into(),
             implementation: implementation.to_string(),
             connectors: Vec::new(),
+            solver: None,
         });
         self
     }

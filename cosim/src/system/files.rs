@@ -35,6 +35,7 @@ pub fn load(path: &Path) -> Result<Loaded> {
             fmu: path.to_path_buf(),
             implementation: "any".to_string(),
             connectors: Vec::new(),
+            solver: None,
         }],
         start_time: md.default_experiment.start.unwrap_or(0.0),
         stop_time: md.default_experiment.stop,

@@ -106,6 +106,9 @@ pub struct Component {
     /// SSP `implementation`: `any`, `CoSimulation` or `ModelExchange`.
     pub implementation: String,
     pub connectors: Vec<Connector>,
+    /// The Model Exchange solver the system asks for (cosim's own annotation: `dopri5`, `bdf` or
+    /// `auto`); `None`: the run's.
+    pub solver: Option<String>,
 }
 
 /// One end of a wire: a component's connector, or a connector of a system (flattened name).

@@ -132,13 +132,15 @@ pub fn check(md: &ModelDescription, unlisted_outputs: &[usize]) -> Vec<Violation
         );
         if v.var_type != VarType::Real && v.stated_variability == Variability::Continuous {
             let default = match md.fmi_version {
-                FmiVersion::V2 => ", which is also the default where no variability is given",
+                FmiVersion::V2 => {
+                    " (continuous is FMI 2.0's default where no variability is given)"
+                }
                 FmiVersion::V3 => "",
             };
             add(
                 name,
                 format!(
-                    "{} variables are never continuous{default} ({section}); read as discrete",
+                    "{} variables are never continuous ({section}); read as discrete{default}",
                     v.fmi3_type.map_or(v.var_type.name(), |t| t.name())
                 ),
                 true,

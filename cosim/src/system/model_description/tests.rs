@@ -329,7 +329,7 @@ fn fmi2_rules_apply_the_standards_defaults() {
     );
     assert!(
         found.iter().any(|v| v.contains(
-            "variable `counter`: Integer variables are never continuous, which is also the default where no variability is given"
+            "variable `counter`: Integer variables are never continuous (FMI 2.0, 2.2.7); read as discrete (continuous is FMI 2.0's default where no variability is given)"
         )),
         "{found:?}"
     );

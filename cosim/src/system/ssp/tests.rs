@@ -431,3 +431,33 @@ fn ssp2_refuses_what_it_cannot_map_by_name() {
         .replace(r#"version="1.0" name="S""#, r#"version="3.0" name="S""#);
     assert!(parse_err(&three).contains("SSP version 3.0 is not supported (1.0 and 2.0 are)"));
 }
+
+#[test]
+fn cosims_solver_annotation_is_read_and_others_passed_over() {
+    let component = |annotation: &str| {
+        ssd(&format!(
+            r#"<ssd:System name="S"><ssd:Elements><ssd:Component name="a" source="A.fmu"><ssd:Annotations>
+                 <ssc:Annotation type="com.example.tool"><x:Anything xmlns:x="urn:x" y="1"/></ssc:Annotation>
+                 {annotation}</ssd:Annotations></ssd:Component></ssd:Elements></ssd:System>"#
+        ))
+    };
+    let ours = |inner: &str| {
+        component(&format!(
+            r#"<ssc:Annotation type="org.sphere-fmu.cosim">{inner}</ssc:Annotation>"#
+        ))
+    };
+    let read = |text: &str| parse(text, Path::new("/base"), None).unwrap().components[0].clone();
+    assert_eq!(read(&component("")).solver, None);
+    let bdf = read(&ours(r#"<c:Solver xmlns:c="urn:c" method="bdf"/>"#));
+    assert_eq!(bdf.solver.as_deref(), Some("bdf"));
+    assert!(
+        parse_err(&ours(r#"<Solver method="radau"/>"#)).contains(
+            r#"component a: annotation org.sphere-fmu.cosim: <Solver method="radau"> is not one of dopri5, bdf, auto"#
+        )
+    );
+    assert!(
+        parse_err(&ours(r#"<Tolerance value="1e-6"/>"#))
+            .contains("<Tolerance> is not one of cosim's annotations (Solver)")
+    );
+    assert!(parse_err(&ours("<Solver/>")).contains("<Solver> has no `method` attribute"));
+}

@@ -1,4 +1,5 @@
-//! `cosim`: run FMI 2.0 systems described in SSP, or one FMU alone, and the paper's experiments.
+//! `cosim`: run systems of FMI 2.0 and 3.0 FMUs described in SSP, or one FMU alone, and the paper's
+//! experiments.
 
 mod args;
 mod run;

@@ -160,7 +160,7 @@ fn say_solvers(report: &[(String, Report, u64)], communication_steps: u64) {
         };
         let jacobians = match (r.jacobians, r.jacobian_by) {
             (0, _) => String::new(),
-            (n, Some(by)) => format!(", {n} Jacobians ({by})"),
+            (n, Some(by)) => format!(", {n} Jacobians ({by}: {} calls)", r.jacobian_calls),
             (n, None) => format!(", {n} Jacobians"),
         };
         format!(
