@@ -8,6 +8,10 @@ are gathered in the table's order into one CSV with the same columns, byte for b
 
     python scripts/dask_sweep.py CASES.csv --out RESULTS.csv                   # LocalCluster, 2 workers
     python scripts/dask_sweep.py CASES.csv --out RESULTS.csv --scheduler tcp://HOST:8786
+    python scripts/dask_sweep.py CASES.csv --out RESULTS.csv --isolate --timeout 60   # vendor FMUs
+
+With --isolate a case whose FMU crashes or hangs is `crashed` or `timeout` in its row, and the rest of
+its chunk runs on.
 
 With a remote scheduler, every worker needs the cosim binary and the .ssp at the given paths (a shared
 file system, or the same checkout built on each machine).
@@ -25,8 +29,9 @@ import time
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 
 
-def run_chunk(cosim: str, ssp: str, header: list, rows: list) -> list:
-    """Runs on a Dask worker: one `cosim sweep` over these rows; returns its result rows."""
+def run_chunk(cosim: str, ssp: str, header: list, rows: list, extra: tuple = ()) -> list:
+    """Runs on a Dask worker: one `cosim sweep` over these rows (with `extra` options, such as
+    --isolate); returns its result rows."""
     with tempfile.TemporaryDirectory(prefix="dask-sweep") as tmp:
         cases = pathlib.Path(tmp) / "cases.csv"
         with open(cases, "w", newline="") as f:
@@ -34,8 +39,8 @@ def run_chunk(cosim: str, ssp: str, header: list, rows: list) -> list:
             w.writerow(header)
             w.writerows(rows)
         out = pathlib.Path(tmp) / "results.csv"
-        done = subprocess.run([cosim, "-q", "sweep", str(cases), "--out", str(out), "--jobs", "1", "--ssp", ssp],
-                              capture_output=True, text=True)
+        done = subprocess.run([cosim, "-q", "sweep", str(cases), "--out", str(out), "--jobs", "1", "--ssp", ssp,
+                               *extra], capture_output=True, text=True)
         if done.returncode != 0:
             raise RuntimeError(f"cosim sweep failed on a chunk: {done.stderr.strip()}")
         return out.read_text().splitlines(keepends=True)
@@ -46,13 +51,15 @@ def split(rows: list, chunks: int) -> list:
     return [rows[i:i + size] for i in range(0, len(rows), size)]
 
 
-def sweep(cases: pathlib.Path, out: pathlib.Path, client, cosim: str, ssp: str, chunks: int) -> float:
+def sweep(cases: pathlib.Path, out: pathlib.Path, client, cosim: str, ssp: str, chunks: int,
+          extra: tuple = ()) -> float:
     with open(cases, newline="") as f:
         table = list(csv.reader(f))
     header, rows = table[0], [r for r in table[1:] if r]
     started = time.perf_counter()
-    futures = client.map(run_chunk, [cosim] * chunks, [ssp] * chunks, [header] * chunks, split(rows, chunks),
-                         pure=False)
+    parts = split(rows, chunks)
+    futures = client.map(run_chunk, [cosim] * len(parts), [ssp] * len(parts), [header] * len(parts), parts,
+                         [tuple(extra)] * len(parts), pure=False)
     parts = client.gather(futures)
     seconds = time.perf_counter() - started
     with open(out, "w", newline="") as f:
@@ -71,6 +78,9 @@ def main(argv=None) -> int:
     p.add_argument("--chunks", type=int, default=0, help="number of chunks (default: 2 per worker)")
     p.add_argument("--cosim", default=os.environ.get("COSIM_BINARY") or str(ROOT / "target" / "release" / "cosim"))
     p.add_argument("--ssp", default=str(ROOT / "target" / "fmu" / "SphereRobot.ssp"))
+    p.add_argument("--isolate", action="store_true",
+                   help="every FMU in a worker process of its own: a case whose FMU crashes is `crashed`")
+    p.add_argument("--timeout", type=float, help="with --isolate: what one FMI call may take, in s")
     args = p.parse_args(argv)
     from dask.distributed import Client, LocalCluster
     if args.scheduler:
@@ -82,7 +92,8 @@ def main(argv=None) -> int:
     try:
         workers = max(1, len(client.scheduler_info()["workers"]))
         chunks = args.chunks or 2 * workers
-        seconds = sweep(args.cases, args.out, client, args.cosim, args.ssp, chunks)
+        extra = (["--isolate"] if args.isolate else []) + (["--timeout", str(args.timeout)] if args.timeout else [])
+        seconds = sweep(args.cases, args.out, client, args.cosim, args.ssp, chunks, extra)
         print(f"{args.cases}: {chunks} chunks on {workers} Dask workers in {seconds:.2f} s -> {args.out}")
     finally:
         client.close()

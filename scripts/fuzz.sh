@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Coverage-guided fuzzing with cargo fuzz (libFuzzer) on the stable toolchain: both FMUs through
-# their exported functions, and the master's loaders (model descriptions, SSD/SSV/SSM, archives).
+# their exported functions, the master's loaders (model descriptions, SSD/SSV/SSM, archives) and
+# the isolation protocol's decoder (requests and replies).
 #   scripts/fuzz.sh [SECONDS] [--asan] [--runs N]
 # Each target first replays its committed corpus (fuzz/corpus/TARGET), then fuzzes for SECONDS
 # (default 30) or N executions; new inputs go to target/fuzz-corpus/, so the repo stays clean.
@@ -43,7 +44,7 @@ mkdir -p target/fuzz-corpus/loaders
 # instrumentation) took 6.3 s for one input of 64 ops on a loaded two-core machine; at 10 s that
 # failed a run that found nothing wrong.
 unit_timeout=60
-for target in plant controller plant3 controller3 controller_clocked3 loaders; do
+for target in plant controller plant3 controller3 controller_clocked3 loaders protocol; do
     step "fuzzing $target ($sanitizer sanitizer, ${runs:-$seconds s})"
     mkdir -p "target/fuzz-corpus/$target"
     log="target/fuzz-$target.log"

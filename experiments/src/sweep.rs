@@ -1,7 +1,10 @@
 //! `cosim sweep`: a table of cases (SPEC section 8), each run to metrics, in parallel. Each worker
-//! loads the system once and reuses its FMU instances through fmi2Reset.
+//! loads the system once and reuses its FMU instances through fmi2Reset. With isolation, a case
+//! whose FMU crashes or hangs is `crashed` or `timeout`, and its thread loads the system afresh
+//! (new worker processes) for the next case.
 
 use anyhow::{Context, Result, bail};
+use cosim::execution::isolated::{FaultKind, Isolation, WorkerFault};
 use cosim::execution::{Execution, Observer, Options, Override};
 use cosim::system::ssp;
 use rayon::prelude::*;
@@ -24,6 +27,23 @@ pub enum Outcome {
     Ok(Metrics),
     Error(String),
     Diverged(String),
+    /// An isolated FMU's worker crashed (or its connection was lost).
+    Crashed(String),
+    /// An isolated FMU's call took longer than the timeout.
+    Timeout(String),
+}
+
+impl Outcome {
+    /// The results table's `status`.
+    pub fn status(&self) -> &'static str {
+        match self {
+            Outcome::Ok(_) => "ok",
+            Outcome::Error(_) => "error",
+            Outcome::Diverged(_) => "diverged",
+            Outcome::Crashed(_) => "crashed",
+            Outcome::Timeout(_) => "timeout",
+        }
+    }
 }
 
 /// The columns a sweep needs from a run.
@@ -167,7 +187,7 @@ thread_local! {
     static LOADED: RefCell<Option<Loaded>> = const { RefCell::new(None) };
 }
 
-fn run_case(system_file: &Path, case: &Case) -> Outcome {
+fn run_case(system_file: &Path, case: &Case, isolation: &Isolation) -> Outcome {
     LOADED.with_borrow_mut(|cache| {
         if cache.as_ref().is_some_and(|l| l.system_file != system_file) {
             *cache = None;
@@ -184,6 +204,7 @@ fn run_case(system_file: &Path, case: &Case) -> Outcome {
                             .map(|(i, v)| (i.to_string(), v.to_string()))
                             .collect(),
                     ),
+                    isolation: isolation.clone(),
                     ..Options::default()
                 };
                 let execution = Execution::new(&system, &options)?;
@@ -206,8 +227,12 @@ fn run_case(system_file: &Path, case: &Case) -> Outcome {
             Err(e) => {
                 // The FMUs may be in an error state: load afresh for the next case.
                 *cache = None;
-                match e.downcast_ref::<Divergence>() {
-                    Some(d) => Outcome::Diverged(d.0.clone()),
+                if let Some(d) = e.downcast_ref::<Divergence>() {
+                    return Outcome::Diverged(d.0.clone());
+                }
+                match e.downcast_ref::<WorkerFault>().map(|f| f.kind) {
+                    Some(FaultKind::Timeout) => Outcome::Timeout(format!("{e:#}")),
+                    Some(_) => Outcome::Crashed(format!("{e:#}")),
                     None => Outcome::Error(format!("{e:#}")),
                 }
             }
@@ -218,14 +243,22 @@ fn run_case(system_file: &Path, case: &Case) -> Outcome {
 /// Worker threads that keep their loaded systems for as long as the runner lives.
 pub struct Runner {
     pool: rayon::ThreadPool,
+    isolation: Isolation,
 }
 
 impl Runner {
     pub fn new(jobs: usize) -> Result<Runner> {
+        Runner::isolated(jobs, Isolation::default())
+    }
+
+    /// With FMUs out of this process as `isolation` says.
+    pub fn isolated(jobs: usize, mut isolation: Isolation) -> Result<Runner> {
+        isolation.runs = jobs.max(1);
         Ok(Runner {
             pool: rayon::ThreadPoolBuilder::new()
                 .num_threads(jobs.max(1))
                 .build()?,
+            isolation,
         })
     }
 
@@ -240,7 +273,7 @@ impl Runner {
             cases
                 .par_iter()
                 .map(|case| {
-                    let outcome = run_case(system_file, case);
+                    let outcome = run_case(system_file, case, &self.isolation);
                     done();
                     outcome
                 })
@@ -254,9 +287,10 @@ pub fn run_cases(
     system_file: &Path,
     cases: &[Case],
     jobs: usize,
+    isolation: Isolation,
     done: &(dyn Fn() + Sync),
 ) -> Result<Vec<Outcome>> {
-    Ok(Runner::new(jobs)?.run(system_file, cases, done))
+    Ok(Runner::isolated(jobs, isolation)?.run(system_file, cases, done))
 }
 
 /// `case,status,message,<metrics>`; metric cells empty unless ok.
@@ -273,13 +307,11 @@ pub fn write_results(path: &Path, cases: &[Case], outcomes: &[Outcome]) -> Resul
                 row.extend(["ok".to_string(), String::new()]);
                 row.extend(m.values().iter().map(|v| format!("{v:?}")));
             }
-            Outcome::Error(msg) | Outcome::Diverged(msg) => {
-                let status = if matches!(outcome, Outcome::Error(_)) {
-                    "error"
-                } else {
-                    "diverged"
-                };
-                row.extend([status.to_string(), msg.replace('\n', " ")]);
+            Outcome::Error(msg)
+            | Outcome::Diverged(msg)
+            | Outcome::Crashed(msg)
+            | Outcome::Timeout(msg) => {
+                row.extend([outcome.status().to_string(), msg.replace('\n', " ")]);
                 row.extend(std::iter::repeat_n(String::new(), Metrics::NAMES.len()));
             }
         }

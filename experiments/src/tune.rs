@@ -236,11 +236,13 @@ impl Tuner<'_> {
                             c.status = "diverged";
                             c.message = format!("{}: {msg}", cases[k].name);
                         }
-                        Outcome::Error(msg) if c.status != "diverged" => {
+                        Outcome::Error(msg) | Outcome::Crashed(msg) | Outcome::Timeout(msg)
+                            if c.status != "diverged" =>
+                        {
                             c.status = "error";
                             c.message = format!("{}: {msg}", cases[k].name);
                         }
-                        Outcome::Error(_) => {}
+                        Outcome::Error(_) | Outcome::Crashed(_) | Outcome::Timeout(_) => {}
                     }
                     k += 1;
                 }

@@ -10,6 +10,7 @@ mod api;
 pub mod fmi3;
 pub mod loaders;
 mod ops;
+pub mod protocol;
 
 pub use api::Api;
 use arbitrary::{Arbitrary, Unstructured};

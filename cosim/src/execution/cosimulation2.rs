@@ -1,23 +1,20 @@
 //! An FMI 2.0 Co-Simulation FMU as a slave: its own solver, one `fmi2DoStep` per communication step.
 
-use super::errors::Terminated;
-use super::fmu_calls::{FmuCalls, delegate_calls};
-use super::fmu2::Fmu2;
+use super::fmu_calls::{CoSimulation2Calls, delegate_calls};
 use super::slave::{Integration, Slave};
-use crate::fmi2::Status;
 use anyhow::Result;
 
-pub(super) struct CoSimulation2 {
-    fmu: Fmu2,
+pub(super) struct CoSimulation2<F> {
+    fmu: F,
 }
 
-impl CoSimulation2 {
-    pub(super) fn new(fmu: Fmu2) -> CoSimulation2 {
+impl<F: CoSimulation2Calls> CoSimulation2<F> {
+    pub(super) fn new(fmu: F) -> CoSimulation2<F> {
         CoSimulation2 { fmu }
     }
 }
 
-impl Slave for CoSimulation2 {
+impl<F: CoSimulation2Calls> Slave for CoSimulation2<F> {
     delegate_calls!();
 
     fn reset(&mut self) -> Result<()> {
@@ -30,28 +27,6 @@ impl Slave for CoSimulation2 {
 
     #[inline]
     fn step(&mut self, t: f64, h: f64) -> Result<()> {
-        match self.fmu.instance.do_step(t, h) {
-            Status::Ok => Ok(()),
-            other => self.step_not_ok(t, other),
-        }
-    }
-}
-
-impl CoSimulation2 {
-    /// Out of line, so that the step above saves no registers for what seldom happens.
-    #[cold]
-    #[inline(never)]
-    fn step_not_ok(&mut self, t: f64, r: Status) -> Result<()> {
-        // fmi2Discard with fmi2Terminated set: the FMU ends the simulation (FMI 2.0, 4.2.3).
-        if r == Status::Discard
-            && let Some((true, last)) = self.fmu.instance.terminated()
-        {
-            return Err(anyhow::Error::new(Terminated {
-                instance: self.fmu.name.clone(),
-                time: last.unwrap_or(t),
-                how: "fmi2Discard from fmi2DoStep, then fmi2Terminated",
-            }));
-        }
-        self.fmu.check("fmi2DoStep", t, r)
+        self.fmu.do_step(t, h)
     }
 }

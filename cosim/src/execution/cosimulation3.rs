@@ -8,10 +8,8 @@
 use super::clocked_values::clocked_values;
 use super::clocks::{Clocks, output_clock_ticked, same_time};
 use super::errors::Terminated;
-use super::fmu_calls::{FmuCalls, ModelExchangeCalls, delegate_phases, settle};
-use super::fmu3::Fmu3;
+use super::fmu_calls::{CoSimulation3Calls, delegate_phases, settle};
 use super::slave::{Integration, Slave};
-use crate::fmi3::Status;
 use crate::system::model_description::ModelDescription;
 use anyhow::{Result, bail};
 
@@ -20,8 +18,8 @@ const FROM_DO_STEP: &str = "terminateSimulation from fmi3DoStep";
 /// Early returns in a row without time advancing before a step counts as stuck.
 const MAX_RETURNS_IN_PLACE: usize = 100;
 
-pub(super) struct CoSimulation3 {
-    fmu: Fmu3,
+pub(super) struct CoSimulation3<F> {
+    fmu: F,
     /// A step that completed with terminateSimulation (from fmi3DoStep, or from the update of an
     /// event inside it): its end point's values are valid and recorded (as FMPy does); the run
     /// ends at the next step. The time, and the call that said so.
@@ -34,15 +32,13 @@ pub(super) struct CoSimulation3 {
     can_probe: bool,
 }
 
-impl CoSimulation3 {
-    pub(super) fn new(fmu: Fmu3, md: &ModelDescription, event_mode: bool) -> CoSimulation3 {
+impl<F: CoSimulation3Calls> CoSimulation3<F> {
+    pub(super) fn new(fmu: F, md: &ModelDescription, event_mode: bool) -> CoSimulation3<F> {
         CoSimulation3 {
             terminate_requested: None,
             event_mode,
             clocks: if event_mode { Clocks::of(md) } else { None },
-            can_probe: event_mode
-                && md.capabilities.can_get_and_set_state
-                && fmu.instance.has_fmu_state(),
+            can_probe: event_mode && md.capabilities.can_get_and_set_state && fmu.has_fmu_state(),
             fmu,
         }
     }
@@ -63,8 +59,7 @@ impl CoSimulation3 {
         let end = t + h;
         let (mut now, mut in_place) = (t, 0);
         loop {
-            let outcome = self.fmu.instance.do_step(now, end - now);
-            self.fmu.check("fmi3DoStep", now, outcome.status)?;
+            let outcome = self.fmu.do_step(now, end - now)?;
             // An FMU's own step grid may stop a rounding error off the step's ends.
             let reached = match outcome.last_successful_time {
                 _ if !outcome.early_return => end,
@@ -92,7 +87,7 @@ impl CoSimulation3 {
                 }
                 match self.finish_event(reached) {
                     Err(e) if e.is::<Terminated>() => {
-                        self.terminate_requested = Some((reached, Fmu3::TERMINATED_IN_UPDATE));
+                        self.terminate_requested = Some((reached, F::TERMINATED_IN_UPDATE));
                         return Ok(());
                     }
                     other => other?,
@@ -114,7 +109,7 @@ impl CoSimulation3 {
     }
 }
 
-impl Slave for CoSimulation3 {
+impl<F: CoSimulation3Calls> Slave for CoSimulation3<F> {
     delegate_phases!();
     clocked_values!();
 
@@ -177,12 +172,7 @@ impl Slave for CoSimulation3 {
         if self.event_mode {
             return self.step_through_events(t, h);
         }
-        let outcome = self.fmu.instance.do_step(t, h);
-        if outcome.status == Status::Ok && !outcome.terminate {
-            return Ok(());
-        }
-        self.fmu.check("fmi3DoStep", t, outcome.status)?;
-        if outcome.terminate {
+        if self.fmu.do_step(t, h)?.terminate {
             self.terminate_requested = Some((t + h, FROM_DO_STEP));
         }
         Ok(())
@@ -199,21 +189,7 @@ impl Slave for CoSimulation3 {
     /// `fmi3DoStep` tried from a saved FMU state (`fmi3GetFMUState`) and undone
     /// (`fmi3SetFMUState`): where the FMU would return early, if it would.
     fn probe(&mut self, t: f64, h: f64) -> Result<Option<f64>> {
-        let (got, state) = self.fmu.instance.get_fmu_state();
-        self.fmu.check("fmi3GetFMUState", t, got)?;
-        let Some(state) = state else {
-            bail!(
-                "{} ({}): fmi3GetFMUState at t = {t} gave no state",
-                self.fmu.name(),
-                self.fmu.model_identifier()
-            );
-        };
-        let outcome = self.fmu.instance.do_step(t, h);
-        let set = self.fmu.instance.set_fmu_state(&state);
-        let freed = self.fmu.instance.free_fmu_state(state);
-        self.fmu.check("fmi3DoStep", t, outcome.status)?;
-        self.fmu.check("fmi3SetFMUState", t, set)?;
-        self.fmu.check("fmi3FreeFMUState", t, freed)?;
+        let outcome = self.fmu.try_step(t, h)?;
         let (end, at) = (t + h, outcome.last_successful_time);
         let inside = at > t && at < end && !same_time(at, t) && !same_time(at, end);
         Ok((outcome.early_return && inside).then_some(at))

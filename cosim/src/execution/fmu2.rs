@@ -1,7 +1,11 @@
 //! An FMI 2.0 instance as both FMI 2.0 slaves use it: unpacked, instantiated for the interface its
 //! model description was narrowed to, and the status check of every call.
 
-use super::fmu_calls::{DiscreteStates, FmuCalls, ModelExchangeCalls, narrow, widen};
+use super::crash;
+use super::errors::Terminated;
+use super::fmu_calls::{
+    CoSimulation2Calls, DiscreteStates, FmuCalls, ModelExchangeCalls, narrow, widen,
+};
 use crate::fmi2::{Instance, Status};
 use crate::system::model_description::ModelDescription;
 use anyhow::{Result, anyhow};
@@ -68,7 +72,9 @@ impl FmuCalls for Fmu2 {
 
     #[inline]
     fn get_real(&mut self, vrs: &[u32], out: &mut [f64], t: f64) -> Result<()> {
-        let r = self.instance.get_real(vrs, out);
+        let r = crash::during(&self.name, "fmi2GetReal", t, || {
+            self.instance.get_real(vrs, out)
+        });
         self.check("fmi2GetReal", t, r)
     }
 
@@ -85,18 +91,24 @@ impl FmuCalls for Fmu2 {
 
     #[inline]
     fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32], t: f64) -> Result<()> {
-        let r = self.instance.get_boolean(vrs, out);
+        let r = crash::during(&self.name, "fmi2GetBoolean", t, || {
+            self.instance.get_boolean(vrs, out)
+        });
         self.check("fmi2GetBoolean", t, r)
     }
 
     fn get_string(&mut self, vrs: &[u32], out: &mut [String], t: f64) -> Result<()> {
-        let r = self.instance.get_string(vrs, out);
+        let r = crash::during(&self.name, "fmi2GetString", t, || {
+            self.instance.get_string(vrs, out)
+        });
         self.check("fmi2GetString", t, r)
     }
 
     #[inline]
     fn set_real(&mut self, vrs: &[u32], values: &[f64], t: f64) -> Result<()> {
-        let r = self.instance.set_real(vrs, values);
+        let r = crash::during(&self.name, "fmi2SetReal", t, || {
+            self.instance.set_real(vrs, values)
+        });
         self.check("fmi2SetReal", t, r)
     }
 
@@ -111,45 +123,57 @@ impl FmuCalls for Fmu2 {
                 vrs[i]
             )
         })?;
-        let r = self.instance.set_integer(vrs, &self.integers);
+        let r = crash::during(&self.name, "fmi2SetInteger", t, || {
+            self.instance.set_integer(vrs, &self.integers)
+        });
         self.check("fmi2SetInteger", t, r)
     }
 
     #[inline]
     fn set_boolean(&mut self, vrs: &[u32], values: &[i32], t: f64) -> Result<()> {
-        let r = self.instance.set_boolean(vrs, values);
+        let r = crash::during(&self.name, "fmi2SetBoolean", t, || {
+            self.instance.set_boolean(vrs, values)
+        });
         self.check("fmi2SetBoolean", t, r)
     }
 
     fn set_string(&mut self, vrs: &[u32], values: &[String], t: f64) -> Result<()> {
-        let r = self.instance.set_string(vrs, values)?;
+        let r = crash::during(&self.name, "fmi2SetString", t, || {
+            self.instance.set_string(vrs, values)
+        })?;
         self.check("fmi2SetString", t, r)
     }
 
     fn setup(&mut self, tolerance: Option<f64>, t0: f64, stop: f64) -> Result<()> {
-        let r = self.instance.setup_experiment(tolerance, t0, stop);
+        let r = crash::during(&self.name, "fmi2SetupExperiment", t0, || {
+            self.instance.setup_experiment(tolerance, t0, stop)
+        });
         self.check("fmi2SetupExperiment", t0, r)
     }
 
     fn enter_initialization(&mut self, t0: f64) -> Result<()> {
-        let r = self.instance.enter_initialization_mode();
+        let r = crash::during(&self.name, "fmi2EnterInitializationMode", t0, || {
+            self.instance.enter_initialization_mode()
+        });
         self.check("fmi2EnterInitializationMode", t0, r)
     }
 
     fn exit_initialization(&mut self, t0: f64) -> Result<()> {
-        let r = self.instance.exit_initialization_mode();
+        let r = crash::during(&self.name, "fmi2ExitInitializationMode", t0, || {
+            self.instance.exit_initialization_mode()
+        });
         self.check("fmi2ExitInitializationMode", t0, r)
     }
 
     fn reset(&mut self) -> Result<()> {
-        let r = self.instance.reset();
+        let r = crash::during(&self.name, "fmi2Reset", 0.0, || self.instance.reset());
         self.check("fmi2Reset", 0.0, r)?;
         self.instance.log().clear();
         Ok(())
     }
 
     fn terminate(&mut self, t: f64) -> Result<()> {
-        let r = self.instance.terminate();
+        let r = crash::during(&self.name, "fmi2Terminate", t, || self.instance.terminate());
         self.check("fmi2Terminate", t, r)
     }
 }
@@ -169,35 +193,45 @@ impl ModelExchangeCalls for Fmu2 {
 
     #[inline]
     fn set_time(&mut self, t: f64) -> Result<()> {
-        let r = self.instance.set_time(t);
+        let r = crash::during(&self.name, "fmi2SetTime", t, || self.instance.set_time(t));
         self.check("fmi2SetTime", t, r)
     }
 
     #[inline]
     fn set_continuous_states(&mut self, x: &[f64], t: f64) -> Result<()> {
-        let r = self.instance.set_continuous_states(x);
+        let r = crash::during(&self.name, "fmi2SetContinuousStates", t, || {
+            self.instance.set_continuous_states(x)
+        });
         self.check("fmi2SetContinuousStates", t, r)
     }
 
     fn get_continuous_states(&mut self, x: &mut [f64], t: f64) -> Result<()> {
-        let r = self.instance.get_continuous_states(x);
+        let r = crash::during(&self.name, "fmi2GetContinuousStates", t, || {
+            self.instance.get_continuous_states(x)
+        });
         self.check("fmi2GetContinuousStates", t, r)
     }
 
     #[inline]
     fn get_derivatives(&mut self, dx: &mut [f64], t: f64) -> Result<()> {
-        let r = self.instance.get_derivatives(dx);
+        let r = crash::during(&self.name, "fmi2GetDerivatives", t, || {
+            self.instance.get_derivatives(dx)
+        });
         self.check("fmi2GetDerivatives", t, r)
     }
 
     #[inline]
     fn get_event_indicators(&mut self, z: &mut [f64], t: f64) -> Result<()> {
-        let r = self.instance.get_event_indicators(z);
+        let r = crash::during(&self.name, "fmi2GetEventIndicators", t, || {
+            self.instance.get_event_indicators(z)
+        });
         self.check("fmi2GetEventIndicators", t, r)
     }
 
     fn get_nominals(&mut self, x: &mut [f64], t: f64) -> Result<()> {
-        let r = self.instance.get_nominals(x);
+        let r = crash::during(&self.name, "fmi2GetNominalsOfContinuousStates", t, || {
+            self.instance.get_nominals(x)
+        });
         self.check("fmi2GetNominalsOfContinuousStates", t, r)
     }
 
@@ -213,10 +247,10 @@ impl ModelExchangeCalls for Fmu2 {
         sensitivity: &mut [f64],
         t: f64,
     ) -> Result<()> {
-        match self
-            .instance
-            .directional_derivative(unknowns, knowns, seed, sensitivity)
-        {
+        match crash::during(&self.name, "fmi2GetDirectionalDerivative", t, || {
+            self.instance
+                .directional_derivative(unknowns, knowns, seed, sensitivity)
+        }) {
             Some(r) => self.check("fmi2GetDirectionalDerivative", t, r),
             None => anyhow::bail!(
                 "{} ({}): internal: fmi2GetDirectionalDerivative called on a binary without it",
@@ -227,12 +261,16 @@ impl ModelExchangeCalls for Fmu2 {
     }
 
     fn enter_event_mode(&mut self, t: f64) -> Result<()> {
-        let r = self.instance.enter_event_mode();
+        let r = crash::during(&self.name, "fmi2EnterEventMode", t, || {
+            self.instance.enter_event_mode()
+        });
         self.check("fmi2EnterEventMode", t, r)
     }
 
     fn update_discrete_states(&mut self, t: f64) -> Result<DiscreteStates> {
-        let (r, info) = self.instance.new_discrete_states();
+        let (r, info) = crash::during(&self.name, "fmi2NewDiscreteStates", t, || {
+            self.instance.new_discrete_states()
+        });
         self.check("fmi2NewDiscreteStates", t, r)?;
         Ok(DiscreteStates {
             again: info.again,
@@ -243,14 +281,48 @@ impl ModelExchangeCalls for Fmu2 {
     }
 
     fn enter_continuous_time_mode(&mut self, t: f64) -> Result<()> {
-        let r = self.instance.enter_continuous_time_mode();
+        let r = crash::during(&self.name, "fmi2EnterContinuousTimeMode", t, || {
+            self.instance.enter_continuous_time_mode()
+        });
         self.check("fmi2EnterContinuousTimeMode", t, r)
     }
 
     fn completed_integrator_step(&mut self, t: f64) -> Result<(bool, bool)> {
-        let (r, event, terminate) = self.instance.completed_integrator_step();
+        let (r, event, terminate) =
+            crash::during(&self.name, "fmi2CompletedIntegratorStep", t, || {
+                self.instance.completed_integrator_step()
+            });
         self.check("fmi2CompletedIntegratorStep", t, r)?;
         Ok((event, terminate))
+    }
+}
+
+impl CoSimulation2Calls for Fmu2 {
+    #[inline]
+    fn do_step(&mut self, t: f64, h: f64) -> Result<()> {
+        match crash::during(&self.name, "fmi2DoStep", t, || self.instance.do_step(t, h)) {
+            Status::Ok => Ok(()),
+            other => self.step_not_ok(t, other),
+        }
+    }
+}
+
+impl Fmu2 {
+    /// Out of line, so that the step above saves no registers for what seldom happens.
+    #[cold]
+    #[inline(never)]
+    fn step_not_ok(&mut self, t: f64, r: Status) -> Result<()> {
+        // fmi2Discard with fmi2Terminated set: the FMU ends the simulation (FMI 2.0, 4.2.3).
+        if r == Status::Discard
+            && let Some((true, last)) = self.instance.terminated()
+        {
+            return Err(anyhow::Error::new(Terminated {
+                instance: self.name.clone(),
+                time: last.unwrap_or(t),
+                how: "fmi2Discard from fmi2DoStep, then fmi2Terminated",
+            }));
+        }
+        self.check("fmi2DoStep", t, r)
     }
 }
 
@@ -262,14 +334,10 @@ pub(super) fn open(
     md: &ModelDescription,
     logging: bool,
 ) -> Result<Fmu2> {
-    let instance = Instance::instantiate(
-        library,
-        md.interface,
-        name,
-        &md.guid,
-        &dir.path().join("resources"),
-        logging,
-    )
+    let resources = dir.path().join("resources");
+    let instance = crash::during(name, "fmi2Instantiate", f64::NAN, || {
+        Instance::instantiate(library, md.interface, name, &md.guid, &resources, logging)
+    })
     .map_err(|e| anyhow!("component {name} ({}): {e:#}", md.model_identifier))?;
     Ok(Fmu2 {
         name: name.to_string(),

@@ -4,9 +4,13 @@
 //! Enumeration (Int64 in the C API), range-checked on the way in (and UInt64 on the way out: the
 //! bus's integers are 64-bit signed).
 
+use super::crash;
 use super::errors::call_failed;
-use super::fmu_calls::{DiscreteStates, FmuCalls, Interval, ModelExchangeCalls, narrow, widen};
-use crate::fmi3::{Instance, Qualifier, Status, Use};
+use super::fmu_calls::{
+    CoSimulation3Calls, DiscreteStates, FmuCalls, Interval, ModelExchangeCalls, ScheduledCalls,
+    StepReport, narrow, widen,
+};
+use crate::fmi3::{Instance, Qualifier, Status, StepOutcome, Use};
 use crate::system::model_description::{
     ArrayElement, Causality, Fmi3Type, Interface, ModelDescription, VarType,
 };
@@ -83,8 +87,10 @@ impl Fmu3 {
                 .iter()
                 .any(|v| v.causality == Causality::StructuralParameter),
         };
-        let instance = Instance::instantiate(library, how, name, &md.guid, &resources, logging)
-            .map_err(|e| anyhow!("component {name} ({}): {e:#}", md.model_identifier))?;
+        let instance = crash::during(name, "fmi3Instantiate", f64::NAN, || {
+            Instance::instantiate(library, how, name, &md.guid, &resources, logging)
+        })
+        .map_err(|e| anyhow!("component {name} ({}): {e:#}", md.model_identifier))?;
         let types: HashMap<u32, Fmi3Type> = md
             .variables
             .iter()
@@ -185,15 +191,6 @@ impl Fmu3 {
         })
     }
 
-    #[inline]
-    /// Scheduled Execution: the model partition of input clock `clock`, run at `t`; whether the
-    /// FMU called `clockUpdate` meanwhile.
-    pub(super) fn activate_model_partition(&mut self, clock: u32, t: f64) -> Result<bool> {
-        let r = self.instance.activate_model_partition(clock, t);
-        self.check("fmi3ActivateModelPartition", t, r)?;
-        Ok(self.instance.take_clock_update())
-    }
-
     pub(super) fn check(&self, function: &str, time: f64, status: Status) -> Result<()> {
         match status {
             Status::Ok => Ok(()),
@@ -233,12 +230,16 @@ impl Fmu3 {
     fn read_reals(&mut self, vr: u32, ty: Fmi3Type, len: usize, t: f64) -> Result<Vec<f64>> {
         if ty == Fmi3Type::Float32 {
             let mut v = vec![0f32; len];
-            let r = self.instance.get_float32(&[vr], &mut v);
+            let r = crash::during(&self.name, "fmi3GetFloat32", t, || {
+                self.instance.get_float32(&[vr], &mut v)
+            });
             self.check("fmi3GetFloat32", t, r)?;
             return Ok(v.into_iter().map(f64::from).collect());
         }
         let mut v = vec![0.0; len];
-        let r = self.instance.get_float64(&[vr], &mut v);
+        let r = crash::during(&self.name, "fmi3GetFloat64", t, || {
+            self.instance.get_float64(&[vr], &mut v)
+        });
         self.check("fmi3GetFloat64", t, r)?;
         Ok(v)
     }
@@ -247,10 +248,14 @@ impl Fmu3 {
         if ty == Fmi3Type::Float32 {
             // Float32 inputs take the nearest single-precision value, as any FMI 3.0 master.
             let v: Vec<f32> = values.iter().map(|x| *x as f32).collect();
-            let r = self.instance.set_float32(&[vr], &v);
+            let r = crash::during(&self.name, "fmi3SetFloat32", t, || {
+                self.instance.set_float32(&[vr], &v)
+            });
             return self.check("fmi3SetFloat32", t, r);
         }
-        let r = self.instance.set_float64(&[vr], values);
+        let r = crash::during(&self.name, "fmi3SetFloat64", t, || {
+            self.instance.set_float64(&[vr], values)
+        });
         self.check("fmi3SetFloat64", t, r)
     }
 
@@ -274,7 +279,9 @@ impl Fmu3 {
             Fmi3Type::Int64 | Fmi3Type::Enumeration => read!(get_int64, "fmi3GetInt64", 0i64),
             Fmi3Type::UInt64 => {
                 let mut v = vec![0u64; len];
-                let r = self.instance.get_uint64(&[vr], &mut v);
+                let r = crash::during(&self.name, "fmi3GetUInt64", t, || {
+                    self.instance.get_uint64(&[vr], &mut v)
+                });
                 self.check("fmi3GetUInt64", t, r)?;
                 v.into_iter()
                     .map(|x| {
@@ -290,7 +297,9 @@ impl Fmu3 {
             }
             Fmi3Type::Boolean => {
                 let mut v = vec![0u8; len];
-                let r = self.instance.get_boolean(&[vr], &mut v);
+                let r = crash::during(&self.name, "fmi3GetBoolean", t, || {
+                    self.instance.get_boolean(&[vr], &mut v)
+                });
                 self.check("fmi3GetBoolean", t, r)?;
                 v.into_iter().map(|b| i64::from(b != 0)).collect()
             }
@@ -328,7 +337,9 @@ impl Fmu3 {
             Fmi3Type::UInt64 => write!(set_uint64, "fmi3SetUInt64", u64),
             Fmi3Type::Boolean => {
                 let v: Vec<bool> = values.iter().map(|x| *x != 0).collect();
-                let r = self.instance.set_boolean(&[vr], &v);
+                let r = crash::during(&self.name, "fmi3SetBoolean", t, || {
+                    self.instance.set_boolean(&[vr], &v)
+                });
                 self.check("fmi3SetBoolean", t, r)
             }
             other => bail!("internal: {} set as an Integer", other.name()),
@@ -385,12 +396,16 @@ impl Fmu3 {
     fn read_texts(&mut self, vr: u32, ty: Fmi3Type, len: usize, t: f64) -> Result<Vec<String>> {
         if ty == Fmi3Type::Binary {
             let mut bytes = vec![Vec::new(); len];
-            let r = self.instance.get_binary(&[vr], &mut bytes);
+            let r = crash::during(&self.name, "fmi3GetBinary", t, || {
+                self.instance.get_binary(&[vr], &mut bytes)
+            });
             self.check("fmi3GetBinary", t, r)?;
             return Ok(bytes.iter().map(|b| hex(b)).collect());
         }
         let mut texts = vec![String::new(); len];
-        let r = self.instance.get_string(&[vr], &mut texts);
+        let r = crash::during(&self.name, "fmi3GetString", t, || {
+            self.instance.get_string(&[vr], &mut texts)
+        });
         self.check("fmi3GetString", t, r)?;
         Ok(texts)
     }
@@ -408,10 +423,14 @@ impl Fmu3 {
                     })
                 })
                 .collect::<Result<Vec<_>>>()?;
-            let r = self.instance.set_binary(&[vr], &bytes);
+            let r = crash::during(&self.name, "fmi3SetBinary", t, || {
+                self.instance.set_binary(&[vr], &bytes)
+            });
             return self.check("fmi3SetBinary", t, r);
         }
-        let r = self.instance.set_string(&[vr], values)?;
+        let r = crash::during(&self.name, "fmi3SetString", t, || {
+            self.instance.set_string(&[vr], values)
+        })?;
         self.check("fmi3SetString", t, r)
     }
 
@@ -439,11 +458,70 @@ impl Fmu3 {
         self.shadow_text.insert(fmu_vr, array);
         result
     }
+}
 
-    /// Co-Simulation in Event Mode: back to stepping.
-    pub(super) fn enter_step_mode(&mut self, t: f64) -> Result<()> {
-        let r = self.instance.enter_step_mode();
+impl ScheduledCalls for Fmu3 {
+    fn activate_model_partition(&mut self, clock: u32, t: f64) -> Result<bool> {
+        let r = crash::during(&self.name, "fmi3ActivateModelPartition", t, || {
+            self.instance.activate_model_partition(clock, t)
+        });
+        self.check("fmi3ActivateModelPartition", t, r)?;
+        Ok(self.instance.take_clock_update())
+    }
+}
+
+/// `fmi3DoStep`'s flags, its status checked.
+fn report(fmu: &Fmu3, t: f64, outcome: StepOutcome) -> Result<StepReport> {
+    fmu.check("fmi3DoStep", t, outcome.status)?;
+    Ok(StepReport {
+        event_handling_needed: outcome.event_handling_needed,
+        terminate: outcome.terminate,
+        early_return: outcome.early_return,
+        last_successful_time: outcome.last_successful_time,
+    })
+}
+
+impl CoSimulation3Calls for Fmu3 {
+    #[inline]
+    fn do_step(&mut self, t: f64, h: f64) -> Result<StepReport> {
+        let outcome = crash::during(&self.name, "fmi3DoStep", t, || self.instance.do_step(t, h));
+        report(self, t, outcome)
+    }
+
+    fn enter_step_mode(&mut self, t: f64) -> Result<()> {
+        let r = crash::during(&self.name, "fmi3EnterStepMode", t, || {
+            self.instance.enter_step_mode()
+        });
         self.check("fmi3EnterStepMode", t, r)
+    }
+
+    fn has_fmu_state(&self) -> bool {
+        self.instance.has_fmu_state()
+    }
+
+    fn try_step(&mut self, t: f64, h: f64) -> Result<StepReport> {
+        let (got, state) = crash::during(&self.name, "fmi3GetFMUState", t, || {
+            self.instance.get_fmu_state()
+        });
+        self.check("fmi3GetFMUState", t, got)?;
+        let Some(state) = state else {
+            anyhow::bail!(
+                "{} ({}): fmi3GetFMUState at t = {t} gave no state",
+                self.name,
+                self.model_identifier
+            );
+        };
+        let outcome = crash::during(&self.name, "fmi3DoStep", t, || self.instance.do_step(t, h));
+        let set = crash::during(&self.name, "fmi3SetFMUState", t, || {
+            self.instance.set_fmu_state(&state)
+        });
+        let freed = crash::during(&self.name, "fmi3FreeFMUState", t, || {
+            self.instance.free_fmu_state(state)
+        });
+        let stepped = report(self, t, outcome)?;
+        self.check("fmi3SetFMUState", t, set)?;
+        self.check("fmi3FreeFMUState", t, freed)?;
+        Ok(stepped)
     }
 }
 
@@ -459,7 +537,9 @@ impl FmuCalls for Fmu3 {
     #[inline]
     fn get_real(&mut self, vrs: &[u32], out: &mut [f64], t: f64) -> Result<()> {
         if self.reals_are_float64 {
-            let r = self.instance.get_float64(vrs, out);
+            let r = crash::during(&self.name, "fmi3GetFloat64", t, || {
+                self.instance.get_float64(vrs, out)
+            });
             return self.check("fmi3GetFloat64", t, r);
         }
         for (vr, o) in vrs.iter().zip(out) {
@@ -471,7 +551,9 @@ impl FmuCalls for Fmu3 {
     fn get_integer(&mut self, vrs: &[u32], out: &mut [i64], t: f64) -> Result<()> {
         if self.integers_are_int32 {
             self.int32s.resize(vrs.len(), 0);
-            let r = self.instance.get_int32(vrs, &mut self.int32s[..vrs.len()]);
+            let r = crash::during(&self.name, "fmi3GetInt32", t, || {
+                self.instance.get_int32(vrs, &mut self.int32s[..vrs.len()])
+            });
             self.check("fmi3GetInt32", t, r)?;
             widen(&self.int32s, out);
             return Ok(());
@@ -490,7 +572,9 @@ impl FmuCalls for Fmu3 {
             return Ok(());
         }
         let mut bytes = vec![0u8; vrs.len()];
-        let r = self.instance.get_boolean(vrs, &mut bytes);
+        let r = crash::during(&self.name, "fmi3GetBoolean", t, || {
+            self.instance.get_boolean(vrs, &mut bytes)
+        });
         self.check("fmi3GetBoolean", t, r)?;
         for (o, b) in out.iter_mut().zip(bytes) {
             *o = i32::from(b != 0);
@@ -500,7 +584,9 @@ impl FmuCalls for Fmu3 {
 
     fn get_string(&mut self, vrs: &[u32], out: &mut [String], t: f64) -> Result<()> {
         if !self.texts_one_by_one {
-            let r = self.instance.get_string(vrs, out);
+            let r = crash::during(&self.name, "fmi3GetString", t, || {
+                self.instance.get_string(vrs, out)
+            });
             return self.check("fmi3GetString", t, r);
         }
         for (vr, o) in vrs.iter().zip(out) {
@@ -512,7 +598,9 @@ impl FmuCalls for Fmu3 {
     #[inline]
     fn set_real(&mut self, vrs: &[u32], values: &[f64], t: f64) -> Result<()> {
         if self.reals_are_float64 {
-            let r = self.instance.set_float64(vrs, values);
+            let r = crash::during(&self.name, "fmi3SetFloat64", t, || {
+                self.instance.set_float64(vrs, values)
+            });
             return self.check("fmi3SetFloat64", t, r);
         }
         for (vr, v) in vrs.iter().zip(values) {
@@ -524,7 +612,9 @@ impl FmuCalls for Fmu3 {
     fn set_integer(&mut self, vrs: &[u32], values: &[i64], t: f64) -> Result<()> {
         // A value out of Int32's range goes one by one below, to be refused by name.
         if self.integers_are_int32 && narrow(values, &mut self.int32s).is_ok() {
-            let r = self.instance.set_int32(vrs, &self.int32s);
+            let r = crash::during(&self.name, "fmi3SetInt32", t, || {
+                self.instance.set_int32(vrs, &self.int32s)
+            });
             return self.check("fmi3SetInt32", t, r);
         }
         for (vr, v) in vrs.iter().zip(values) {
@@ -541,13 +631,17 @@ impl FmuCalls for Fmu3 {
             return Ok(());
         }
         let flags: Vec<bool> = values.iter().map(|v| *v != 0).collect();
-        let r = self.instance.set_boolean(vrs, &flags);
+        let r = crash::during(&self.name, "fmi3SetBoolean", t, || {
+            self.instance.set_boolean(vrs, &flags)
+        });
         self.check("fmi3SetBoolean", t, r)
     }
 
     fn set_string(&mut self, vrs: &[u32], values: &[String], t: f64) -> Result<()> {
         if !self.texts_one_by_one {
-            let r = self.instance.set_string(vrs, values)?;
+            let r = crash::during(&self.name, "fmi3SetString", t, || {
+                self.instance.set_string(vrs, values)
+            })?;
             return self.check("fmi3SetString", t, r);
         }
         for (vr, v) in vrs.iter().zip(values) {
@@ -564,34 +658,42 @@ impl FmuCalls for Fmu3 {
     fn enter_initialization(&mut self, t0: f64) -> Result<()> {
         let (tolerance, stop) = self.experiment;
         let stop = stop.is_finite().then_some(stop);
-        let r = self.instance.enter_initialization_mode(tolerance, t0, stop);
+        let r = crash::during(&self.name, "fmi3EnterInitializationMode", t0, || {
+            self.instance.enter_initialization_mode(tolerance, t0, stop)
+        });
         self.check("fmi3EnterInitializationMode", t0, r)
     }
 
     fn exit_initialization(&mut self, t0: f64) -> Result<()> {
-        let r = self.instance.exit_initialization_mode();
+        let r = crash::during(&self.name, "fmi3ExitInitializationMode", t0, || {
+            self.instance.exit_initialization_mode()
+        });
         self.check("fmi3ExitInitializationMode", t0, r)
     }
 
     fn configuration_mode(&mut self, entering: bool, t0: f64) -> Result<()> {
         if entering {
-            let r = self.instance.enter_configuration_mode();
+            let r = crash::during(&self.name, "fmi3EnterConfigurationMode", t0, || {
+                self.instance.enter_configuration_mode()
+            });
             self.check("fmi3EnterConfigurationMode", t0, r)
         } else {
-            let r = self.instance.exit_configuration_mode();
+            let r = crash::during(&self.name, "fmi3ExitConfigurationMode", t0, || {
+                self.instance.exit_configuration_mode()
+            });
             self.check("fmi3ExitConfigurationMode", t0, r)
         }
     }
 
     fn reset(&mut self) -> Result<()> {
-        let r = self.instance.reset();
+        let r = crash::during(&self.name, "fmi3Reset", 0.0, || self.instance.reset());
         self.check("fmi3Reset", 0.0, r)?;
         self.instance.log().clear();
         Ok(())
     }
 
     fn terminate(&mut self, t: f64) -> Result<()> {
-        let r = self.instance.terminate();
+        let r = crash::during(&self.name, "fmi3Terminate", t, || self.instance.terminate());
         self.check("fmi3Terminate", t, r)
     }
 }
@@ -605,42 +707,54 @@ impl ModelExchangeCalls for Fmu3 {
         "terminateSimulation from fmi3CompletedIntegratorStep";
 
     fn sizes(&mut self, _declared: (usize, usize), t: f64) -> Result<(usize, usize)> {
-        let (r, nx, nz) = self.instance.sizes();
+        let (r, nx, nz) = crash::during(&self.name, "fmi3GetNumberOfContinuousStates", t, || {
+            self.instance.sizes()
+        });
         self.check("fmi3GetNumberOfContinuousStates/EventIndicators", t, r)?;
         Ok((nx, nz))
     }
 
     #[inline]
     fn set_time(&mut self, t: f64) -> Result<()> {
-        let r = self.instance.set_time(t);
+        let r = crash::during(&self.name, "fmi3SetTime", t, || self.instance.set_time(t));
         self.check("fmi3SetTime", t, r)
     }
 
     #[inline]
     fn set_continuous_states(&mut self, x: &[f64], t: f64) -> Result<()> {
-        let r = self.instance.set_continuous_states(x);
+        let r = crash::during(&self.name, "fmi3SetContinuousStates", t, || {
+            self.instance.set_continuous_states(x)
+        });
         self.check("fmi3SetContinuousStates", t, r)
     }
 
     fn get_continuous_states(&mut self, x: &mut [f64], t: f64) -> Result<()> {
-        let r = self.instance.get_continuous_states(x);
+        let r = crash::during(&self.name, "fmi3GetContinuousStates", t, || {
+            self.instance.get_continuous_states(x)
+        });
         self.check("fmi3GetContinuousStates", t, r)
     }
 
     #[inline]
     fn get_derivatives(&mut self, dx: &mut [f64], t: f64) -> Result<()> {
-        let r = self.instance.get_derivatives(dx);
+        let r = crash::during(&self.name, "fmi3GetContinuousStateDerivatives", t, || {
+            self.instance.get_derivatives(dx)
+        });
         self.check("fmi3GetContinuousStateDerivatives", t, r)
     }
 
     #[inline]
     fn get_event_indicators(&mut self, z: &mut [f64], t: f64) -> Result<()> {
-        let r = self.instance.get_event_indicators(z);
+        let r = crash::during(&self.name, "fmi3GetEventIndicators", t, || {
+            self.instance.get_event_indicators(z)
+        });
         self.check("fmi3GetEventIndicators", t, r)
     }
 
     fn get_nominals(&mut self, x: &mut [f64], t: f64) -> Result<()> {
-        let r = self.instance.get_nominals(x);
+        let r = crash::during(&self.name, "fmi3GetNominalsOfContinuousStates", t, || {
+            self.instance.get_nominals(x)
+        });
         self.check("fmi3GetNominalsOfContinuousStates", t, r)
     }
 
@@ -656,10 +770,10 @@ impl ModelExchangeCalls for Fmu3 {
         sensitivity: &mut [f64],
         t: f64,
     ) -> Result<()> {
-        match self
-            .instance
-            .directional_derivative(unknowns, knowns, seed, sensitivity)
-        {
+        match crash::during(&self.name, "fmi3GetDirectionalDerivative", t, || {
+            self.instance
+                .directional_derivative(unknowns, knowns, seed, sensitivity)
+        }) {
             Some(r) => self.check("fmi3GetDirectionalDerivative", t, r),
             None => anyhow::bail!(
                 "{} ({}): internal: fmi3GetDirectionalDerivative called on a binary without it",
@@ -670,12 +784,16 @@ impl ModelExchangeCalls for Fmu3 {
     }
 
     fn enter_event_mode(&mut self, t: f64) -> Result<()> {
-        let r = self.instance.enter_event_mode();
+        let r = crash::during(&self.name, "fmi3EnterEventMode", t, || {
+            self.instance.enter_event_mode()
+        });
         self.check("fmi3EnterEventMode", t, r)
     }
 
     fn update_discrete_states(&mut self, t: f64) -> Result<DiscreteStates> {
-        let (r, info) = self.instance.update_discrete_states();
+        let (r, info) = crash::during(&self.name, "fmi3UpdateDiscreteStates", t, || {
+            self.instance.update_discrete_states()
+        });
         self.check("fmi3UpdateDiscreteStates", t, r)?;
         Ok(DiscreteStates {
             again: info.again,
@@ -686,28 +804,40 @@ impl ModelExchangeCalls for Fmu3 {
     }
 
     fn enter_continuous_time_mode(&mut self, t: f64) -> Result<()> {
-        let r = self.instance.enter_continuous_time_mode();
+        let r = crash::during(&self.name, "fmi3EnterContinuousTimeMode", t, || {
+            self.instance.enter_continuous_time_mode()
+        });
         self.check("fmi3EnterContinuousTimeMode", t, r)
     }
 
     fn completed_integrator_step(&mut self, t: f64) -> Result<(bool, bool)> {
-        let (r, event, terminate) = self.instance.completed_integrator_step();
+        let (r, event, terminate) =
+            crash::during(&self.name, "fmi3CompletedIntegratorStep", t, || {
+                self.instance.completed_integrator_step()
+            });
         self.check("fmi3CompletedIntegratorStep", t, r)?;
         Ok((event, terminate))
     }
 
     fn activate_clocks(&mut self, vrs: &[u32], t: f64) -> Result<()> {
-        let r = self.instance.set_clocks(vrs, &vec![true; vrs.len()]);
+        let r = crash::during(&self.name, "fmi3SetClock", t, || {
+            self.instance.set_clocks(vrs, &vec![true; vrs.len()])
+        });
         self.check("fmi3SetClock", t, r)
     }
 
     fn ticking_output_clocks(&mut self, vrs: &[u32], active: &mut [bool], t: f64) -> Result<()> {
-        let r = self.instance.get_clocks(vrs, active);
+        let r = crash::during(&self.name, "fmi3GetClock", t, || {
+            self.instance.get_clocks(vrs, active)
+        });
         self.check("fmi3GetClock", t, r)
     }
 
     fn clock_interval(&mut self, vr: u32, t: f64) -> Result<Interval> {
-        let (r, interval, qualifier) = self.instance.interval(vr);
+        let (r, interval, qualifier) =
+            crash::during(&self.name, "fmi3GetIntervalDecimal", t, || {
+                self.instance.interval(vr)
+            });
         self.check("fmi3GetIntervalDecimal", t, r)?;
         // Zero is a countdown clock ticking now; a periodic one is checked where it is scheduled.
         let valid = interval >= 0.0 && interval.is_finite();
@@ -724,7 +854,9 @@ impl ModelExchangeCalls for Fmu3 {
     }
 
     fn clock_shift(&mut self, vr: u32, t: f64) -> Result<f64> {
-        let (r, shift) = self.instance.shift(vr);
+        let (r, shift) = crash::during(&self.name, "fmi3GetShiftDecimal", t, || {
+            self.instance.shift(vr)
+        });
         self.check("fmi3GetShiftDecimal", t, r)?;
         Ok(shift)
     }

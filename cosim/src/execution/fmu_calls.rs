@@ -121,6 +121,42 @@ pub(super) trait ModelExchangeCalls: FmuCalls {
     }
 }
 
+/// FMI 2.0 Co-Simulation's step.
+pub(super) trait CoSimulation2Calls: FmuCalls {
+    /// `fmi2DoStep` from `t` of `h`; an FMU that ends the simulation (fmi2Discard, then
+    /// fmi2Terminated) returns a [`Terminated`] error.
+    fn do_step(&mut self, t: f64, h: f64) -> Result<()>;
+}
+
+/// What `fmi3DoStep` reports besides its status (checked: the step did not fail).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct StepReport {
+    pub event_handling_needed: bool,
+    pub terminate: bool,
+    pub early_return: bool,
+    pub last_successful_time: f64,
+}
+
+/// FMI 3.0 Co-Simulation's calls besides the events and clocks it shares with Model Exchange.
+pub(super) trait CoSimulation3Calls: ModelExchangeCalls {
+    /// `fmi3DoStep` from `t` of `h`, its status checked.
+    fn do_step(&mut self, t: f64, h: f64) -> Result<StepReport>;
+    /// Co-Simulation in Event Mode: back to stepping (`fmi3EnterStepMode`).
+    fn enter_step_mode(&mut self, t: f64) -> Result<()>;
+    /// Whether the FMU exports the FMU state functions (a step can then be tried and undone).
+    fn has_fmu_state(&self) -> bool;
+    /// `fmi3DoStep` from `t` of `h` tried from a saved FMU state and undone
+    /// (`fmi3GetFMUState`, `fmi3DoStep`, `fmi3SetFMUState`, `fmi3FreeFMUState`).
+    fn try_step(&mut self, t: f64, h: f64) -> Result<StepReport>;
+}
+
+/// FMI 3.0 Scheduled Execution's call.
+pub(super) trait ScheduledCalls: ModelExchangeCalls {
+    /// The model partition of input clock `clock`, run at `t`; whether the FMU called
+    /// `clockUpdate` meanwhile.
+    fn activate_model_partition(&mut self, clock: u32, t: f64) -> Result<bool>;
+}
+
 /// 32-bit integers an FMU gave, widened into the bus's 64-bit ones.
 #[inline]
 pub(super) fn widen(from: &[i32], out: &mut [i64]) {

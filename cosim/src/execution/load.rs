@@ -3,6 +3,9 @@
 
 use super::cosimulation2::CoSimulation2;
 use super::cosimulation3::CoSimulation3;
+use super::fmu_calls::{
+    CoSimulation2Calls, CoSimulation3Calls, ModelExchangeCalls, ScheduledCalls,
+};
 use super::fmu2;
 use super::fmu3::Fmu3;
 use super::model_exchange::ModelExchange;
@@ -15,19 +18,31 @@ use anyhow::{Context, Result, bail};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
+/// An FMU unpacked and described as a run drives it: its model description read at the sizes
+/// its structural parameters are given, narrowed to the interface asked for, and whether an FMI
+/// 3.0 Co-Simulation FMU runs in Event Mode. The same for an FMU in this process and in a worker.
+pub(super) struct Described {
+    pub(super) md: ModelDescription,
+    pub(super) event_mode: bool,
+    pub(super) library: PathBuf,
+    /// The unpacked FMU (its binary and resources), alive as long as the instance.
+    pub(super) dir: tempfile::TempDir,
+    /// The values of the structural parameters that size its arrays.
+    pub(super) sizes: HashMap<String, u64>,
+}
+
 /// Component `name` from `fmu`, through the interface `choice` asks for (`any`: Co-Simulation
 /// where the FMU has it, the FMU's own solver, as FMPy and OMSimulator choose). An FMI 3.0
 /// Co-Simulation FMU with Event Mode runs in it where it has clocks (they need it) or where
 /// `wants_event_mode` asks for it. FMI 3.0 arrays are sized by the structural parameters `sizes`
 /// gives values (from the description as written), the others by their start values.
-pub(super) fn load(
+pub(super) fn describe(
     name: &str,
     fmu: &Path,
     choice: Choice,
-    logging: bool,
     wants_event_mode: bool,
     sizes: &dyn Fn(&ModelDescription) -> Result<HashMap<String, u64>>,
-) -> Result<(ModelDescription, Box<dyn Slave>)> {
+) -> Result<Described> {
     if !fmu.exists() {
         bail!(
             "component {name}: FMU file {} does not exist",
@@ -90,31 +105,84 @@ pub(super) fn load(
             md.model_identifier
         );
     }
-    let slave: Box<dyn Slave> = match (md.fmi_version, md.interface) {
-        (FmiVersion::V2, Interface::CoSimulation) => Box::new(CoSimulation2::new(fmu2::open(
-            name, &library, dir, &md, logging,
-        )?)),
-        (FmiVersion::V2, Interface::ModelExchange) => {
-            let fmu = fmu2::open(name, &library, dir, &md, logging)?;
-            Box::new(ModelExchange::new(fmu, &md))
-        }
-        (FmiVersion::V3, Interface::CoSimulation) => {
-            let fmu = Fmu3::open(name, &library, dir, &md, logging, event_mode)?;
-            Box::new(CoSimulation3::new(fmu, &md, event_mode))
-        }
-        (FmiVersion::V3, Interface::ModelExchange) => {
-            let fmu = Fmu3::open(name, &library, dir, &md, logging, false)?;
-            Box::new(ModelExchange::new(fmu, &md))
-        }
-        (FmiVersion::V3, Interface::ScheduledExecution) => {
-            let fmu = Fmu3::open(name, &library, dir, &md, logging, false)?;
-            Box::new(ScheduledExecution::new(fmu, &md))
-        }
-        (FmiVersion::V2, Interface::ScheduledExecution) => {
-            bail!("component {name}: FMI 2.0 has no Scheduled Execution")
-        }
+    Ok(Described {
+        md,
+        event_mode,
+        library,
+        dir,
+        sizes,
+    })
+}
+
+/// Component `name` from `fmu` in this process (see [`describe`]): its model description and the
+/// implementation of [`Slave`] for its interface, instantiated.
+pub(super) fn load(
+    name: &str,
+    fmu: &Path,
+    choice: Choice,
+    logging: bool,
+    wants_event_mode: bool,
+    sizes: &dyn Fn(&ModelDescription) -> Result<HashMap<String, u64>>,
+) -> Result<(ModelDescription, Box<dyn Slave>)> {
+    let d = describe(name, fmu, choice, wants_event_mode, sizes)?;
+    let slave = match open(name, d.library, d.dir, &d.md, logging, d.event_mode)? {
+        Opened::V2(fmu) => slave_of_v2(*fmu, &d.md),
+        Opened::V3(fmu) => slave_of_v3(*fmu, &d.md, d.event_mode),
     };
-    Ok((md, slave))
+    Ok((d.md, slave?))
+}
+
+/// An instance of either version, in this process.
+pub(super) enum Opened {
+    V2(Box<fmu2::Fmu2>),
+    V3(Box<Fmu3>),
+}
+
+/// The FMU's binary instantiated for `md`'s interface.
+pub(super) fn open(
+    name: &str,
+    library: PathBuf,
+    dir: tempfile::TempDir,
+    md: &ModelDescription,
+    logging: bool,
+    event_mode: bool,
+) -> Result<Opened> {
+    Ok(match md.fmi_version {
+        FmiVersion::V2 => Opened::V2(Box::new(fmu2::open(name, &library, dir, md, logging)?)),
+        FmiVersion::V3 => Opened::V3(Box::new(Fmu3::open(
+            name, &library, dir, md, logging, event_mode,
+        )?)),
+    })
+}
+
+/// The slave of an FMI 2.0 instance (in this process or a worker's) for `md`'s interface.
+pub(super) fn slave_of_v2<F>(fmu: F, md: &ModelDescription) -> Result<Box<dyn Slave>>
+where
+    F: CoSimulation2Calls + ModelExchangeCalls + 'static,
+{
+    Ok(match md.interface {
+        Interface::CoSimulation => Box::new(CoSimulation2::new(fmu)),
+        Interface::ModelExchange => Box::new(ModelExchange::new(fmu, md)),
+        Interface::ScheduledExecution => {
+            bail!("FMI 2.0 has no Scheduled Execution")
+        }
+    })
+}
+
+/// The slave of an FMI 3.0 instance (in this process or a worker's) for `md`'s interface.
+pub(super) fn slave_of_v3<F>(
+    fmu: F,
+    md: &ModelDescription,
+    event_mode: bool,
+) -> Result<Box<dyn Slave>>
+where
+    F: CoSimulation3Calls + ScheduledCalls + 'static,
+{
+    Ok(match md.interface {
+        Interface::CoSimulation => Box::new(CoSimulation3::new(fmu, md, event_mode)),
+        Interface::ModelExchange => Box::new(ModelExchange::new(fmu, md)),
+        Interface::ScheduledExecution => Box::new(ScheduledExecution::new(fmu, md)),
+    })
 }
 
 /// The binary of the unpacked FMU for this platform, in the folder its FMI version names.

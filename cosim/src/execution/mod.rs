@@ -7,11 +7,13 @@ mod clocked_values;
 mod clocks;
 mod cosimulation2;
 mod cosimulation3;
+pub mod crash;
 mod errors;
 mod exchange;
 mod fmu2;
 mod fmu3;
 mod fmu_calls;
+pub mod isolated;
 mod jacobian;
 mod load;
 mod member;
@@ -674,6 +676,28 @@ impl Execution {
     /// Initialize, then step to `stop`, recording every communication point (if observed); the
     /// last point is `stop` exactly. Returns the wall time of the stepping loop alone.
     pub fn run(
+        &mut self,
+        stop: f64,
+        h: f64,
+        observer: Option<&mut dyn Observer>,
+        progress: &dyn Fn(usize, usize),
+    ) -> Result<std::time::Duration> {
+        let result = self.run_to(stop, h, observer, progress);
+        if let Err(e) = &result
+            && let Some(fault) = e.downcast_ref::<isolated::WorkerFault>()
+        {
+            // An isolated FMU's worker ended: the others end as in a normal end.
+            let t = fault.time.unwrap_or(self.start_time);
+            for m in &mut self.members {
+                if let Err(other) = m.slave.terminate(t) {
+                    log::warn!("after the fault: {other:#}");
+                }
+            }
+        }
+        result
+    }
+
+    fn run_to(
         &mut self,
         stop: f64,
         h: f64,

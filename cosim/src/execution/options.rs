@@ -2,6 +2,7 @@
 //! loop settings, interfaces, tolerances and the Model Exchange solvers.
 
 use super::exchange::LoopSettings;
+use super::isolated::Isolation;
 use super::slave::Choice;
 use super::tolerance::Tolerances;
 use crate::algorithm::Scheme;
@@ -68,6 +69,8 @@ pub struct Options {
     pub interfaces: Vec<(String, Choice)>,
     pub tolerances: Tolerances,
     pub solvers: Solvers,
+    /// Instances out of this process: in worker processes of their own, or on remote hosts.
+    pub isolation: Isolation,
     /// FMI 3.0 Co-Simulation FMUs that have Event Mode run in it, with early return: cosim
     /// handles their events where they occur. Without it only those with clocks do (they need it).
     pub event_mode: bool,
@@ -85,6 +88,7 @@ impl Default for Options {
             interfaces: Vec::new(),
             tolerances: Tolerances::default(),
             solvers: Solvers::default(),
+            isolation: Isolation::default(),
             event_mode: false,
         }
     }

@@ -10,8 +10,7 @@
 
 use super::clocked_values::clocked_values;
 use super::clocks::Clocks;
-use super::fmu_calls::{FmuCalls, delegate_phases};
-use super::fmu3::Fmu3;
+use super::fmu_calls::{ScheduledCalls, delegate_phases};
 use super::slave::{Integration, Slave};
 use crate::system::model_description::ModelDescription;
 use anyhow::{Result, bail};
@@ -20,8 +19,8 @@ use std::collections::HashMap;
 /// Partitions run at one time before the FMU counts as scheduling itself without end.
 const MAX_PARTITIONS_AT_ONCE: usize = 1000;
 
-pub(super) struct ScheduledExecution {
-    fmu: Fmu3,
+pub(super) struct ScheduledExecution<F> {
+    fmu: F,
     clocks: Option<Clocks>,
     /// Input clock -> its priority (none: after every clock that has one).
     priority: HashMap<u32, u32>,
@@ -29,8 +28,8 @@ pub(super) struct ScheduledExecution {
     due: Vec<u32>,
 }
 
-impl ScheduledExecution {
-    pub(super) fn new(fmu: Fmu3, md: &ModelDescription) -> ScheduledExecution {
+impl<F: ScheduledCalls> ScheduledExecution<F> {
+    pub(super) fn new(fmu: F, md: &ModelDescription) -> ScheduledExecution<F> {
         ScheduledExecution {
             fmu,
             clocks: Clocks::of(md),
@@ -81,7 +80,7 @@ impl ScheduledExecution {
     }
 }
 
-impl Slave for ScheduledExecution {
+impl<F: ScheduledCalls> Slave for ScheduledExecution<F> {
     delegate_phases!();
     clocked_values!(before_get run_due_partitions);
 

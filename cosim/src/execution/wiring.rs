@@ -3,6 +3,7 @@
 //! recorded variables chosen.
 
 use super::exchange::{BusRef, Link};
+use super::isolated::{self, Place};
 use super::load::load;
 use super::member::{Member, find_instance};
 use super::options::{Options, Override};
@@ -18,6 +19,26 @@ use std::collections::HashMap;
 /// refused a second.
 pub(super) fn load_members(system: &SystemStructure, options: &Options) -> Result<Vec<Member>> {
     let mut members: Vec<Member> = Vec::new();
+    let mut places: Vec<Place> = Vec::new();
+    // Before anything is loaded: a name mistyped costs no worker and no instance.
+    if let Some(name) = options
+        .isolation
+        .named()
+        .into_iter()
+        .find(|n| !system.components.iter().any(|c| c.name == *n))
+    {
+        let names: Vec<&str> = system.components.iter().map(|c| c.name.as_str()).collect();
+        bail!(
+            "--isolate/--remote: unknown instance `{name}` (the system has: {})",
+            names.join(", ")
+        );
+    }
+    let workers = system
+        .components
+        .iter()
+        .filter(|c| options.isolation.place(&c.name) == Place::Worker)
+        .count();
+    let spin = isolated::spin_for(&options.isolation, workers);
     for c in &system.components {
         if members.iter().any(|m| m.name == c.name) {
             bail!("two components are named {}", c.name);
@@ -32,16 +53,39 @@ pub(super) fn load_members(system: &SystemStructure, options: &Options) -> Resul
             .rev()
             .find(|(n, _)| *n == c.name)
             .map_or(from_system, |(_, ch)| *ch);
-        let (md, slave) = load(
-            &c.name,
-            &c.fmu,
-            choice,
-            options.fmu_logging,
-            options.event_mode,
-            &|md| resized_by(system, &options.overrides, &c.name, md),
-        )?;
+        let sizes = |md: &ModelDescription| resized_by(system, &options.overrides, &c.name, md);
+        let place = options.isolation.place(&c.name);
+        let (md, slave) = match &place {
+            Place::Here => load(
+                &c.name,
+                &c.fmu,
+                choice,
+                options.fmu_logging,
+                options.event_mode,
+                &sizes,
+            )?,
+            elsewhere => isolated::load(
+                elsewhere,
+                &options.isolation,
+                &isolated::Component {
+                    name: &c.name,
+                    fmu: &c.fmu,
+                    choice,
+                    logging: options.fmu_logging,
+                    wants_event_mode: options.event_mode,
+                    sizes: &sizes,
+                },
+                spin,
+            )?,
+        };
         report_violations(&c.name, &c.fmu, &md, options.strict)?;
-        if let Some(other) = members.iter().find(|m| m.md.guid == md.guid)
+        // Once per process: an instance in a worker (or on another host) has a process of its own.
+        if place == Place::Here
+            && let Some(other) = members
+                .iter()
+                .zip(&places)
+                .find(|(m, p)| m.md.guid == md.guid && **p == Place::Here)
+                .map(|(m, _)| m)
             && md.capabilities.can_be_instantiated_only_once_per_process
         {
             bail!(
@@ -53,6 +97,7 @@ pub(super) fn load_members(system: &SystemStructure, options: &Options) -> Resul
             );
         }
         members.push(Member::new(&c.name, md, slave));
+        places.push(place);
     }
     if let Some((name, _)) = options
         .interfaces

@@ -6,4 +6,4 @@ mod exchange;
 pub mod instance;
 
 pub use exchange::Qualifier;
-pub use instance::{Instance, Status, Use};
+pub use instance::{Instance, Status, StepOutcome, Use};

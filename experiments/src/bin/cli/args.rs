@@ -4,6 +4,7 @@
 use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 use cosim::algorithm::Scheme;
+use cosim::execution::isolated::{Isolation, Selection};
 use cosim::execution::{Choice, LoopSettings, Options, Override, Solvers, Tolerances};
 use cosim::solver::Method;
 use sphere_math::scenario::STEP;
@@ -75,6 +76,63 @@ pub struct Coupling {
     /// which need it; the others handle their events inside fmi3DoStep, as FMPy runs them].
     #[arg(long)]
     pub event_mode: bool,
+    #[command(flatten)]
+    pub isolation: IsolationArgs,
+}
+
+#[derive(Args, Clone, Default)]
+pub struct IsolationArgs {
+    /// Run FMU instances in worker processes of their own: every instance, or those named
+    /// (comma-separated). A crash or hang of an FMU then ends the run with a message naming it,
+    /// and every point computed before stays recorded.
+    #[arg(long, value_name = "INSTANCE,...", num_args = 0..=1, default_missing_value = "*")]
+    pub isolate: Option<String>,
+    /// Isolated FMUs: what one FMI call may take before its worker is killed, in s.
+    #[arg(long, value_name = "SECONDS", value_parser = positive)]
+    pub timeout: Option<f64>,
+    /// Run INSTANCE on the host running `cosim serve` at HOST:PORT (repeatable); the token the
+    /// host asks for is taken from COSIM_TOKEN.
+    #[arg(long, value_name = "INSTANCE=HOST:PORT")]
+    pub remote: Vec<String>,
+}
+
+impl IsolationArgs {
+    /// The engine's isolation: worker processes run this program as `cosim worker`.
+    pub fn isolation(&self, single: Option<&str>) -> Result<Isolation> {
+        let instances = match self.isolate.as_deref() {
+            None => Selection::None,
+            Some("*") => Selection::All,
+            Some(list) => Selection::Named(
+                list.split(',')
+                    .map(|n| n.trim().to_string())
+                    .filter(|n| !n.is_empty())
+                    .collect(),
+            ),
+        };
+        let remote = self
+            .remote
+            .iter()
+            .map(|r| match (r.split_once('='), single) {
+                (Some((name, address)), _) => {
+                    Ok((name.trim().to_string(), address.trim().to_string()))
+                }
+                (None, Some(instance)) => Ok((instance.to_string(), r.trim().to_string())),
+                (None, None) => bail!("--remote {r}: expected INSTANCE=HOST:PORT"),
+            })
+            .collect::<Result<Vec<_>>>()?;
+        if self.timeout.is_some() && instances == Selection::None && remote.is_empty() {
+            bail!("--timeout applies to isolated FMUs: give --isolate (or --remote) too");
+        }
+        let program =
+            std::env::current_exe().context("finding the cosim program for its workers")?;
+        Ok(Isolation {
+            instances,
+            worker: Some((program, vec!["worker".to_string()])),
+            remote,
+            timeout: self.timeout.map(std::time::Duration::from_secs_f64),
+            runs: 1,
+        })
+    }
 }
 
 #[derive(Args, Clone)]
@@ -184,6 +242,8 @@ pub enum Command {
         /// The coupled system.
         #[arg(long, default_value = "target/fmu/SphereRobot.ssp")]
         ssp: PathBuf,
+        #[command(flatten)]
+        isolation: IsolationArgs,
     },
     /// Choose the magnification factors (fx, fy, fpsi, fbeta) that minimise the mean path distance:
     /// a coarse grid, then Nelder-Mead within the bounds; every candidate is written to CSV.
@@ -214,6 +274,25 @@ pub enum Command {
         /// The coupled system.
         #[arg(long, default_value = "target/fmu/SphereRobot.ssp")]
         ssp: PathBuf,
+    },
+    /// Serve FMU instances to masters on other hosts (`cosim run ... --remote INSTANCE=HOST:PORT`):
+    /// each connection gets a worker process of its own. The token masters must present is taken
+    /// from COSIM_TOKEN (never from the command line).
+    Serve {
+        /// Where to listen [default: loopback only].
+        #[arg(long, default_value = "127.0.0.1:7411")]
+        listen: String,
+    },
+    /// A worker process: one FMU instance, driven by the master over stdin and stdout (started by
+    /// cosim itself for --isolate and by `cosim serve`).
+    #[command(hide = true)]
+    Worker {
+        /// The descriptor of the shared memory the master made (none: frames on stdin/stdout).
+        #[arg(long)]
+        region: Option<i32>,
+        /// The spin before sleeping, BUSY:YIELD in µs.
+        #[arg(long)]
+        spin: Option<cosim::execution::isolated::Spin>,
     },
     /// How the noise claim depends on the controller period: line and circle with sigma = 0.1 over
     /// periods h and seeds, run in parallel; writes noise_study.{csv,md,png} into the folder.
@@ -299,6 +378,7 @@ pub fn options(c: &Coupling, quiet: bool, single: Option<&str>) -> Result<Option
             atol: c.atol,
         },
         solvers: solvers(&c.solver),
+        isolation: c.isolation.isolation(single)?,
         event_mode: c.event_mode,
     })
 }

@@ -15,6 +15,18 @@ fn main() -> ExitCode {
         eprintln!("cosim: internal error: {info}");
     }));
     let cli = Cli::parse();
+    if let Command::Worker { region, spin } = cli.command {
+        // Its log lines go to the master, not to a terminal: it installs its own logger.
+        let args = cosim::execution::isolated::WorkerArgs { region, spin };
+        return match cosim::execution::isolated::worker_main(args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("cosim worker: {e:#}");
+                ExitCode::FAILURE
+            }
+        };
+    }
+    cosim::execution::crash::install();
     cosim::logging::init(if cli.quiet { -1 } else { cli.verbose as i8 });
     ui::set_quiet(cli.quiet);
     let result = match &cli.command {
@@ -42,7 +54,14 @@ fn main() -> ExitCode {
             out,
             jobs,
             ssp,
-        } => studies::sweep(cases, out, *jobs, ssp),
+            isolation,
+        } => isolation
+            .isolation(None)
+            .and_then(|isolation| studies::sweep(cases, out, *jobs, ssp, isolation)),
+        Command::Serve { listen } => serve(listen),
+        Command::Worker { .. } => Err(anyhow::anyhow!(
+            "internal: the worker is served before logging starts"
+        )),
         Command::Tune {
             scenario,
             bounds,
@@ -89,4 +108,24 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// `cosim serve`: the token from the environment, never the command line.
+fn serve(listen: &str) -> anyhow::Result<()> {
+    let token = std::env::var(cosim::execution::isolated::TOKEN_VARIABLE)
+        .ok()
+        .filter(|t| !t.is_empty());
+    let Some(token) = token else {
+        anyhow::bail!(
+            "cosim serve: set {} to the token masters must present",
+            cosim::execution::isolated::TOKEN_VARIABLE
+        );
+    };
+    let program = std::env::current_exe()?;
+    cosim::execution::isolated::serve(
+        listen,
+        (&program, &["worker".to_string()]),
+        &token,
+        &|address| eprintln!("cosim serve: serving FMU instances on {address}"),
+    )
 }

@@ -110,26 +110,38 @@ pub fn paper(
     Ok(())
 }
 
-pub fn sweep(cases_file: &Path, out: &Path, jobs: Option<usize>, ssp_file: &Path) -> Result<()> {
-    use experiments::sweep::{Outcome, read_cases, run_cases, write_results};
+pub fn sweep(
+    cases_file: &Path,
+    out: &Path,
+    jobs: Option<usize>,
+    ssp_file: &Path,
+    isolation: cosim::execution::isolated::Isolation,
+) -> Result<()> {
+    use experiments::sweep::{read_cases, run_cases, write_results};
     require_packaged(ssp_file)?;
     let cases = read_cases(cases_file)?;
     let jobs = jobs_or_cpus(jobs);
     let bar = progress_bar("cases");
     bar.set_length(cases.len() as u64);
     let started = std::time::Instant::now();
-    let outcomes = run_cases(ssp_file, &cases, jobs, &|| bar.inc(1))?;
+    let outcomes = run_cases(ssp_file, &cases, jobs, isolation, &|| bar.inc(1))?;
     let seconds = started.elapsed().as_secs_f64();
     bar.finish_and_clear();
     write_results(out, &cases, &outcomes)?;
-    let count = |f: fn(&Outcome) -> bool| outcomes.iter().filter(|o| f(o)).count();
+    let count = |status: &str| outcomes.iter().filter(|o| o.status() == status).count();
+    let unusual: Vec<String> = ["crashed", "timeout"]
+        .iter()
+        .filter(|s| count(s) > 0)
+        .map(|s| format!(", {} {s}", count(s)))
+        .collect();
     say!(
-        "{} cases on {jobs} workers in {seconds:.2} s ({:.1} simulations/s): {} ok, {} error, {} diverged -> {}",
+        "{} cases on {jobs} workers in {seconds:.2} s ({:.1} simulations/s): {} ok, {} error, {} diverged{} -> {}",
         cases.len(),
         cases.len() as f64 / seconds,
-        count(|o| matches!(o, Outcome::Ok(_))),
-        count(|o| matches!(o, Outcome::Error(_))),
-        count(|o| matches!(o, Outcome::Diverged(_))),
+        count("ok"),
+        count("error"),
+        count("diverged"),
+        unusual.concat(),
         out.display()
     );
     Ok(())

@@ -1,0 +1,168 @@
+/* Crashy: an FMI 2.0 Co-Simulation FMU that fails inside fmi2DoStep the way vendors' FMUs do, for
+ * the isolation tests. x' = -x by explicit Euler (output x, vr 0); Integer parameter `fault`
+ * (vr 1): 0 behaves; 1 segfault, 2 abort(), 3 exit(3), 4 loops forever, 5 logs "about to crash"
+ * through the logger callback and then segfaults, each in the first fmi2DoStep that starts at or
+ * after `at` (Real parameter, vr 2, default 1). It declares
+ * canBeInstantiatedOnlyOncePerProcess, and means it: a second live instance in one process is
+ * refused. Test data, not a model; every FMI 2.0 common and Co-Simulation function is exported. */
+#include <stdio.h>
+#include <stdlib.h>
+
+typedef void *fmi2Component;
+typedef unsigned int fmi2ValueReference;
+typedef double fmi2Real;
+typedef int fmi2Integer;
+typedef int fmi2Boolean;
+typedef const char *fmi2String;
+typedef void *fmi2FMUstate;
+typedef unsigned char fmi2Byte;
+typedef enum { fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending } fmi2Status;
+typedef void (*fmi2CallbackLogger)(void *env, fmi2String name, fmi2Status status, fmi2String category,
+                                   fmi2String message, ...);
+typedef struct {
+    fmi2CallbackLogger logger;
+    void *allocate, *free, *step_finished;
+    void *environment;
+} fmi2CallbackFunctions;
+
+#define EXPORT __attribute__((visibility("default")))
+
+typedef struct {
+    double time, x, at;
+    int fault;
+    const fmi2CallbackFunctions *callbacks;
+    char name[64];
+} Crashy;
+
+static int live = 0;
+
+EXPORT const char *fmi2GetTypesPlatform(void) { return "default"; }
+EXPORT const char *fmi2GetVersion(void) { return "2.0"; }
+EXPORT fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String *cats) {
+    return fmi2OK;
+}
+EXPORT fmi2Component fmi2Instantiate(fmi2String name, int type, fmi2String guid, fmi2String resources,
+                                     const fmi2CallbackFunctions *functions, fmi2Boolean visible,
+                                     fmi2Boolean logging) {
+    if (live) return NULL;
+    Crashy *c = calloc(1, sizeof(Crashy));
+    if (!c) return NULL;
+    live = 1;
+    c->x = 1.0;
+    c->at = 1.0;
+    c->callbacks = functions;
+    snprintf(c->name, sizeof c->name, "%s", name ? name : "");
+    return c;
+}
+EXPORT void fmi2FreeInstance(fmi2Component c) {
+    if (c) live = 0;
+    free(c);
+}
+EXPORT fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean defined, fmi2Real tolerance,
+                                      fmi2Real start, fmi2Boolean stop_defined, fmi2Real stop) {
+    ((Crashy *)c)->time = start;
+    return fmi2OK;
+}
+EXPORT fmi2Status fmi2EnterInitializationMode(fmi2Component c) { return fmi2OK; }
+EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component c) { return fmi2OK; }
+EXPORT fmi2Status fmi2Terminate(fmi2Component c) { return fmi2OK; }
+EXPORT fmi2Status fmi2Reset(fmi2Component c) {
+    Crashy *m = c;
+    m->x = 1.0;
+    m->fault = 0;
+    m->at = 1.0;
+    return fmi2OK;
+}
+EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference *vr, size_t n, fmi2Real *v) {
+    Crashy *m = c;
+    for (size_t i = 0; i < n; i++) {
+        if (vr[i] == 0) v[i] = m->x;
+        else if (vr[i] == 2) v[i] = m->at;
+        else return fmi2Error;
+    }
+    return fmi2OK;
+}
+EXPORT fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference *vr, size_t n, fmi2Integer *v) {
+    for (size_t i = 0; i < n; i++) {
+        if (vr[i] != 1) return fmi2Error;
+        v[i] = ((Crashy *)c)->fault;
+    }
+    return fmi2OK;
+}
+EXPORT fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference *vr, size_t n, fmi2Boolean *v) {
+    return n ? fmi2Error : fmi2OK;
+}
+EXPORT fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference *vr, size_t n, fmi2String *v) {
+    return n ? fmi2Error : fmi2OK;
+}
+EXPORT fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference *vr, size_t n, const fmi2Real *v) {
+    for (size_t i = 0; i < n; i++) {
+        if (vr[i] != 2) return fmi2Error;
+        ((Crashy *)c)->at = v[i];
+    }
+    return fmi2OK;
+}
+EXPORT fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference *vr, size_t n, const fmi2Integer *v) {
+    for (size_t i = 0; i < n; i++) {
+        if (vr[i] != 1) return fmi2Error;
+        ((Crashy *)c)->fault = v[i];
+    }
+    return fmi2OK;
+}
+EXPORT fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference *vr, size_t n, const fmi2Boolean *v) {
+    return n ? fmi2Error : fmi2OK;
+}
+EXPORT fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference *vr, size_t n, const fmi2String *v) {
+    return n ? fmi2Error : fmi2OK;
+}
+EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *s) { return fmi2Error; }
+EXPORT fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s) { return fmi2Error; }
+EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s) { return fmi2Error; }
+EXPORT fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, size_t *n) { return fmi2Error; }
+EXPORT fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byte *b, size_t n) {
+    return fmi2Error;
+}
+EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte *b, size_t n, fmi2FMUstate *s) {
+    return fmi2Error;
+}
+EXPORT fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference *u, size_t nu,
+                                               const fmi2ValueReference *z, size_t nz, const fmi2Real *du,
+                                               fmi2Real *dz) {
+    return fmi2Error;
+}
+EXPORT fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference *vr, size_t n,
+                                              const fmi2Integer *order, const fmi2Real *v) {
+    return fmi2Error;
+}
+EXPORT fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference *vr, size_t n,
+                                               const fmi2Integer *order, fmi2Real *v) {
+    return fmi2Error;
+}
+EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean no_prior) {
+    Crashy *m = c;
+    if (m->fault && t >= m->at - 1e-12) {
+        volatile int *nowhere = NULL;
+        switch (m->fault) {
+        case 1: *nowhere = 1; break;
+        case 2: abort();
+        case 3: exit(3);
+        case 4: for (;;) {}
+        case 5:
+            if (m->callbacks && m->callbacks->logger)
+                m->callbacks->logger(m->callbacks->environment, m->name, fmi2Warning, "logStatusWarning",
+                                     "about to crash at t = %g", t);
+            *nowhere = 1;
+            break;
+        default: break;
+        }
+    }
+    m->x -= h * m->x;
+    m->time = t + h;
+    return fmi2OK;
+}
+EXPORT fmi2Status fmi2CancelStep(fmi2Component c) { return fmi2Error; }
+EXPORT fmi2Status fmi2GetStatus(fmi2Component c, int kind, fmi2Status *v) { return fmi2Error; }
+EXPORT fmi2Status fmi2GetRealStatus(fmi2Component c, int kind, fmi2Real *v) { return fmi2Error; }
+EXPORT fmi2Status fmi2GetIntegerStatus(fmi2Component c, int kind, fmi2Integer *v) { return fmi2Error; }
+EXPORT fmi2Status fmi2GetBooleanStatus(fmi2Component c, int kind, fmi2Boolean *v) { return fmi2Error; }
+EXPORT fmi2Status fmi2GetStringStatus(fmi2Component c, int kind, fmi2String *v) { return fmi2Error; }
