@@ -1,26 +1,48 @@
-//! The dense LU factorization with partial pivoting that the implicit solver's Newton iteration
-//! solves with: the iteration matrix I - c J of a Model Exchange FMU, small (its continuous states)
-//! and factorized again only when the step size or the Jacobian changes.
+//! The LU factorization with partial pivoting that the implicit solver's Newton iteration solves
+//! with: the iteration matrix I - c J of a Model Exchange FMU, factorized again only when the step
+//! size or the Jacobian changes. The matrix comes dense, but a model's Jacobian is mostly zeros
+//! where its states are many (a discretized pipe or wall couples each state to its neighbours):
+//! the elimination updates only the pivot row's nonzero columns, and the factors are kept as
+//! sparse rows, so a banded matrix costs about n times its band squared instead of n^3/3, and a
+//! solve its nonzeros. There is no fill-reducing ordering: a matrix whose elimination fills in
+//! (random sparsity) costs what a dense one does. The arithmetic is that of the dense elimination:
+//! only products with an exact zero are skipped.
 
-/// `A = P L U` of a square matrix, kept factorized in place (row-major).
+/// Sparse rows: row `i` is `entries[starts[i]..starts[i + 1]]`, as (column, value).
+#[derive(Debug, Clone, Default)]
+struct Rows {
+    starts: Vec<usize>,
+    entries: Vec<(usize, f64)>,
+}
+
+impl Rows {
+    fn row(&self, i: usize) -> &[(usize, f64)] {
+        &self.entries[self.starts[i]..self.starts[i + 1]]
+    }
+}
+
+/// `A = P L U` of a square matrix.
 #[derive(Debug, Clone, Default)]
 pub struct Lu {
-    n: usize,
-    /// L below the diagonal (unit diagonal implied), U on and above it.
-    factors: Vec<f64>,
+    /// L below the diagonal (unit diagonal implied).
+    lower: Rows,
+    /// U above the diagonal.
+    upper: Rows,
+    diagonal: Vec<f64>,
     /// Row `i` of the factorization is row `pivots[i]` of A.
     pivots: Vec<usize>,
 }
 
 impl Lu {
-    /// The factorization of the `n` x `n` row-major matrix `a` (consumed into the factors), or
-    /// `None` where a pivot is zero or not finite (the matrix is singular to working precision).
+    /// The factorization of the `n` x `n` row-major matrix `a` (consumed), or `None` where a pivot
+    /// is zero or not finite (the matrix is singular to working precision).
     pub fn factorize(n: usize, mut a: Vec<f64>) -> Option<Lu> {
         debug_assert_eq!(a.len(), n * n);
         if a.iter().any(|v| !v.is_finite()) {
             return None;
         }
         let mut pivots: Vec<usize> = (0..n).collect();
+        let mut columns = Vec::with_capacity(n);
         for k in 0..n {
             let (p, largest) = (k..n)
                 .map(|i| (i, a[i * n + k].abs()))
@@ -36,64 +58,73 @@ impl Lu {
                 pivots.swap(k, p);
             }
             let pivot = a[k * n + k];
-            for i in k + 1..n {
-                let l = a[i * n + k] / pivot;
-                a[i * n + k] = l;
-                if l != 0.0 {
-                    for j in k + 1..n {
-                        a[i * n + j] -= l * a[k * n + j];
+            columns.clear();
+            columns.extend((k + 1..n).filter(|&j| a[k * n + j] != 0.0));
+            // A pivot row mostly filled in (a dense matrix, or fill-in) is swept whole, which
+            // vectorizes; a sparse one by its nonzero columns.
+            let whole = 2 * columns.len() > n - k - 1;
+            let (above, below) = a.split_at_mut((k + 1) * n);
+            let pivot_row = &above[k * n..];
+            for row in below.chunks_exact_mut(n) {
+                let l = row[k] / pivot;
+                row[k] = l;
+                if l == 0.0 {
+                    continue;
+                }
+                if whole {
+                    for (x, &u) in row[k + 1..].iter_mut().zip(&pivot_row[k + 1..]) {
+                        *x -= l * u;
+                    }
+                } else {
+                    for &j in &columns {
+                        row[j] -= l * pivot_row[j];
                     }
                 }
             }
         }
-        Some(Lu {
-            n,
-            factors: a,
+        let mut lu = Lu {
             pivots,
-        })
+            ..Lu::default()
+        };
+        for (i, row) in a.chunks_exact(n.max(1)).take(n).enumerate() {
+            let nonzero = |range: std::ops::Range<usize>| {
+                range
+                    .filter(|&j| row[j] != 0.0)
+                    .map(|j| (j, row[j]))
+                    .collect::<Vec<_>>()
+            };
+            lu.lower.starts.push(lu.lower.entries.len());
+            lu.lower.entries.extend(nonzero(0..i));
+            lu.upper.starts.push(lu.upper.entries.len());
+            lu.upper.entries.extend(nonzero(i + 1..n));
+            lu.diagonal.push(row[i]);
+        }
+        lu.lower.starts.push(lu.lower.entries.len());
+        lu.upper.starts.push(lu.upper.entries.len());
+        Some(lu)
     }
 
     /// `x` = A^-1 `b`, with `x` as scratch of the same length.
     pub fn solve(&self, b: &[f64], x: &mut [f64]) {
-        let (n, a) = (self.n, &self.factors);
+        let n = self.diagonal.len();
         for (i, xi) in x.iter_mut().enumerate() {
             *xi = b[self.pivots[i]];
         }
         for i in 0..n {
-            let s: f64 = (0..i).map(|j| a[i * n + j] * x[j]).sum();
+            let s: f64 = self.lower.row(i).iter().map(|&(j, l)| l * x[j]).sum();
             x[i] -= s;
         }
         for i in (0..n).rev() {
-            let s: f64 = (i + 1..n).map(|j| a[i * n + j] * x[j]).sum();
-            x[i] = (x[i] - s) / a[i * n + i];
+            let s: f64 = self.upper.row(i).iter().map(|&(j, u)| u * x[j]).sum();
+            x[i] = (x[i] - s) / self.diagonal[i];
         }
+    }
+
+    /// The nonzeros of L and U (with the diagonal): what a solve costs.
+    pub fn nonzeros(&self) -> usize {
+        self.lower.entries.len() + self.upper.entries.len() + self.diagonal.len()
     }
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn solves_with_pivoting() {
-        // The first pivot is zero: only a row exchange makes it solvable.
-        let a = vec![0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 3.0, 0.0, 1.0];
-        let lu = Lu::factorize(3, a.clone()).unwrap();
-        let x_true = [1.0, -2.0, 0.5];
-        let b: Vec<f64> = (0..3)
-            .map(|i| (0..3).map(|j| a[i * 3 + j] * x_true[j]).sum())
-            .collect();
-        let mut x = [0.0; 3];
-        lu.solve(&b, &mut x);
-        for (x, t) in x.iter().zip(x_true) {
-            assert!((x - t).abs() < 1e-14, "{x} against {t}");
-        }
-    }
-
-    #[test]
-    fn a_singular_matrix_has_no_factorization() {
-        assert!(Lu::factorize(2, vec![1.0, 2.0, 2.0, 4.0]).is_none());
-        assert!(Lu::factorize(1, vec![f64::NAN]).is_none());
-        assert!(Lu::factorize(0, Vec::new()).is_some());
-    }
-}
+mod tests;
