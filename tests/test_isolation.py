@@ -36,7 +36,26 @@ CRASHY_XML = """<?xml version="1.0" encoding="UTF-8"?>
   <ModelStructure><Outputs><Unknown index="1" dependencies=""/></Outputs></ModelStructure>
 </fmiModelDescription>"""
 
-SEGFAULT, ABORT, EXIT, HANG, LOG_THEN_SEGFAULT = 1, 2, 3, 4, 5
+SEGFAULT, ABORT, EXIT, HANG, LOG_THEN_SEGFAULT, CHATTER = 1, 2, 3, 4, 5, 6
+
+# The same binary with its String variables declared: `text` out, `size` its length, `inbox` in.
+CHATTY_XML = CRASHY_XML.replace('modelName="Crashy"', 'modelName="Chatty"').replace(
+    "</ModelVariables>",
+    """<ScalarVariable name="text" valueReference="3" causality="output" variability="discrete"><String/>
+      </ScalarVariable>
+    <ScalarVariable name="size" valueReference="4" causality="parameter" variability="fixed"><Integer start="0"/>
+      </ScalarVariable>
+    <ScalarVariable name="inbox" valueReference="5" causality="input" variability="discrete"><String start=""/>
+      </ScalarVariable>
+  </ModelVariables>""").replace('<Unknown index="1" dependencies=""/>',
+                               '<Unknown index="1" dependencies=""/><Unknown index="4" dependencies=""/>')
+
+
+@pytest.fixture(scope="module")
+def chatty(tmp_path_factory):
+    """tests/c/crashy.c with its String variables declared."""
+    folder = tmp_path_factory.mktemp("chatty")
+    return pack(build_library("crashy.c", folder, "Crashy"), CHATTY_XML, folder, "Crashy", fmi_version="2.0")
 
 
 @pytest.fixture(scope="module")
@@ -91,7 +110,7 @@ def wait_for(condition, seconds=20):
     (SEGFAULT, [], "the worker process was killed by SIGSEGV (segmentation fault: an invalid memory access)"),
     (ABORT, [], "the worker process was killed by SIGABRT (abort)"),
     (EXIT, [], "the worker process exited with status 3"),
-    (HANG, ["--timeout", "1"], "it did not return within 1 s (--timeout): the worker process was killed"),
+    (HANG, ["--timeout", "3"], "it did not return within 3 s (--timeout): the worker process was killed"),
     (LOG_THEN_SEGFAULT, [], "the worker process was killed by SIGSEGV"),
 ], ids=["segfault", "abort", "exit", "hang", "logs-then-segfault"])
 def test_a_fault_in_an_isolated_fmu_ends_the_run_with_one_message_and_every_row_kept(cosim, crashy, tmp_path, fault,
@@ -284,16 +303,16 @@ def test_a_sweep_of_fifty_cases_goes_on_past_three_crashes_and_a_hang(cosim, cra
     faults[3], faults[17], faults[31], faults[40] = SEGFAULT, ABORT, EXIT, HANG
     cases = write_cases(tmp_path / "cases.csv", faults)
     p = subprocess.run([cosim, "-q", "sweep", str(cases), "--out", str(tmp_path / "iso.csv"), "--ssp", str(ssp),
-                        "--jobs", "2", "--isolate", "--timeout", "2"], capture_output=True, text=True, timeout=600)
+                        "--jobs", "2", "--isolate", "--timeout", "5"], capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
     results = read_results(tmp_path / "iso.csv")
     assert [r["case"] for r in results] == [f"c{k:02d}" for k in range(50)]
     status = {r["case"]: r["status"] for r in results}
-    assert [c for c, s in status.items() if s != "ok"] == ["c03", "c17", "c31", "c40"], status
+    assert [c for c, s in status.items() if s != "ok"] == ["c03", "c17", "c31", "c40"], (status, results)
     assert (status["c03"], status["c17"], status["c31"], status["c40"]) == ("crashed", "crashed", "crashed", "timeout")
     messages = {r["case"]: r["message"] for r in results}
     assert "crashy (Crashy): fmi2DoStep at t = 1 failed: the worker process was killed by SIGSEGV" in messages["c03"]
-    assert "exited with status 3" in messages["c31"] and "within 2 s (--timeout)" in messages["c40"]
+    assert "exited with status 3" in messages["c31"] and "within 5 s (--timeout)" in messages["c40"]
     # The cases that ran are as they are in process (faults off: the same metrics, digit for digit).
     clean = write_cases(tmp_path / "clean.csv", [0] * 50)
     subprocess.run([cosim, "-q", "sweep", str(clean), "--out", str(tmp_path / "in.csv"), "--ssp", str(ssp),
@@ -388,14 +407,34 @@ def test_the_dask_sweep_with_isolate_goes_on_past_a_crash_and_a_hang(cosim, cras
     cases = write_cases(tmp_path / "cases.csv", faults)
     local = tmp_path / "local.csv"
     subprocess.run([cosim, "-q", "sweep", str(cases), "--out", str(local), "--ssp", str(ssp), "--jobs", "1",
-                    "--isolate", "--timeout", "2"], check=True, timeout=300)
+                    "--isolate", "--timeout", "5"], check=True, timeout=300)
     distributed = tmp_path / "dask.csv"
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
             Client(cluster) as client:
-        load_driver().sweep(cases, distributed, client, cosim, str(ssp), 3, ["--isolate", "--timeout", "2"])
+        load_driver().sweep(cases, distributed, client, cosim, str(ssp), 3, ["--isolate", "--timeout", "5"])
     results = read_results(distributed)
     assert [r["status"] for r in results] == ["ok", "crashed", "ok", "ok", "timeout", "ok"]
     # Each chunk's cases as the local sweep has them (a message names the worker's own files, so
     # only the cases that ran are compared whole).
     here = read_results(local)
     assert [r for r in results if r["status"] == "ok"] == [r for r in here if r["status"] == "ok"]
+
+
+@pytest.mark.parametrize("transport", ["ring", "pipes"])
+def test_a_large_set_while_the_worker_logs_a_lot_does_not_deadlock(cosim, chatty, tmp_path, transport):
+    """An FMI 2.0 step is sent without waiting for its reply. b's next input (300 kB, more than
+    either channel holds) is set while b's step logs 320 kB: sent at once, each side would wait
+    for the other to read. Nothing reads b's outputs (no --out), so nothing else waits first."""
+    ssd = write_ssd(tmp_path / "talk.ssd",
+                    [("a", chatty, None, {"size": ("Integer", 300_000)}),
+                     ("b", chatty, None, {"fault": ("Integer", CHATTER), "at": ("Real", 0.0)})],
+                    '<ssd:Connection startElement="a" startConnector="text" endElement="b" endConnector="inbox"/>')
+    p = subprocess.run([cosim, "-q", "run", str(ssd), "--stop", "0.05", "--step", "0.01", "--isolate",
+                        "--timeout", "20"], capture_output=True, text=True, timeout=120,
+                       env={**os.environ, "COSIM_TRANSPORT": transport})
+    assert p.returncode == 0, p.stderr[-2000:]
+
+
+def test_a_timeout_too_long_for_a_duration_is_refused_by_name(cosim, crashy):
+    p = subprocess.run([cosim, "run", str(crashy), "--isolate", "--timeout", "1e300"], capture_output=True, text=True)
+    assert p.returncode != 0 and "--timeout 1e300: too long" in p.stderr and "panicked" not in p.stderr, p.stderr

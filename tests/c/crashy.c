@@ -2,11 +2,15 @@
  * the isolation tests. x' = -x by explicit Euler (output x, vr 0); Integer parameter `fault`
  * (vr 1): 0 behaves; 1 segfault, 2 abort(), 3 exit(3), 4 loops forever, 5 logs "about to crash"
  * through the logger callback and then segfaults, each in the first fmi2DoStep that starts at or
- * after `at` (Real parameter, vr 2, default 1). It declares
+ * after `at` (Real parameter, vr 2, default 1); 6 chatters: logs 320 warnings of 1 kB in every
+ * step from `at` on, and goes on. A String output `text` (vr 3) of `size` characters (Integer
+ * parameter, vr 4) and a String input `inbox` (vr 5, its length kept) carry large messages
+ * between instances. It declares
  * canBeInstantiatedOnlyOncePerProcess, and means it: a second live instance in one process is
  * refused. Test data, not a model; every FMI 2.0 common and Co-Simulation function is exported. */
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 typedef void *fmi2Component;
 typedef unsigned int fmi2ValueReference;
@@ -29,7 +33,9 @@ typedef struct {
 
 typedef struct {
     double time, x, at;
-    int fault;
+    int fault, size;
+    char *text;
+    size_t inbox;
     const fmi2CallbackFunctions *callbacks;
     char name[64];
 } Crashy;
@@ -55,7 +61,10 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String name, int type, fmi2String guid,
     return c;
 }
 EXPORT void fmi2FreeInstance(fmi2Component c) {
-    if (c) live = 0;
+    if (c) {
+        live = 0;
+        free(((Crashy *)c)->text);
+    }
     free(c);
 }
 EXPORT fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean defined, fmi2Real tolerance,
@@ -71,6 +80,9 @@ EXPORT fmi2Status fmi2Reset(fmi2Component c) {
     m->x = 1.0;
     m->fault = 0;
     m->at = 1.0;
+    m->size = 0;
+    free(m->text);
+    m->text = NULL;
     return fmi2OK;
 }
 EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference *vr, size_t n, fmi2Real *v) {
@@ -83,9 +95,11 @@ EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference *vr, siz
     return fmi2OK;
 }
 EXPORT fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference *vr, size_t n, fmi2Integer *v) {
+    Crashy *m = c;
     for (size_t i = 0; i < n; i++) {
-        if (vr[i] != 1) return fmi2Error;
-        v[i] = ((Crashy *)c)->fault;
+        if (vr[i] == 1) v[i] = m->fault;
+        else if (vr[i] == 4) v[i] = m->size;
+        else return fmi2Error;
     }
     return fmi2OK;
 }
@@ -93,7 +107,18 @@ EXPORT fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference *vr, 
     return n ? fmi2Error : fmi2OK;
 }
 EXPORT fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference *vr, size_t n, fmi2String *v) {
-    return n ? fmi2Error : fmi2OK;
+    Crashy *m = c;
+    for (size_t i = 0; i < n; i++) {
+        if (vr[i] != 3) return fmi2Error;
+        if (!m->text) {
+            m->text = malloc((size_t)m->size + 1);
+            if (!m->text) return fmi2Error;
+            memset(m->text, 'x', (size_t)m->size);
+            m->text[m->size] = 0;
+        }
+        v[i] = m->text;
+    }
+    return fmi2OK;
 }
 EXPORT fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference *vr, size_t n, const fmi2Real *v) {
     for (size_t i = 0; i < n; i++) {
@@ -104,8 +129,9 @@ EXPORT fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference *vr, siz
 }
 EXPORT fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference *vr, size_t n, const fmi2Integer *v) {
     for (size_t i = 0; i < n; i++) {
-        if (vr[i] != 1) return fmi2Error;
-        ((Crashy *)c)->fault = v[i];
+        if (vr[i] == 1) ((Crashy *)c)->fault = v[i];
+        else if (vr[i] == 4 && v[i] >= 0) ((Crashy *)c)->size = v[i];
+        else return fmi2Error;
     }
     return fmi2OK;
 }
@@ -113,7 +139,11 @@ EXPORT fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference *vr, 
     return n ? fmi2Error : fmi2OK;
 }
 EXPORT fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference *vr, size_t n, const fmi2String *v) {
-    return n ? fmi2Error : fmi2OK;
+    for (size_t i = 0; i < n; i++) {
+        if (vr[i] != 5 || !v[i]) return fmi2Error;
+        ((Crashy *)c)->inbox = strlen(v[i]);
+    }
+    return fmi2OK;
 }
 EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *s) { return fmi2Error; }
 EXPORT fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s) { return fmi2Error; }
@@ -152,6 +182,16 @@ EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolea
                 m->callbacks->logger(m->callbacks->environment, m->name, fmi2Warning, "logStatusWarning",
                                      "about to crash at t = %g", t);
             *nowhere = 1;
+            break;
+        case 6:
+            if (m->callbacks && m->callbacks->logger) {
+                char line[1001];
+                memset(line, 'c', 1000);
+                line[1000] = 0;
+                for (int k = 0; k < 320; k++)
+                    m->callbacks->logger(m->callbacks->environment, m->name, fmi2Warning, "logStatusWarning",
+                                         "%s", line);
+            }
             break;
         default: break;
         }

@@ -109,6 +109,20 @@ impl Channel {
         write_frame(&mut self.writer, request).map_err(|e| self.ended(e))
     }
 
+    /// `request` as the frame `send_frame` sends.
+    pub fn encode(&mut self, request: &Request) -> Result<Vec<u8>, Ended> {
+        let mut frame = Vec::new();
+        write_frame(&mut frame, request).map_err(|e| self.ended(e))?;
+        Ok(frame)
+    }
+
+    /// Queue a frame from `encode`.
+    pub fn send_frame(&mut self, frame: &[u8]) -> Result<(), Ended> {
+        self.writer
+            .write_all(frame)
+            .map_err(|e| self.ended(io_error(e)))
+    }
+
     pub fn flush(&mut self) -> Result<(), Ended> {
         self.writer.flush().map_err(|e| self.ended(io_error(e)))
     }

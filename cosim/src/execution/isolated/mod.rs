@@ -348,6 +348,9 @@ fn connect(address: &str, timeout: Option<Duration>) -> Result<Channel> {
         .ok_or_else(|| anyhow!("{address} names no address"))?;
     let stream = TcpStream::connect_timeout(&target, Duration::from_secs(10))?;
     stream.set_nodelay(true)?;
+    // A host that stops reading is a fault after the time a call may take, as one that stops
+    // answering is.
+    stream.set_write_timeout(timeout)?;
     let reader = stream.try_clone()?;
     let fd = reader.as_raw_fd();
     let reader = Polled {

@@ -54,6 +54,10 @@ impl std::fmt::Display for WorkerFault {
 
 impl std::error::Error for WorkerFault {}
 
+/// What may be sent while calls are unanswered: well below the smallest channel's capacity (a
+/// pipe holds 64 kB, a ring `ring::CAPACITY`).
+const IN_FLIGHT: usize = 16 << 10;
+
 /// A call sent and not yet answered.
 #[derive(Clone, Copy)]
 struct Pending {
@@ -130,6 +134,8 @@ pub struct Worker {
     channel: Channel,
     /// Calls sent and not yet answered, oldest first.
     outstanding: VecDeque<Pending>,
+    /// The bytes of the calls sent since every reply was last read.
+    in_flight: usize,
     prefetch: Prefetch,
     fault: Option<WorkerFault>,
     log: FmuLog,
@@ -159,6 +165,7 @@ impl Worker {
                 time: None,
                 reading: false,
             }]),
+            in_flight: 0,
             prefetch: Prefetch::default(),
             fault: None,
             log: FmuLog::default(),
@@ -199,12 +206,20 @@ impl Worker {
             time: call.time(),
             reading,
         };
-        if let Err(e) = self.channel.send(&Request::Call(call)) {
-            self.outstanding.push_back(entry);
-            return Err(self.fault(e));
+        let frame = match self.channel.encode(&Request::Call(call)) {
+            Ok(frame) => frame,
+            Err(e) => return Err(self.fault(e)),
+        };
+        // While calls are unanswered the worker may be writing their replies and log lines,
+        // which the master reads only when it waits: what it sends meanwhile must fit into the
+        // channel beside them, or each side would wait for the other to read.
+        if !self.outstanding.is_empty() && self.in_flight + frame.len() > IN_FLIGHT {
+            self.wait()?;
         }
+        self.in_flight += frame.len();
+        let sent = self.channel.send_frame(&frame);
         self.outstanding.push_back(entry);
-        Ok(())
+        sent.map_err(|e| self.fault(e))
     }
 
     /// Send `call` and wait for its reply (and those of the calls sent before it).
@@ -289,6 +304,7 @@ impl Worker {
                 first_error = error;
             }
             if self.outstanding.is_empty() {
+                self.in_flight = 0;
                 return match first_error {
                     Some(e) => Err(e),
                     None => Ok(reply),

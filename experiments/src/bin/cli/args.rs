@@ -123,13 +123,22 @@ impl IsolationArgs {
         if self.timeout.is_some() && instances == Selection::None && remote.is_empty() {
             bail!("--timeout applies to isolated FMUs: give --isolate (or --remote) too");
         }
+        let timeout = match self.timeout {
+            None => None,
+            Some(t) => Some(
+                std::time::Duration::try_from_secs_f64(t)
+                    .ok()
+                    .filter(|d| !d.is_zero())
+                    .with_context(|| format!("--timeout {t:e}: too long for a duration"))?,
+            ),
+        };
         let program =
             std::env::current_exe().context("finding the cosim program for its workers")?;
         Ok(Isolation {
             instances,
             worker: Some((program, vec!["worker".to_string()])),
             remote,
-            timeout: self.timeout.map(std::time::Duration::from_secs_f64),
+            timeout,
             runs: 1,
         })
     }
