@@ -12,24 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-typedef void *fmi2Component;
-typedef unsigned int fmi2ValueReference;
-typedef double fmi2Real;
-typedef int fmi2Integer;
-typedef int fmi2Boolean;
-typedef const char *fmi2String;
-typedef void *fmi2FMUstate;
-typedef unsigned char fmi2Byte;
-typedef enum { fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending } fmi2Status;
-typedef void (*fmi2CallbackLogger)(void *env, fmi2String name, fmi2Status status, fmi2String category,
-                                   fmi2String message, ...);
-typedef struct {
-    fmi2CallbackLogger logger;
-    void *allocate, *free, *step_finished;
-    void *environment;
-} fmi2CallbackFunctions;
-
-#define EXPORT __attribute__((visibility("default")))
+#include "fmi2.h"
 
 typedef struct {
     double time, x, at;
@@ -145,29 +128,7 @@ EXPORT fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference *vr, s
     }
     return fmi2OK;
 }
-EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *s) { return fmi2Error; }
-EXPORT fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s) { return fmi2Error; }
-EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s) { return fmi2Error; }
-EXPORT fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, size_t *n) { return fmi2Error; }
-EXPORT fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byte *b, size_t n) {
-    return fmi2Error;
-}
-EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte *b, size_t n, fmi2FMUstate *s) {
-    return fmi2Error;
-}
-EXPORT fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference *u, size_t nu,
-                                               const fmi2ValueReference *z, size_t nz, const fmi2Real *du,
-                                               fmi2Real *dz) {
-    return fmi2Error;
-}
-EXPORT fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference *vr, size_t n,
-                                              const fmi2Integer *order, const fmi2Real *v) {
-    return fmi2Error;
-}
-EXPORT fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference *vr, size_t n,
-                                               const fmi2Integer *order, fmi2Real *v) {
-    return fmi2Error;
-}
+FMI2_REFUSED_STATE_AND_DERIVATIVES
 EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean no_prior) {
     Crashy *m = c;
     if (m->fault && t >= m->at - 1e-12) {
@@ -200,9 +161,4 @@ EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolea
     m->time = t + h;
     return fmi2OK;
 }
-EXPORT fmi2Status fmi2CancelStep(fmi2Component c) { return fmi2Error; }
-EXPORT fmi2Status fmi2GetStatus(fmi2Component c, int kind, fmi2Status *v) { return fmi2Error; }
-EXPORT fmi2Status fmi2GetRealStatus(fmi2Component c, int kind, fmi2Real *v) { return fmi2Error; }
-EXPORT fmi2Status fmi2GetIntegerStatus(fmi2Component c, int kind, fmi2Integer *v) { return fmi2Error; }
-EXPORT fmi2Status fmi2GetBooleanStatus(fmi2Component c, int kind, fmi2Boolean *v) { return fmi2Error; }
-EXPORT fmi2Status fmi2GetStringStatus(fmi2Component c, int kind, fmi2String *v) { return fmi2Error; }
+FMI2_REFUSED_CANCEL_AND_STATUS

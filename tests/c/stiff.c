@@ -7,20 +7,7 @@
  * is the model description's `providesDirectionalDerivative`. No events. Test data, not a model. */
 #include <stdlib.h>
 
-typedef void *fmi2Component;
-typedef unsigned int fmi2ValueReference;
-typedef double fmi2Real;
-typedef int fmi2Integer;
-typedef int fmi2Boolean;
-typedef const char *fmi2String;
-typedef enum { fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending } fmi2Status;
-typedef struct {
-    fmi2Boolean newDiscreteStatesNeeded, terminateSimulation, nominalsOfContinuousStatesChanged,
-        valuesOfContinuousStatesChanged, nextEventTimeDefined;
-    fmi2Real nextEventTime;
-} fmi2EventInfo;
-
-#define EXPORT __attribute__((visibility("default")))
+#include "fmi2.h"
 
 typedef struct {
     double lambda1, lambda2, time, x[2];

@@ -6,17 +6,7 @@
  * Co-Simulation function is exported because importers look them all up. */
 #include <stdlib.h>
 
-typedef void *fmi2Component;
-typedef unsigned int fmi2ValueReference;
-typedef double fmi2Real;
-typedef int fmi2Integer;
-typedef int fmi2Boolean;
-typedef const char *fmi2String;
-typedef void *fmi2FMUstate;
-typedef unsigned char fmi2Byte;
-typedef enum { fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending } fmi2Status;
-
-#define EXPORT __attribute__((visibility("default")))
+#include "fmi2.h"
 
 typedef struct {
     double time, x, tolerance;
@@ -80,29 +70,7 @@ EXPORT fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference *vr, 
 EXPORT fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference *vr, size_t n, const fmi2String *v) {
     return n ? fmi2Error : fmi2OK;
 }
-EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *s) { return fmi2Error; }
-EXPORT fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s) { return fmi2Error; }
-EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s) { return fmi2Error; }
-EXPORT fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, size_t *n) { return fmi2Error; }
-EXPORT fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byte *b, size_t n) {
-    return fmi2Error;
-}
-EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte *b, size_t n, fmi2FMUstate *s) {
-    return fmi2Error;
-}
-EXPORT fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference *u, size_t nu,
-                                               const fmi2ValueReference *z, size_t nz, const fmi2Real *du,
-                                               fmi2Real *dz) {
-    return fmi2Error;
-}
-EXPORT fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference *vr, size_t n,
-                                              const fmi2Integer *order, const fmi2Real *v) {
-    return fmi2Error;
-}
-EXPORT fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference *vr, size_t n,
-                                               const fmi2Integer *order, fmi2Real *v) {
-    return fmi2Error;
-}
+FMI2_REFUSED_STATE_AND_DERIVATIVES
 EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean no_prior) {
     Tolerant *m = c;
     double dt = m->tolerance > 0.0 && m->tolerance < h ? m->tolerance : h;
@@ -114,9 +82,4 @@ EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolea
     m->time = t + h;
     return fmi2OK;
 }
-EXPORT fmi2Status fmi2CancelStep(fmi2Component c) { return fmi2Error; }
-EXPORT fmi2Status fmi2GetStatus(fmi2Component c, int kind, fmi2Status *v) { return fmi2Error; }
-EXPORT fmi2Status fmi2GetRealStatus(fmi2Component c, int kind, fmi2Real *v) { return fmi2Error; }
-EXPORT fmi2Status fmi2GetIntegerStatus(fmi2Component c, int kind, fmi2Integer *v) { return fmi2Error; }
-EXPORT fmi2Status fmi2GetBooleanStatus(fmi2Component c, int kind, fmi2Boolean *v) { return fmi2Error; }
-EXPORT fmi2Status fmi2GetStringStatus(fmi2Component c, int kind, fmi2String *v) { return fmi2Error; }
+FMI2_REFUSED_CANCEL_AND_STATUS
