@@ -2,7 +2,9 @@
 //! to and from it with the time a call may take, and what happened when it ends unasked: the
 //! signal that killed it, its exit status, a timeout, a lost connection.
 
-use super::protocol::{ChannelError, Reply, Request, decode, io_error, read_frame, write_frame};
+use super::protocol::{
+    ChannelError, Reply, Request, decode, encode_frame, io_error, read_frame, write_frame,
+};
 use super::ring::RingReader;
 use std::io::{BufReader, BufWriter, Read, Write};
 use std::os::fd::RawFd;
@@ -111,9 +113,7 @@ impl Channel {
 
     /// `request` as the frame `send_frame` sends.
     pub fn encode(&mut self, request: &Request) -> Result<Vec<u8>, Ended> {
-        let mut frame = Vec::new();
-        write_frame(&mut frame, request).map_err(|e| self.ended(e))?;
-        Ok(frame)
+        encode_frame(request).map_err(|e| self.ended(e))
     }
 
     /// Queue a frame from `encode`.

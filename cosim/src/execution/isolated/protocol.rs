@@ -405,20 +405,23 @@ impl std::fmt::Display for ChannelError {
     }
 }
 
-/// `message` as one frame.
-pub fn write_frame<T: Serialize>(out: &mut impl Write, message: &T) -> Result<(), ChannelError> {
-    let bytes =
-        postcard::to_allocvec(message).map_err(|e| ChannelError::Malformed(e.to_string()))?;
-    if bytes.len() > MAX_FRAME {
+/// `message` as one frame: its length, then its bytes.
+pub fn encode_frame<T: Serialize>(message: &T) -> Result<Vec<u8>, ChannelError> {
+    let mut frame = postcard::to_extend(message, vec![0u8; 4])
+        .map_err(|e| ChannelError::Malformed(e.to_string()))?;
+    let length = frame.len() - 4;
+    if length > MAX_FRAME {
         return Err(ChannelError::Malformed(format!(
-            "a message of {} bytes is longer than {MAX_FRAME}",
-            bytes.len()
+            "a message of {length} bytes is longer than {MAX_FRAME}"
         )));
     }
-    let length = (bytes.len() as u32).to_le_bytes();
-    out.write_all(&length)
-        .and_then(|()| out.write_all(&bytes))
-        .map_err(io_error)
+    frame[..4].copy_from_slice(&(length as u32).to_le_bytes());
+    Ok(frame)
+}
+
+/// `message` as one frame, written.
+pub fn write_frame<T: Serialize>(out: &mut impl Write, message: &T) -> Result<(), ChannelError> {
+    out.write_all(&encode_frame(message)?).map_err(io_error)
 }
 
 /// The next frame's bytes. Its length is checked against the limit, and the bytes are read as
