@@ -19,7 +19,6 @@ use std::collections::HashMap;
 /// refused a second.
 pub(super) fn load_members(system: &SystemStructure, options: &Options) -> Result<Vec<Member>> {
     let mut members: Vec<Member> = Vec::new();
-    let mut places: Vec<Place> = Vec::new();
     // Before anything is loaded: a name mistyped costs no worker and no instance.
     if let Some(name) = options
         .isolation
@@ -83,9 +82,7 @@ pub(super) fn load_members(system: &SystemStructure, options: &Options) -> Resul
         if place == Place::Here
             && let Some(other) = members
                 .iter()
-                .zip(&places)
-                .find(|(m, p)| m.md.guid == md.guid && **p == Place::Here)
-                .map(|(m, _)| m)
+                .find(|m| m.md.guid == md.guid && options.isolation.place(&m.name) == Place::Here)
             && md.capabilities.can_be_instantiated_only_once_per_process
         {
             bail!(
@@ -97,7 +94,6 @@ pub(super) fn load_members(system: &SystemStructure, options: &Options) -> Resul
             );
         }
         members.push(Member::new(&c.name, md, slave));
-        places.push(place);
     }
     if let Some((name, _)) = options
         .interfaces
