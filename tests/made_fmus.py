@@ -43,3 +43,41 @@ def with_description(source, fmu, edit):
                 data = edited.encode()
             dst.writestr(item, data)
     return fmu
+
+
+BURNER_XML = """<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="Burner" guid="{burner}" variableNamingConvention="flat">
+  <CoSimulation modelIdentifier="Burner" canHandleVariableCommunicationStepSize="true"
+                canBeInstantiatedOnlyOncePerProcess="ONCE"/>
+  <DefaultExperiment startTime="0" stopTime="1" stepSize="0.01"/>
+  <ModelVariables>
+    <ScalarVariable name="y" valueReference="0" causality="output" variability="continuous"><Real/>
+      </ScalarVariable>
+    <ScalarVariable name="u" valueReference="1" causality="input" variability="continuous"><Real start="0"/>
+      </ScalarVariable>
+    <ScalarVariable name="work" valueReference="2" causality="parameter" variability="fixed">
+      <Integer start="20000"/></ScalarVariable>
+    <ScalarVariable name="k" valueReference="3" causality="parameter" variability="fixed"><Real start="1"/>
+      </ScalarVariable>
+    <ScalarVariable name="z" valueReference="4" causality="output" variability="continuous"><Real/>
+      </ScalarVariable>
+    <ScalarVariable name="g" valueReference="5" causality="parameter" variability="fixed"><Real start="2"/>
+      </ScalarVariable>
+    <ScalarVariable name="main" valueReference="6" causality="local" variability="discrete"><Real/>
+      </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure><Outputs>
+    <Unknown index="1" dependencies=""/><Unknown index="5" dependencies="2"/>
+  </Outputs></ModelStructure>
+</fmiModelDescription>"""
+
+
+def burner_fmu(folder, once=False):
+    """tests/c/burner.c (compute-bound, and failing any call from a thread other than its instance's) as
+    `folder`/Burner.fmu; `once`: it says canBeInstantiatedOnlyOncePerProcess."""
+    folder = pathlib.Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    xml = BURNER_XML.replace("ONCE", "true" if once else "false")
+    if once:
+        xml = xml.replace("{burner}", "{burner-once}")
+    return build_fmu("burner.c", xml, folder, "Burner", fmi_version="2.0")

@@ -4,11 +4,14 @@
 //! one copy per value; conversions and SSP transformations take a separate, general path. An
 //! algebraic loop is a group of calls repeated until the values read stop changing.
 
+use super::lanes::{Lanes, Shared};
 use super::member::Member;
+use super::schedule::{self, Footprint, Part};
 use crate::system::Transform;
 use crate::system::model_description::VarType;
 use crate::system::units::Linear;
 use anyhow::{Result, bail};
+use std::sync::Mutex;
 
 /// A position on the bus: the buffer of one type and an index into it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -101,6 +104,8 @@ struct LoopGroup {
     labels: Vec<String>,
     previous: Vec<f64>,
     previous_text: Vec<String>,
+    /// Where the loop's members sit on several lanes: how its passes and its seed are shared.
+    parts: Option<(Vec<Part>, Vec<Part>)>,
 }
 
 /// Fixed-point iteration settings and what it took.
@@ -133,8 +138,11 @@ pub(super) struct Exchange {
     /// Where each slave's read variables of each type start in the bus: [real, int, bool, string].
     offsets: Vec<[usize; 4]>,
     calls: Vec<Call>,
+    /// With more than one lane: which calls run at once, on which lanes.
+    parts: Option<Vec<Part>>,
     settings: LoopSettings,
-    pub(super) stats: LoopStats,
+    /// Behind a lock: a loop may be solved on any lane.
+    stats: Mutex<LoopStats>,
 }
 
 /// The four buffers of the bus, in `type_slot` order.
@@ -192,6 +200,7 @@ impl Exchange {
         stages: &[Stage],
         jacobi: bool,
         settings: LoopSettings,
+        lanes: &Lanes,
     ) -> Self {
         let (offsets, totals) = bus_layout(slaves);
         let position = |slave, ty, slot| bus_position(&offsets, slave, ty, slot);
@@ -309,6 +318,7 @@ impl Exchange {
                         seeded: false,
                         previous: vec![0.0; watched.len()],
                         previous_text: Vec::new(),
+                        parts: None,
                         watched,
                         names,
                         labels,
@@ -319,6 +329,7 @@ impl Exchange {
         for i in 0..slaves.len() {
             calls.extend(sets(i, When::Late));
         }
+        let parts = (!lanes.serial()).then(|| share(&mut calls, lanes));
         Exchange {
             bus: Bus {
                 real: vec![0.0; totals[0]],
@@ -328,8 +339,9 @@ impl Exchange {
             },
             offsets,
             calls,
+            parts,
             settings,
-            stats: LoopStats::default(),
+            stats: Mutex::new(LoopStats::default()),
         }
     }
 
@@ -342,147 +354,354 @@ impl Exchange {
         }
     }
 
+    /// What the algebraic loops took so far.
+    pub(super) fn stats(&self) -> LoopStats {
+        *self.stats.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
     /// The bus position of a slave's read slot.
     pub(super) fn position(&self, slave: usize, ty: VarType, slot: usize) -> BusRef {
         bus_position(&self.offsets, slave, ty, slot)
     }
 
-    pub(super) fn run(&mut self, slaves: &mut [Member], time: f64) -> Result<()> {
+    #[inline(always)]
+    pub(super) fn run(&mut self, slaves: &mut [Member], lanes: &Lanes, time: f64) -> Result<()> {
         let Exchange {
             bus,
             calls,
+            parts,
             settings,
             stats,
             ..
         } = self;
-        run_calls(calls, bus, slaves, time, *settings, stats)
+        let members = Shared::new(slaves);
+        let ctx = Ctx {
+            bus: RawBus::new(bus),
+            members: &members,
+            lanes,
+            time,
+            settings: *settings,
+            stats,
+        };
+        match parts {
+            None => run_calls(calls, &ctx),
+            Some(parts) => run_parts(parts, calls, &ctx),
+        }
     }
 }
 
-fn run_calls(
-    calls: &mut [Call],
-    bus: &mut Bus,
-    slaves: &mut [Member],
+/// What one call touches (see `schedule`).
+fn footprint(call: &Call, f: &mut Footprint) {
+    let span = |slot: usize, start: usize, n: usize| (start..start + n).map(move |i| (slot, i));
+    match call {
+        Call::Read {
+            slave,
+            ty,
+            vrs,
+            start,
+        } => {
+            f.members.push(*slave);
+            f.writes.extend(span(type_slot(*ty), *start, vrs.len()));
+        }
+        Call::SetRealFromBus { slave, vrs, start } => {
+            f.members.push(*slave);
+            f.reads.extend(span(0, *start, vrs.len()));
+        }
+        Call::SetReal { slave, sources, .. } => {
+            f.members.push(*slave);
+            f.reads.extend(sources.iter().map(|&i| (0, i)));
+        }
+        Call::SetConverted { slave, link } => {
+            f.members.push(*slave);
+            f.reads.push((type_slot(link.from.ty), link.from.index));
+        }
+        Call::Loop(g) => g.calls.iter().chain(&g.seed).for_each(|c| footprint(c, f)),
+    }
+}
+
+fn parts_of(calls: &[Call], lanes: &Lanes) -> Vec<Part> {
+    let footprints: Vec<Footprint> = calls
+        .iter()
+        .map(|c| {
+            let mut f = Footprint::default();
+            footprint(c, &mut f);
+            f
+        })
+        .collect();
+    schedule::parts(&footprints, lanes.of(), lanes.threads())
+}
+
+/// The parts of `calls`, and of the loops among them whose members sit on several lanes.
+fn share(calls: &mut [Call], lanes: &Lanes) -> Vec<Part> {
+    let parts = parts_of(calls, lanes);
+    for part in &parts {
+        if let Part::Across(i) = part
+            && let Call::Loop(g) = &mut calls[*i]
+        {
+            g.parts = Some((parts_of(&g.calls, lanes), parts_of(&g.seed, lanes)));
+        }
+    }
+    parts
+}
+
+/// The bus as the lanes share it during one exchange: each call takes slices of the values it
+/// reads or writes, and calls running at once on different lanes touch disjoint values
+/// (`schedule`), so no two lanes ever hold the same value mutably.
+#[derive(Clone, Copy)]
+struct RawBus {
+    real: (*mut f64, usize),
+    integer: (*mut i64, usize),
+    boolean: (*mut i32, usize),
+    string: (*mut String, usize),
+}
+
+// SAFETY: see the type's comment; the bus outlives every job (`Exchange::run` holds it).
+unsafe impl Send for RawBus {}
+unsafe impl Sync for RawBus {}
+
+/// # Safety
+/// No other lane touches these values while the slice lives.
+#[allow(clippy::mut_from_ref)]
+unsafe fn values_mut<'a, T>((p, len): (*mut T, usize), start: usize, n: usize) -> &'a mut [T] {
+    assert!(
+        start + n <= len,
+        "internal: bus values {start}..{} of {len}",
+        start + n
+    );
+    // SAFETY: in bounds; exclusive by the caller's promise.
+    unsafe { std::slice::from_raw_parts_mut(p.add(start), n) }
+}
+
+/// # Safety
+/// No other lane writes these values while the slice lives.
+unsafe fn values<'a, T>((p, len): (*mut T, usize), start: usize, n: usize) -> &'a [T] {
+    assert!(
+        start + n <= len,
+        "internal: bus values {start}..{} of {len}",
+        start + n
+    );
+    // SAFETY: in bounds; not written meanwhile by the caller's promise.
+    unsafe { std::slice::from_raw_parts(p.add(start), n) }
+}
+
+impl RawBus {
+    fn new(bus: &mut Bus) -> RawBus {
+        fn raw<T>(v: &mut [T]) -> (*mut T, usize) {
+            (v.as_mut_ptr(), v.len())
+        }
+        RawBus {
+            real: raw(&mut bus.real),
+            integer: raw(&mut bus.integer),
+            boolean: raw(&mut bus.boolean),
+            string: raw(&mut bus.string),
+        }
+    }
+
+    /// # Safety
+    /// No other lane writes the value meanwhile.
+    unsafe fn number(&self, r: BusRef) -> f64 {
+        // SAFETY: the caller's promise.
+        unsafe {
+            match r.ty {
+                VarType::Real => values(self.real, r.index, 1)[0],
+                VarType::Integer | VarType::Enumeration => {
+                    values(self.integer, r.index, 1)[0] as f64
+                }
+                VarType::Boolean => f64::from(values(self.boolean, r.index, 1)[0]),
+                VarType::String => f64::NAN,
+            }
+        }
+    }
+}
+
+/// One exchange's shared state, as every lane sees it.
+struct Ctx<'a> {
+    bus: RawBus,
+    members: &'a Shared<Member>,
+    lanes: &'a Lanes,
     time: f64,
     settings: LoopSettings,
-    stats: &mut LoopStats,
-) -> Result<()> {
-    for call in calls {
-        match call {
-            Call::Read {
-                slave,
-                ty,
-                vrs,
-                start,
-            } => read(&mut slaves[*slave], *ty, vrs, *start, bus, time)?,
-            Call::SetRealFromBus { slave, vrs, start } => {
-                let values = &bus.real[*start..*start + vrs.len()];
-                slaves[*slave].slave.set_real(vrs, values, time)?;
-            }
-            Call::SetReal {
-                slave,
-                vrs,
-                values,
-                sources,
-            } => {
-                for (v, &i) in values.iter_mut().zip(sources.iter()) {
-                    *v = bus.real[i];
+    stats: &'a Mutex<LoopStats>,
+}
+
+fn run_parts(parts: &[Part], calls: &mut [Call], ctx: &Ctx) -> Result<()> {
+    let shared = Shared::new(calls);
+    for part in parts {
+        match part {
+            Part::Together { lanes, calls } => ctx.lanes.pool().run(lanes, &|lane| {
+                for &i in &calls[lane] {
+                    // SAFETY: a part gives each call to one lane.
+                    run_call(unsafe { shared.get(i) }, ctx)?;
                 }
-                slaves[*slave].slave.set_real(vrs, values, time)?;
+                Ok(())
+            })?,
+            Part::Across(i) => {
+                // SAFETY: no lane runs meanwhile.
+                let Call::Loop(group) = (unsafe { shared.get(*i) }) else {
+                    bail!("internal: only a loop's calls sit on several lanes");
+                };
+                solve_loop(group, ctx)?;
             }
-            Call::SetConverted { slave, link } => {
-                set_converted(&mut slaves[*slave], link, bus, time)?
-            }
-            Call::Loop(group) => solve_loop(group, bus, slaves, time, settings, stats)?,
         }
     }
     Ok(())
 }
 
 #[inline]
+fn run_calls(calls: &mut [Call], ctx: &Ctx) -> Result<()> {
+    for call in calls {
+        run_call(call, ctx)?;
+    }
+    Ok(())
+}
+
+#[inline(always)]
+fn run_call(call: &mut Call, ctx: &Ctx) -> Result<()> {
+    let time = ctx.time;
+    // SAFETY (every `get` and bus slice below): the call's member and the values it touches
+    // are this lane's alone during its part (`schedule`).
+    match call {
+        Call::Read {
+            slave,
+            ty,
+            vrs,
+            start,
+        } => read(
+            unsafe { ctx.members.get(*slave) },
+            *ty,
+            vrs,
+            *start,
+            ctx.bus,
+            time,
+        ),
+        Call::SetRealFromBus { slave, vrs, start } => {
+            let values = unsafe { values(ctx.bus.real, *start, vrs.len()) };
+            unsafe { ctx.members.get(*slave) }
+                .slave
+                .set_real(vrs, values, time)
+        }
+        Call::SetReal {
+            slave,
+            vrs,
+            values: buffer,
+            sources,
+        } => {
+            for (v, &i) in buffer.iter_mut().zip(sources.iter()) {
+                *v = unsafe { values(ctx.bus.real, i, 1) }[0];
+            }
+            unsafe { ctx.members.get(*slave) }
+                .slave
+                .set_real(vrs, buffer, time)
+        }
+        Call::SetConverted { slave, link } => {
+            set_converted(unsafe { ctx.members.get(*slave) }, link, ctx.bus, time)
+        }
+        Call::Loop(group) => solve_loop(group, ctx),
+    }
+}
+
+#[inline(always)]
 fn read(
     m: &mut Member,
     ty: VarType,
     vrs: &[u32],
     start: usize,
-    bus: &mut Bus,
+    bus: RawBus,
     time: f64,
 ) -> Result<()> {
-    let end = start + vrs.len();
-    let s = &mut m.slave;
-    match ty {
-        VarType::Real => s.get_real(vrs, &mut bus.real[start..end], time),
-        VarType::Integer | VarType::Enumeration => {
-            s.get_integer(vrs, &mut bus.integer[start..end], time)
+    let (s, n) = (&mut m.slave, vrs.len());
+    // SAFETY: the member's read slots are written by this call alone (`schedule`).
+    unsafe {
+        match ty {
+            VarType::Real => s.get_real(vrs, values_mut(bus.real, start, n), time),
+            VarType::Integer | VarType::Enumeration => {
+                s.get_integer(vrs, values_mut(bus.integer, start, n), time)
+            }
+            VarType::Boolean => s.get_boolean(vrs, values_mut(bus.boolean, start, n), time),
+            VarType::String => s.get_string(vrs, values_mut(bus.string, start, n), time),
         }
-        VarType::Boolean => s.get_boolean(vrs, &mut bus.boolean[start..end], time),
-        VarType::String => s.get_string(vrs, &mut bus.string[start..end], time),
     }
 }
 
 #[cold]
-fn set_converted(m: &mut Member, l: &Link, bus: &Bus, time: f64) -> Result<()> {
+fn set_converted(m: &mut Member, l: &Link, bus: RawBus, time: f64) -> Result<()> {
     let vr = [l.vr];
     let s = &mut m.slave;
-    match l.to_type {
-        VarType::Real => {
-            let mut v = bus.number(l.from);
-            if let Some(u) = l.unit {
-                v = u.apply(v);
+    let at = l.from.index;
+    // SAFETY: the link's source is not written while its part runs (`schedule`).
+    unsafe {
+        match l.to_type {
+            VarType::Real => {
+                let mut v = bus.number(l.from);
+                if let Some(u) = l.unit {
+                    v = u.apply(v);
+                }
+                if let Transform::Linear(t) = &l.transform {
+                    v = t.apply(v);
+                }
+                s.set_real(&vr, &[v], time)
             }
-            if let Transform::Linear(t) = &l.transform {
-                v = t.apply(v);
+            VarType::Integer | VarType::Enumeration => {
+                let mut v = match l.from.ty {
+                    VarType::Integer | VarType::Enumeration => values(bus.integer, at, 1)[0],
+                    VarType::Boolean => i64::from(values(bus.boolean, at, 1)[0]),
+                    _ => bail!("{}: internal: no integer conversion", l.label),
+                };
+                if let Transform::IntegerMap(m) = &l.transform {
+                    v = m.iter().find(|(a, _)| *a == v).map_or(v, |(_, b)| *b);
+                }
+                s.set_integer(&vr, &[v], time)
             }
-            s.set_real(&vr, &[v], time)
+            VarType::Boolean => {
+                let mut v = values(bus.boolean, at, 1)[0] != 0;
+                if let Transform::BooleanMap(m) = &l.transform {
+                    v = m.iter().find(|(a, _)| *a == v).map_or(v, |(_, b)| *b);
+                }
+                s.set_boolean(&vr, &[i32::from(v)], time)
+            }
+            VarType::String => s.set_string(&vr, values(bus.string, at, 1), time),
         }
-        VarType::Integer | VarType::Enumeration => {
-            let mut v = match l.from.ty {
-                VarType::Integer | VarType::Enumeration => bus.integer[l.from.index],
-                VarType::Boolean => i64::from(bus.boolean[l.from.index]),
-                _ => bail!("{}: internal: no integer conversion", l.label),
-            };
-            if let Transform::IntegerMap(m) = &l.transform {
-                v = m.iter().find(|(a, _)| *a == v).map_or(v, |(_, b)| *b);
-            }
-            s.set_integer(&vr, &[v], time)
-        }
-        VarType::Boolean => {
-            let mut v = bus.boolean[l.from.index] != 0;
-            if let Transform::BooleanMap(m) = &l.transform {
-                v = m.iter().find(|(a, _)| *a == v).map_or(v, |(_, b)| *b);
-            }
-            s.set_boolean(&vr, &[i32::from(v)], time)
-        }
-        VarType::String => s.set_string(&vr, std::slice::from_ref(&bus.string[l.from.index]), time),
     }
 }
 
-fn snapshot(group: &mut LoopGroup, bus: &Bus) {
+/// # Safety
+/// No other lane writes the loop's values meanwhile (they are its members' reads).
+unsafe fn snapshot(group: &mut LoopGroup, bus: RawBus) {
     group.previous.clear();
     group.previous_text.clear();
     for r in &group.watched {
-        if r.ty == VarType::String {
-            group.previous_text.push(bus.string[r.index].clone());
-        } else {
-            group.previous.push(bus.number(*r));
+        // SAFETY: the caller's promise.
+        unsafe {
+            if r.ty == VarType::String {
+                group
+                    .previous_text
+                    .push(values(bus.string, r.index, 1)[0].clone());
+            } else {
+                group.previous.push(bus.number(*r));
+            }
         }
     }
 }
 
 /// The largest scaled change since the snapshot, with the bus position where it is.
-fn residual(group: &LoopGroup, bus: &Bus) -> (f64, usize) {
+///
+/// # Safety
+/// As for `snapshot`.
+unsafe fn residual(group: &LoopGroup, bus: RawBus) -> (f64, usize) {
     let (mut worst, mut at, mut n, mut t) = (0.0f64, 0, 0, 0);
     for (k, r) in group.watched.iter().enumerate() {
         let change = if r.ty == VarType::String {
             t += 1;
-            if bus.string[r.index] == group.previous_text[t - 1] {
+            // SAFETY: the caller's promise.
+            if unsafe { &values(bus.string, r.index, 1)[0] } == &group.previous_text[t - 1] {
                 0.0
             } else {
                 f64::INFINITY
             }
         } else {
             n += 1;
-            let (old, new) = (group.previous[n - 1], bus.number(*r));
+            // SAFETY: the caller's promise.
+            let (old, new) = (group.previous[n - 1], unsafe { bus.number(*r) });
             if old == new {
                 0.0
             } else {
@@ -498,25 +717,27 @@ fn residual(group: &LoopGroup, bus: &Bus) -> (f64, usize) {
 }
 
 #[cold]
-fn solve_loop(
-    group: &mut LoopGroup,
-    bus: &mut Bus,
-    slaves: &mut [Member],
-    time: f64,
-    settings: LoopSettings,
-    stats: &mut LoopStats,
-) -> Result<()> {
+fn solve_loop(group: &mut LoopGroup, ctx: &Ctx) -> Result<()> {
+    let (time, settings) = (ctx.time, ctx.settings);
     if !group.seeded {
         // Inputs inside the loop start from what the FMUs output now, not from zeros.
-        run_calls(&mut group.seed, bus, slaves, time, settings, stats)?;
+        match &group.parts {
+            Some((_, seed)) => run_parts(seed, &mut group.seed, ctx)?,
+            None => run_calls(&mut group.seed, ctx)?,
+        }
         group.seeded = true;
     }
     let mut iterations = 0;
     loop {
-        snapshot(group, bus);
-        run_calls(&mut group.calls, bus, slaves, time, settings, stats)?;
+        // SAFETY: the loop's values are its members' reads, written by its own calls alone,
+        // and those are done.
+        unsafe { snapshot(group, ctx.bus) };
+        match &group.parts {
+            Some((passes, _)) => run_parts(passes, &mut group.calls, ctx)?,
+            None => run_calls(&mut group.calls, ctx)?,
+        }
         iterations += 1;
-        let (change, at) = residual(group, bus);
+        let (change, at) = unsafe { residual(group, ctx.bus) };
         // A second pass is needed to see that the inputs set from the first one change nothing.
         if iterations >= 2 && change <= settings.tolerance {
             break;
@@ -531,6 +752,7 @@ fn solve_loop(
             );
         }
     }
+    let mut stats = ctx.stats.lock().unwrap_or_else(|p| p.into_inner());
     stats.solves += 1;
     stats.iterations += iterations as u64;
     stats.max_iterations = stats.max_iterations.max(iterations);

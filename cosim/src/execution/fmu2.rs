@@ -19,7 +19,7 @@ pub(super) struct Fmu2 {
     /// FMI 2.0's 32-bit Integers on their way to and from the bus's 64-bit ones.
     integers: Vec<i32>,
     /// The unpacked FMU (its binary and resources), alive as long as the instance.
-    _unpacked: tempfile::TempDir,
+    _unpacked: std::sync::Arc<tempfile::TempDir>,
 }
 
 impl Fmu2 {
@@ -330,7 +330,7 @@ impl Fmu2 {
 pub(super) fn open(
     name: &str,
     library: &Path,
-    dir: tempfile::TempDir,
+    dir: std::sync::Arc<tempfile::TempDir>,
     md: &ModelDescription,
     logging: bool,
 ) -> Result<Fmu2> {

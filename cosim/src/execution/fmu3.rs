@@ -46,14 +46,14 @@ pub(super) struct Fmu3 {
     /// The experiment as `setup` gives it; FMI 3.0 takes it at fmi3EnterInitializationMode.
     experiment: (Option<f64>, f64),
     /// The unpacked FMU (its binary and resources), alive as long as the instance.
-    _unpacked: tempfile::TempDir,
+    _unpacked: std::sync::Arc<tempfile::TempDir>,
 }
 
 impl Fmu3 {
     pub(super) fn open(
         name: &str,
         library: &Path,
-        dir: tempfile::TempDir,
+        dir: std::sync::Arc<tempfile::TempDir>,
         md: &ModelDescription,
         logging: bool,
         event_mode: bool,

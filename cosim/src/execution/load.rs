@@ -17,6 +17,7 @@ use crate::system::model_description::{FmiVersion, Interface, ModelDescription};
 use anyhow::{Context, Result, bail};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// An FMU unpacked and described as a run drives it: its model description read at the sizes
 /// its structural parameters are given, narrowed to the interface asked for, and whether an FMI
@@ -26,23 +27,14 @@ pub(super) struct Described {
     pub(super) event_mode: bool,
     pub(super) library: PathBuf,
     /// The unpacked FMU (its binary and resources), alive as long as the instance.
-    pub(super) dir: tempfile::TempDir,
+    pub(super) dir: Arc<tempfile::TempDir>,
     /// The values of the structural parameters that size its arrays.
     pub(super) sizes: HashMap<String, u64>,
 }
 
-/// Component `name` from `fmu`, through the interface `choice` asks for (`any`: Co-Simulation
-/// where the FMU has it, the FMU's own solver, as FMPy and OMSimulator choose). An FMI 3.0
-/// Co-Simulation FMU with Event Mode runs in it where it has clocks (they need it) or where
-/// `wants_event_mode` asks for it. FMI 3.0 arrays are sized by the structural parameters `sizes`
-/// gives values (from the description as written), the others by their start values.
-pub(super) fn describe(
-    name: &str,
-    fmu: &Path,
-    choice: Choice,
-    wants_event_mode: bool,
-    sizes: &dyn Fn(&ModelDescription) -> Result<HashMap<String, u64>>,
-) -> Result<Described> {
+/// FMU `fmu` of component `name` checked and unpacked into a folder of its own; instances of the
+/// same FMU may share it (its binary is then loaded once).
+pub(super) fn unpack(name: &str, fmu: &Path) -> Result<Arc<tempfile::TempDir>> {
     if !fmu.exists() {
         bail!(
             "component {name}: FMU file {} does not exist",
@@ -58,6 +50,22 @@ pub(super) fn describe(
         );
     }
     let dir = archive::unpack(fmu, "cosim-fmu").with_context(|| format!("component {name}"))?;
+    Ok(Arc::new(dir))
+}
+
+/// Component `name` from `fmu` (unpacked in `dir`), through the interface `choice` asks for (`any`:
+/// Co-Simulation where the FMU has it, the FMU's own solver, as FMPy and OMSimulator choose). An
+/// FMI 3.0 Co-Simulation FMU with Event Mode runs in it where it has clocks (they need it) or where
+/// `wants_event_mode` asks for it. FMI 3.0 arrays are sized by the structural parameters `sizes`
+/// gives values (from the description as written), the others by their start values.
+pub(super) fn describe(
+    name: &str,
+    fmu: &Path,
+    dir: Arc<tempfile::TempDir>,
+    choice: Choice,
+    wants_event_mode: bool,
+    sizes: &dyn Fn(&ModelDescription) -> Result<HashMap<String, u64>>,
+) -> Result<Described> {
     let xml =
         std::fs::read_to_string(dir.path().join("modelDescription.xml")).with_context(|| {
             format!(
@@ -114,17 +122,13 @@ pub(super) fn describe(
     })
 }
 
-/// Component `name` from `fmu` in this process (see [`describe`]): its model description and the
-/// implementation of [`Slave`] for its interface, instantiated.
-pub(super) fn load(
+/// The described FMU's implementation of [`Slave`], instantiated (on the thread that will make
+/// every call to it).
+pub(super) fn instantiate(
     name: &str,
-    fmu: &Path,
-    choice: Choice,
+    d: Described,
     logging: bool,
-    wants_event_mode: bool,
-    sizes: &dyn Fn(&ModelDescription) -> Result<HashMap<String, u64>>,
 ) -> Result<(ModelDescription, Box<dyn Slave>)> {
-    let d = describe(name, fmu, choice, wants_event_mode, sizes)?;
     let slave = match open(name, d.library, d.dir, &d.md, logging, d.event_mode)? {
         Opened::V2(fmu) => slave_of_v2(*fmu, &d.md),
         Opened::V3(fmu) => slave_of_v3(*fmu, &d.md, d.event_mode),
@@ -142,7 +146,7 @@ pub(super) enum Opened {
 pub(super) fn open(
     name: &str,
     library: PathBuf,
-    dir: tempfile::TempDir,
+    dir: Arc<tempfile::TempDir>,
     md: &ModelDescription,
     logging: bool,
     event_mode: bool,

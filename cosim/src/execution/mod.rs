@@ -15,10 +15,13 @@ mod fmu3;
 mod fmu_calls;
 pub mod isolated;
 mod jacobian;
+mod lanes;
 mod load;
 mod member;
 mod model_exchange;
 mod options;
+mod pool;
+mod schedule;
 mod scheduled;
 mod slave;
 mod tolerance;
@@ -36,6 +39,7 @@ use crate::system::resolve;
 use crate::system::{SystemStructure, Value};
 use anyhow::{Context, Result, anyhow, bail};
 use exchange::{BusRef, Exchange, Stage};
+use lanes::Lanes;
 use member::Member;
 use slave::Integration;
 
@@ -140,6 +144,8 @@ pub use step_grid::Grid;
 /// A system loaded and wired, ready to run (repeatedly: `reset`, then `run` again).
 pub struct Execution {
     members: Vec<Member>,
+    /// The thread each member's calls run on.
+    lanes: Lanes,
     /// Start values from the system, per member: (variable index, value).
     system_starts: Vec<Vec<(usize, Value)>>,
     /// The inputs connections end at, as (member, value reference).
@@ -176,7 +182,7 @@ impl Execution {
     /// Load every FMU of `system`, resolve its connections and start values, and work out the
     /// step order and the value exchange.
     pub fn new(system: &SystemStructure, options: &Options) -> Result<Execution> {
-        let mut members = wiring::load_members(system, options)?;
+        let (mut members, lanes) = wiring::load_members(system, options)?;
         let mds: Vec<&_> = members.iter().map(|m| &m.md).collect();
         let resolved = resolve::resolve(system, &mds)?;
         let system_starts = wiring::system_starts(&resolved, &members)?;
@@ -216,6 +222,7 @@ impl Execution {
             &stages,
             options.scheme == Scheme::Jacobi,
             options.loops,
+            &lanes,
         );
         let recorded: Vec<BusRef> = recorded_slots
             .into_iter()
@@ -241,6 +248,7 @@ impl Execution {
                 .map(|m| format!("{} ({})", m.name, m.md.model_identifier))
                 .collect(),
             members,
+            lanes,
             tolerances: options.tolerances,
             solvers: with_system_solvers(&options.solvers, system),
             connected_inputs: links.iter().map(|l| (l.dst, l.vr)).collect(),
@@ -289,7 +297,7 @@ impl Execution {
 
     /// The algebraic loops' iteration counts so far.
     pub fn loop_stats(&self) -> LoopStats {
-        self.exchange.stats
+        self.exchange.stats()
     }
 
     /// Whether the step order holds an algebraic loop (solved by fixed-point iteration).
@@ -298,8 +306,9 @@ impl Execution {
     }
 
     /// Exchange values at one communication point in the scheme's order.
+    #[inline(always)]
     fn exchange(&mut self, time: f64) -> Result<()> {
-        self.exchange.run(&mut self.members, time)
+        self.exchange.run(&mut self.members, &self.lanes, time)
     }
 
     /// Check the grid against the FMUs' capabilities.
@@ -327,30 +336,39 @@ impl Execution {
         let t0 = self.start_time;
         self.terminated = None;
         self.exchange.reseed();
-        for m in &mut self.members {
-            let (tolerance, _) = self.tolerances.for_fmu(&m.md);
+        let (tolerances, solvers) = (&self.tolerances, &self.solvers);
+        self.lanes.each(&mut self.members, |m| {
+            let (tolerance, _) = tolerances.for_fmu(&m.md);
             m.slave.setup(tolerance, t0, stop)?;
             m.apply_start_values(t0)?;
-            m.slave.enter_initialization(t0)?;
-        }
-        self.exchange(t0)?;
-        for m in &mut self.members {
-            let (tolerance, _) = self.tolerances.for_fmu(&m.md);
+            m.slave.enter_initialization(t0)
+        })?;
+        self.exchange.run(&mut self.members, &self.lanes, t0)?;
+        self.lanes.each(&mut self.members, |m| {
+            let (tolerance, _) = tolerances.for_fmu(&m.md);
             let integration = Integration {
                 tolerance,
-                atol: self.tolerances.atol,
-                method: self.solvers.for_instance(&m.name),
+                atol: tolerances.atol,
+                method: solvers.for_instance(&m.name),
             };
-            m.slave.exit_initialization(t0, &integration)?;
-        }
-        for m in &mut self.members {
-            for d in m.start_values_not_held(t0)? {
-                let text = format!("start value not held: {d} (the FMU ignored or changed it)");
-                if self.strict {
-                    bail!("{text} (--strict)");
-                }
-                log::warn!("{text}");
+            m.slave.exit_initialization(t0, &integration)
+        })?;
+        let not_held = std::sync::Mutex::new(Vec::new());
+        self.lanes.each(&mut self.members, |m| {
+            let found = m.start_values_not_held(t0)?;
+            let mut all = not_held.lock().unwrap_or_else(|p| p.into_inner());
+            all.extend(found.into_iter().map(|d| (m.name.clone(), d)));
+            Ok(())
+        })?;
+        let mut not_held = not_held.into_inner().unwrap_or_else(|p| p.into_inner());
+        // In the members' order, whatever lane found them first.
+        not_held.sort_by_key(|(name, _)| self.members.iter().position(|m| m.name == *name));
+        for (_, d) in not_held {
+            let text = format!("start value not held: {d} (the FMU ignored or changed it)");
+            if self.strict {
+                bail!("{text} (--strict)");
             }
+            log::warn!("{text}");
         }
         Ok(())
     }
@@ -385,18 +403,14 @@ impl Execution {
 
     /// Every FMU back to its start values, ready for `initialize` (sweeps reuse loaded FMUs).
     pub fn reset(&mut self) -> Result<()> {
-        for m in &mut self.members {
-            m.slave.reset()?;
-        }
-        Ok(())
+        self.lanes.each(&mut self.members, |m| m.slave.reset())
     }
 
+    /// Every member from `time` to `time + h`, lanes at once.
     #[inline]
     fn step(&mut self, time: f64, h: f64) -> Result<()> {
-        for m in &mut self.members {
-            m.slave.step(time, h)?;
-        }
-        Ok(())
+        self.lanes
+            .each(&mut self.members, |m| m.slave.step(time, h))
     }
 
     fn record(&mut self, time: f64, observer: &mut dyn Observer) -> Result<()> {
@@ -498,12 +512,18 @@ impl Execution {
 
     #[inline(always)]
     fn exchange_round(&mut self, t: f64) -> Result<()> {
-        for &i in &self.receiving {
-            self.members[i].slave.before_inputs(t)?;
+        if !self.receiving.is_empty() {
+            self.lanes
+                .each_of(&mut self.members, &self.receiving, |m| {
+                    m.slave.before_inputs(t)
+                })?;
         }
         self.exchange(t)?;
-        for &i in &self.receiving {
-            self.members[i].slave.after_inputs(t)?;
+        if !self.receiving.is_empty() {
+            self.lanes
+                .each_of(&mut self.members, &self.receiving, |m| {
+                    m.slave.after_inputs(t)
+                })?;
         }
         Ok(())
     }
@@ -667,10 +687,13 @@ impl Execution {
 
     /// `fmi2Terminate` on every FMU at `time` (`run` does it after the last point).
     pub fn terminate(&mut self, time: f64) -> Result<()> {
-        for m in &mut self.members {
-            m.slave.terminate(time)?;
-        }
-        Ok(())
+        self.lanes
+            .each(&mut self.members, |m| m.slave.terminate(time))
+    }
+
+    /// The threads the FMUs step on (see `Options::threads`).
+    pub fn threads(&self) -> usize {
+        self.lanes.threads()
     }
 
     /// Initialize, then step to `stop`, recording every communication point (if observed); the
@@ -688,11 +711,12 @@ impl Execution {
         {
             // An isolated FMU's worker ended: the others end as in a normal end.
             let t = fault.time.unwrap_or(self.start_time);
-            for m in &mut self.members {
+            let _ = self.lanes.each(&mut self.members, |m| {
                 if let Err(other) = m.slave.terminate(t) {
                     log::warn!("after the fault: {other:#}");
                 }
-            }
+                Ok(())
+            });
         }
         result
     }
@@ -734,6 +758,13 @@ impl Execution {
         progress(n, n);
         self.terminate(self.terminated.unwrap_or(stop))?;
         Ok(elapsed)
+    }
+}
+
+impl Drop for Execution {
+    /// Each instance is freed on the thread that made it.
+    fn drop(&mut self) {
+        self.lanes.free(std::mem::take(&mut self.members));
     }
 }
 

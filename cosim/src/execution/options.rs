@@ -74,6 +74,9 @@ pub struct Options {
     /// FMI 3.0 Co-Simulation FMUs that have Event Mode run in it, with early return: cosim
     /// handles their events where they occur. Without it only those with clocks do (they need it).
     pub event_mode: bool,
+    /// `--threads`: the threads the FMUs step on (`None`: the machine's cores where the system
+    /// has at least two FMUs per core, else one).
+    pub threads: Option<usize>,
 }
 
 impl Default for Options {
@@ -90,6 +93,7 @@ impl Default for Options {
             solvers: Solvers::default(),
             isolation: Isolation::default(),
             event_mode: false,
+            threads: None,
         }
     }
 }

@@ -4,21 +4,43 @@
 
 use super::exchange::{BusRef, Link};
 use super::isolated::{self, Place};
-use super::load::load;
+use super::lanes::{self, Lanes, Shared};
+use super::load::{Described, describe, instantiate, unpack};
 use super::member::{Member, find_instance};
 use super::options::{Options, Override};
-use super::slave::Choice;
-use crate::system::model_description::{Causality, ModelDescription, ScalarVariable};
+use super::slave::{Choice, Slave};
+use crate::system::model_description::{
+    Causality, FmiVersion, Interface, ModelDescription, ScalarVariable,
+};
 use crate::system::resolve::{self, Resolved};
 use crate::system::{Connection, SystemStructure, Transform, Value};
 use anyhow::{Context, Result, anyhow, bail};
 use std::collections::HashMap;
+use std::sync::Arc;
+
+/// A component described, before it is instantiated on its lane (an isolated one is loaded: its
+/// instance lives in its worker).
+enum Pending {
+    Here(Described),
+    Loaded(ModelDescription, Box<dyn Slave>),
+}
+
+impl Pending {
+    fn md(&self) -> &ModelDescription {
+        match self {
+            Pending::Here(d) => &d.md,
+            Pending::Loaded(md, _) => md,
+        }
+    }
+}
 
 /// Every component loaded through the interface its system (or `--interface`) asks for, its
 /// model description's rule violations reported, and FMUs that allow one instance per process
-/// refused a second.
-pub(super) fn load_members(system: &SystemStructure, options: &Options) -> Result<Vec<Member>> {
-    let mut members: Vec<Member> = Vec::new();
+/// refused a second; each instantiated on the lane it is placed on (`lanes`), lanes at once.
+pub(super) fn load_members(
+    system: &SystemStructure,
+    options: &Options,
+) -> Result<(Vec<Member>, Lanes)> {
     // Before anything is loaded: a name mistyped costs no worker and no instance.
     if let Some(name) = options
         .isolation
@@ -38,8 +60,11 @@ pub(super) fn load_members(system: &SystemStructure, options: &Options) -> Resul
         .filter(|c| options.isolation.place(&c.name) == Place::Worker)
         .count();
     let spin = isolated::spin_for(&options.isolation, workers);
-    for c in &system.components {
-        if members.iter().any(|m| m.name == c.name) {
+    let mut pending: Vec<Pending> = Vec::new();
+    // Each FMU file unpacked once, however many instances it has.
+    let mut unpacked: HashMap<&std::path::Path, Arc<tempfile::TempDir>> = HashMap::new();
+    for (k, c) in system.components.iter().enumerate() {
+        if system.components[..k].iter().any(|m| m.name == c.name) {
             bail!("two components are named {}", c.name);
         }
         let from_system: Choice = c
@@ -54,47 +79,84 @@ pub(super) fn load_members(system: &SystemStructure, options: &Options) -> Resul
             .map_or(from_system, |(_, ch)| *ch);
         let sizes = |md: &ModelDescription| resized_by(system, &options.overrides, &c.name, md);
         let place = options.isolation.place(&c.name);
-        let (md, slave) = match &place {
-            Place::Here => load(
-                &c.name,
-                &c.fmu,
-                choice,
-                options.fmu_logging,
-                options.event_mode,
-                &sizes,
-            )?,
-            elsewhere => isolated::load(
-                elsewhere,
-                &options.isolation,
-                &isolated::Component {
-                    name: &c.name,
-                    fmu: &c.fmu,
+        let p = match &place {
+            Place::Here => {
+                let dir = match unpacked.get(c.fmu.as_path()) {
+                    Some(dir) => dir.clone(),
+                    None => unpacked
+                        .entry(&c.fmu)
+                        .or_insert(unpack(&c.name, &c.fmu)?)
+                        .clone(),
+                };
+                Pending::Here(describe(
+                    &c.name,
+                    &c.fmu,
+                    dir,
                     choice,
-                    logging: options.fmu_logging,
-                    wants_event_mode: options.event_mode,
-                    sizes: &sizes,
-                },
-                spin,
-            )?,
+                    options.event_mode,
+                    &sizes,
+                )?)
+            }
+            elsewhere => {
+                let (md, slave) = isolated::load(
+                    elsewhere,
+                    &options.isolation,
+                    &isolated::Component {
+                        name: &c.name,
+                        fmu: &c.fmu,
+                        choice,
+                        logging: options.fmu_logging,
+                        wants_event_mode: options.event_mode,
+                        sizes: &sizes,
+                    },
+                    spin,
+                )?;
+                Pending::Loaded(md, slave)
+            }
         };
-        report_violations(&c.name, &c.fmu, &md, options.strict)?;
+        let md = p.md();
+        report_violations(&c.name, &c.fmu, md, options.strict)?;
         // Once per process: an instance in a worker (or on another host) has a process of its own.
         if place == Place::Here
-            && let Some(other) = members
-                .iter()
-                .find(|m| m.md.guid == md.guid && options.isolation.place(&m.name) == Place::Here)
+            && let Some(other) = pending.iter().zip(&system.components).find(|(o, oc)| {
+                o.md().guid == md.guid && options.isolation.place(&oc.name) == Place::Here
+            })
             && md.capabilities.can_be_instantiated_only_once_per_process
         {
             bail!(
                 "components {} and {} are both {} ({}), which says canBeInstantiatedOnlyOncePerProcess=\"true\": it cannot be instantiated twice in one process",
-                other.name,
+                other.1.name,
                 c.name,
                 md.model_identifier,
                 c.fmu.display()
             );
         }
-        members.push(Member::new(&c.name, md, slave));
+        pending.push(p);
     }
+    let clocked = pending.iter().any(|p| !p.md().clocks.is_empty());
+    // On the master's thread: an FMU that allows one instance per process (it may keep global
+    // state), and isolated FMI 2.0 Co-Simulation instances (their workers step at once already:
+    // fmi2DoStep is sent without waiting for its reply).
+    let pinned: Vec<bool> = pending
+        .iter()
+        .map(|p| match p {
+            Pending::Here(d) => d.md.capabilities.can_be_instantiated_only_once_per_process,
+            Pending::Loaded(md, _) => {
+                md.fmi_version == FmiVersion::V2 && md.interface == Interface::CoSimulation
+            }
+        })
+        .collect();
+    let movable = pinned.iter().filter(|p| !**p).count();
+    let threads = lanes::threads(options.threads, movable, clocked);
+    if clocked && options.threads.is_some_and(|t| t > 1) {
+        log::warn!("--threads: a system with clocks is stepped on one thread");
+    }
+    let lanes = Lanes::new(threads, lanes::place(&pinned, threads))?;
+    log::debug!(
+        "the FMUs step on {threads} thread(s): lanes {:?}",
+        lanes.of()
+    );
+    let members = instantiate_on_lanes(system, options, pending, &lanes)?;
     if let Some((name, _)) = options
         .interfaces
         .iter()
@@ -110,7 +172,59 @@ pub(super) fn load_members(system: &SystemStructure, options: &Options) -> Resul
     {
         find_instance(name, &members).context("--solver")?;
     }
-    Ok(members)
+    Ok((members, lanes))
+}
+
+/// Each described component instantiated on its lane (lanes at once); where one fails, those
+/// instantiated are freed on theirs and the first failure in the system's order is returned.
+fn instantiate_on_lanes(
+    system: &SystemStructure,
+    options: &Options,
+    pending: Vec<Pending>,
+    lanes: &Lanes,
+) -> Result<Vec<Member>> {
+    type Made = Option<Result<(ModelDescription, Box<dyn Slave>)>>;
+    let mut slots: Vec<(Option<Pending>, Made)> =
+        pending.into_iter().map(|p| (Some(p), None)).collect();
+    let shared = Shared::new(&mut slots);
+    let n = system.components.len();
+    let all: Vec<usize> = (0..n).collect();
+    let logging = options.fmu_logging;
+    lanes.pool().run(lanes.busy(), &|lane| {
+        for &i in all.iter().filter(|&&i| lanes.of()[i] == lane) {
+            // SAFETY: slot i is this lane's alone.
+            let (p, made) = unsafe { shared.get(i) };
+            *made = p.take().map(|p| match p {
+                Pending::Here(d) => instantiate(&system.components[i].name, d, logging),
+                Pending::Loaded(md, slave) => Ok((md, slave)),
+            });
+        }
+        Ok(())
+    })?;
+    let mut made: Vec<Option<(ModelDescription, Box<dyn Slave>)>> = Vec::with_capacity(n);
+    let mut failed = None;
+    for (_, m) in slots {
+        match m {
+            Some(Ok(loaded)) => made.push(Some(loaded)),
+            Some(Err(e)) => {
+                failed.get_or_insert(e);
+                made.push(None);
+            }
+            None => made.push(None),
+        }
+    }
+    if let Some(e) = failed {
+        lanes.free(made);
+        return Err(e);
+    }
+    Ok(made
+        .into_iter()
+        .zip(&system.components)
+        .map(|(m, c)| {
+            let (md, slave) = m.expect("every slot is filled where none failed");
+            Member::new(&c.name, md, slave)
+        })
+        .collect())
 }
 
 /// The values the system's bindings (the lowest level, then the latest) and `--set` (the last)
@@ -124,6 +238,10 @@ pub(super) fn resized_by(
     component: &str,
     md: &ModelDescription,
 ) -> Result<HashMap<String, u64>> {
+    if md.array_sizes.is_empty() {
+        // Nothing to size (a system of many instances would look through every binding for each).
+        return Ok(HashMap::new());
+    }
     let mut chosen: HashMap<String, ((usize, usize), u64)> = HashMap::new();
     let sizing = |name: &str| md.array_sizes.iter().find(|(n, _)| n == name);
     let variable = |name: &str| md.index_of(name).map(|i| &md.variables[i]);
@@ -143,8 +261,10 @@ pub(super) fn resized_by(
         else {
             continue;
         };
-        let Some(v) = variable(connector).filter(|_| c == component && sizing(connector).is_some())
-        else {
+        if c != component || sizing(connector).is_none() {
+            continue;
+        }
+        let Some(v) = variable(connector) else {
             continue;
         };
         let what = format!("parameter {c}.{connector} ({})", a.origin);

@@ -142,7 +142,14 @@ pub(super) fn load(
         event_mode,
         sizes,
         ..
-    } = load::describe(name, fmu, choice, wants_event_mode, sizes)?;
+    } = load::describe(
+        name,
+        fmu,
+        load::unpack(name, fmu)?,
+        choice,
+        wants_event_mode,
+        sizes,
+    )?;
     let open = |source: Source, token: Option<String>| {
         Request::Open(Box::new(Open {
             version: VERSION,

@@ -122,9 +122,15 @@ fn opened(open: &Open) -> Result<(Opened, Reply)> {
     };
     let choice: Choice = open.choice.parse().map_err(|e: String| anyhow!(e))?;
     let sizes: HashMap<String, u64> = open.sizes.iter().cloned().collect();
-    let d = load::describe(&open.name, &path, choice, open.wants_event_mode, &|_| {
-        Ok(sizes.clone())
-    })?;
+    let dir = load::unpack(&open.name, &path)?;
+    let d = load::describe(
+        &open.name,
+        &path,
+        dir,
+        choice,
+        open.wants_event_mode,
+        &|_| Ok(sizes.clone()),
+    )?;
     drop(sent);
     let fmu = load::open(
         &open.name,

@@ -76,6 +76,11 @@ pub struct Coupling {
     /// which need it; the others handle their events inside fmi3DoStep, as FMPy runs them].
     #[arg(long)]
     pub event_mode: bool,
+    /// Threads the FMUs step on, each instance always on the thread that instantiated it (1:
+    /// one after the other on this thread). The CSV is the same for every N [default: the
+    /// machine's cores where the system has at least two FMUs per core, else 1].
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=1024))]
+    pub threads: Option<u16>,
     #[command(flatten)]
     pub isolation: IsolationArgs,
 }
@@ -389,6 +394,7 @@ pub fn options(c: &Coupling, quiet: bool, single: Option<&str>) -> Result<Option
         solvers: solvers(&c.solver),
         isolation: c.isolation.isolation(single)?,
         event_mode: c.event_mode,
+        threads: c.threads.map(usize::from),
     })
 }
 
