@@ -7,7 +7,9 @@
 2. Scale: systems of N = 10, 100, 1000 instances (scripts/systems.py: a chain of Reference Feedthrough
    FMUs and N/2 sphere plant-controller pairs), each run by `cosim run --jacobi` (default threads), by
    libcosim (libcosimpy, its fixed-step algorithm with its thread pool) and by an FMPy loop (FMU2Slave,
-   the same Jacobi exchange): load time, peak resident memory, ns per FMU per step; the growth
+   the same Jacobi exchange), each about 2x10^5 FMU-steps (at least 200 steps): load time (cosim's:
+   the process's wall time less its stepping loop; the others' measured inside Python, without the
+   interpreter's start), peak resident memory, ns per FMU per step; the growth
    exponent of each fitted over N; a log-log plot (PNG).
 
 Usage: python3 scripts/bench_parallel.py [--rounds 5] [--part threads|scale|both] [--plot FILE.png]
@@ -35,22 +37,26 @@ PER_STEP = re.compile(r"in (\d+) ns per step")
 
 
 def run_measured(command):
-    """(wall s, peak RSS in MB of that process alone, stderr, stdout) of one process."""
+    """(wall s, peak RSS in MB, stderr, stdout) of one process. The RSS is GNU time's: the forked
+    copy of this (large) Python process before its exec would count in a wait4 of our own."""
     started = time.perf_counter()
-    p = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    out, err = p.stdout.read(), p.stderr.read()
-    _, status, usage = os.wait4(p.pid, 0)
+    p = subprocess.run(["/usr/bin/time", "-f", "peak-rss-kb=%M", *map(str, command)], capture_output=True,
+                       text=True)
     wall = time.perf_counter() - started
-    if status:
-        raise SystemExit(f"{' '.join(map(str, command[:4]))} failed: {err[-2000:]}")
-    return wall, usage.ru_maxrss / 1024, err, out
+    if p.returncode:
+        raise SystemExit(f"{' '.join(map(str, command[:4]))} failed: {p.stderr[-2000:]}")
+    rss = int(re.findall(r"peak-rss-kb=(\d+)", p.stderr)[-1]) / 1024
+    return wall, rss, p.stderr, p.stdout
 
 
 def cosim(system, stop, h, *extra):
     """(ns per step, wall s, peak RSS MB) of `cosim run`."""
-    wall, rss, err, _ = run_measured([COSIM, "run", str(system), "--stop", repr(stop), "--step", repr(h),
+    wall, rss, err, out = run_measured([COSIM, "run", str(system), "--stop", repr(stop), "--step", repr(h),
                                       *map(str, extra)])
-    return int(PER_STEP.search(err).group(1)), wall, rss
+    found = PER_STEP.search(out + err)
+    if not found:
+        raise SystemExit(f"cosim run {system} printed no time per step: {err[-2000:]}")
+    return int(found.group(1)), wall, rss
 
 
 def threads_part(rounds, work):
@@ -162,10 +168,12 @@ def scale_part(rounds, work, sizes, plot):
         for n in sizes:
             folder = pathlib.Path(work) / f"{kind}{n}"
             systems_of[(kind, n)] = systems.make(kind, n, folder / "SystemStructure.ssd")
-    stop, h = 1.0, 0.01
+    h = 0.01
     samples = {}
     for _ in range(rounds):
         for (kind, n), ssd in systems_of.items():
+            # About 2x10^5 FMU-steps each, at least 200 steps: a short run is its warm-up.
+            stop = max(200, 200_000 // n) * h
             for tool in tools:
                 if tool == "cosim":
                     per_step, wall, rss = cosim(ssd, stop, h, "--jacobi")

@@ -30,8 +30,13 @@ def q(tag):
     return f"{{{NS[prefix]}}}{name}"
 
 
-def component(name, source, starts=()):
+def component(name, source, starts=(), connectors=()):
+    """A component with its connectors (name, kind) declared, as libcosim needs, all Real here."""
     c = ET.Element(q("ssd:Component"), name=name, source=source)
+    if connectors:
+        declared = ET.SubElement(c, q("ssd:Connectors"))
+        for connector, kind in connectors:
+            ET.SubElement(ET.SubElement(declared, q("ssd:Connector"), name=connector, kind=kind), q("ssc:Real"))
     if starts:
         values = ET.SubElement(ET.SubElement(ET.SubElement(c, q("ssd:ParameterBindings")), q("ssd:ParameterBinding")),
                                q("ssd:ParameterValues"))
@@ -59,8 +64,9 @@ def write(out, name, components, connections):
 def chain(n, out, fmus):
     shutil.copy(fmus / "Feedthrough.fmu", out.parent / "Feedthrough.fmu")
     names = [f"f{i}" for i in range(n)]
-    components = [component(names[0], "Feedthrough.fmu", [("Float64_continuous_input", "Real", 1.0)])]
-    components += [component(x, "Feedthrough.fmu") for x in names[1:]]
+    ports = [("Float64_continuous_input", "input"), ("Float64_continuous_output", "output")]
+    components = [component(names[0], "Feedthrough.fmu", [("Float64_continuous_input", "Real", 1.0)], ports)]
+    components += [component(x, "Feedthrough.fmu", connectors=ports) for x in names[1:]]
     return write(out, f"chain{n}", components,
                  [connection(a, "Float64_continuous_output", b, "Float64_continuous_input")
                   for a, b in zip(names, names[1:])])

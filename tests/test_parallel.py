@@ -81,6 +81,14 @@ def test_an_algebraic_loop_across_threads_writes_the_same_csv(cosim, burners, tm
     same_for_every_thread_count(cosim, ssd, tmp_path, "--stop", "0.3", "--step", "0.01", counts=(1, 2, 4))
 
 
+def test_model_exchange_fmus_integrate_on_their_threads_with_the_same_csv(cosim, tmp_path):
+    """Four Reference VanDerPol FMUs through Model Exchange: each one's solver runs on its thread."""
+    fmu = thirdparty("reference-fmus/VanDerPol.fmu")
+    ssd = write_ssd(tmp_path / "me.ssd", [(f"v{i}", fmu, "ModelExchange", {"mu": ("Real", 1 + i / 2)})
+                                          for i in range(4)])
+    same_for_every_thread_count(cosim, ssd, tmp_path, "--stop", "2", "--step", "0.1", counts=(1, 2, 4))
+
+
 def test_isolated_instances_write_the_in_process_csv_on_every_thread_count(cosim, burners, tmp_path):
     """Worker processes step at once whatever the threads; the exchange and the CSV stay the same."""
     many, _ = burners
@@ -91,6 +99,17 @@ def test_isolated_instances_write_the_in_process_csv_on_every_thread_count(cosim
     for threads in (1, 2):
         assert cosim_csv(cosim, ssd, tmp_path / f"iso{threads}.csv", "--jacobi", "--stop", "0.1", "--step", "0.01",
                          "--threads", threads, "--isolate", "w1,w2") == here
+
+
+def test_a_system_that_fails_after_loading_frees_each_instance_on_its_thread(cosim, burners, tmp_path):
+    """A connection to a variable the FMU lacks fails after the instances exist: they are freed on
+    their own threads (burner.c aborts the process otherwise), and the message is cosim's."""
+    many, _ = burners
+    ssd = write_ssd(tmp_path / "bad.ssd", [burner(many, f"b{i}", 1.0) for i in range(4)],
+                    connect([("b0", "y", "b3", "nothing")]))
+    p = subprocess.run([cosim, "run", str(ssd), "--stop", "0.1", "--threads", "4"], capture_output=True, text=True,
+                       timeout=60)
+    assert p.returncode == 1 and "nothing" in p.stderr, (p.returncode, p.stderr)
 
 
 def column(text, name):

@@ -4,7 +4,8 @@
  * 1 where the last fmi2DoStep ran on the process's main thread); input u (vr 1); parameters work
  * (Integer, vr 2), k (vr 3) and g (vr 5, default 2). Every call after fmi2Instantiate
  * must come from the thread that instantiated the instance, and never while another call on it
- * runs: otherwise the call fails, so that a test run that breaks either rule fails. Test data,
+ * runs: otherwise the call fails (fmi2FreeInstance aborts the process), so that a test run that
+ * breaks either rule fails. Test data,
  * not a model; every FMI 2.0 common and Co-Simulation function is exported because importers
  * look them all up. */
 #define _GNU_SOURCE
@@ -59,8 +60,10 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String name, int type, fmi2String guid,
 }
 EXPORT void fmi2FreeInstance(fmi2Component c) {
     Burner *b = c;
-    /* Freed from another thread: leak it rather than free what that thread may still use. */
-    if (b && enter(b)) free(b);
+    if (!b) return;
+    /* Freed from another thread, or during a call: a test must see it, so the process ends. */
+    if (!enter(b)) abort();
+    free(b);
 }
 EXPORT fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean defined, fmi2Real tolerance,
                                       fmi2Real start, fmi2Boolean stop_defined, fmi2Real stop) {

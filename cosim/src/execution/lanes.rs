@@ -7,11 +7,14 @@ use super::member::Member;
 use super::pool::Pool;
 use anyhow::Result;
 
+/// FMUs per core from which the default shares a system out: a hand-over between threads costs
+/// about a microsecond (and on a busy virtual machine now and then far more), more than a light
+/// FMU's step, and how heavy an FMU is cannot be known before it is placed.
+pub(super) const DEFAULT_PER_CORE: usize = 16;
+
 /// How many lanes a system runs on whose `members` FMUs may go to any: `requested` (at most one
-/// per member), or
-/// by default the machine's cores where there are at least two FMUs per core to share out (a
-/// hand-over between threads costs about a microsecond, more than a light FMU's step). Clocked
-/// systems run on one (their exchange points arise inside the step).
+/// per member), or by default the machine's cores where each gets `DEFAULT_PER_CORE` FMUs.
+/// Clocked systems run on one (their exchange points arise inside the step).
 pub(super) fn threads(requested: Option<usize>, members: usize, clocked: bool) -> usize {
     if clocked || members < 2 {
         return 1;
@@ -20,7 +23,11 @@ pub(super) fn threads(requested: Option<usize>, members: usize, clocked: bool) -
         Some(t) => t.clamp(1, members),
         None => {
             let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-            if members >= 2 * cores { cores } else { 1 }
+            if members >= DEFAULT_PER_CORE * cores {
+                cores
+            } else {
+                1
+            }
         }
     }
 }
@@ -168,6 +175,40 @@ impl Lanes {
     }
 }
 
+/// Members and their lanes before an execution owns them: where building it fails, each
+/// instance is freed on its own lane.
+pub(super) struct Placed {
+    pub(super) members: Vec<Member>,
+    /// `None` once `into_parts` took them.
+    pub(super) lanes: Option<Lanes>,
+}
+
+impl Placed {
+    pub(super) fn new(members: Vec<Member>, lanes: Lanes) -> Placed {
+        Placed {
+            members,
+            lanes: Some(lanes),
+        }
+    }
+
+    /// The members and lanes for an owner that frees them so itself.
+    pub(super) fn into_parts(mut self) -> (Vec<Member>, Lanes) {
+        let lanes = self
+            .lanes
+            .take()
+            .expect("the lanes stay until `into_parts`");
+        (std::mem::take(&mut self.members), lanes)
+    }
+}
+
+impl Drop for Placed {
+    fn drop(&mut self) {
+        if let Some(lanes) = &self.lanes {
+            lanes.free(std::mem::take(&mut self.members));
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -181,10 +222,11 @@ mod tests {
     }
 
     #[test]
-    fn the_default_shares_out_only_where_every_core_gets_two_fmus() {
+    fn the_default_shares_out_only_where_every_core_gets_its_share() {
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-        assert_eq!(threads(None, 2 * cores, false), cores);
-        assert_eq!(threads(None, 2 * cores - 1, false), 1);
+        let enough = DEFAULT_PER_CORE * cores;
+        assert_eq!(threads(None, enough, false), cores);
+        assert_eq!(threads(None, enough - 1, false), 1);
         assert_eq!(threads(Some(3), 2, false), 2);
         assert_eq!(threads(Some(8), 100, true), 1);
         assert_eq!(threads(Some(0), 10, false), 1);

@@ -182,20 +182,23 @@ impl Execution {
     /// Load every FMU of `system`, resolve its connections and start values, and work out the
     /// step order and the value exchange.
     pub fn new(system: &SystemStructure, options: &Options) -> Result<Execution> {
-        let (mut members, lanes) = wiring::load_members(system, options)?;
+        let (members, lanes) = wiring::load_members(system, options)?;
+        // Until the execution owns them, a failure frees each instance on its lane.
+        let mut placed = lanes::Placed::new(members, lanes);
+        let (members, placed_lanes) = (&mut placed.members, &placed.lanes);
         let mds: Vec<&_> = members.iter().map(|m| &m.md).collect();
         let resolved = resolve::resolve(system, &mds)?;
-        let system_starts = wiring::system_starts(&resolved, &members)?;
-        let links = wiring::links(&resolved, &mut members)?;
-        let clock_links = wiring::clock_links(&resolved, &mut members)?;
+        let system_starts = wiring::system_starts(&resolved, members)?;
+        let links = wiring::links(&resolved, members)?;
+        let clock_links = wiring::clock_links(&resolved, members)?;
         let mut clock_sources: Vec<usize> = clock_links.iter().map(|l| l.src).collect();
         clock_sources.sort_unstable();
         clock_sources.dedup();
         // Those that cannot try a step first step for real first (stable: index order within).
         clock_sources.sort_by_key(|&i| members[i].slave.can_probe());
-        let (stage_lists, loops) = stage_order(&members, &resolved.connections, options.scheme);
+        let (stage_lists, loops) = stage_order(members, &resolved.connections, options.scheme);
         // Recorded variables take the read slots after the connected outputs'.
-        let wanted = wiring::recorded_variables(options.record.as_deref(), &members)?;
+        let wanted = wiring::recorded_variables(options.record.as_deref(), members)?;
         let mut columns = Vec::new();
         let mut kinds = Vec::new();
         let mut recorded_slots = Vec::new();
@@ -217,18 +220,19 @@ impl Execution {
             })
             .collect();
         let exchange = Exchange::new(
-            &members,
+            members,
             &links,
             &stages,
             options.scheme == Scheme::Jacobi,
             options.loops,
-            &lanes,
+            placed_lanes.as_ref().expect("placed until `into_parts`"),
         );
         let recorded: Vec<BusRef> = recorded_slots
             .into_iter()
             .map(|(ci, (ty, slot))| exchange.position(ci, ty, slot))
             .collect();
         let texts = vec![String::new(); kinds.iter().filter(|k| k.is_text()).count()];
+        let (members, lanes) = placed.into_parts();
         let mut execution = Execution {
             receiving: (0..members.len())
                 .filter(|&i| {

@@ -75,7 +75,7 @@ pub struct Options {
     /// handles their events where they occur. Without it only those with clocks do (they need it).
     pub event_mode: bool,
     /// `--threads`: the threads the FMUs step on (`None`: the machine's cores where the system
-    /// has at least two FMUs per core, else one).
+    /// has at least 16 FMUs per core, else one).
     pub threads: Option<usize>,
 }
 

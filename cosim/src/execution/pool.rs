@@ -12,8 +12,11 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering::SeqCst};
 use std::thread::{self, JoinHandle, Thread};
 use std::time::{Duration, Instant};
 
-/// How long a lane (or the master, waiting for one) spins before it parks.
-const SPIN: Duration = Duration::from_micros(50);
+/// How long a lane (or the master, waiting for one) spins before it parks. Long enough that a
+/// run's hand-overs never park: a parked thread woken on a virtual machine tends to be pulled onto
+/// the waker's core, and then every hand-over waits for a time slice (seen here: 20-70 µs per
+/// step instead of 2 for ten light FMUs).
+const SPIN: Duration = Duration::from_millis(2);
 
 /// A job for every lane that has work: `job(lane)`, borrowed for the call only.
 type Job<'a> = &'a (dyn Fn(usize) -> Result<()> + Sync);
@@ -80,14 +83,17 @@ fn lane_loop(shared: &Shared, lane: usize) {
         let job = unsafe { (*shared.job.get()).expect("a job is posted with its counter") };
         let result = catch_unwind(AssertUnwindSafe(|| job(lane)))
             .unwrap_or_else(|_| Err(anyhow!("internal: a job panicked on thread {lane}")));
-        // SAFETY: the master reads the result only after `done`.
-        unsafe { *shared.result.get() = result };
+        // SAFETY: the master reads the result only after `done`, and writes its handle only
+        // before a post: both are this lane's until `done`, and not touched after it.
+        let master = unsafe {
+            *shared.result.get() = result;
+            (*shared.master.get()).clone()
+        };
         shared.done.store(seen, SeqCst);
-        if shared.master_parked.load(SeqCst) {
-            // SAFETY: set by the master before it posted.
-            if let Some(master) = unsafe { &*shared.master.get() } {
-                master.unpark();
-            }
+        if shared.master_parked.load(SeqCst)
+            && let Some(master) = master
+        {
+            master.unpark();
         }
     }
 }

@@ -63,8 +63,9 @@ pub(super) fn load_members(
     let mut pending: Vec<Pending> = Vec::new();
     // Each FMU file unpacked once, however many instances it has.
     let mut unpacked: HashMap<&std::path::Path, Arc<tempfile::TempDir>> = HashMap::new();
-    for (k, c) in system.components.iter().enumerate() {
-        if system.components[..k].iter().any(|m| m.name == c.name) {
+    let mut named = std::collections::HashSet::new();
+    for c in &system.components {
+        if !named.insert(c.name.as_str()) {
             bail!("two components are named {}", c.name);
         }
         let from_system: Choice = c
@@ -118,10 +119,10 @@ pub(super) fn load_members(
         report_violations(&c.name, &c.fmu, md, options.strict)?;
         // Once per process: an instance in a worker (or on another host) has a process of its own.
         if place == Place::Here
+            && md.capabilities.can_be_instantiated_only_once_per_process
             && let Some(other) = pending.iter().zip(&system.components).find(|(o, oc)| {
                 o.md().guid == md.guid && options.isolation.place(&oc.name) == Place::Here
             })
-            && md.capabilities.can_be_instantiated_only_once_per_process
         {
             bail!(
                 "components {} and {} are both {} ({}), which says canBeInstantiatedOnlyOncePerProcess=\"true\": it cannot be instantiated twice in one process",
@@ -157,12 +158,21 @@ pub(super) fn load_members(
         lanes.of()
     );
     let members = instantiate_on_lanes(system, options, pending, &lanes)?;
+    if let Err(e) = instances_named(options, &members) {
+        lanes.free(members);
+        return Err(e);
+    }
+    Ok((members, lanes))
+}
+
+/// The instances `--interface` and `--solver` name exist.
+fn instances_named(options: &Options, members: &[Member]) -> Result<()> {
     if let Some((name, _)) = options
         .interfaces
         .iter()
         .find(|(n, _)| !members.iter().any(|m| m.name == *n))
     {
-        find_instance(name, &members).context("--interface")?;
+        find_instance(name, members).context("--interface")?;
     }
     if let Some((name, _)) = options
         .solvers
@@ -170,9 +180,9 @@ pub(super) fn load_members(
         .iter()
         .find(|(n, _)| !members.iter().any(|m| m.name == *n))
     {
-        find_instance(name, &members).context("--solver")?;
+        find_instance(name, members).context("--solver")?;
     }
-    Ok((members, lanes))
+    Ok(())
 }
 
 /// Each described component instantiated on its lane (lanes at once); where one fails, those

@@ -8,18 +8,24 @@ use anyhow::{Context, Result};
 pub(super) struct Lookup<'a> {
     names: &'a [String],
     mds: &'a [&'a ModelDescription],
+    /// Component name to index: a system of a thousand instances looks each one up many times.
+    index: std::collections::HashMap<&'a str, usize>,
 }
 
 impl<'a> Lookup<'a> {
     pub(super) fn new(names: &'a [String], mds: &'a [&'a ModelDescription]) -> Lookup<'a> {
-        Lookup { names, mds }
+        let mut index = std::collections::HashMap::with_capacity(names.len());
+        for (i, n) in names.iter().enumerate() {
+            // The first of a repeated name, as the search in order found it.
+            index.entry(n.as_str()).or_insert(i);
+        }
+        Lookup { names, mds, index }
     }
 
     pub(super) fn md(&self, component: &str) -> Result<&'a ModelDescription> {
-        self.names
-            .iter()
-            .position(|n| n == component)
-            .map(|i| self.mds[i])
+        self.index
+            .get(component)
+            .map(|&i| self.mds[i])
             .with_context(|| {
                 format!(
                     "unknown component `{component}` (the system has: {})",

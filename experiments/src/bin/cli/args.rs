@@ -78,7 +78,7 @@ pub struct Coupling {
     pub event_mode: bool,
     /// Threads the FMUs step on, each instance always on the thread that instantiated it (1:
     /// one after the other on this thread). The CSV is the same for every N [default: the
-    /// machine's cores where the system has at least two FMUs per core, else 1].
+    /// machine's cores where the system has at least 16 FMUs per core, else 1].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=1024))]
     pub threads: Option<u16>,
     #[command(flatten)]
