@@ -18,6 +18,10 @@ use std::time::{Duration, Instant};
 /// step instead of 2 for ten light FMUs).
 const SPIN: Duration = Duration::from_millis(2);
 
+/// The spin where there are more lanes than cores: a spinning lane would take a core from one
+/// that works.
+const SPIN_OVERSUBSCRIBED: Duration = Duration::from_micros(20);
+
 /// A job for every lane that has work: `job(lane)`, borrowed for the call only.
 type Job<'a> = &'a (dyn Fn(usize) -> Result<()> + Sync);
 
@@ -33,6 +37,7 @@ struct Shared {
     master_parked: AtomicBool,
     master: UnsafeCell<Option<Thread>>,
     quit: AtomicBool,
+    spin: Duration,
 }
 
 // SAFETY: `job`, `result` and `master` are written by one side and read by the other only across
@@ -50,12 +55,12 @@ pub(super) struct Pool {
 }
 
 /// Spin until `ready`, then park (woken by the other side's `unpark` once `parked` is seen).
-fn wait(ready: &dyn Fn() -> bool, parked: &AtomicBool) {
+fn wait(ready: &dyn Fn() -> bool, parked: &AtomicBool, spin: Duration) {
     let started = Instant::now();
     let mut spins = 0u32;
     while !ready() {
         spins = spins.wrapping_add(1);
-        if !spins.is_multiple_of(64) || started.elapsed() < SPIN {
+        if !spins.is_multiple_of(64) || started.elapsed() < spin {
             std::hint::spin_loop();
             continue;
         }
@@ -73,6 +78,7 @@ fn lane_loop(shared: &Shared, lane: usize) {
         wait(
             &|| shared.posted.load(SeqCst) > seen || shared.quit.load(SeqCst),
             &shared.lane_parked,
+            shared.spin,
         );
         if shared.quit.load(SeqCst) {
             return;
@@ -101,6 +107,12 @@ fn lane_loop(shared: &Shared, lane: usize) {
 impl Pool {
     /// A pool of `threads` lanes in all (the master's included): `threads - 1` threads started.
     pub(super) fn new(threads: usize) -> Result<Pool> {
+        let cores = thread::available_parallelism().map_or(1, |n| n.get());
+        let spin = if threads <= cores {
+            SPIN
+        } else {
+            SPIN_OVERSUBSCRIBED
+        };
         let mut lanes = Vec::new();
         for lane in 1..threads.max(1) {
             let shared = Arc::new(Shared {
@@ -112,6 +124,7 @@ impl Pool {
                 master_parked: AtomicBool::new(false),
                 master: UnsafeCell::new(None),
                 quit: AtomicBool::new(false),
+                spin,
             });
             let theirs = shared.clone();
             let thread = thread::Builder::new()
@@ -166,6 +179,7 @@ impl Pool {
             wait(
                 &|| shared.done.load(SeqCst) >= target,
                 &shared.master_parked,
+                shared.spin,
             );
             // SAFETY: the lane is done with this job; it writes the result again only after the
             // next post.
