@@ -72,7 +72,12 @@ pub fn serve(
             Err(e) => bail!("reading the master's request: {e}"),
         };
         let reply = match decode::<Request>(&bytes) {
-            Ok(Request::Call(call)) => answer(&mut fmu, call),
+            Ok(Request::Call(call)) => {
+                // The replies of the calls done go out before the FMU runs again: if it
+                // crashes now, the master reads them and names this call, not an earlier one.
+                flush(&out)?;
+                answer(&mut fmu, call)
+            }
             Ok(Request::Close) => return Ok(()),
             Ok(Request::Open(_)) => Reply::Failed("a second Open".into()),
             Err(e) => Reply::Failed(format!("a request that is not one: {e}")),
