@@ -213,6 +213,8 @@ def test_careless_calls_return_errors_with_reasons_and_the_instance_stays_usable
         (lambda: s.setFloat64([vr["motor1_speed"]], [float("nan")]), "must be finite"),
         (lambda: s.setFloat64([vr["x"]], [1.0]), "computed by the FMU"),
         (lambda: s.setFloat64([vr["time"]], [1.0]), "`time`, not a settable Float64 variable"),
+        # A batch is refused whole: the input before the bad value reference keeps its value.
+        (lambda: s.setFloat64([vr["motor1_speed"], vr["time"]], [7.0, 1.0]), "`time`, not a settable"),
         (lambda: s.getFloat64([999]), "value reference 999 is no variable of this FMU"),
         (lambda: s.getInt32([vr["x"]]), "is the Float64 variable `x`, not a Int32 variable"),
         (lambda: s.getBoolean([vr["x"]]), "not a Boolean variable"),
@@ -225,10 +227,14 @@ def test_careless_calls_return_errors_with_reasons_and_the_instance_stays_usable
         with pytest.raises(FMICallException):
             call()
         assert expected in log.text(), (expected, log.text())
+    assert s.getFloat64([vr["motor1_speed"]]) != [7.0]
     # Still stepping normally after all that.
     s.setFloat64([vr["motor1_speed"]], [1.0])
     s.doStep(0.0, 0.01)
     assert s.getFloat64([vr["time"]]) == [0.01]
+    # Reals and `time` in one read: the Reals as read alone, in the order asked.
+    x = s.getFloat64([vr["x"]])
+    assert s.getFloat64([vr["time"], vr["x"], vr["time"]]) == [0.01, *x, 0.01]
     s.terminate()
     s.freeInstance()
 

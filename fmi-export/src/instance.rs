@@ -320,12 +320,14 @@ impl<M: Model> Instance<M> {
         self.unknown_reference(n, vr, function, type_name)
     }
 
-    /// Copy the values at `vrs` into `out`, once the outputs are up to date.
+    /// Copy the values at `vrs` into `out`, once the outputs are up to date; a value reference
+    /// outside the type's table goes to `unknown` with the whole call.
     fn read<T: Copy>(
         &mut self,
         of_type: fn(&Values) -> &[T],
         (vrs, out): (&[u32], &mut [T]),
         access: Access,
+        unknown: impl FnOnce(&mut Self, (&[u32], &mut [T])) -> fmi2Status,
     ) -> fmi2Status {
         if let Err(e) = self.refresh_outputs(false) {
             return self.error(&format!("{}: {e}", self.names(access).0));
@@ -334,28 +336,68 @@ impl<M: Model> Instance<M> {
         for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
             match values.get(*vr as usize) {
                 Some(v) => *slot = *v,
-                None => return self.unknown_in(values.len(), *vr, access),
+                None => return unknown(self, (vrs, out)),
             }
         }
         fmi2OK
     }
 
+    /// The refusal of the first value reference of `vrs` outside a table of `n`.
+    #[cold]
+    #[inline(never)]
+    fn first_unknown(&self, vrs: &[u32], n: usize, access: Access) -> fmi2Status {
+        let vr = vrs
+            .iter()
+            .copied()
+            .find(|vr| *vr as usize >= n)
+            .unwrap_or(0);
+        self.unknown_in(n, vr, access)
+    }
+
     #[inline(always)]
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> fmi2Status {
+        // The refusals capture nothing, so that the per-step path passes nothing for them.
+        self.get_real_or(vrs, out, |inst, (vrs, _)| {
+            inst.first_unknown(vrs, inst.layout.real.len(), (Call::GetReal, Type::Real))
+        })
+    }
+
+    /// [`get_real`](Self::get_real), with `unknown` taking over a call that names a value
+    /// reference past the Real variables (FMI 3.0 numbers `time` and more there).
+    #[inline(always)]
+    pub fn get_real_or(
+        &mut self,
+        vrs: &[u32],
+        out: &mut [f64],
+        unknown: impl FnOnce(&mut Self, (&[u32], &mut [f64])) -> fmi2Status,
+    ) -> fmi2Status {
         if self.layout.derivative_range.is_some()
             && vrs.iter().any(|vr| self.layout.is_derivative(*vr))
             && let Err(status) = self.refresh_derivatives(self.api.name(Call::GetReal))
         {
             return status;
         }
-        self.read(|v| &v.real, (vrs, out), (Call::GetReal, Type::Real))
+        self.read(
+            |v| &v.real,
+            (vrs, out),
+            (Call::GetReal, Type::Real),
+            unknown,
+        )
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> fmi2Status {
+        let access = (Call::GetInteger, Type::Integer);
         self.read(
             |v| &v.integer,
             (vrs, out),
-            (Call::GetInteger, Type::Integer),
+            access,
+            |inst, (vrs, _)| {
+                inst.first_unknown(
+                    vrs,
+                    inst.layout.integer.len(),
+                    (Call::GetInteger, Type::Integer),
+                )
+            },
         )
     }
 
@@ -421,10 +463,10 @@ impl<M: Model> Instance<M> {
         &self,
         (table, variables): (&[Settable], &[&'static Variable]),
         vr: u32,
-        access: Access,
+        (access, unknown): (Access, impl Fn(&Self, u32) -> fmi2Status),
     ) -> Result<bool, fmi2Status> {
         let Some(slot) = table.get(vr as usize) else {
-            return Err(self.unknown_in(table.len(), vr, access));
+            return Err(unknown(self, vr));
         };
         if slot.states & self.live_state() as u16 == 0 {
             return Err(self.not_settable(variables[vr as usize], self.names(access).0));
@@ -456,11 +498,25 @@ impl<M: Model> Instance<M> {
 
     #[inline(always)]
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> fmi2Status {
+        self.set_real_or(vrs, values, |inst, vr| {
+            inst.unknown_in(inst.layout.real.len(), vr, (Call::SetReal, Type::Real))
+        })
+    }
+
+    /// [`set_real`](Self::set_real), with `unknown` refusing a value reference past the Real
+    /// variables (FMI 3.0 names what it is instead).
+    #[inline(always)]
+    pub fn set_real_or(
+        &mut self,
+        vrs: &[u32],
+        values: &[f64],
+        unknown: impl Fn(&Self, u32) -> fmi2Status,
+    ) -> fmi2Status {
         let mut any_parameter = false;
         let access = (Call::SetReal, Type::Real);
         for (vr, value) in vrs.iter().zip(values) {
             let table = (&self.layout.real_settable[..], &self.layout.real[..]);
-            match self.check_set(table, *vr, access) {
+            match self.check_set(table, *vr, (access, &unknown)) {
                 Ok(parameter) => any_parameter |= parameter,
                 Err(s) => return s,
             }
@@ -488,9 +544,16 @@ impl<M: Model> Instance<M> {
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> fmi2Status {
         let mut any_parameter = false;
         let access = (Call::SetInteger, Type::Integer);
+        let unknown = |inst: &Self, vr| {
+            inst.unknown_in(
+                inst.layout.integer.len(),
+                vr,
+                (Call::SetInteger, Type::Integer),
+            )
+        };
         for vr in vrs {
             let table = (&self.layout.integer_settable[..], &self.layout.integer[..]);
-            match self.check_set(table, *vr, access) {
+            match self.check_set(table, *vr, (access, unknown)) {
                 Ok(parameter) => any_parameter |= parameter,
                 Err(s) => return s,
             }

@@ -21,7 +21,11 @@ typedef struct {
     double next_vs[4], next_motor[2], pending_time;
     int pending;
 } Model;
+#ifdef FLOOR_FMI3
+#include "fmi3_floor.h"
+#else
 #include "fmi2_floor.h"
+#endif
 
 static void model_defaults(Instance *s) {
     double *v = s->real;

@@ -10,7 +10,11 @@
 #define OUTPUTS_DEPEND_ON_INPUTS 0
 enum { R, BETA_MAX, X0, Y0, PSI0, BETA0, PHI0, U1, U2, SLIP_VX, SLIP_VY, X };
 typedef struct { double sum[5], compensation[5]; } Model;
+#ifdef FLOOR_FMI3
+#include "fmi3_floor.h"
+#else
 #include "fmi2_floor.h"
+#endif
 
 static void model_defaults(Instance *s) {
     s->real[R] = 0.3;

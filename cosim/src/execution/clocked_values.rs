@@ -6,6 +6,8 @@ use anyhow::Result;
 
 /// Values of `vrs` while clocks do not tick: clocked outputs as held at their last tick, the
 /// others read.
+// Out of line: the per-step path of a slave whose clocks pass everything stays short.
+#[inline(never)]
 pub(super) fn get_held<T: Clone>(
     vrs: &[u32],
     out: &mut [T],
@@ -22,6 +24,8 @@ pub(super) fn get_held<T: Clone>(
 }
 
 /// Values set between ticks: the clocked ones wait for the next tick's exchange, the others pass.
+// Out of line: the per-step path of a slave whose clocks pass everything stays short.
+#[inline(never)]
 pub(super) fn set_unclocked<T>(
     vrs: &[u32],
     values: &[T],

@@ -43,6 +43,19 @@ impl<F: CoSimulation3Calls> CoSimulation3<F> {
         }
     }
 
+    /// The step after one that asked to terminate: the run ends (out of line, so that the
+    /// step saves no registers for it).
+    #[cold]
+    #[inline(never)]
+    fn terminated(&self) -> Result<()> {
+        let (time, how) = self.terminate_requested.unwrap_or((f64::NAN, FROM_DO_STEP));
+        Err(anyhow::Error::new(Terminated {
+            instance: self.fmu.name().to_string(),
+            time,
+            how,
+        }))
+    }
+
     /// In Event Mode at `t`: the event iteration, the clocks scheduled on, back to Step Mode.
     fn finish_event(&mut self, t: f64) -> Result<()> {
         settle(&mut self.fmu, t, |_, _| Ok(()))?;
@@ -162,12 +175,8 @@ impl<F: CoSimulation3Calls> Slave for CoSimulation3<F> {
 
     #[inline]
     fn step(&mut self, t: f64, h: f64) -> Result<()> {
-        if let Some((time, how)) = self.terminate_requested {
-            return Err(anyhow::Error::new(Terminated {
-                instance: self.fmu.name().to_string(),
-                time,
-                how,
-            }));
+        if self.terminate_requested.is_some() {
+            return self.terminated();
         }
         if self.event_mode {
             return self.step_through_events(t, h);

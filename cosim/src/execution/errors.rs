@@ -23,6 +23,25 @@ impl std::fmt::Display for Terminated {
 
 impl std::error::Error for Terminated {}
 
+/// How an instance of either version checks the status of its calls: OK passes straight
+/// through, anything else is looked at out of line (`unusual`: a warning logged, a failure named),
+/// so that the per-step path costs a comparison.
+pub(super) trait StatusCheck {
+    type Status: Copy + PartialEq;
+    const OK: Self::Status;
+
+    fn unusual(&self, function: &str, time: f64, status: Self::Status) -> anyhow::Result<()>;
+
+    #[inline]
+    fn check(&self, function: &str, time: f64, status: Self::Status) -> anyhow::Result<()> {
+        if status == Self::OK {
+            Ok(())
+        } else {
+            self.unusual(function, time, status)
+        }
+    }
+}
+
 /// A call that failed: the instance, its model, the call, the time, the status and what the FMU
 /// itself logged (both FMI versions report alike).
 pub(super) fn call_failed(

@@ -2,7 +2,7 @@
 //! model description was narrowed to, and the status check of every call.
 
 use super::crash;
-use super::errors::Terminated;
+use super::errors::{StatusCheck, Terminated};
 use super::fmu_calls::{
     CoSimulation2Calls, DiscreteStates, FmuCalls, ModelExchangeCalls, narrow, widen,
 };
@@ -22,19 +22,13 @@ pub(super) struct Fmu2 {
     _unpacked: std::sync::Arc<tempfile::TempDir>,
 }
 
-impl Fmu2 {
-    /// The status of one call: OK passes straight through, everything else is looked at out of line.
-    #[inline]
-    pub(super) fn check(&self, function: &str, time: f64, status: Status) -> Result<()> {
-        match status {
-            Status::Ok => Ok(()),
-            other => self.check_unusual(function, time, other),
-        }
-    }
+impl StatusCheck for Fmu2 {
+    type Status = Status;
+    const OK: Status = Status::Ok;
 
     #[cold]
     #[inline(never)]
-    fn check_unusual(&self, function: &str, time: f64, status: Status) -> Result<()> {
+    fn unusual(&self, function: &str, time: f64, status: Status) -> Result<()> {
         match status {
             Status::Ok => Ok(()),
             Status::Warning => {
@@ -44,7 +38,9 @@ impl Fmu2 {
             other => Err(self.failure(function, time, other)),
         }
     }
+}
 
+impl Fmu2 {
     fn failure(&self, function: &str, time: f64, status: Status) -> anyhow::Error {
         let what = match status {
             Status::Pending => "fmi2Pending (asynchronous steps are not supported)".to_string(),

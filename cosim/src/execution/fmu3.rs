@@ -5,7 +5,7 @@
 //! bus's integers are 64-bit signed).
 
 use super::crash;
-use super::errors::call_failed;
+use super::errors::{StatusCheck, call_failed};
 use super::fmu_calls::{
     CoSimulation3Calls, DiscreteStates, FmuCalls, Interval, ModelExchangeCalls, ScheduledCalls,
     StepReport, narrow, widen,
@@ -190,8 +190,15 @@ impl Fmu3 {
             _unpacked: dir,
         })
     }
+}
 
-    pub(super) fn check(&self, function: &str, time: f64, status: Status) -> Result<()> {
+impl StatusCheck for Fmu3 {
+    type Status = Status;
+    const OK: Status = Status::Ok;
+
+    #[cold]
+    #[inline(never)]
+    fn unusual(&self, function: &str, time: f64, status: Status) -> Result<()> {
         match status {
             Status::Ok => Ok(()),
             Status::Warning => {
@@ -208,7 +215,9 @@ impl Fmu3 {
             )),
         }
     }
+}
 
+impl Fmu3 {
     fn type_of(&self, vr: u32) -> Result<Fmi3Type> {
         self.types.get(&vr).copied().ok_or_else(|| {
             anyhow!(
@@ -370,6 +379,24 @@ impl Fmu3 {
         result
     }
 
+    /// Reals of other types than Float64 (or arrays): a call per variable, kept out of the
+    /// per-step path of the usual case.
+    #[inline(never)]
+    fn get_reals_one_by_one(&mut self, vrs: &[u32], out: &mut [f64], t: f64) -> Result<()> {
+        for (vr, o) in vrs.iter().zip(out) {
+            *o = self.get_one_real(*vr, t)?;
+        }
+        Ok(())
+    }
+
+    #[inline(never)]
+    fn set_reals_one_by_one(&mut self, vrs: &[u32], values: &[f64], t: f64) -> Result<()> {
+        for (vr, v) in vrs.iter().zip(values) {
+            self.set_one_real(*vr, *v, t)?;
+        }
+        Ok(())
+    }
+
     fn get_one_real(&mut self, vr: u32, t: f64) -> Result<f64> {
         let ty = self.type_of(vr)?;
         let (fmu_vr, index, len) = self.locate(vr);
@@ -471,6 +498,7 @@ impl ScheduledCalls for Fmu3 {
 }
 
 /// `fmi3DoStep`'s flags, its status checked.
+#[inline]
 fn report(fmu: &Fmu3, t: f64, outcome: StepOutcome) -> Result<StepReport> {
     fmu.check("fmi3DoStep", t, outcome.status)?;
     Ok(StepReport {
@@ -482,7 +510,7 @@ fn report(fmu: &Fmu3, t: f64, outcome: StepOutcome) -> Result<StepReport> {
 }
 
 impl CoSimulation3Calls for Fmu3 {
-    #[inline]
+    #[inline(always)]
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepReport> {
         let outcome = crash::during(&self.name, "fmi3DoStep", t, || self.instance.do_step(t, h));
         report(self, t, outcome)
@@ -542,10 +570,7 @@ impl FmuCalls for Fmu3 {
             });
             return self.check("fmi3GetFloat64", t, r);
         }
-        for (vr, o) in vrs.iter().zip(out) {
-            *o = self.get_one_real(*vr, t)?;
-        }
-        Ok(())
+        self.get_reals_one_by_one(vrs, out, t)
     }
 
     fn get_integer(&mut self, vrs: &[u32], out: &mut [i64], t: f64) -> Result<()> {
@@ -603,10 +628,7 @@ impl FmuCalls for Fmu3 {
             });
             return self.check("fmi3SetFloat64", t, r);
         }
-        for (vr, v) in vrs.iter().zip(values) {
-            self.set_one_real(*vr, *v, t)?;
-        }
-        Ok(())
+        self.set_reals_one_by_one(vrs, values, t)
     }
 
     fn set_integer(&mut self, vrs: &[u32], values: &[i64], t: f64) -> Result<()> {

@@ -6,6 +6,7 @@
 //! typed getters and setters, and the step with its out-flags. Every call returns the FMU's
 //! status; the slave decides what it means.
 
+use super::per_step::PerStep;
 use crate::c_text::{c_strings, copy_out, lossy};
 use crate::logging::FmuLog;
 use crate::system::model_description::Interface;
@@ -158,6 +159,7 @@ fn missing_symbols(b: &binding::Fmi3Binding, how: Use) -> Vec<&'static str> {
 pub struct Instance {
     pub(super) binding: binding::Fmi3Binding,
     pub(super) instance: binding::fmi3Instance,
+    per_step: PerStep,
     /// What this instance logged; the environment pointer given to the FMU (boxed: fixed address).
     log: Box<Logged>,
 }
@@ -176,9 +178,20 @@ unsafe impl Send for Instance {}
 /// An FMU state of one instance (`fmi3GetFMUState`), to be set back or freed by it.
 pub struct FmuState(binding::fmi3FMUState);
 
-/// A typed pair of getter and setter over the binding, lengths checked by the caller's slices.
+/// A typed pair of getter and setter over the binding (or, for the types exchanged at every
+/// step, over the functions copied out of it), lengths checked by the caller's slices.
 macro_rules! typed {
     ($get:ident, $set:ident, $t:ty, $fget:ident, $fset:ident) => {
+        typed!($get, $set, $t, $fget, $fset, binding);
+    };
+    (per step: $get:ident, $set:ident, $t:ty, $fget:ident, $fset:ident) => {
+        typed!($get, $set, $t, $fget, $fset, per_step);
+    };
+    // The call of `$f` (the binding's method) or of the copied pointer `$p`.
+    (@call $s:ident, binding, $f:ident, $p:ident, $($arg:expr),*) => { $s.binding.$f($($arg),*) };
+    (@call $s:ident, per_step, $f:ident, $p:ident, $($arg:expr),*) => { ($s.per_step.$p)($($arg),*) };
+    ($get:ident, $set:ident, $t:ty, $fget:ident, $fset:ident, $via:ident) => {
+        #[inline]
         pub fn $get(&mut self, vrs: &[u32], out: &mut [$t]) -> Status {
             // One value per scalar, or an array's values behind its one value reference.
             assert!(
@@ -188,15 +201,16 @@ macro_rules! typed {
             // SAFETY: a live instance whose binding has the function (checked at instantiation);
             // `out` holds the values of every value reference (nValues = out.len()).
             Status::from_raw(unsafe {
-                self.binding.$fget(
+                typed!(@call self, $via, $fget, $get,
                     self.instance,
                     vrs.as_ptr(),
                     vrs.len(),
                     out.as_mut_ptr(),
-                    out.len(),
+                    out.len()
                 )
             })
         }
+        #[inline]
         pub fn $set(&mut self, vrs: &[u32], values: &[$t]) -> Status {
             assert!(
                 values.len() >= vrs.len(),
@@ -204,12 +218,12 @@ macro_rules! typed {
             );
             // SAFETY: as above.
             Status::from_raw(unsafe {
-                self.binding.$fset(
+                typed!(@call self, $via, $fset, $set,
                     self.instance,
                     vrs.as_ptr(),
                     vrs.len(),
                     values.as_ptr(),
-                    values.len(),
+                    values.len()
                 )
             })
         }
@@ -237,6 +251,8 @@ impl Instance {
                 missing.join(", ")
             );
         }
+        let per_step = PerStep::of(&binding)
+            .ok_or_else(|| anyhow!("{} lacks a getter or setter", library.display()))?;
         let log = Box::new(Logged {
             name: name.to_string(),
             lines: FmuLog::default(),
@@ -302,6 +318,7 @@ impl Instance {
         Ok(Instance {
             binding,
             instance,
+            per_step,
             log,
         })
     }
@@ -376,7 +393,7 @@ impl Instance {
         let mut last = time;
         // SAFETY: a live instance; the out-pointers are valid for the call.
         let status = Status::from_raw(unsafe {
-            self.binding.fmi3DoStep(
+            (self.per_step.do_step)(
                 self.instance,
                 time,
                 h,
@@ -397,7 +414,7 @@ impl Instance {
     }
 
     typed!(
-        get_float64,
+        per step: get_float64,
         set_float64,
         f64,
         fmi3GetFloat64,
@@ -414,7 +431,7 @@ impl Instance {
     typed!(get_uint8, set_uint8, u8, fmi3GetUInt8, fmi3SetUInt8);
     typed!(get_int16, set_int16, i16, fmi3GetInt16, fmi3SetInt16);
     typed!(get_uint16, set_uint16, u16, fmi3GetUInt16, fmi3SetUInt16);
-    typed!(get_int32, set_int32, i32, fmi3GetInt32, fmi3SetInt32);
+    typed!(per step: get_int32, set_int32, i32, fmi3GetInt32, fmi3SetInt32);
     typed!(get_int64, set_int64, i64, fmi3GetInt64, fmi3SetInt64);
     typed!(get_uint32, set_uint32, u32, fmi3GetUInt32, fmi3SetUInt32);
     typed!(get_uint64, set_uint64, u64, fmi3GetUInt64, fmi3SetUInt64);

@@ -4,6 +4,7 @@
 
 mod exchange;
 pub mod instance;
+mod per_step;
 
 pub use exchange::Qualifier;
 pub use instance::{Instance, Status, StepOutcome, Use};

@@ -1,7 +1,7 @@
 //! The FMI 3.0 calls of an instance's life: instantiation of each interface, Initialization
 //! Mode, the step, and the calls that only change its state.
 
-use super::guard::{all_writable, guarded3};
+use super::guard::guarded3;
 use crate::Model;
 use crate::api::Api;
 use crate::c_abi::{c_str, panic_text};
@@ -187,6 +187,14 @@ simple!(
     enter_continuous_time_mode
 );
 
+#[cold]
+#[inline(never)]
+fn null_flags<M: Model>(inst: &Instance<M>) -> fmi2Status {
+    inst.error(
+        "fmi3DoStep: eventHandlingNeeded, terminateSimulation, earlyReturn or lastSuccessfulTime is NULL",
+    )
+}
+
 /// # Safety
 /// FMI 3.0 contract: the four out-pointers are writable.
 #[allow(clippy::too_many_arguments)]
@@ -203,16 +211,20 @@ pub unsafe fn do_step<M: Model>(
     unsafe {
         guarded3::<M>(c, "fmi3DoStep", Function::DoStep, |inst| {
             let flags = [event_handling_needed, terminate_simulation, early_return];
-            if !all_writable(&flags) || last_successful_time.is_null() {
-                return inst.error(
-                    "fmi3DoStep: eventHandlingNeeded, terminateSimulation, earlyReturn or lastSuccessfulTime is NULL",
-                );
+            // The least of the four addresses is 0 if any is NULL: a few scalar instructions at
+            // every step, where four tests are turned into vector code longer than that.
+            let least = [flags[0].addr(), flags[1].addr(), flags[2].addr()]
+                .into_iter()
+                .fold(last_successful_time.addr(), usize::min);
+            if least == 0 {
+                return null_flags(inst);
             }
-            let result = inst.do_step(point, h);
-            // No events and no early return in Co-Simulation; the time reached either way.
+            // No events and no early return in Co-Simulation (written before the step, so that
+            // the step keeps fewer pointers); the time reached either way.
             for flag in flags {
                 *flag = fmi3False;
             }
+            let result = inst.do_step(point, h);
             *last_successful_time = inst.time();
             result
         })

@@ -227,6 +227,13 @@ fn hostile<M: Model>() -> Vec<Call<M>> {
         ("fmi3SetFloat64, unknown vr", |s| unsafe {
             x::set_float64::<M>(s.c, [BAD_VR].as_ptr(), 1, [0.0].as_ptr(), 1)
         }),
+        ("fmi3SetFloat64, a Real then an unknown vr", |s| unsafe {
+            let vrs = [first_input::<M>(), BAD_VR];
+            x::set_float64::<M>(s.c, vrs.as_ptr(), 2, [0.0, 0.0].as_ptr(), 2)
+        }),
+        ("fmi3SetFloat64, nValues wrong", |s| unsafe {
+            x::set_float64::<M>(s.c, [first_input::<M>()].as_ptr(), 1, [0.0; 2].as_ptr(), 2)
+        }),
         ("fmi3SetFloat64, values NULL", |s| unsafe {
             x::set_float64::<M>(s.c, [0u32].as_ptr(), 1, null(), 1)
         }),
@@ -253,6 +260,14 @@ fn hostile<M: Model>() -> Vec<Call<M>> {
                 null_mut(),
                 null_mut(),
             )
+        }),
+        ("fmi3DoStep, only lastSuccessfulTime NULL", |s| unsafe {
+            let (mut a, mut b, mut c) = (0u8, 0u8, 0u8);
+            x::do_step::<M>(s.c, 0.0, 0.01, 0, &mut a, &mut b, &mut c, null_mut())
+        }),
+        ("fmi3DoStep, only eventHandlingNeeded NULL", |s| unsafe {
+            let (mut b, mut c, mut t) = (0u8, 0u8, 0.0);
+            x::do_step::<M>(s.c, 0.0, 0.01, 0, null_mut(), &mut b, &mut c, &mut t)
         }),
         ("fmi3DoStep, h NaN", |s| unsafe {
             let (mut a, mut b, mut c, mut t) = (0u8, 0u8, 0u8, 0.0);

@@ -39,6 +39,8 @@ pub(super) fn what_is(info: &ModelInfo, refs: &References, vr: u32) -> String {
     }
 }
 
+#[cold]
+#[inline(never)]
 fn wrong_type<M: Model>(inst: &Instance<M>, function: &str, ty: &str, vr: u32) -> fmi2Status {
     let refs = references(inst);
     inst.error(&format!(
@@ -48,10 +50,17 @@ fn wrong_type<M: Model>(inst: &Instance<M>, function: &str, ty: &str, vr: u32) -
 }
 
 /// Scalars only: `nValues` must equal `nValueReferences`.
+#[inline]
 fn check_count<M: Model>(inst: &Instance<M>, function: &str, nvr: usize, n: usize) -> fmi2Status {
     if n == nvr {
         return fmi2OK;
     }
+    count_differs(inst, function, nvr, n)
+}
+
+#[cold]
+#[inline(never)]
+fn count_differs<M: Model>(inst: &Instance<M>, function: &str, nvr: usize, n: usize) -> fmi2Status {
     inst.error(&format!(
         "{function}: nValues = {n}, but the {nvr} variables asked for are scalars: {nvr} values"
     ))
@@ -69,6 +78,7 @@ fn indicators<M: Model>(inst: &mut Instance<M>) -> Result<Vec<f64>, fmi2Status> 
 /// A model with a sample clock: whether each of `vrs` (FMI 2.0 value references of `ty`; those
 /// outside the type's table are skipped) can be accessed now; clocked inputs and outputs only
 /// while the clock ticks.
+#[inline]
 fn clocked_access<M: Model>(
     inst: &Instance<M>,
     function: &str,
@@ -78,6 +88,16 @@ fn clocked_access<M: Model>(
     if M::info().sample_clock.is_none() {
         return fmi2OK;
     }
+    clocked_access_now(inst, function, ty, vrs)
+}
+
+#[inline(never)]
+fn clocked_access_now<M: Model>(
+    inst: &Instance<M>,
+    function: &str,
+    ty: Type,
+    vrs: &[u32],
+) -> fmi2Status {
     let table = match ty {
         Type::Real => &inst.layout().real,
         Type::Integer => &inst.layout().integer,
@@ -90,22 +110,34 @@ fn clocked_access<M: Model>(
     fmi2OK
 }
 
+const GET_FLOAT64: &str = "fmi3GetFloat64";
+
 /// Float64 reads: the model's Real variables in one call where that is all they are (every
 /// step), else one by one with `time` and the event indicators.
+#[inline]
 fn get_float64_values<M: Model>(
     inst: &mut Instance<M>,
     vrs: &[u32],
     out: &mut [f64],
 ) -> fmi2Status {
-    const NAME: &str = "fmi3GetFloat64";
-    let refs = references(inst);
     // Value references past the Reals (time, event indicators) are no clocked variables.
-    if clocked_access(inst, NAME, Type::Real, vrs) != fmi2OK {
+    if clocked_access(inst, GET_FLOAT64, Type::Real, vrs) != fmi2OK {
         return fmi2Error;
     }
-    if vrs.iter().all(|vr| *vr < refs.first_not_real()) {
-        return inst.get_real(vrs, out);
-    }
+    inst.get_real_or(vrs, out, |inst, (vrs, out)| {
+        get_float64_one_by_one(inst, vrs, out)
+    })
+}
+
+/// Float64 reads that name `time` or event indicators (or no variable).
+#[inline(never)]
+fn get_float64_one_by_one<M: Model>(
+    inst: &mut Instance<M>,
+    vrs: &[u32],
+    out: &mut [f64],
+) -> fmi2Status {
+    const NAME: &str = GET_FLOAT64;
+    let refs = references(inst);
     let mut event_indicators = None;
     for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
         match refs.name(*vr) {
@@ -150,6 +182,7 @@ fn integer_references<M: Model>(
 ///
 /// # Safety
 /// FMI 3.0 contract: `vr` holds `nvr` and `values` `n_values` elements.
+#[inline]
 unsafe fn getter<M: Model, T>(
     (c, name): (fmi3Instance, &str),
     (vr, nvr): (*const fmi3ValueReference, usize),
@@ -176,6 +209,7 @@ unsafe fn getter<M: Model, T>(
 ///
 /// # Safety
 /// FMI 3.0 contract: `vr` holds `nvr` and `values` `n_values` elements.
+#[inline]
 unsafe fn setter<M: Model, T>(
     (c, name, function): (fmi3Instance, &str, Function),
     (vr, nvr): (*const fmi3ValueReference, usize),
@@ -207,7 +241,7 @@ pub unsafe fn get_float64<M: Model>(
     values: *mut fmi3Float64,
     n_values: usize,
 ) -> fmi3Status {
-    let call = (c, "fmi3GetFloat64");
+    let call = (c, GET_FLOAT64);
     unsafe { getter::<M, _>(call, (vr, nvr), (values, n_values), get_float64_values) }
 }
 
@@ -224,12 +258,12 @@ pub unsafe fn set_float64<M: Model>(
     let call = (c, NAME, Function::SetReal);
     unsafe {
         setter::<M, _>(call, (vr, nvr), (values, n_values), |inst, vrs, vals| {
-            let first_not_real = references(inst).first_not_real();
-            if let Some(vr) = vrs.iter().find(|vr| **vr >= first_not_real) {
-                return wrong_type(inst, NAME, "settable Float64", *vr);
-            }
+            // A value reference past the Reals is refused by what it names, in the one pass
+            // over the call that checks every value reference anyway.
+            let other_type =
+                |inst: &Instance<M>, vr| wrong_type(inst, NAME, "settable Float64", vr);
             match clocked_access(inst, NAME, Type::Real, vrs) {
-                fmi2OK => inst.set_real(vrs, vals),
+                fmi2OK => inst.set_real_or(vrs, vals, other_type),
                 refused => refused,
             }
         })
