@@ -62,14 +62,11 @@ def plan(ssp: pathlib.Path, work: pathlib.Path) -> tuple[pathlib.Path, list[str]
         # FMI 2.0 takes the resources as a URI, FMI 3.0 as a path ending in a separator.
         resources = f"file://{folder / 'resources'}" if version == 2 else f"{folder / 'resources'}/"
         kind, platform = ("fmu", "linux64") if version == 2 else ("fmu3", "x86_64-linux")
-        components[name] = f"{kind} {name} {folder / 'binaries' / platform / f'{identifier}.so'} {token} {resources}"
-        starts = []
-        for p in c.iter(SSV + "Parameter"):
-            for kind in ("Real", "Integer"):
-                value = p.find(SSV + kind)
-                if value is not None:
-                    starts.append(f"{kind.lower()} {name} {variables[name][p.get('name')]} {value.get('value')}")
-        components[name] = (components[name], starts)
+        line = f"{kind} {name} {folder / 'binaries' / platform / f'{identifier}.so'} {token} {resources}"
+        starts = [f"{ty.lower()} {name} {variables[name][p.get('name')]} {value.get('value')}"
+                  for p in c.iter(SSV + "Parameter") for ty in ("Real", "Integer")
+                  if (value := p.find(SSV + ty)) is not None]
+        components[name] = (line, starts)
     for name in order:
         line, starts = components[name]
         lines.append(line)

@@ -320,14 +320,14 @@ impl<M: Model> Instance<M> {
         self.unknown_reference(n, vr, function, type_name)
     }
 
-    /// Copy the values at `vrs` into `out`, once the outputs are up to date; a value reference
-    /// outside the type's table goes to `unknown` with the whole call.
+    /// Copy the values at `vrs` into `out`, once the outputs are up to date; the first value
+    /// reference outside the type's table goes to `unknown`, with the whole call.
     fn read<T: Copy>(
         &mut self,
         of_type: fn(&Values) -> &[T],
         (vrs, out): (&[u32], &mut [T]),
         access: Access,
-        unknown: impl FnOnce(&mut Self, (&[u32], &mut [T])) -> fmi2Status,
+        unknown: impl FnOnce(&mut Self, (&[u32], &mut [T]), u32) -> fmi2Status,
     ) -> fmi2Status {
         if let Err(e) = self.refresh_outputs(false) {
             return self.error(&format!("{}: {e}", self.names(access).0));
@@ -336,29 +336,17 @@ impl<M: Model> Instance<M> {
         for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
             match values.get(*vr as usize) {
                 Some(v) => *slot = *v,
-                None => return unknown(self, (vrs, out)),
+                None => return unknown(self, (vrs, out), *vr),
             }
         }
         fmi2OK
     }
 
-    /// The refusal of the first value reference of `vrs` outside a table of `n`.
-    #[cold]
-    #[inline(never)]
-    fn first_unknown(&self, vrs: &[u32], n: usize, access: Access) -> fmi2Status {
-        let vr = vrs
-            .iter()
-            .copied()
-            .find(|vr| *vr as usize >= n)
-            .unwrap_or(0);
-        self.unknown_in(n, vr, access)
-    }
-
     #[inline(always)]
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> fmi2Status {
         // The refusals capture nothing, so that the per-step path passes nothing for them.
-        self.get_real_or(vrs, out, |inst, (vrs, _)| {
-            inst.first_unknown(vrs, inst.layout.real.len(), (Call::GetReal, Type::Real))
+        self.get_real_or(vrs, out, |inst, _, vr| {
+            inst.unknown_in(inst.layout.real.len(), vr, (Call::GetReal, Type::Real))
         })
     }
 
@@ -369,7 +357,7 @@ impl<M: Model> Instance<M> {
         &mut self,
         vrs: &[u32],
         out: &mut [f64],
-        unknown: impl FnOnce(&mut Self, (&[u32], &mut [f64])) -> fmi2Status,
+        unknown: impl FnOnce(&mut Self, (&[u32], &mut [f64]), u32) -> fmi2Status,
     ) -> fmi2Status {
         if self.layout.derivative_range.is_some()
             && vrs.iter().any(|vr| self.layout.is_derivative(*vr))
@@ -391,10 +379,10 @@ impl<M: Model> Instance<M> {
             |v| &v.integer,
             (vrs, out),
             access,
-            |inst, (vrs, _)| {
-                inst.first_unknown(
-                    vrs,
+            |inst, _, vr| {
+                inst.unknown_in(
                     inst.layout.integer.len(),
+                    vr,
                     (Call::GetInteger, Type::Integer),
                 )
             },

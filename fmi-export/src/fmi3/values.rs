@@ -124,7 +124,7 @@ fn get_float64_values<M: Model>(
     if clocked_access(inst, GET_FLOAT64, Type::Real, vrs) != fmi2OK {
         return fmi2Error;
     }
-    inst.get_real_or(vrs, out, |inst, (vrs, out)| {
+    inst.get_real_or(vrs, out, |inst, (vrs, out), _| {
         get_float64_one_by_one(inst, vrs, out)
     })
 }
