@@ -20,8 +20,12 @@ case "${1:-}" in
     *) echo "usage: ./test.sh [--quick]" >&2; exit 2 ;;
 esac
 ensure_rust
-# The Python environment downloads beside the first compiles.
-background venv ensure_venv
+# The Python environment downloads beside the first compiles; then the Python package builds.
+ensure_venv_and_package() {
+    ensure_venv
+    install_python_package
+}
+background venv ensure_venv_and_package
 
 # The packaged FMUs (the master's tests and pytest use them) and, for the full run, the Debian
 # packages of the win64 build and of the platform tests, and the cross-platform test program; then

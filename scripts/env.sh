@@ -95,6 +95,15 @@ ensure_venv() {
     echo "$want" > "$stamp"
 }
 
+# The Python package (cosim-python, imported as sphere_cosim) built by maturin into .venv: what
+# `pip install ./cosim-python` does for a user. Its own build folder, so that it builds beside the
+# packaging instead of waiting for its lock.
+install_python_package() {
+    step "building and installing the Python package (cosim-python -> .venv)"
+    CARGO_TARGET_DIR="$ROOT/target/python" "$VENV/bin/pip" install -q --force-reinstall --no-deps "$ROOT/cosim-python"
+    "$VENV/bin/python" -c "import sphere_cosim"
+}
+
 # The third-party test FMUs: found ($SPHERE_FMU_TESTDATA, ../shared/thirdparty, the cache
 # target/testdata) or fetched from upstream into the cache (cargo run -p testdata -- fetch). Without
 # them the tests that need them are skipped by name; under CI (CI=true) that is a failure.

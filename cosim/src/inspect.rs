@@ -238,13 +238,27 @@ fn interface_of(md: &ModelDescription, choice: Choice) -> String {
     }
 }
 
-fn describe_system(path: &Path, interfaces: &[(String, Choice)]) -> Result<String> {
+/// A system as `cosim inspect` shows it, as data: its components' model descriptions (arrays at
+/// the sizes its bindings give them, as a run has them), what resolving it against them gives,
+/// and the Gauss-Seidel step order.
+pub struct SystemView {
+    pub system: crate::system::SystemStructure,
+    /// One per component, in the system's order.
+    pub models: Vec<ModelDescription>,
+    pub resolved: resolve::Resolved,
+    /// The stages in stepping order: member indices, and whether the stage is an algebraic loop.
+    pub stages: Vec<(Vec<usize>, bool)>,
+    /// Each loop's feedthrough labels (the dependencies inside the stage), by stage.
+    pub loop_paths: Vec<Vec<String>>,
+}
+
+/// The [`SystemView`] of the SSP archive or SSD file at `path`.
+pub fn system_view(path: &Path) -> Result<SystemView> {
     let system = ssp::load(path)?;
     let mut mds = Vec::new();
     for c in &system.components {
         let what = || format!("component {}", c.name);
         let mut md = file_kind::read_model_description(&c.fmu).with_context(what)?;
-        // Arrays at the sizes the system's bindings give them, as a run has them.
         let sizes =
             crate::execution::system_array_sizes(&system, &c.name, &md).with_context(what)?;
         if !sizes.is_empty() {
@@ -255,6 +269,39 @@ fn describe_system(path: &Path, interfaces: &[(String, Choice)]) -> Result<Strin
     }
     let refs: Vec<&ModelDescription> = mds.iter().collect();
     let resolved = resolve::resolve(&system, &refs)?;
+    let names: Vec<String> = system.components.iter().map(|c| c.name.clone()).collect();
+    let deps = resolve::feedthrough_dependencies(&names, &refs, &resolved.connections);
+    let mut stages = Vec::new();
+    let mut loop_paths = Vec::new();
+    for s in algorithm::stages(names.len(), &deps) {
+        let is_loop = algorithm::is_loop(&s, &deps);
+        loop_paths.push(if is_loop {
+            deps.iter()
+                .filter(|d| s.contains(&d.from) && s.contains(&d.to))
+                .map(|d| d.label.clone())
+                .collect()
+        } else {
+            Vec::new()
+        });
+        stages.push((s, is_loop));
+    }
+    Ok(SystemView {
+        system,
+        models: mds,
+        resolved,
+        stages,
+        loop_paths,
+    })
+}
+
+fn describe_system(path: &Path, interfaces: &[(String, Choice)]) -> Result<String> {
+    let SystemView {
+        system,
+        models: mds,
+        resolved,
+        stages,
+        loop_paths,
+    } = system_view(path)?;
     let names: Vec<String> = system.components.iter().map(|c| c.name.clone()).collect();
     let mut out = String::new();
     let _ = writeln!(
@@ -332,17 +379,10 @@ fn describe_system(path: &Path, interfaces: &[(String, Choice)]) -> Result<Strin
             s.component, s.variable, s.value, s.origin
         );
     }
-    let deps = resolve::feedthrough_dependencies(&names, &refs, &resolved.connections);
-    let stages = algorithm::stages(names.len(), &deps);
     let _ = writeln!(out, "\nGauss-Seidel step order:");
-    for s in &stages {
+    for ((s, is_loop), through) in stages.iter().zip(&loop_paths) {
         let members: Vec<&str> = s.iter().map(|&i| names[i].as_str()).collect();
-        if algorithm::is_loop(s, &deps) {
-            let through: Vec<&str> = deps
-                .iter()
-                .filter(|d| s.contains(&d.from) && s.contains(&d.to))
-                .map(|d| d.label.as_str())
-                .collect();
+        if *is_loop {
             let _ = writeln!(
                 out,
                 "  algebraic loop {{{}}}, solved by fixed-point iteration through: {}",

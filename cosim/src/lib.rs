@@ -31,6 +31,40 @@
 //! # }
 //! ```
 //!
+//! # Step a run from outside, acting between points
+//!
+//! ```
+//! use cosim::execution::{Execution, Observer, Options};
+//! use cosim::observer::Table;
+//! use cosim::system::ssp;
+//!
+//! # fn main() -> anyhow::Result<()> {
+//! # let ssp_file = concat!(env!("CARGO_MANIFEST_DIR"), "/../target/fmu/SphereRobot.ssp");
+//! let system = ssp::load(std::path::Path::new(ssp_file))?;
+//! let mut execution = Execution::new(&system, &Options::default())?;
+//! let mut stepped = Table::new(execution.columns());
+//! let mut stepping = execution.begin(2.0, 0.01)?;
+//! while execution.advance(&mut stepping, Some(&mut stepped as &mut dyn Observer))? {
+//!     // Between points: the FMUs' values by name (inputs no connection feeds may be set).
+//!     let x = execution.value("plant.x", stepping.time())?;
+//!     assert!(matches!(x, cosim::system::Value::Real(_)));
+//! }
+//! execution.end(&stepping, None)?;
+//!
+//! // The same points as a run without pauses.
+//! execution.reset()?;
+//! let mut whole = Table::new(execution.columns());
+//! execution.run(2.0, 0.01, Some(&mut whole), &|_, _| {})?;
+//! assert_eq!(stepped.time, whole.time);
+//! assert_eq!(stepped.values, whole.values);
+//! assert!(matches!(
+//!     execution.set_value("plant.motor1_speed", "1", 2.0),
+//!     Err(e) if e.to_string().contains("a connection feeds it")
+//! ));
+//! # Ok(())
+//! # }
+//! ```
+//!
 //! # Couple two FMUs in code, without an SSP
 //!
 //! ```

@@ -100,7 +100,7 @@ impl Member {
         self.start_values = values;
     }
 
-    fn set_value(&mut self, vi: usize, value: &Value, t: f64) -> Result<()> {
+    pub(super) fn set_value(&mut self, vi: usize, value: &Value, t: f64) -> Result<()> {
         let vr = [self.md.variables[vi].value_reference];
         let s = &mut self.slave;
         match value {
@@ -114,7 +114,7 @@ impl Member {
         }
     }
 
-    fn get_value(&mut self, vi: usize, t: f64) -> Result<Value> {
+    pub(super) fn get_value(&mut self, vi: usize, t: f64) -> Result<Value> {
         let v = &self.md.variables[vi];
         let vr = [v.value_reference];
         let s = &mut self.slave;

@@ -24,6 +24,7 @@ mod pool;
 mod schedule;
 mod scheduled;
 mod slave;
+pub mod stepping;
 mod tolerance;
 mod wiring;
 
@@ -381,7 +382,7 @@ impl Execution {
     pub fn set_overrides(&mut self, overrides: &[Override]) -> Result<()> {
         let mut starts = self.system_starts.clone();
         for o in overrides {
-            let what = format!("--set {}.{}", o.instance, o.variable);
+            let what = format!("start value {}.{}", o.instance, o.variable);
             let (ci, var) = wiring::split_name(&self.members, &o.instance, &o.variable)
                 .context(what.clone())?;
             let s = &self.members[ci];
@@ -732,35 +733,28 @@ impl Execution {
         mut observer: Option<&mut dyn Observer>,
         progress: &dyn Fn(usize, usize),
     ) -> Result<std::time::Duration> {
-        let grid = self.grid(stop, h)?;
-        let n = grid.steps;
-        self.initialize(stop)?;
+        let mut stepping = self.begin(stop, h)?;
         let started = std::time::Instant::now();
-        for k in 0..=n {
+        loop {
             let this_point: Option<&mut dyn Observer> = match observer {
                 Some(ref mut o) => Some(&mut **o),
                 None => None,
             };
-            let step = (k < n).then(|| grid.step(k));
-            match self.point(grid.time(k), step, this_point) {
-                Err(e) if e.downcast_ref::<Terminated>().is_some() => {
-                    // The rows up to the last whole communication point stay.
-                    log::warn!("{e}; the run ends at t = {}", grid.time(k));
-                    self.terminated = Some(grid.time(k));
-                    break;
-                }
-                other => other?,
+            let k = stepping.points();
+            if !self.advance(&mut stepping, this_point)? {
+                break;
             }
             if k % 1024 == 0 {
-                progress(k, n);
+                progress(k, stepping.steps());
             }
         }
-        if let Some(observer) = observer {
-            observer.finish()?;
+        // The clock stops when the rows are stored, before the FMUs terminate.
+        if let Some(o) = observer.as_mut() {
+            o.finish()?;
         }
         let elapsed = started.elapsed();
-        progress(n, n);
-        self.terminate(self.terminated.unwrap_or(stop))?;
+        progress(stepping.steps(), stepping.steps());
+        self.end(&stepping, None)?;
         Ok(elapsed)
     }
 }

@@ -300,7 +300,7 @@ pub(super) fn resized_by(
         let Some(v) = variable(name).filter(|_| sizing(name).is_some()) else {
             continue;
         };
-        let what = format!("--set {full}");
+        let what = format!("start value {full}");
         let value = resolve::parse_text(md, v, &o.value).with_context(|| what.clone())?;
         chosen.insert(name.to_string(), ((0, 0), size_of(v, &value, &what)?));
     }
@@ -551,7 +551,7 @@ pub(super) fn recorded_variables(
     };
     list.iter()
         .map(|(instance, variable)| {
-            let what = || format!("--record {instance}.{variable}");
+            let what = || format!("recording {instance}.{variable}");
             let (ci, var) = split_name(members, instance, variable).with_context(what)?;
             let vi = members[ci].variable(&var).with_context(what)?;
             Ok((ci, vi))

@@ -47,6 +47,50 @@ pub fn load(path: &Path) -> Result<Loaded> {
     })
 }
 
+/// A system's communication step where neither the run nor the system gives one.
+pub const SYSTEM_STEP: f64 = 0.01;
+
+impl Loaded {
+    /// The run's stop time: `given`, else the system's (the model's DefaultExperiment) stopTime,
+    /// else for one FMU start + 1 s (as `fmpy simulate`).
+    pub fn stop_time(&self, given: Option<f64>, path: &Path) -> Result<f64> {
+        match (given.or(self.structure.stop_time), &self.single) {
+            (Some(s), _) => Ok(s),
+            (None, Some(_)) => Ok(self.structure.start_time + 1.0),
+            (None, None) => anyhow::bail!(
+                "no stop time given and {} has no DefaultExperiment stopTime",
+                path.display()
+            ),
+        }
+    }
+
+    /// The run's communication step: `given`, else for one FMU [`default_step`] through the
+    /// interface it runs through (`chosen`, else its own), else [`SYSTEM_STEP`].
+    pub fn step_size(&self, given: Option<f64>, stop: f64, chosen: Option<Interface>) -> f64 {
+        match (given, &self.single) {
+            (Some(h), _) => h,
+            (None, Some((_, md))) => default_step(
+                md,
+                chosen.unwrap_or(md.interface),
+                self.structure.start_time,
+                stop,
+            ),
+            (None, None) => SYSTEM_STEP,
+        }
+    }
+
+    /// A column's name as the user sees it: one FMU's without its instance (as fmpy writes it).
+    pub fn column_name<'c>(&self, column: &'c str) -> &'c str {
+        match &self.single {
+            Some((instance, _)) => column
+                .strip_prefix(instance.as_str())
+                .and_then(|c| c.strip_prefix('.'))
+                .unwrap_or(column),
+            None => column,
+        }
+    }
+}
+
 /// The communication step for one FMU alone run through `interface`, as `fmpy simulate` picks its
 /// output interval where none is given: for Co-Simulation the FMU's `fixedInternalStepSize` (FMI 3.0) or else the
 /// model's `stepSize`, doubled while the run would take more than 1000 steps; without either, a

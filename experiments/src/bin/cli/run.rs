@@ -8,7 +8,6 @@ use cosim::execution::{Choice, Execution, Observer, Options, Origin};
 use cosim::observer::CsvObserver;
 use cosim::solver::Report;
 use cosim::system::files;
-use sphere_math::scenario::STEP;
 use std::path::Path;
 
 pub fn run(
@@ -21,33 +20,22 @@ pub fn run(
     quiet: bool,
 ) -> Result<()> {
     let loaded = files::load(system)?;
-    let structure = loaded.structure;
+    let structure = &loaded.structure;
     let single = loaded
         .single
         .as_ref()
         .map(|(instance, _)| instance.as_str());
-    let stop = match (stop.or(structure.stop_time), single) {
-        (Some(s), _) => s,
-        // As fmpy simulate: one second when the model suggests nothing.
-        (None, Some(_)) => structure.start_time + 1.0,
-        (None, None) => bail!(
-            "no --stop given and {} has no DefaultExperiment stopTime",
-            system.display()
-        ),
-    };
+    let stop = loaded.stop_time(stop, system)?;
     let opts = options(coupling, quiet, single)?;
-    let step = match (step, &loaded.single) {
-        (Some(h), _) => h,
-        (None, Some((instance, md))) => {
-            // The interface it will run through, as --interface chooses it.
-            let interface = match opts.interfaces.iter().find(|(n, _)| n == instance) {
-                Some((_, Choice::Only(interface))) => *interface,
-                _ => md.interface,
-            };
-            files::default_step(md, interface, structure.start_time, stop)
-        }
-        (None, None) => STEP,
-    };
+    // The interface it will run through, as --interface chooses it.
+    let chosen =
+        single.and_then(
+            |instance| match opts.interfaces.iter().find(|(n, _)| n == instance) {
+                Some((_, Choice::Only(interface))) => Some(*interface),
+                _ => None,
+            },
+        );
+    let step = loaded.step_size(step, stop, chosen);
     if out.is_none() && !record.is_empty() {
         bail!("--record needs --out (the file to record into)");
     }
@@ -60,16 +48,13 @@ pub fn run(
         },
         ..opts
     };
-    let mut execution = Execution::new(&structure, &opts)?;
+    let mut execution = Execution::new(structure, &opts)?;
     // One FMU alone: columns by the bare variable names, as fmpy writes them.
-    let columns: Vec<String> = match single {
-        Some(instance) => execution
-            .columns()
-            .iter()
-            .map(|c| c[instance.len() + 1..].to_string())
-            .collect(),
-        None => execution.columns().to_vec(),
-    };
+    let columns: Vec<String> = execution
+        .columns()
+        .iter()
+        .map(|c| loaded.column_name(c).to_string())
+        .collect();
     let mut csv = match out {
         Some(out) => Some(CsvObserver::create_typed(
             out,

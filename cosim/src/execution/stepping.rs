@@ -1,0 +1,154 @@
+//! A run one communication point at a time, for a caller that acts between points (a controller
+//! or a learning agent in Python, a loop that checks for Ctrl-C), and the members' variables read
+//! and written by name between points. `Execution::run` is this loop without the pauses.
+
+use super::{Execution, Grid, Observer, Terminated, resolve, wiring};
+use crate::system::Value;
+use crate::system::model_description::{Causality, Variability};
+use anyhow::{Context, Result, anyhow, bail};
+use std::sync::Mutex;
+
+/// Where a run stands: the grid it follows and the next point on it.
+#[derive(Debug, Clone)]
+pub struct Stepping {
+    grid: Grid,
+    /// The next point to exchange and record.
+    next: usize,
+    /// Set once the last point is recorded or an FMU ended the run.
+    over: bool,
+}
+
+impl Stepping {
+    /// The time of the next communication point (after the last: the time the run ended at).
+    pub fn time(&self) -> f64 {
+        self.grid.time(self.next.min(self.grid.steps))
+    }
+
+    /// Points exchanged and recorded so far.
+    pub fn points(&self) -> usize {
+        self.next
+    }
+
+    /// The run's communication steps.
+    pub fn steps(&self) -> usize {
+        self.grid.steps
+    }
+
+    /// Whether the last point has been recorded (or an FMU ended the run).
+    pub fn is_over(&self) -> bool {
+        self.over
+    }
+}
+
+impl Execution {
+    /// Checks the grid and initializes every FMU: the next point is the start time.
+    pub fn begin(&mut self, stop: f64, h: f64) -> Result<Stepping> {
+        let grid = self.grid(stop, h)?;
+        self.initialize(stop)?;
+        Ok(Stepping {
+            grid,
+            next: 0,
+            over: false,
+        })
+    }
+
+    /// The next point: exchange, record (if observed), and step to the point after it unless it
+    /// is the last. Returns whether another point follows. An FMU that ends the run (FMI 3.0
+    /// `terminateSimulation`) ends it here, after the last whole point, as `run` does.
+    #[inline]
+    pub fn advance(
+        &mut self,
+        stepping: &mut Stepping,
+        observer: Option<&mut dyn Observer>,
+    ) -> Result<bool> {
+        if stepping.over {
+            return Ok(false);
+        }
+        let (k, n) = (stepping.next, stepping.grid.steps);
+        let step = (k < n).then(|| stepping.grid.step(k));
+        let t = stepping.grid.time(k);
+        match self.point(t, step, observer) {
+            Err(e) if e.downcast_ref::<Terminated>().is_some() => {
+                log::warn!("{e}; the run ends at t = {t}");
+                self.terminated = Some(t);
+                stepping.over = true;
+                return Ok(false);
+            }
+            other => other?,
+        }
+        stepping.next += 1;
+        stepping.over = k == n;
+        Ok(!stepping.over)
+    }
+
+    /// The observer's rows stored, then `fmi2Terminate` (or its like) at the time the run ended.
+    pub fn end(&mut self, stepping: &Stepping, observer: Option<&mut dyn Observer>) -> Result<()> {
+        if let Some(observer) = observer {
+            observer.finish()?;
+        }
+        let t = self.terminated.unwrap_or_else(|| stepping.time());
+        self.terminate(t)
+    }
+
+    /// The member and variable index of `INSTANCE.VARIABLE`.
+    fn find(&self, name: &str) -> Result<(usize, usize)> {
+        let (instance, variable) = name
+            .split_once('.')
+            .with_context(|| format!("`{name}`: expected INSTANCE.VARIABLE"))?;
+        let (ci, var) = wiring::split_name(&self.members, instance, variable)?;
+        let vi = self.members[ci].variable(&var)?;
+        Ok((ci, vi))
+    }
+
+    /// The value an FMU holds now for `INSTANCE.VARIABLE` (any causality), read from the FMU on
+    /// its own thread: between points, the outputs after the last step.
+    pub fn value(&mut self, name: &str, time: f64) -> Result<Value> {
+        let (ci, vi) = self.find(name)?;
+        let read = Mutex::new(None);
+        self.lanes.each_of(&mut self.members, &[ci], |m| {
+            let value = m.get_value(vi, time)?;
+            *read.lock().unwrap_or_else(|p| p.into_inner()) = Some(value);
+            Ok(())
+        })?;
+        let value = read.into_inner().unwrap_or_else(|p| p.into_inner());
+        value.ok_or_else(|| anyhow!("internal: {name} was not read"))
+    }
+
+    /// Sets `INSTANCE.VARIABLE` to `text` (parsed as its type) between points: an input no
+    /// connection feeds, or a tunable parameter; the next step sees it.
+    pub fn set_value(&mut self, name: &str, text: &str, time: f64) -> Result<()> {
+        let (ci, vi) = self.find(name)?;
+        let m = &self.members[ci];
+        let v = &m.md.variables[vi];
+        let connected = self
+            .connected_inputs
+            .iter()
+            .any(|&(dst, vr)| dst == ci && vr == v.value_reference);
+        if connected {
+            bail!("{name}: a connection feeds it, so the next exchange would overwrite it");
+        }
+        let settable = v.causality == Causality::Input
+            || (v.causality == Causality::Parameter && v.variability == Variability::Tunable);
+        if !settable {
+            bail!(
+                "{name}: only inputs and tunable parameters can be set during a run (it is a {} {})",
+                v.variability.name(),
+                v.causality.name()
+            );
+        }
+        if !v.clocks.is_empty() {
+            bail!("{name}: a clocked variable is set at its clock's ticks only");
+        }
+        let value = resolve::parse_text(&m.md, v, text)
+            .with_context(|| format!("{name} is {}", v.var_type.name()))?;
+        self.lanes.each_of(&mut self.members, &[ci], |m| {
+            m.set_value(vi, &value, time)
+                .with_context(|| format!("setting {name} = {value}"))
+        })
+    }
+
+    /// The instances, in the system's order.
+    pub fn instances(&self) -> Vec<&str> {
+        self.members.iter().map(|m| m.name.as_str()).collect()
+    }
+}
