@@ -1,10 +1,12 @@
 #!/usr/bin/env python3
 """Run a `cosim sweep` case table on a Dask cluster.
 
-The table is split into contiguous chunks; each Dask task runs `cosim sweep` on one chunk (so a worker
-loads the FMUs once per chunk and reuses them through fmi2Reset) and returns its result rows; the rows
-are gathered in the table's order into one CSV with the same columns, byte for byte, as a local
-`cosim sweep` of the whole table.
+The table is split into contiguous chunks by the Python package's `sphere_cosim.distribute` (what its
+`sweep(client=...)` runs on); each Dask task runs `cosim sweep` on one chunk (so a worker loads the
+FMUs once per chunk and reuses them through fmi2Reset) and returns its result rows; the rows are
+gathered in the table's order into one CSV with the same columns, byte for byte, as a local `cosim
+sweep` of the whole table. The sphere's metrics are the command's (`cosim sweep`); for any other
+system, use `sphere_cosim.sweep` itself.
 
     python scripts/dask_sweep.py CASES.csv --out RESULTS.csv                   # LocalCluster, 2 workers
     python scripts/dask_sweep.py CASES.csv --out RESULTS.csv --scheduler tcp://HOST:8786
@@ -18,7 +20,6 @@ file system, or the same checkout built on each machine).
 """
 import argparse
 import csv
-import io
 import os
 import pathlib
 import subprocess
@@ -29,7 +30,7 @@ import time
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 
 
-def run_chunk(cosim: str, ssp: str, header: list, rows: list, extra: tuple = ()) -> list:
+def run_chunk(rows: list, cosim: str, ssp: str, header: list, extra: tuple = ()) -> list:
     """Runs on a Dask worker: one `cosim sweep` over these rows (with `extra` options, such as
     --isolate); returns its result rows."""
     with tempfile.TemporaryDirectory(prefix="dask-sweep") as tmp:
@@ -46,21 +47,14 @@ def run_chunk(cosim: str, ssp: str, header: list, rows: list, extra: tuple = ())
         return out.read_text().splitlines(keepends=True)
 
 
-def split(rows: list, chunks: int) -> list:
-    size = -(-len(rows) // max(1, chunks))
-    return [rows[i:i + size] for i in range(0, len(rows), size)]
-
-
 def sweep(cases: pathlib.Path, out: pathlib.Path, client, cosim: str, ssp: str, chunks: int,
           extra: tuple = ()) -> float:
+    import sphere_cosim
     with open(cases, newline="") as f:
         table = list(csv.reader(f))
     header, rows = table[0], [r for r in table[1:] if r]
     started = time.perf_counter()
-    parts = split(rows, chunks)
-    futures = client.map(run_chunk, [cosim] * len(parts), [ssp] * len(parts), [header] * len(parts), parts,
-                         [tuple(extra)] * len(parts), pure=False)
-    parts = client.gather(futures)
+    parts = sphere_cosim.distribute(client, rows, run_chunk, cosim, ssp, header, tuple(extra), parts=chunks)
     seconds = time.perf_counter() - started
     with open(out, "w", newline="") as f:
         f.write(parts[0][0])

@@ -65,6 +65,8 @@ BURNER_XML = """<?xml version="1.0" encoding="UTF-8"?>
       </ScalarVariable>
     <ScalarVariable name="main" valueReference="6" causality="local" variability="discrete"><Real/>
       </ScalarVariable>
+    <ScalarVariable name="peers" valueReference="7" causality="local" variability="discrete"><Real/>
+      </ScalarVariable>
   </ModelVariables>
   <ModelStructure><Outputs>
     <Unknown index="1" dependencies=""/><Unknown index="5" dependencies="2"/>

@@ -1,50 +1,32 @@
-"""The Rust master (cosim) against an FMPy loop, and on a third-party FMU."""
-import csv
+"""The master (through the Python package, whose numbers are `cosim run`'s bit for bit:
+test_python.py) against an FMPy loop, and on a third-party FMU made with pythonfmu (which wants a
+Python host: here it is the test's own interpreter)."""
 import math
-import subprocess
 
 import pytest
+import sphere_cosim
 
 from sphere import SCENARIOS, coupled_loop
 
-RECORD = "controller.position_error,controller.motor1_speed,controller.motor2_speed"
+RECORD = ["controller.position_error", "controller.motor1_speed", "controller.motor2_speed"]
 
 
-def read(path):
-    with open(path) as f:
-        rows = list(csv.reader(f))
-    return rows[0], [[float(v) for v in r] for r in rows[1:]]
+def simulate(system, stop, record, start_values=None, step=0.01):
+    """The run's header and rows, as the CSV of `cosim run` would hold them."""
+    result = sphere_cosim.simulate(system, stop_time=stop, step_size=step, output=record,
+                                   start_values=start_values)
+    return list(result.dtype.names), [list(map(float, r)) for r in result.tolist()]
 
 
-def cosim_run(cosim, system, out, stop, *extra, step=0.01, env=None):
-    subprocess.run([cosim, "-q", "run", str(system), "--stop", str(stop), "--step", str(step), "--out", str(out),
-                    *extra], check=True, env=env)
-    return read(out)
-
-
-def python_host_env():
-    """pythonfmu's wrapper library expects libpython in the process (it is made for Python hosts such
-    as FMPy) and imports pythonfmu: a native master preloads libpython and points at the venv."""
-    import os
-    import site
-    import sys
-    import sysconfig
-    env = dict(os.environ)
-    env["LD_PRELOAD"] = os.path.join(sysconfig.get_config_var("LIBDIR"), sysconfig.get_config_var("LDLIBRARY"))
-    env["PYTHONPATH"] = os.pathsep.join(site.getsitepackages() + [os.path.dirname(__file__)])
-    env["PYTHONHOME"] = sys.base_prefix
-    return env
+def scenario_starts(spec):
+    return {f"{instance}.{var}": value for instance in ("plant", "controller") for var, value in spec[instance].items()}
 
 
 @pytest.mark.parametrize("name", ["line", "circle"])
-def test_master_equals_an_fmpy_loop_to_1e12(cosim, plant_fmu, controller_fmu, tmp_path, name):
+def test_master_equals_an_fmpy_loop_to_1e12(plant_fmu, controller_fmu, tmp_path, name):
     spec = SCENARIOS[name]
-    sets = []
-    for instance in ("plant", "controller"):
-        for var, value in spec[instance].items():
-            sets += ["--set", f"{instance}.{var}={value!r}"]
-    header, rows = cosim_run(cosim, pathlib_ssp(plant_fmu), tmp_path / "m.csv", spec["stop"], "--record", RECORD, *sets)
-    assert header == ["time"] + RECORD.split(",")
+    header, rows = simulate(pathlib_ssp(plant_fmu), spec["stop"], RECORD, scenario_starts(spec))
+    assert header == ["time"] + RECORD
     python = coupled_loop(plant_fmu, controller_fmu, tmp_path, name)
     assert len(rows) == len(python)
     worst = max(abs(a - b) for r, p in zip(rows, python) for a, b in zip(r, p))
@@ -73,11 +55,10 @@ def drift_system(tmp_path, plant_fmu, drift_fmu, controller_fmu=None):
     return path
 
 
-def test_third_party_drift_fmu_moves_the_plant_exactly(cosim, plant_fmu, drift_fmu, tmp_path):
+def test_third_party_drift_fmu_moves_the_plant_exactly(plant_fmu, drift_fmu, tmp_path):
     h, stop, vx, vy, shear = 0.01, 10.0, 0.02, -0.01, 0.1
-    header, rows = cosim_run(cosim, drift_system(tmp_path, plant_fmu, drift_fmu), tmp_path / "d.csv", stop,
-                             "--set", f"drift.shear={shear}", "--record", "plant.x,plant.y,drift.slip_vx",
-                             env=python_host_env())
+    header, rows = simulate(drift_system(tmp_path, plant_fmu, drift_fmu), stop, ["plant.x", "plant.y", "drift.slip_vx"],
+                            {"drift.shear": shear})
     # The drift's outputs change in its doStep from the y it was given at the step's start, so the
     # plant's step k is driven by vx + shear * y_{k-1} (vx at k = 0); motors at rest.
     x = y = 0.0
@@ -94,14 +75,9 @@ def test_third_party_drift_fmu_moves_the_plant_exactly(cosim, plant_fmu, drift_f
     assert rows[-1][1] == pytest.approx(vx * stop + shear * vy * stop ** 2 / 2, abs=2e-3)
 
 
-def test_controller_rejects_the_third_party_drift(cosim, plant_fmu, controller_fmu, drift_fmu, tmp_path):
-    spec = SCENARIOS["line"]
-    sets = []
-    for instance in ("plant", "controller"):
-        for var, value in spec[instance].items():
-            sets += ["--set", f"{instance}.{var}={value!r}"]
-    header, rows = cosim_run(cosim, drift_system(tmp_path, plant_fmu, drift_fmu, controller_fmu), tmp_path / "c.csv",
-                             120, "--record", "controller.position_error,plant.x", *sets, env=python_host_env())
+def test_controller_rejects_the_third_party_drift(plant_fmu, controller_fmu, drift_fmu, tmp_path):
+    header, rows = simulate(drift_system(tmp_path, plant_fmu, drift_fmu, controller_fmu), 120,
+                            ["controller.position_error", "plant.x"], scenario_starts(SCENARIOS["line"]))
     steady = [r[1] for r in rows if r[0] >= 60]
     mean = sum(steady) / len(steady)
     # The shunting neurons act as a proportional gain of about F B / A = 0.1 1/s on small errors

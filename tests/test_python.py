@@ -235,3 +235,37 @@ def test_a_dask_sweep_of_200_cases_gives_the_local_result_exactly():
         distributed = sphere_cosim.sweep(fmu, cases, stop_time=2, client=client)
     assert list(local["status"]) == ["ok"] * 200
     assert distributed.equals(local)
+
+
+@pytest.mark.slow
+def test_the_readmes_example_runs(tmp_path):
+    """The README's Python example as a user runs it from the repository (a Dask cluster of its own)."""
+    readme = (ROOT / "README.md").read_text()
+    section = readme[readme.index("## `cosim` from Python"):]
+    code = section[section.index("```python\n") + len("```python\n"):]
+    code = code[:code.index("```")]
+    (tmp_path / "target").symlink_to(ROOT / "target")
+    script = tmp_path / "example.py"
+    script.write_text("if __name__ == '__main__':\n" + "".join(f"    {line}\n" for line in code.splitlines())
+                      + "    print(table.to_string())\n")
+    p = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True, timeout=300,
+                       env=dict(os.environ, MPLBACKEND="Agg"))
+    assert p.returncode == 0, p.stderr[-3000:]
+    assert (tmp_path / "path.png").stat().st_size > 10_000
+    lines = p.stdout.strip().splitlines()
+    assert len(lines) == 10 and all(" ok " in line for line in lines[1:]), p.stdout
+
+
+def test_a_sweep_of_an_fmu_allowed_once_per_process_runs_its_cases_one_at_a_time(tmp_path):
+    """tests/c/burner.c counts the instances alive in the process: with canBeInstantiatedOnlyOncePerProcess
+    the threads of a sweep never hold two at once; without it they do (so that the count can tell)."""
+    from made_fmus import burner_fmu
+    once = burner_fmu(tmp_path / "once", once=True)
+    many = burner_fmu(tmp_path / "many")
+    cases = [{"k": 1 + i / 10, "work": 50} for i in range(8)]
+    solo = sphere_cosim.sweep(once, cases, jobs=2, stop_time=0.1, step_size=0.01, output=["peers", "y"])
+    assert list(solo["status"]) == ["ok"] * 8 and set(solo["peers"]) == {0.0}
+    assert solo.equals(sphere_cosim.sweep(once, cases, jobs=1, stop_time=0.1, step_size=0.01, output=["peers", "y"]))
+    both = sphere_cosim.sweep(many, [dict(c, work=20000) for c in cases], jobs=2, stop_time=0.1, step_size=0.01,
+                              output=["peers"])
+    assert list(both["status"]) == ["ok"] * 8 and max(both["peers"]) >= 1.0

@@ -383,6 +383,20 @@ def test_feedthrough_chain_jacobi_equals_libcosim(cosim, tmp_path, quiet_libcosi
 
 # ---- start values an FMU does not keep --------------------------------------------------------
 
+def python_host_env():
+    """pythonfmu's wrapper library expects libpython in the process (it is made for Python hosts such
+    as FMPy) and imports pythonfmu: a native master preloads libpython and points at the venv."""
+    import os
+    import site
+    import sys
+    import sysconfig
+    env = dict(os.environ)
+    env["LD_PRELOAD"] = os.path.join(sysconfig.get_config_var("LIBDIR"), sysconfig.get_config_var("LDLIBRARY"))
+    env["PYTHONPATH"] = os.pathsep.join(site.getsitepackages() + [os.path.dirname(__file__)])
+    env["PYTHONHOME"] = sys.base_prefix
+    return env
+
+
 @pytest.fixture(scope="module")
 def picky_fmu(tmp_path_factory):
     import sys
@@ -394,7 +408,6 @@ def picky_fmu(tmp_path_factory):
 
 
 def test_start_values_survive_an_fmu_that_resets_them_in_setup_experiment(cosim, picky_fmu, tmp_path):
-    from test_master import python_host_env
     ssd = write_ssd(tmp_path / "picky.ssd", [("p", picky_fmu, {"gain": 2.5, "share": 3.0})], [])
     run = subprocess.run([cosim, "run", str(ssd), "--stop", "0.1", "--step", "0.05", "--out", str(tmp_path / "p.csv"),
                           "--record", "p.y,p.gain,p.share"], env=python_host_env(), capture_output=True, text=True)

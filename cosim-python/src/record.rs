@@ -1,117 +1,143 @@
-//! A run recorded in memory by column, each in its own type, for numpy: numbers as the bytes of
-//! one array per column (float64, int64, bool), text as Python strings.
+//! A run recorded in memory for numpy: the numeric columns row by row in the byte layout of a
+//! numpy structured array (time float64, then each column as float64, int64 or bool, packed), so
+//! that the result is that array without copying it again; text columns (String, and Int64 and
+//! UInt64 digit for digit) beside it as Python strings and ints.
 
 use anyhow::Result;
 use cosim::execution::{ColumnKind, Observer};
 use pyo3::prelude::*;
-use pyo3::types::{PyBytes, PyList};
+use pyo3::types::{PyByteArray, PyList};
 
-/// One column's values over the run.
-enum Values {
-    Numbers(Vec<f64>),
-    Texts(Vec<String>),
+/// Where a column lives: at a byte offset in each packed row, or in a text list.
+#[derive(Clone, Copy)]
+enum Place {
+    Float(usize),
+    Int(usize),
+    Bool(usize),
+    Text(usize),
 }
 
 pub struct Recorder {
     pub names: Vec<String>,
     kinds: Vec<ColumnKind>,
-    pub time: Vec<f64>,
-    columns: Vec<Values>,
+    places: Vec<Place>,
+    row_size: usize,
+    /// Every row's numbers, packed (native byte order).
+    rows: Vec<u8>,
+    texts: Vec<Vec<String>>,
 }
 
 impl Recorder {
     pub fn new(names: Vec<String>, kinds: &[ColumnKind]) -> Recorder {
-        let columns = kinds
+        let mut offset = 8; // time
+        let mut text_columns = 0;
+        let places = kinds
             .iter()
             .map(|k| {
-                if k.is_text() {
-                    Values::Texts(Vec::new())
-                } else {
-                    Values::Numbers(Vec::new())
-                }
+                let (place, size) = match k {
+                    _ if k.is_text() => {
+                        text_columns += 1;
+                        (Place::Text(text_columns - 1), 0)
+                    }
+                    ColumnKind::Integer => (Place::Int(offset), 8),
+                    ColumnKind::Boolean => (Place::Bool(offset), 1),
+                    _ => (Place::Float(offset), 8),
+                };
+                offset += size;
+                place
             })
             .collect();
         Recorder {
             names,
             kinds: kinds.to_vec(),
-            time: Vec::new(),
-            columns,
+            places,
+            row_size: offset,
+            rows: Vec::new(),
+            texts: vec![Vec::new(); text_columns],
         }
     }
 
-    /// The recording so far, leaving this one empty with the same columns.
-    pub fn take(&mut self) -> Recorder {
-        let empty = Recorder::new(self.names.clone(), &self.kinds);
-        std::mem::replace(self, empty)
+    /// Room for `points` rows, so that a run of known length grows its buffer once.
+    pub fn reserve(&mut self, points: usize) {
+        self.rows.reserve(points.saturating_mul(self.row_size));
+        for t in &mut self.texts {
+            t.reserve(points);
+        }
     }
 
     pub fn clear(&mut self) {
-        self.time.clear();
-        for c in &mut self.columns {
-            match c {
-                Values::Numbers(v) => v.clear(),
-                Values::Texts(v) => v.clear(),
-            }
+        self.rows.clear();
+        for t in &mut self.texts {
+            t.clear();
         }
     }
 
-    /// `[(name, kind, data)]` with `time` first: data is the bytes of a native-endian float64,
-    /// int64 or bool array, or a list of str (String columns), or of int (Int64 and UInt64).
-    pub fn to_python<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
-        let list = PyList::empty(py);
-        let bytes_of = |v: &[u8]| PyBytes::new(py, v).into_any();
-        let floats =
-            |v: &[f64]| bytes_of(&v.iter().flat_map(|x| x.to_ne_bytes()).collect::<Vec<_>>());
-        list.append(("time", "float64", floats(&self.time)))?;
-        for ((name, kind), values) in self.names.iter().zip(&self.kinds).zip(&self.columns) {
-            let (kind, data) = match (kind, values) {
-                (ColumnKind::Real, Values::Numbers(v)) => ("float64", floats(v)),
-                (ColumnKind::Integer, Values::Numbers(v)) => {
-                    // Whole numbers within i32 travel exactly in the f64 row.
-                    let ints: Vec<u8> = v.iter().flat_map(|x| (*x as i64).to_ne_bytes()).collect();
-                    ("int64", bytes_of(&ints))
-                }
-                (ColumnKind::Boolean, Values::Numbers(v)) => {
-                    let bools: Vec<u8> = v.iter().map(|x| u8::from(*x != 0.0)).collect();
-                    ("bool", bytes_of(&bools))
-                }
-                (ColumnKind::Integer64, Values::Texts(v)) => {
-                    let ints = PyList::empty(py);
-                    for text in v {
-                        // The digits exactly, whether they fit i64 or only u64.
-                        match text.parse::<i128>() {
-                            Ok(n) => ints.append(n)?,
-                            Err(_) => ints.append(text)?,
-                        }
+    fn len(&self) -> usize {
+        self.rows.len() / self.row_size
+    }
+
+    /// `(fields, rows, texts)`: the numeric fields as `(name, "f8"|"i8"|"?")` in order, time first;
+    /// their rows as one bytearray in that layout; and the text columns as `(position, name, kind,
+    /// values)`, position counting the columns after time (kind "str" or "int").
+    #[allow(clippy::type_complexity)]
+    pub fn to_python<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(
+        Vec<(String, &'static str)>,
+        Bound<'py, PyByteArray>,
+        Bound<'py, PyList>,
+    )> {
+        let mut fields = vec![("time".to_string(), "f8")];
+        let texts = PyList::empty(py);
+        for (i, ((name, kind), place)) in self
+            .names
+            .iter()
+            .zip(&self.kinds)
+            .zip(&self.places)
+            .enumerate()
+        {
+            match *place {
+                Place::Float(_) => fields.push((name.clone(), "f8")),
+                Place::Int(_) => fields.push((name.clone(), "i8")),
+                Place::Bool(_) => fields.push((name.clone(), "?")),
+                Place::Text(t) => {
+                    let values = PyList::empty(py);
+                    for text in &self.texts[t] {
+                        append_text(&values, *kind, text)?;
                     }
-                    ("int", ints.into_any())
+                    let kind = if *kind == ColumnKind::Integer64 {
+                        "int"
+                    } else {
+                        "str"
+                    };
+                    texts.append((i, name, kind, values))?;
                 }
-                (_, Values::Texts(v)) => ("str", PyList::new(py, v)?.into_any()),
-                (_, Values::Numbers(v)) => ("float64", floats(v)),
-            };
-            list.append((name, kind, data))?;
+            }
         }
-        Ok(list)
+        Ok((fields, PyByteArray::new(py, &self.rows), texts))
     }
 
     /// The last row's values (`None` before any), in column order, for a sweep's result.
     pub fn last_row<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         let row = PyList::empty(py);
-        for (kind, values) in self.kinds.iter().zip(&self.columns) {
-            match values {
-                Values::Numbers(v) => match (kind, v.last()) {
-                    (_, None) => row.append(py.None())?,
-                    (ColumnKind::Integer, Some(x)) => row.append(*x as i64)?,
-                    (ColumnKind::Boolean, Some(x)) => row.append(*x != 0.0)?,
-                    (_, Some(x)) => row.append(*x)?,
-                },
-                Values::Texts(v) => match (kind, v.last()) {
-                    (_, None) => row.append(py.None())?,
-                    (ColumnKind::Integer64, Some(t)) => match t.parse::<i128>() {
-                        Ok(n) => row.append(n)?,
-                        Err(_) => row.append(t)?,
-                    },
-                    (_, Some(t)) => row.append(t)?,
+        let n = self.len();
+        let last = n
+            .checked_sub(1)
+            .map(|k| &self.rows[k * self.row_size..n * self.row_size]);
+        for (kind, place) in self.kinds.iter().zip(&self.places) {
+            let Some(bytes) = last else {
+                row.append(py.None())?;
+                continue;
+            };
+            let eight = |at: usize| <[u8; 8]>::try_from(&bytes[at..at + 8]).expect("8 bytes");
+            match *place {
+                Place::Float(at) => row.append(f64::from_ne_bytes(eight(at)))?,
+                Place::Int(at) => row.append(i64::from_ne_bytes(eight(at)))?,
+                Place::Bool(at) => row.append(bytes[at] != 0)?,
+                Place::Text(t) => match self.texts[t].last() {
+                    Some(text) => append_text(&row, *kind, text)?,
+                    None => row.append(py.None())?,
                 },
             }
         }
@@ -119,12 +145,25 @@ impl Recorder {
     }
 }
 
+/// Int64 and UInt64 as Python ints (their digits exactly), String as str.
+fn append_text(list: &Bound<'_, PyList>, kind: ColumnKind, text: &str) -> PyResult<()> {
+    match (kind, text.parse::<i128>()) {
+        (ColumnKind::Integer64, Ok(n)) => list.append(n),
+        _ => list.append(text),
+    }
+}
+
 impl Observer for Recorder {
+    #[inline]
     fn record(&mut self, time: f64, values: &[f64]) -> Result<()> {
-        self.time.push(time);
-        for (c, v) in self.columns.iter_mut().zip(values) {
-            if let Values::Numbers(numbers) = c {
-                numbers.push(*v);
+        self.rows.extend_from_slice(&time.to_ne_bytes());
+        for (place, &v) in self.places.iter().zip(values) {
+            match *place {
+                Place::Float(_) => self.rows.extend_from_slice(&v.to_ne_bytes()),
+                // Whole numbers within i32 travel exactly in the f64 row.
+                Place::Int(_) => self.rows.extend_from_slice(&(v as i64).to_ne_bytes()),
+                Place::Bool(_) => self.rows.push(u8::from(v != 0.0)),
+                Place::Text(_) => {}
             }
         }
         Ok(())
@@ -132,11 +171,8 @@ impl Observer for Recorder {
 
     fn record_with_text(&mut self, time: f64, values: &[f64], texts: &[String]) -> Result<()> {
         self.record(time, values)?;
-        let mut texts = texts.iter();
-        for c in &mut self.columns {
-            if let Values::Texts(column) = c {
-                column.push(texts.next().cloned().unwrap_or_default());
-            }
+        for (column, text) in self.texts.iter_mut().zip(texts) {
+            column.push(text.clone());
         }
         Ok(())
     }

@@ -6,7 +6,7 @@ use crate::errors::{OnThisThread, error, not_ok};
 use crate::record::Recorder;
 use crate::settings::Settings;
 use cosim::execution::stepping::Stepping;
-use cosim::execution::{Choice, Execution, Observer};
+use cosim::execution::{Execution, Observer};
 use cosim::system::Value;
 use cosim::system::files::{self, Loaded};
 use pyo3::prelude::*;
@@ -27,8 +27,29 @@ pub struct Simulation {
     stop: f64,
     step: f64,
     ended: bool,
-    /// The settings' start values (a sweep's cases add theirs).
-    overrides: Vec<cosim::execution::Override>,
+}
+
+/// The stop time and step of a run of `loaded`, as `cosim run` picks them where not given.
+pub fn run_times(
+    loaded: &Loaded,
+    settings: &Settings,
+    options: &cosim::execution::Options,
+    path: &std::path::Path,
+) -> anyhow::Result<(f64, f64)> {
+    let stop = loaded.stop_time(settings.stop, path)?;
+    Ok((
+        stop,
+        loaded.step_size(settings.step, stop, &options.interfaces),
+    ))
+}
+
+/// The execution's columns as the user sees them (one FMU's bare).
+pub fn column_names(loaded: &Loaded, execution: &Execution) -> Vec<String> {
+    execution
+        .columns()
+        .iter()
+        .map(|c| loaded.column_name(c).to_string())
+        .collect()
 }
 
 impl Simulation {
@@ -36,20 +57,9 @@ impl Simulation {
         let loaded = files::load(&path)?;
         let single = loaded.single.as_ref().map(|(i, _)| i.clone());
         let options = settings.options(single.as_deref())?;
-        let stop = loaded.stop_time(settings.stop, &path)?;
-        let chosen = single.as_deref().and_then(|instance| {
-            match options.interfaces.iter().find(|(n, _)| n == instance) {
-                Some((_, Choice::Only(interface))) => Some(*interface),
-                _ => None,
-            }
-        });
-        let step = loaded.step_size(settings.step, stop, chosen);
+        let (stop, step) = run_times(&loaded, settings, &options, &path)?;
         let execution = Execution::new(&loaded.structure, &options)?;
-        let names = execution
-            .columns()
-            .iter()
-            .map(|c| loaded.column_name(c).to_string())
-            .collect();
+        let names = column_names(&loaded, &execution);
         let recorder = Recorder::new(names, execution.column_kinds());
         Ok(Simulation {
             execution,
@@ -60,25 +70,7 @@ impl Simulation {
             stop,
             step,
             ended: false,
-            overrides: options.overrides,
         })
-    }
-
-    pub fn parts(&mut self) -> (&mut Execution, &mut Recorder) {
-        (&mut self.execution, &mut self.recorder)
-    }
-
-    /// The run's stop time and communication step.
-    pub fn times(&self) -> (f64, f64) {
-        (self.stop, self.step)
-    }
-
-    pub fn column_names(&self) -> Vec<String> {
-        self.recorder.names.clone()
-    }
-
-    pub fn base_overrides(&self) -> &[cosim::execution::Override] {
-        &self.overrides
     }
 
     fn single(&self) -> Option<&str> {
@@ -151,6 +143,7 @@ impl Simulation {
         let begun = py.detach(move || execution.into_inner().begin(stop, step));
         let stepping = begun.map_err(|e| not_ok(&e, None))?;
         self.recorder.clear();
+        self.recorder.reserve(stepping.steps() + 1);
         self.stepping = Some(stepping);
         Ok(())
     }
@@ -239,8 +232,17 @@ impl Simulation {
             .map_err(|e| not_ok(&e, Some(time)))
     }
 
-    /// What has been recorded: `[(name, kind, data)]`, `time` first (see `sphere_cosim.result`).
-    fn columns_data<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyList>> {
+    /// What has been recorded: `(fields, rows, texts)` (`Recorder::to_python`; the package makes
+    /// the structured array of it).
+    #[allow(clippy::type_complexity)]
+    fn columns_data<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(
+        Vec<(String, &'static str)>,
+        Bound<'py, pyo3::types::PyByteArray>,
+        Bound<'py, pyo3::types::PyList>,
+    )> {
         self.recorder.to_python(py)
     }
 

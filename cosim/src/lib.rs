@@ -5,7 +5,8 @@
 //! The pieces, by concept: [`system`] (what a system is: SSP loading, model descriptions, units,
 //! the resolution into FMU-to-FMU connections), [`algorithm`] (the stepping order), [`execution`]
 //! (a run: every FMU stepped through one slave interface, values exchanged over preallocated
-//! buffers), [`solver`], [`observer`] (what a run is recorded into), [`inspect`]. See
+//! buffers), [`solver`], [`observer`] (what a run is recorded into), [`inspect`], [`sweep`] (many
+//! runs of one system on threads). See
 //! ARCHITECTURE.md in the repository for the crate graph.
 //!
 //! # Run an SSP and read values through an observer
@@ -114,4 +115,5 @@ pub mod inspect;
 pub mod logging;
 pub mod observer;
 pub mod solver;
+pub mod sweep;
 pub mod system;

@@ -4,14 +4,11 @@
 //! (new worker processes) for the next case.
 
 use anyhow::{Context, Result, bail};
-use cosim::execution::isolated::{FaultKind, Isolation, WorkerFault};
-use cosim::execution::{Execution, Observer, Options, Override};
-use cosim::system::ssp;
-use rayon::prelude::*;
+use cosim::execution::isolated::Isolation;
+use cosim::execution::{Observer, Options, Override};
 use sphere_math::kinematics::{Actuation, Tracked};
 use sphere_math::scenario::{Metrics, Record, STEP, Scenario, scenario};
-use std::cell::RefCell;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 #[derive(Debug, Clone)]
 pub struct Case {
@@ -175,76 +172,36 @@ pub fn read_cases(path: &Path) -> Result<Vec<Case>> {
     Ok(cases)
 }
 
-/// A loaded system kept by one worker thread between cases (FMU instances are not Send, so each
-/// thread keeps its own).
-struct Loaded {
-    system_file: PathBuf,
-    execution: Execution,
-    _system: cosim::system::SystemStructure,
+/// One case on a loaded system: its start values, its run recorded to metrics.
+fn run_case(loading: &mut cosim::sweep::Loading, case: &Case) -> Result<Metrics> {
+    loading.execution.set_overrides(&case.overrides)?;
+    let mut collector = Collector::default();
+    loading
+        .execution
+        .run(case.stop, case.step, Some(&mut collector), &|_, _| {})?;
+    Ok(Metrics::of(&collector.records, &case.scenario.trajectory))
 }
 
-thread_local! {
-    static LOADED: RefCell<Option<Loaded>> = const { RefCell::new(None) };
-}
-
-fn run_case(system_file: &Path, case: &Case, isolation: &Isolation) -> Outcome {
-    LOADED.with_borrow_mut(|cache| {
-        if cache.as_ref().is_some_and(|l| l.system_file != system_file) {
-            *cache = None;
-        }
-        let mut attempt = || -> Result<Metrics> {
-            if let Some(loaded) = cache.as_mut() {
-                loaded.execution.reset()?;
-            } else {
-                let system = ssp::load(system_file)?;
-                let options = Options {
-                    record: Some(
-                        RECORD
-                            .iter()
-                            .map(|(i, v)| (i.to_string(), v.to_string()))
-                            .collect(),
-                    ),
-                    isolation: isolation.clone(),
-                    ..Options::default()
-                };
-                let execution = Execution::new(&system, &options)?;
-                *cache = Some(Loaded {
-                    system_file: system_file.to_path_buf(),
-                    execution,
-                    _system: system,
-                });
+fn outcome(result: Result<Metrics>) -> Outcome {
+    match result {
+        Ok(m) => Outcome::Ok(m),
+        Err(e) => {
+            if let Some(d) = e.downcast_ref::<Divergence>() {
+                return Outcome::Diverged(d.0.clone());
             }
-            let loaded = cache.as_mut().expect("loaded");
-            loaded.execution.set_overrides(&case.overrides)?;
-            let mut collector = Collector::default();
-            loaded
-                .execution
-                .run(case.stop, case.step, Some(&mut collector), &|_, _| {})?;
-            Ok(Metrics::of(&collector.records, &case.scenario.trajectory))
-        };
-        match attempt() {
-            Ok(m) => Outcome::Ok(m),
-            Err(e) => {
-                // The FMUs may be in an error state: load afresh for the next case.
-                *cache = None;
-                if let Some(d) = e.downcast_ref::<Divergence>() {
-                    return Outcome::Diverged(d.0.clone());
-                }
-                match e.downcast_ref::<WorkerFault>().map(|f| f.kind) {
-                    Some(FaultKind::Timeout) => Outcome::Timeout(format!("{e:#}")),
-                    Some(_) => Outcome::Crashed(format!("{e:#}")),
-                    None => Outcome::Error(format!("{e:#}")),
-                }
+            let message = format!("{e:#}");
+            match cosim::sweep::status_of(&e) {
+                "timeout" => Outcome::Timeout(message),
+                "crashed" | "lost" => Outcome::Crashed(message),
+                _ => Outcome::Error(message),
             }
         }
-    })
+    }
 }
 
-/// Worker threads that keep their loaded systems for as long as the runner lives.
-pub struct Runner {
-    pool: rayon::ThreadPool,
-    isolation: Isolation,
-}
+/// Worker threads that keep their loaded systems for as long as the runner lives (the engine's
+/// sweep runner, recording the columns the metrics need).
+pub struct Runner(cosim::sweep::Runner);
 
 impl Runner {
     pub fn new(jobs: usize) -> Result<Runner> {
@@ -252,14 +209,18 @@ impl Runner {
     }
 
     /// With FMUs out of this process as `isolation` says.
-    pub fn isolated(jobs: usize, mut isolation: Isolation) -> Result<Runner> {
-        isolation.runs = jobs.max(1);
-        Ok(Runner {
-            pool: rayon::ThreadPoolBuilder::new()
-                .num_threads(jobs.max(1))
-                .build()?,
+    pub fn isolated(jobs: usize, isolation: Isolation) -> Result<Runner> {
+        let options = Options {
+            record: Some(
+                RECORD
+                    .iter()
+                    .map(|(i, v)| (i.to_string(), v.to_string()))
+                    .collect(),
+            ),
             isolation,
-        })
+            ..Options::default()
+        };
+        Ok(Runner(cosim::sweep::Runner::new(jobs, options)?))
     }
 
     /// Run every case; outcomes come back in the table's order.
@@ -269,16 +230,11 @@ impl Runner {
         cases: &[Case],
         done: &(dyn Fn() + Sync),
     ) -> Vec<Outcome> {
-        self.pool.install(|| {
-            cases
-                .par_iter()
-                .map(|case| {
-                    let outcome = run_case(system_file, case, &self.isolation);
-                    done();
-                    outcome
-                })
-                .collect()
-        })
+        self.0
+            .run(system_file, cases, &run_case, done)
+            .into_iter()
+            .map(outcome)
+            .collect()
     }
 }
 

@@ -1,7 +1,9 @@
 /* Burner: a compute-bound Co-Simulation FMU for the parallel-stepping tests, and a witness of how
  * it is called. x' = -k x + u, integrated by `work` explicit Euler substeps per fmi2DoStep.
  * Outputs: y = x (no feedthrough, vr 0), z = g u + x (direct feedthrough of u, vr 4) and main (vr 6:
- * 1 where the last fmi2DoStep ran on the process's main thread); input u (vr 1); parameters work
+ * 1 where the last fmi2DoStep ran on the process's main thread), peers (vr 7: how many other instances
+ * were alive in the process when it was instantiated, counted in an environment variable, which is
+ * process-wide even where each importer loads its own copy of this library); input u (vr 1); parameters work
  * (Integer, vr 2), k (vr 3) and g (vr 5, default 2). Every call after fmi2Instantiate
  * must come from the thread that instantiated the instance, and never while another call on it
  * runs: otherwise the call fails (fmi2FreeInstance aborts the process), so that a test run that
@@ -10,6 +12,7 @@
  * look them all up. */
 #define _GNU_SOURCE
 #include <pthread.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <sys/syscall.h>
 #include <unistd.h>
@@ -17,7 +20,7 @@
 #include "fmi2.h"
 
 typedef struct {
-    double time, x, u, k, g, main;
+    double time, x, u, k, g, main, peers;
     int work;
     pthread_t owner;
     int busy;
@@ -56,6 +59,13 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String name, int type, fmi2String guid,
     if (!b) return NULL;
     defaults(b);
     b->owner = pthread_self();
+    /* Best effort: the counter is for tests that never instantiate two at the same instant. */
+    const char *alive = getenv("BURNER_ALIVE");
+    int n = alive ? atoi(alive) : 0;
+    b->peers = n;
+    char text[16];
+    snprintf(text, sizeof text, "%d", n + 1);
+    setenv("BURNER_ALIVE", text, 1);
     return b;
 }
 EXPORT void fmi2FreeInstance(fmi2Component c) {
@@ -63,6 +73,10 @@ EXPORT void fmi2FreeInstance(fmi2Component c) {
     if (!b) return;
     /* Freed from another thread, or during a call: a test must see it, so the process ends. */
     if (!enter(b)) abort();
+    const char *alive = getenv("BURNER_ALIVE");
+    char text[16];
+    snprintf(text, sizeof text, "%d", alive && atoi(alive) > 0 ? atoi(alive) - 1 : 0);
+    setenv("BURNER_ALIVE", text, 1);
     free(b);
 }
 EXPORT fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean defined, fmi2Real tolerance,
@@ -97,6 +111,7 @@ EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference *vr, siz
         else if (vr[i] == 4) v[i] = b->g * b->u + b->x;
         else if (vr[i] == 5) v[i] = b->g;
         else if (vr[i] == 6) v[i] = b->main;
+        else if (vr[i] == 7) v[i] = b->peers;
         else return leave(b, fmi2Error);
     }
     return leave(b, fmi2OK);

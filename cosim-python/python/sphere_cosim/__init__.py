@@ -20,9 +20,9 @@ import numpy as np
 
 from . import _native
 from ._native import CosimError
-from ._sweep import sweep
+from ._sweep import distribute, sweep
 
-__all__ = ["simulate", "Simulation", "inspect", "sweep", "CosimError", "Variable", "Model",
+__all__ = ["simulate", "Simulation", "inspect", "sweep", "distribute", "CosimError", "Variable", "Model",
            "Component", "Connection", "StartValue", "Stage", "System"]
 
 PathLike = Union[str, "os.PathLike[str]"]
@@ -40,25 +40,27 @@ def _settings(settings: Dict[str, Any]) -> Dict[str, Any]:
     return given
 
 
-def _as_array(columns: list) -> np.ndarray:
-    """The native recording ``[(name, kind, data)]`` as a numpy structured array."""
-    arrays = []
-    for name, kind, data in columns:
-        if kind == "float64":
-            arrays.append((name, np.frombuffer(data, dtype=np.float64)))
-        elif kind == "int64":
-            arrays.append((name, np.frombuffer(data, dtype=np.int64)))
-        elif kind == "bool":
-            arrays.append((name, np.frombuffer(data, dtype=np.bool_)))
-        elif kind == "int":
-            fits = all(-2**63 <= v < 2**63 for v in data)
-            arrays.append((name, np.array(data, dtype=np.int64 if fits else np.uint64)))
+def _as_array(recorded: tuple) -> np.ndarray:
+    """The native recording as a numpy structured array: the numeric fields are the packed rows
+    themselves (no copy); with text columns (String as object, Int64/UInt64 as int64 or uint64)
+    the fields are put in the CSV's column order."""
+    fields, rows, texts = recorded
+    numeric = np.frombuffer(rows, dtype=np.dtype(fields))
+    if not texts:
+        return numeric
+    names = [name for name, _ in fields]
+    text_arrays = {}
+    for position, name, kind, values in texts:
+        if kind == "int":
+            fits = all(-2**63 <= v < 2**63 for v in values)
+            text_arrays[name] = np.array(values, dtype=np.int64 if fits else np.uint64)
         else:
-            arrays.append((name, np.array(data, dtype=object)))
-    n = len(arrays[0][1]) if arrays else 0
-    result = np.empty(n, dtype=[(name, a.dtype) for name, a in arrays])
-    for name, a in arrays:
-        result[name] = a
+            text_arrays[name] = np.array(values, dtype=object)
+        names.insert(position + 1, name)
+    dtype = [(n, text_arrays[n].dtype if n in text_arrays else numeric.dtype[n]) for n in names]
+    result = np.empty(len(numeric), dtype=dtype)
+    for n in names:
+        result[n] = text_arrays[n] if n in text_arrays else numeric[n]
     return result
 
 

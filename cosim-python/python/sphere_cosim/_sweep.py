@@ -47,9 +47,25 @@ def _case_list(cases) -> tuple:
     return records, None
 
 
-def _chunks(items: list, n: int) -> List[list]:
+def chunks(items: list, n: int) -> List[list]:
+    """``items`` in at most ``n`` contiguous parts of nearly equal size, in order."""
     size = -(-len(items) // max(1, n))
     return [items[i:i + size] for i in range(0, len(items), max(1, size))]
+
+
+def distribute(client, items: list, task: Callable, *args: Any, chunks_per_worker: int = 4,
+               parts: Optional[int] = None) -> list:
+    """``task(chunk, *args)`` on the Dask ``client``'s workers for contiguous chunks of ``items``
+    (``parts`` of them, default ``chunks_per_worker`` per worker); their results in the items'
+    order, one per chunk. What ``sweep(client=...)`` and ``scripts/dask_sweep.py`` run on."""
+    workers = max(1, len(client.scheduler_info().get("workers", {})))
+    split = chunks(items, parts or chunks_per_worker * workers)
+    futures = [client.submit(task, part, *args, pure=False) for part in split]
+    return client.gather(futures)
+
+
+def _run_chunk(part: list, path: str, settings: Dict[str, Any], reduce) -> tuple:
+    return run_cases(path, part, settings, 1, reduce)
 
 
 def sweep(system, cases, output: Optional[Sequence[str]] = None, jobs: Optional[int] = None,
@@ -77,12 +93,9 @@ def sweep(system, cases, output: Optional[Sequence[str]] = None, jobs: Optional[
     if client is None:
         columns, rows = run_cases(path, records, settings, jobs, reduce)
     else:
-        workers = max(1, len(client.scheduler_info().get("workers", {})))
-        parts = _chunks(records, chunks or 4 * workers)
-        futures = [client.submit(run_cases, path, part, settings, 1, reduce, pure=False)
-                   for part in parts]
         columns, rows = None, []
-        for part_columns, part_rows in client.gather(futures):
+        for part_columns, part_rows in distribute(client, records, _run_chunk, path, settings, reduce,
+                                                  parts=chunks):
             columns = columns or part_columns
             rows.extend(part_rows)
     header = ["status", "message", *(columns or [])]

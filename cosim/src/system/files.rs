@@ -4,6 +4,7 @@
 use super::file_kind::{FileKind, kind, model_description_in};
 use super::model_description::{Interface, ModelDescription};
 use super::{Component, SystemStructure, ssp};
+use crate::execution::Choice;
 use anyhow::Result;
 use std::path::Path;
 
@@ -65,16 +66,19 @@ impl Loaded {
     }
 
     /// The run's communication step: `given`, else for one FMU [`default_step`] through the
-    /// interface it runs through (`chosen`, else its own), else [`SYSTEM_STEP`].
-    pub fn step_size(&self, given: Option<f64>, stop: f64, chosen: Option<Interface>) -> f64 {
+    /// interface it runs through (as `interfaces`, the run's `--interface` choices, pick it, else
+    /// its own), else [`SYSTEM_STEP`].
+    pub fn step_size(&self, given: Option<f64>, stop: f64, interfaces: &[(String, Choice)]) -> f64 {
         match (given, &self.single) {
             (Some(h), _) => h,
-            (None, Some((_, md))) => default_step(
-                md,
-                chosen.unwrap_or(md.interface),
-                self.structure.start_time,
-                stop,
-            ),
+            (None, Some((instance, md))) => {
+                let chosen = interfaces.iter().find(|(n, _)| n == instance);
+                let interface = match chosen {
+                    Some((_, Choice::Only(interface))) => *interface,
+                    _ => md.interface,
+                };
+                default_step(md, interface, self.structure.start_time, stop)
+            }
             (None, None) => SYSTEM_STEP,
         }
     }

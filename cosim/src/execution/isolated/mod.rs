@@ -65,6 +65,11 @@ pub enum Selection {
 
 impl Isolation {
     /// Where instance `name` runs.
+    /// Whether instance `name` runs in this process (neither in a worker nor remote).
+    pub fn in_this_process(&self, name: &str) -> bool {
+        self.place(name) == Place::Here
+    }
+
     pub(super) fn place(&self, name: &str) -> Place {
         if let Some((_, address)) = self.remote.iter().rev().find(|(n, _)| n == name) {
             return Place::Remote(address.clone());

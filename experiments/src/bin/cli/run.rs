@@ -4,7 +4,7 @@ use crate::args::{Coupling, options, parse_record};
 use crate::ui::{progress_bar, say};
 use anyhow::{Context, Result, bail};
 use cosim::algorithm::Scheme;
-use cosim::execution::{Choice, Execution, Observer, Options, Origin};
+use cosim::execution::{Execution, Observer, Options, Origin};
 use cosim::observer::CsvObserver;
 use cosim::solver::Report;
 use cosim::system::files;
@@ -27,15 +27,7 @@ pub fn run(
         .map(|(instance, _)| instance.as_str());
     let stop = loaded.stop_time(stop, system)?;
     let opts = options(coupling, quiet, single)?;
-    // The interface it will run through, as --interface chooses it.
-    let chosen =
-        single.and_then(
-            |instance| match opts.interfaces.iter().find(|(n, _)| n == instance) {
-                Some((_, Choice::Only(interface))) => Some(*interface),
-                _ => None,
-            },
-        );
-    let step = loaded.step_size(step, stop, chosen);
+    let step = loaded.step_size(step, stop, &opts.interfaces);
     if out.is_none() && !record.is_empty() {
         bail!("--record needs --out (the file to record into)");
     }
