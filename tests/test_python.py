@@ -21,7 +21,7 @@ from thirdparty_data import thirdparty
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 SSP = ROOT / "target" / "fmu" / "SphereRobot.ssp"
 REFERENCE = ["BouncingBall", "Dahlquist", "Feedthrough", "Stair", "VanDerPol", "Resource"]
-REFERENCE3 = REFERENCE + ["StateSpace", "Clocks"]
+REFERENCE3 = REFERENCE + ["StateSpace", "Clocks"]  # Roberts: stopTime 1e8 (test_stiff.py runs it)
 
 
 def cli_csv(cosim, system, tmp_path, *args):

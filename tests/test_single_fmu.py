@@ -171,7 +171,7 @@ def test_fmi2_rule_violations_warn_fail_under_strict_and_refuse_without_a_sound_
     assert rows[-1, 1] == pytest.approx(0.9 ** 10, rel=1e-12), "the FMU ran"
     # A constant cannot be set, however it is declared.
     p = cosim_run(cosim, fmu, "--set", "k=2", check=False)
-    assert p.returncode == 1 and "--set" in p.stderr and "constant" in p.stderr, p.stderr
+    assert p.returncode == 1 and "start value Tolerant.k" in p.stderr and "constant" in p.stderr, p.stderr
 
     p = cosim_run(cosim, fmu, "--strict", check=False)
     assert p.returncode == 1, p.stderr

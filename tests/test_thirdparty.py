@@ -10,6 +10,7 @@ import subprocess
 
 import numpy as np
 import pytest
+import sphere_cosim
 from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave
@@ -212,10 +213,27 @@ def assert_same(cosim_rows, python_rows):
                 assert float(a) == b, f"row {k}: {a} != {b}"
 
 
-def run_cosim(cosim, ssd, out, stop, h, record, *extra):
+def csv_text(value):
+    """A value of the package's result as cosim's CSV writes it."""
+    if isinstance(value, bool):
+        return "1" if value else "0"
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def run_cli(cosim, ssd, out, stop, h, record, *extra):
+    """`cosim run` itself, where the test is of what its CSV holds (hex, digits)."""
     subprocess.run([cosim, "-q", "run", str(ssd), "--stop", repr(stop), "--step", repr(h), "--out", str(out),
                     "--record", ",".join(record), *extra], check=True, stdout=subprocess.DEVNULL)
     return read_csv(out)
+
+
+def run_cosim(ssd, stop, h, record, **settings):
+    """The run through the Python package (its numbers are `cosim run`'s bit for bit:
+    test_python.py), as the CSV's header and text rows."""
+    result = sphere_cosim.simulate(ssd, stop_time=stop, step_size=h, output=record, **settings)
+    return list(result.dtype.names), [[csv_text(v) for v in row] for row in result.tolist()]
 
 
 FEEDTHROUGH_TYPES = [
@@ -237,7 +255,7 @@ def test_feedthrough_chain_of_every_type_equals_an_fmpy_loop(cosim, tmp_path):
     connections = [(x, o, y, i) for x, y in (("a", "b"), ("b", "c")) for o, i in FEEDTHROUGH_TYPES]
     record = [f"{n}.{o}" for n in ("b", "c") for o, _ in FEEDTHROUGH_TYPES] + ["a.Float64_fixed_parameter"]
     ssd = write_ssd(tmp_path / "chain.ssd", components, connections)
-    header, rows = run_cosim(cosim, ssd, tmp_path / "chain.csv", 1.0, 0.1, record)
+    header, rows = run_cosim(ssd, 1.0, 0.1, record)
     assert header == ["time"] + record
     python = fmpy_loop(tmp_path, components, connections, [["a"], ["b"], ["c"]], record, 1.0, 0.1)
     assert_same(rows, python)
@@ -254,7 +272,7 @@ def test_feedthrough_chain_of_every_type_equals_an_fmpy_loop(cosim, tmp_path):
 def test_reference_fmus_equal_an_fmpy_loop(cosim, tmp_path, name, stop, h, record):
     components = [("m", thirdparty(f"reference-fmus/{name}.fmu"), {})]
     ssd = write_ssd(tmp_path / f"{name}.ssd", components, [])
-    _, rows = run_cosim(cosim, ssd, tmp_path / f"{name}.csv", stop, h, record)
+    _, rows = run_cosim(ssd, stop, h, record)
     assert_same(rows, fmpy_loop(tmp_path, components, [], [["m"]], record, stop, h))
 
 
@@ -273,7 +291,7 @@ def truck(tmp_path):
 
 def test_quarter_truck_with_its_osp_configuration_equals_an_fmpy_loop(cosim, tmp_path):
     components, connections, ssd = truck(tmp_path)
-    _, rows = run_cosim(cosim, ssd, tmp_path / "truck.csv", 0.2, 1e-4, TRUCK_RECORD, "--strict")
+    _, rows = run_cosim(ssd, 0.2, 1e-4, TRUCK_RECORD, strict=True)
     python = fmpy_loop(tmp_path, components, connections, [["chassis", "wheel"]], TRUCK_RECORD, 0.2, 1e-4)
     assert_same(rows, python)
     assert {r[5] for r in rows} == {"Euler"} and {r[6] for r in rows} == {"40.0"}
@@ -361,7 +379,7 @@ def assert_close_to_libcosim(rows, samples, record, times, h):
 def test_quarter_truck_jacobi_equals_libcosim(cosim, tmp_path, quiet_libcosim):
     components, connections, ssd = truck(tmp_path)
     record = TRUCK_RECORD[:4]
-    _, rows = run_cosim(cosim, ssd, tmp_path / "truck-j.csv", 0.2, 1e-4, record, "--jacobi")
+    _, rows = run_cosim(ssd, 0.2, 1e-4, record, jacobi=True)
     execution, index, refs = libcosim_execution(components, connections, 1e-4)
     times = [0.01 * k for k in range(1, 21)]
     assert_close_to_libcosim(rows, libcosim_samples(execution, index, refs, record, times), record, times, 1e-4)
@@ -375,7 +393,7 @@ def test_feedthrough_chain_jacobi_equals_libcosim(cosim, tmp_path, quiet_libcosi
                    if not o.startswith("Enumeration")]
     record = [f"c.{o}" for o, _ in FEEDTHROUGH_TYPES if not o.startswith("Enumeration")]
     ssd = write_ssd(tmp_path / "chain-j.ssd", components, connections)
-    _, rows = run_cosim(cosim, ssd, tmp_path / "chain-j.csv", 1.0, 0.1, record, "--jacobi")
+    _, rows = run_cosim(ssd, 1.0, 0.1, record, jacobi=True)
     execution, index, refs = libcosim_execution(components, connections, 0.1)
     times = [0.1 * k for k in range(1, 11)]
     assert_close_to_libcosim(rows, libcosim_samples(execution, index, refs, record, times), record, times, 0.1)
@@ -460,10 +478,7 @@ def test_fmi3_reference_fmus_run_alone_equal_fmpy(cosim, tmp_path, name):
     array one column per element: StateSpace's y[1], y[2], y[3]); Stair ends where it asks to
     (terminateSimulation), its last point recorded, as FMPy does."""
     fmu = thirdparty(f"reference-fmus-3/{name}.fmu")
-    out = tmp_path / f"{name}.csv"
-    subprocess.run([cosim, "-q", "run", fmu, "--out", out], check=True, stdout=subprocess.DEVNULL,
-                   stderr=subprocess.DEVNULL)
-    header, rows = read_csv(out)
+    header, rows = run_cosim(fmu, None, None, None)
     result = simulate_fmu(fmu, fmi_type="CoSimulation")
     theirs = fmpy_columns(result)
     assert len(rows) == len(result), (len(rows), len(result))
@@ -496,7 +511,7 @@ def test_fmi2_fmi3_fmi2_feedthrough_chain_carries_every_exchanged_type(cosim, tm
     record = [f"{n}.{o}" for n in ("b", "c") for o, _ in FEEDTHROUGH_TYPES] + [
         "b.Float32_discrete_output", "b.Int8_output", "b.UInt16_output"]
     ssd = write_ssd(tmp_path / "chain.ssd", components, connections)
-    header, rows = run_cosim(cosim, ssd, tmp_path / "chain.csv", 1.0, 0.1, record)
+    header, rows = run_cosim(ssd, 1.0, 0.1, record)
     assert header == ["time"] + record
     python = fmpy_loop(tmp_path, components, connections, [["a"], ["b"], ["c"]], record, 1.0, 0.1)
     assert_same(rows, python)
@@ -545,10 +560,10 @@ def test_binary_values_pass_through_connections_untouched_and_are_written_as_hex
     components = [("a", ft3, {"Binary_input": "00ff10a5", "String_input": "text"}), ("b", ft3, {})]
     connections = [("a", "Binary_output", "b", "Binary_input"), ("a", "String_output", "b", "String_input")]
     ssd = write_ssd(tmp_path / "binary.ssd", components, connections)
-    header, rows = run_cosim(cosim, ssd, tmp_path / "binary.csv", 1.0, 0.5, record)
+    header, rows = run_cli(cosim, ssd, tmp_path / "binary.csv", 1.0, 0.5, record)
     assert header == ["time"] + record
     assert all(r[1:] == ["00ff10a5", "00ff10a5", "text"] for r in rows), rows
-    header, rows = run_cosim(cosim, ssd, tmp_path / "set.csv", 1.0, 0.5, record, "--set", "a.Binary_input=DEADbeef")
+    header, rows = run_cli(cosim, ssd, tmp_path / "set.csv", 1.0, 0.5, record, "--set", "a.Binary_input=DEADbeef")
     assert rows[-1][2] == "deadbeef"
     mixed = write_ssd(tmp_path / "mixed.ssd", components, [("a", "Binary_output", "b", "String_input")])
     p = subprocess.run([cosim, "run", str(mixed), "--stop", "1", "--out", str(tmp_path / "m.csv")],
@@ -575,7 +590,7 @@ def test_64_bit_integers_pass_digit_for_digit_and_what_does_not_fit_is_refused_b
     ssd = write_ssd(tmp_path / "wide.ssd", components, connections)
     # SSP 1.0's Integer is 32 bits: the wide values come from the command line.
     wide = ["--set", f"a.Int64_input={big}", "--set", f"a.UInt32_input={2**32 - 1}", "--set", f"a.UInt64_input={top}"]
-    header, rows = run_cosim(cosim, ssd, tmp_path / "wide.csv", 1.0, 0.5, record, *wide)
+    header, rows = run_cli(cosim, ssd, tmp_path / "wide.csv", 1.0, 0.5, record, *wide)
     assert all(r[1:] == [str(big), str(2**32 - 1), str(top), "-7"] for r in rows), rows
     for setting, message in [("a.UInt64_input=9223372036854775808", "does not fit cosim's 64-bit integers"),
                              ("a.UInt32_input=-1", "UInt32_input is UInt32, which holds 0 to 4294967295")]:

@@ -35,6 +35,15 @@ fn safe_path(name: &str) -> Result<PathBuf, &'static str> {
 
 /// Unpack `archive` into a new temporary folder.
 pub fn unpack(archive: &Path, prefix: &str) -> Result<tempfile::TempDir> {
+    unpack_where(archive, prefix, &|_| true)
+}
+
+/// Unpack the entries of `archive` whose (checked) path `wanted` says yes to.
+pub fn unpack_where(
+    archive: &Path,
+    prefix: &str,
+    wanted: &dyn Fn(&Path) -> bool,
+) -> Result<tempfile::TempDir> {
     let file =
         std::fs::File::open(archive).with_context(|| format!("opening {}", archive.display()))?;
     let mut zip = zip::ZipArchive::new(file)
@@ -55,7 +64,7 @@ pub fn unpack(archive: &Path, prefix: &str) -> Result<tempfile::TempDir> {
                 archive.display()
             )
         })?;
-        if relative.as_os_str().is_empty() {
+        if relative.as_os_str().is_empty() || !wanted(&relative) {
             continue;
         }
         let target = dir.path().join(&relative);
@@ -104,6 +113,14 @@ mod tests {
         }
         w.finish().unwrap();
         file
+    }
+
+    #[test]
+    fn unpacks_only_the_wanted_entries() {
+        let z = zip_with(&["keep/a", "skip/b", "c"]);
+        let dir = unpack_where(z.path(), "t", &|p| !p.starts_with("skip")).unwrap();
+        assert!(dir.path().join("keep/a").exists() && dir.path().join("c").exists());
+        assert!(!dir.path().join("skip").exists());
     }
 
     #[test]

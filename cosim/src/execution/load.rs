@@ -49,7 +49,22 @@ pub(super) fn unpack(name: &str, fmu: &Path) -> Result<Arc<tempfile::TempDir>> {
             kind.describe()
         );
     }
-    let dir = archive::unpack(fmu, "cosim-fmu").with_context(|| format!("component {name}"))?;
+    // Other platforms' binaries are never loaded here: not unpacked (they are most of an FMU
+    // that ships several).
+    let ours = [platform_folder_fmi2().to_string(), platform_folder_fmi3()];
+    let wanted = |entry: &Path| {
+        let mut parts = entry.components();
+        let top = parts.next().map(|c| c.as_os_str());
+        let platform = parts.next().map(|c| c.as_os_str().to_string_lossy());
+        match (top, platform) {
+            (Some(top), Some(platform)) if top == "binaries" && entry.components().count() > 2 => {
+                ours.iter().any(|o| *o == platform)
+            }
+            _ => true,
+        }
+    };
+    let dir = archive::unpack_where(fmu, "cosim-fmu", &wanted)
+        .with_context(|| format!("component {name}"))?;
     Ok(Arc::new(dir))
 }
 
