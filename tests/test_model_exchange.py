@@ -59,6 +59,14 @@ def columns(path):
     return {name: np.array([float(r[i]) for r in rows[1:]]) for i, name in enumerate(rows[0])}
 
 
+def simulated(system, stop, step, **settings):
+    """The run's columns through the Python package (its numbers are `cosim run`'s bit for bit:
+    test_python.py), as `columns` reads them from the CSV."""
+    import sphere_cosim
+    result = sphere_cosim.simulate(system, stop_time=stop, step_size=step, **settings)
+    return {name: result[name].astype(float) for name in result.dtype.names}
+
+
 def on_grid(result, times):
     """FMPy's rows at the output points (after an event at one, the row after it)."""
     picked = []
@@ -101,8 +109,7 @@ def test_array_states_integrate_as_fmpy_cvode_does(cosim, tmp_path):
     its output an array recorded per element; within 50 x rtol of CVode at rtol/1000."""
     fmu = reference("StateSpace", "reference-fmus-3")
     ssd = write_ssd(tmp_path / "s.ssd", [("m", fmu, "ModelExchange", {})])
-    run(cosim, ssd, tmp_path / "out.csv", 10.0, 1.0, "--rtol", repr(RTOL))
-    ours = columns(tmp_path / "out.csv")
+    ours = simulated(ssd, 10.0, 1.0, relative_tolerance=RTOL)
     theirs = simulate_fmu(fmu, fmi_type="ModelExchange", solver="CVode", relative_tolerance=RTOL / 1000,
                           stop_time=10.0, output_interval=1.0)
     rows = on_grid(theirs, ours["time"])
@@ -134,8 +141,7 @@ def test_bouncing_ball_bounces_when_fmpy_and_the_closed_form_say(cosim, tmp_path
 def test_stair_steps_exactly_at_its_time_events(cosim, tmp_path, folder):
     stair = reference("Stair", folder)
     ssd = write_ssd(tmp_path / "s.ssd", [("s", stair, "ModelExchange", {})])
-    run(cosim, ssd, tmp_path / "out.csv", 10.0, 0.25)
-    ours = columns(tmp_path / "out.csv")
+    ours = simulated(ssd, 10.0, 0.25)
     theirs = simulate_fmu(stair, fmi_type="ModelExchange", stop_time=10.0, output_interval=0.25)
     assert list(ours["s.counter"]) == [r["counter"] for r in on_grid(theirs, ours["time"])]
     # The counter steps at every whole second, exactly there.
@@ -184,14 +190,11 @@ def test_the_plant_as_model_exchange_matches_its_exact_step(cosim, plant_fmu, tm
 def test_the_closed_loop_with_a_model_exchange_plant_equals_the_all_cs_loop(cosim, plant_fmu, plant3_fmu, tmp_path,
                                                                            fmi):
     ssp = ROOT / "target" / "fmu" / fmi / "SphereRobot.ssp"
-    common = ["--rtol", "1e-10"]
-    run(cosim, ssp, tmp_path / "cs.csv", 60.0, 0.01, *common)
-    p = run(cosim, ssp, tmp_path / "me.csv", 60.0, 0.01, "--interface", "plant=me", *common)
-    assert "plant: Model Exchange" in p.stdout
-    cs, me = columns(tmp_path / "cs.csv"), columns(tmp_path / "me.csv")
+    cs = simulated(ssp, 60.0, 0.01, relative_tolerance=1e-10)
+    me = simulated(ssp, 60.0, 0.01, relative_tolerance=1e-10, interface={"plant": "me"})
     assert len(cs["time"]) == len(me["time"]) == 6001
     for v in ["plant.x", "plant.y"]:
-        assert np.max(np.abs(cs[v] - me[v])) < 1e-7, v
+        assert 0 < np.max(np.abs(cs[v] - me[v])) < 1e-7, v  # not 0: the solver's, not the exact step
     inspect = subprocess.run([cosim, "inspect", str(ssp), "--interface", "plant=me"], capture_output=True,
                              text=True, check=True).stdout
     assert "plant: SpherePlant (SpherePlant.fmu), --interface ModelExchange, runs as ModelExchange" in inspect
