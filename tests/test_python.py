@@ -269,3 +269,44 @@ def test_a_sweep_of_an_fmu_allowed_once_per_process_runs_its_cases_one_at_a_time
     both = sphere_cosim.sweep(many, [dict(c, work=20000) for c in cases], jobs=2, stop_time=0.1, step_size=0.01,
                               output=["peers"])
     assert list(both["status"]) == ["ok"] * 8 and max(both["peers"]) >= 1.0
+
+
+@pytest.mark.parametrize("folder", ["reference-fmus", "reference-fmus-3"])
+def test_inputs_set_between_steps_of_a_model_exchange_fmu_are_an_event(folder):
+    """Feedthrough as Model Exchange: discrete inputs may be set in Event Mode only (the Reference FMUs
+    refuse them in Continuous-Time Mode: "Illegal call sequence"), so a set between steps is an event at
+    that time, as an exchange's; the outputs follow from the next point on."""
+    fmu = thirdparty(f"{folder}/Feedthrough.fmu")
+    sim = sphere_cosim.Simulation(fmu, interface="me", stop_time=1, step_size=0.25,
+                                  output=["Float64_continuous_output", "Int32_output"])
+    sim.initialize()
+    for k, u in enumerate([0.5, -2.0, 3.25, 7.0]):
+        sim.set("Float64_continuous_input", u)
+        sim.set("Int32_input", k + 10)
+        sim.step()
+        assert (sim.get("Float64_continuous_output"), sim.get("Int32_output")) == (u, k + 10), k
+    sim.terminate()
+    assert list(sim.result()["Float64_continuous_output"]) == [0.5, -2.0, 3.25, 7.0, 7.0]
+    assert list(sim.result()["Int32_output"]) == [10, 11, 12, 13, 13]
+
+
+def test_inputs_set_between_steps_drive_a_model_exchange_plant_as_they_drive_the_exact_step(plant_fmu):
+    """The sphere plant as Model Exchange and as Co-Simulation (its exact step), motors set from Python at
+    every point: the same path within the solver's tolerance."""
+    def path(interface):
+        sim = sphere_cosim.Simulation(plant_fmu, interface=interface, relative_tolerance=1e-10, stop_time=2,
+                                      step_size=0.1, output=["x", "y", "psi"])
+        sim.initialize()
+        k = 0
+        while True:
+            sim.set("motor1_speed", 1.0 + 0.5 * math.sin(k))
+            sim.set("motor2_speed", 0.8 * math.cos(2 * k))
+            k += 1
+            if not sim.step():
+                break
+        sim.terminate()
+        return sim.result()
+    me, cs = path("me"), path("cs")
+    assert len(me) == len(cs) == 21
+    for v in ("x", "y", "psi"):
+        assert np.max(np.abs(me[v] - cs[v])) < 1e-7, v

@@ -139,11 +139,27 @@ impl Execution {
         if !v.clocks.is_empty() {
             bail!("{name}: a clocked variable is set at its clock's ticks only");
         }
+        if m.slave.has_clocks() {
+            bail!(
+                "{name}: {} has clocks, whose inputs are set in the exchanges at their ticks only",
+                m.name
+            );
+        }
         let value = resolve::parse_text(&m.md, v, text)
             .with_context(|| format!("{name} is {}", v.var_type.name()))?;
         self.lanes.each_of(&mut self.members, &[ci], |m| {
+            // Where new inputs are an event (Model Exchange, Event Mode), this is one at `time`,
+            // handled as an exchange's: the solver restarts from it.
+            let event = m.slave.inputs_are_events();
+            if event {
+                m.slave.before_inputs(time)?;
+            }
             m.set_value(vi, &value, time)
-                .with_context(|| format!("setting {name} = {value}"))
+                .with_context(|| format!("setting {name} = {value}"))?;
+            if event {
+                m.slave.after_inputs(time)?;
+            }
+            Ok(())
         })
     }
 
