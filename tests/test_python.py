@@ -182,7 +182,8 @@ def test_the_gil_is_released_while_fmus_run():
     done = threading.Event()
 
     def run():
-        sphere_cosim.simulate(SSP, stop_time=60, step_size=0.001, output=[])
+        # About 0.3 s of stepping (0.5 us a step): long against the main thread's 1 ms ticks.
+        sphere_cosim.simulate(SSP, stop_time=600, step_size=0.001, output=[])
         done.set()
 
     t = threading.Thread(target=run)
@@ -192,7 +193,7 @@ def test_the_gil_is_released_while_fmus_run():
         time.sleep(0.001)
     t.join()
     # The main thread ran all along (with the GIL held by the run it would have ticked once or twice).
-    assert len(ticks) > 20, len(ticks)
+    assert len(ticks) > 50, len(ticks)
 
 
 def dahlquist_cases(n):
