@@ -259,7 +259,7 @@ def test_the_readmes_example_runs(tmp_path):
 
 def test_a_sweep_of_an_fmu_allowed_once_per_process_runs_its_cases_one_at_a_time(tmp_path):
     """tests/c/burner.c counts the instances alive in the process: with canBeInstantiatedOnlyOncePerProcess
-    the threads of a sweep never hold two at once; without it they do (so that the count can tell)."""
+    the threads of a sweep never hold two at once (two Simulations alive at once show that the count tells)."""
     from made_fmus import burner_fmu
     once = burner_fmu(tmp_path / "once", once=True)
     many = burner_fmu(tmp_path / "many")
@@ -267,9 +267,12 @@ def test_a_sweep_of_an_fmu_allowed_once_per_process_runs_its_cases_one_at_a_time
     solo = sphere_cosim.sweep(once, cases, jobs=2, stop_time=0.1, step_size=0.01, output=["peers", "y"])
     assert list(solo["status"]) == ["ok"] * 8 and set(solo["peers"]) == {0.0}
     assert solo.equals(sphere_cosim.sweep(once, cases, jobs=1, stop_time=0.1, step_size=0.01, output=["peers", "y"]))
-    both = sphere_cosim.sweep(many, [dict(c, work=20000) for c in cases], jobs=2, stop_time=0.1, step_size=0.01,
-                              output=["peers"])
-    assert list(both["status"]) == ["ok"] * 8 and max(both["peers"]) >= 1.0
+    # The count tells: two instances alive at once see each other.
+    first = sphere_cosim.Simulation(many, stop_time=0.1, step_size=0.01, output=["peers"])
+    second = sphere_cosim.Simulation(many, stop_time=0.1, step_size=0.01, output=["peers"])
+    first.initialize(), second.initialize()
+    assert (first.get("peers"), second.get("peers")) == (0.0, 1.0)
+    first.terminate(), second.terminate()
 
 
 @pytest.mark.parametrize("folder", ["reference-fmus", "reference-fmus-3"])
