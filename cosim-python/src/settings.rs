@@ -3,7 +3,8 @@
 //! `relative_tolerance`), `cosim run`'s flags for the rest.
 
 use anyhow::{Context, Result, bail};
-use cosim::algorithm::Scheme;
+use cosim::algorithm::ecco::EccoSettings;
+use cosim::algorithm::{AlgorithmKind, Scheme};
 use cosim::execution::isolated::{Isolation, Selection};
 use cosim::execution::{Choice, LoopSettings, Options, Override, Solvers, Tolerances};
 use cosim::solver::Method;
@@ -31,6 +32,9 @@ pub const KEYWORDS: &[&str] = &[
     "timeout",
     "fmu_logging",
     "worker",
+    "algorithm",
+    "ecco",
+    "rollback",
 ];
 
 /// A run's settings: its times, and the options of the engine before a system names the one FMU.
@@ -56,6 +60,9 @@ pub struct Settings {
     pub fmu_logging: bool,
     /// The program isolated FMUs run in and its arguments (the Python package passes its own).
     pub worker: Option<(PathBuf, Vec<String>)>,
+    pub algorithm: Option<AlgorithmKind>,
+    pub ecco: EccoSettings,
+    pub rollback: bool,
 }
 
 impl Default for Settings {
@@ -81,6 +88,9 @@ impl Default for Settings {
             timeout: None,
             fmu_logging: true,
             worker: None,
+            algorithm: None,
+            ecco: EccoSettings::default(),
+            rollback: false,
         }
     }
 }
@@ -198,6 +208,27 @@ impl Settings {
                     }
                 }
                 "jacobi" => s.jacobi = value.extract().with_context(ctx)?,
+                "algorithm" => {
+                    let text: String = value.extract().with_context(ctx)?;
+                    s.algorithm = Some(
+                        text.parse()
+                            .map_err(|e| anyhow::anyhow!("algorithm: {e}"))?,
+                    );
+                }
+                "ecco" => {
+                    let dict = value.cast::<PyDict>().map_err(|_| {
+                        anyhow::anyhow!(
+                            "ecco: a dict of settings ({}) to numbers",
+                            EccoSettings::NAMES.join(", ")
+                        )
+                    })?;
+                    for (name, v) in dict.iter() {
+                        let name: String = name.extract()?;
+                        let number: f64 = v.extract().with_context(|| format!("ecco {name}"))?;
+                        s.ecco.set(&name, number).map_err(|e| anyhow::anyhow!(e))?;
+                    }
+                }
+                "rollback" => s.rollback = value.extract().with_context(ctx)?,
                 "strict" => s.strict = value.extract().with_context(ctx)?,
                 "loop_tolerance" => {
                     s.loops.tolerance = positive(&key, value.extract().with_context(ctx)?)?
@@ -324,6 +355,9 @@ impl Settings {
             },
             event_mode: self.event_mode,
             threads: self.threads,
+            algorithm: self.algorithm,
+            ecco: self.ecco,
+            rollback: self.rollback,
         })
     }
 }

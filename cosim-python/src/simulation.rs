@@ -125,7 +125,7 @@ impl Simulation {
     /// Arrived at the stop time, its point (no step follows it) is exchanged and recorded too.
     fn land(&mut self, py: Python<'_>, more: bool) -> PyResult<bool> {
         let stepping = self.stepping()?;
-        if more && stepping.points() == stepping.steps() {
+        if more && stepping.at_last_point() {
             return self.advance_while(py, &|_| true);
         }
         Ok(more)

@@ -7,7 +7,7 @@ use crate::system::file_kind::{self, FileKind};
 use crate::system::model_description::{
     FmiVersion, Interface, ModelDescription, VarType, array_shape,
 };
-use crate::system::{resolve, ssp};
+use crate::system::resolve;
 use anyhow::{Context, Result};
 use std::fmt::Write;
 use std::path::Path;
@@ -252,9 +252,9 @@ pub struct SystemView {
     pub loop_paths: Vec<Vec<String>>,
 }
 
-/// The [`SystemView`] of the SSP archive or SSD file at `path`.
+/// The [`SystemView`] of the SSP archive, SSD file or OSP configuration at `path`.
 pub fn system_view(path: &Path) -> Result<SystemView> {
-    let system = ssp::load(path)?;
+    let system = crate::system::files::load_system(path)?;
     let mut mds = Vec::new();
     for c in &system.components {
         let what = || format!("component {}", c.name);
@@ -362,6 +362,47 @@ fn describe_system(path: &Path, interfaces: &[(String, Choice)]) -> Result<Strin
             }
         );
     }
+    if !system.power_bonds.is_empty() {
+        let _ = writeln!(
+            out,
+            "\npower bonds (ECCO: power = input * output per side):"
+        );
+        for b in &system.power_bonds {
+            let side = |s: &crate::system::BondSide| {
+                format!(
+                    "{}.{} * {}.{}",
+                    s.input.0, s.input.1, s.output.0, s.output.1
+                )
+            };
+            let _ = writeln!(out, "  {}: {} <-> {}", b.name, side(&b.a), side(&b.b));
+        }
+    }
+    match &system.algorithm {
+        Some(algorithm::Algorithm::Ecco(p)) => {
+            let _ = writeln!(
+                out,
+                "\nalgorithm: ecco (step {} s within [{}, {}], tolerances rel {} abs {}, safety {}, change rate [{}, {}], gains P {} I {})",
+                p.step_size,
+                p.min_step_size,
+                p.max_step_size,
+                p.rel_tolerance,
+                p.abs_tolerance,
+                p.safety_factor,
+                p.min_change_rate,
+                p.max_change_rate,
+                p.p_gain,
+                p.i_gain
+            );
+        }
+        Some(algorithm::Algorithm::FixedStep) => {
+            let step = system
+                .step_size
+                .map(|h| format!(", step {h} s"))
+                .unwrap_or_default();
+            let _ = writeln!(out, "\nalgorithm: fixed step{step}");
+        }
+        None => {}
+    }
     if !resolved.clock_links.is_empty() {
         let _ = writeln!(
             out,
@@ -400,6 +441,6 @@ fn describe_system(path: &Path, interfaces: &[(String, Choice)]) -> Result<Strin
 pub fn inspect(path: &Path, interfaces: &[(String, Choice)]) -> Result<String> {
     match file_kind::kind(path)? {
         FileKind::Fmu => Ok(describe_fmu(&file_kind::model_description_in(path)?)),
-        FileKind::Ssp | FileKind::Ssd => describe_system(path, interfaces),
+        FileKind::Ssp | FileKind::Ssd | FileKind::Osp => describe_system(path, interfaces),
     }
 }

@@ -8,7 +8,6 @@ pub mod tune;
 use anyhow::{Context, Result};
 use cosim::execution::{Execution, Observer, Options, Override};
 use cosim::observer::{CsvObserver, Table, Tee};
-use cosim::system::ssp;
 use sphere_math::kinematics::{Actuation, Tracked};
 use sphere_math::reference::Trajectory;
 use sphere_math::scenario::{Metrics, Record, Scenario, StartValue, settings};
@@ -73,7 +72,7 @@ pub fn run_scenario(
     base: &Options,
     progress: &dyn Fn(usize, usize),
 ) -> Result<ScenarioRun> {
-    let system = ssp::load(system_file)?;
+    let system = cosim::system::files::load_system(system_file)?;
     let mut options = base.clone();
     let mut all = overrides(scenario);
     all.extend(base.overrides.iter().cloned());

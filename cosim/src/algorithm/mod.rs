@@ -6,6 +6,34 @@
 //! missing) are one stage, solved by fixed-point iteration. Jacobi: all outputs are read first,
 //! then all inputs set (one step of delay through every connection).
 
+pub mod ecco;
+
+/// How the communication step is chosen: one size throughout, or ECCO's energy-residual control.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Algorithm {
+    FixedStep,
+    Ecco(ecco::EccoParameters),
+}
+
+/// `--algorithm`: the step-size rule a run asks for (its settings come from the system or the
+/// run's options).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AlgorithmKind {
+    FixedStep,
+    Ecco,
+}
+
+impl std::str::FromStr for AlgorithmKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<AlgorithmKind, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "fixed-step" | "fixedstep" | "fixed" => Ok(AlgorithmKind::FixedStep),
+            "ecco" => Ok(AlgorithmKind::Ecco),
+            _ => Err(format!("`{s}` is not an algorithm: use fixed-step or ecco")),
+        }
+    }
+}
+
 /// How the FMUs of one communication step are ordered.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Scheme {

@@ -29,4 +29,16 @@ impl<F: CoSimulation2Calls> Slave for CoSimulation2<F> {
     fn step(&mut self, t: f64, h: f64) -> Result<()> {
         self.fmu.do_step(t, h)
     }
+
+    fn can_save_state(&self) -> bool {
+        self.fmu.can_save_state()
+    }
+
+    fn save_state(&mut self, t: f64) -> Result<()> {
+        self.fmu.save_state(t)
+    }
+
+    fn restore_state(&mut self, t: f64) -> Result<()> {
+        self.fmu.restore_state(t)
+    }
 }

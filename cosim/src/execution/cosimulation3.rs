@@ -30,6 +30,10 @@ pub(super) struct CoSimulation3<F> {
     clocks: Option<Clocks>,
     /// With Event Mode, and the FMU can get and set its state: a step can be tried and undone.
     can_probe: bool,
+    /// Without Event Mode, and the FMU can get and set its state: rollback can take a step again
+    /// (with `terminate_requested` as it was when the state was saved).
+    can_save: bool,
+    saved_terminate: Option<(f64, &'static str)>,
 }
 
 impl<F: CoSimulation3Calls> CoSimulation3<F> {
@@ -39,6 +43,8 @@ impl<F: CoSimulation3Calls> CoSimulation3<F> {
             event_mode,
             clocks: if event_mode { Clocks::of(md) } else { None },
             can_probe: event_mode && md.capabilities.can_get_and_set_state && fmu.has_fmu_state(),
+            can_save: !event_mode && md.capabilities.can_get_and_set_state && fmu.can_save_state(),
+            saved_terminate: None,
             fmu,
         }
     }
@@ -206,6 +212,20 @@ impl<F: CoSimulation3Calls> Slave for CoSimulation3<F> {
 
     fn clocks_mut(&mut self) -> Option<&mut Clocks> {
         self.clocks.as_mut()
+    }
+
+    fn can_save_state(&self) -> bool {
+        self.can_save
+    }
+
+    fn save_state(&mut self, t: f64) -> Result<()> {
+        self.saved_terminate = self.terminate_requested;
+        self.fmu.save_state(t)
+    }
+
+    fn restore_state(&mut self, t: f64) -> Result<()> {
+        self.terminate_requested = self.saved_terminate;
+        self.fmu.restore_state(t)
     }
 
     fn reset(&mut self) -> Result<()> {

@@ -18,6 +18,8 @@ pub(super) struct Fmu2 {
     pub(super) instance: Instance,
     /// FMI 2.0's 32-bit Integers on their way to and from the bus's 64-bit ones.
     integers: Vec<i32>,
+    /// The model says canGetAndSetFMUstate (rollback asks only then).
+    can_get_and_set_state: bool,
     /// The unpacked FMU (its binary and resources), alive as long as the instance.
     _unpacked: std::sync::Arc<tempfile::TempDir>,
 }
@@ -301,6 +303,27 @@ impl CoSimulation2Calls for Fmu2 {
             other => self.step_not_ok(t, other),
         }
     }
+
+    fn can_save_state(&self) -> bool {
+        self.can_get_and_set_state && self.instance.has_fmu_state()
+    }
+
+    fn save_state(&mut self, t: f64) -> Result<()> {
+        let r = crash::during(&self.name, "fmi2GetFMUstate", t, || {
+            self.instance.save_state()
+        });
+        self.check("fmi2GetFMUstate", t, r)
+    }
+
+    fn restore_state(&mut self, t: f64) -> Result<()> {
+        let r = crash::during(&self.name, "fmi2SetFMUstate", t, || {
+            self.instance.restore_state()
+        });
+        let Some(r) = r else {
+            anyhow::bail!("{}: internal: no FMU state saved before t = {t}", self.name);
+        };
+        self.check("fmi2SetFMUstate", t, r)
+    }
 }
 
 impl Fmu2 {
@@ -340,6 +363,7 @@ pub(super) fn open(
         model_identifier: md.model_identifier.clone(),
         instance,
         integers: Vec::new(),
+        can_get_and_set_state: md.capabilities.can_get_and_set_state,
         _unpacked: dir,
     })
 }

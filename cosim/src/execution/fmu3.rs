@@ -551,6 +551,27 @@ impl CoSimulation3Calls for Fmu3 {
         self.check("fmi3FreeFMUState", t, freed)?;
         Ok(stepped)
     }
+
+    fn can_save_state(&self) -> bool {
+        self.instance.has_fmu_state()
+    }
+
+    fn save_state(&mut self, t: f64) -> Result<()> {
+        let r = crash::during(&self.name, "fmi3GetFMUState", t, || {
+            self.instance.save_state()
+        });
+        self.check("fmi3GetFMUState", t, r)
+    }
+
+    fn restore_state(&mut self, t: f64) -> Result<()> {
+        let r = crash::during(&self.name, "fmi3SetFMUState", t, || {
+            self.instance.restore_state()
+        });
+        let Some(r) = r else {
+            anyhow::bail!("{}: internal: no FMU state saved before t = {t}", self.name);
+        };
+        self.check("fmi3SetFMUState", t, r)
+    }
 }
 
 impl FmuCalls for Fmu3 {

@@ -126,6 +126,21 @@ pub(super) trait CoSimulation2Calls: FmuCalls {
     /// `fmi2DoStep` from `t` of `h`; an FMU that ends the simulation (fmi2Discard, then
     /// fmi2Terminated) returns a [`Terminated`] error.
     fn do_step(&mut self, t: f64, h: f64) -> Result<()>;
+    /// Rollback: whether the state can be saved and set back here.
+    fn can_save_state(&self) -> bool {
+        false
+    }
+    /// The FMU state saved (replacing the one saved before).
+    fn save_state(&mut self, t: f64) -> Result<()> {
+        anyhow::bail!("{}: internal: no FMU state to save at t = {t}", self.name())
+    }
+    /// Back to the saved FMU state.
+    fn restore_state(&mut self, t: f64) -> Result<()> {
+        anyhow::bail!(
+            "{}: internal: no FMU state to set back at t = {t}",
+            self.name()
+        )
+    }
 }
 
 /// What `fmi3DoStep` reports besides its status (checked: the step did not fail).
@@ -148,6 +163,21 @@ pub(super) trait CoSimulation3Calls: ModelExchangeCalls {
     /// `fmi3DoStep` from `t` of `h` tried from a saved FMU state and undone
     /// (`fmi3GetFMUState`, `fmi3DoStep`, `fmi3SetFMUState`, `fmi3FreeFMUState`).
     fn try_step(&mut self, t: f64, h: f64) -> Result<StepReport>;
+    /// Rollback: whether the state can be saved and set back here (in this process).
+    fn can_save_state(&self) -> bool {
+        false
+    }
+    /// Rollback: the FMU state saved (replacing the one saved before).
+    fn save_state(&mut self, t: f64) -> Result<()> {
+        anyhow::bail!("{}: internal: no FMU state to save at t = {t}", self.name())
+    }
+    /// Back to the saved FMU state.
+    fn restore_state(&mut self, t: f64) -> Result<()> {
+        anyhow::bail!(
+            "{}: internal: no FMU state to set back at t = {t}",
+            self.name()
+        )
+    }
 }
 
 /// FMI 3.0 Scheduled Execution's call.

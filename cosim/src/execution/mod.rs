@@ -8,6 +8,7 @@ mod clocks;
 mod cosimulation2;
 mod cosimulation3;
 pub mod crash;
+mod ecco_steps;
 mod errors;
 mod exchange;
 mod fmu2;
@@ -28,6 +29,7 @@ pub mod stepping;
 mod tolerance;
 mod wiring;
 
+pub use ecco_steps::EccoRun;
 pub use errors::Terminated;
 pub use exchange::{LoopSettings, LoopStats};
 pub use options::{Options, Override, Solvers};
@@ -174,6 +176,13 @@ pub struct Execution {
     strict: bool,
     tolerances: Tolerances,
     solvers: Solvers,
+    /// The system's algorithm, the run's choice over it, ECCO's settings and rollback, and the
+    /// power bonds ECCO reads.
+    system_algorithm: Option<algorithm::Algorithm>,
+    algorithm: Option<algorithm::AlgorithmKind>,
+    ecco: algorithm::ecco::EccoSettings,
+    rollback: bool,
+    bonds: Vec<ecco_steps::Bond>,
     /// Where an FMU ended the last run early.
     pub terminated: Option<f64>,
     pub start_time: f64,
@@ -197,7 +206,14 @@ impl Execution {
         clock_sources.dedup();
         // Those that cannot try a step first step for real first (stable: index order within).
         clock_sources.sort_by_key(|&i| members[i].slave.can_probe());
-        let (stage_lists, loops) = stage_order(members, &resolved.connections, options.scheme);
+        // An OSP configuration runs as libcosim runs it: Jacobi.
+        let scheme = if system.algorithm.is_some() {
+            Scheme::Jacobi
+        } else {
+            options.scheme
+        };
+        let bonds = ecco_steps::resolve_bonds(&system.power_bonds, members)?;
+        let (stage_lists, loops) = stage_order(members, &resolved.connections, scheme);
         // Recorded variables take the read slots after the connected outputs'.
         let wanted = wiring::recorded_variables(options.record.as_deref(), members)?;
         let mut columns = Vec::new();
@@ -224,7 +240,7 @@ impl Execution {
             members,
             &links,
             &stages,
-            options.scheme == Scheme::Jacobi,
+            scheme == Scheme::Jacobi,
             options.loops,
             placed_lanes.as_ref().expect("placed until `into_parts`"),
         );
@@ -267,6 +283,11 @@ impl Execution {
             kinds,
             texts,
             strict: options.strict,
+            system_algorithm: system.algorithm,
+            algorithm: options.algorithm,
+            ecco: options.ecco,
+            rollback: options.rollback,
+            bonds,
             terminated: None,
             start_time: system.start_time,
         };

@@ -5,7 +5,8 @@ use super::exchange::LoopSettings;
 use super::isolated::Isolation;
 use super::slave::Choice;
 use super::tolerance::Tolerances;
-use crate::algorithm::Scheme;
+use crate::algorithm::ecco::EccoSettings;
+use crate::algorithm::{AlgorithmKind, Scheme};
 use crate::solver::Method;
 
 /// `--solver`: how the Model Exchange instances are integrated.
@@ -77,6 +78,14 @@ pub struct Options {
     /// `--threads`: the threads the FMUs step on (`None`: the machine's cores where the system
     /// has at least 16 FMUs per core, else one).
     pub threads: Option<usize>,
+    /// `--algorithm`: fixed step or ECCO (`None`: the system's own, an OSP `<Algorithm>`; else
+    /// fixed step).
+    pub algorithm: Option<AlgorithmKind>,
+    /// `--ecco-*`: ECCO's settings over the system's `<EccoConfiguration>` (or the defaults).
+    pub ecco: EccoSettings,
+    /// `--rollback`: ECCO takes a step whose energy residual exceeds the tolerance again, smaller,
+    /// from the FMUs' saved states.
+    pub rollback: bool,
 }
 
 impl Default for Options {
@@ -94,6 +103,9 @@ impl Default for Options {
             isolation: Isolation::default(),
             event_mode: false,
             threads: None,
+            algorithm: None,
+            ecco: EccoSettings::default(),
+            rollback: false,
         }
     }
 }

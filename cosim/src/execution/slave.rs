@@ -79,6 +79,18 @@ pub(super) trait Slave: Send {
     fn probe(&mut self, _t: f64, _h: f64) -> Result<Option<f64>> {
         Ok(None)
     }
+    /// Rollback: can its state be saved before a step and set back after it?
+    fn can_save_state(&self) -> bool {
+        false
+    }
+    /// The state saved (replacing the one saved before); asked only where `can_save_state`.
+    fn save_state(&mut self, t: f64) -> Result<()> {
+        anyhow::bail!("internal: a state saved at t = {t} of a slave that cannot")
+    }
+    /// Back to the saved state, to take the step from `t` again.
+    fn restore_state(&mut self, t: f64) -> Result<()> {
+        anyhow::bail!("internal: a state set back at t = {t} of a slave that cannot")
+    }
     /// The embedded solver's counts and event iterations, where the master integrates the FMU.
     fn solver_report(&self) -> Option<(Report, u64)> {
         None

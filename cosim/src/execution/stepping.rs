@@ -2,17 +2,29 @@
 //! or a learning agent in Python, a loop that checks for Ctrl-C), and the members' variables read
 //! and written by name between points. `Execution::run` is this loop without the pauses.
 
+use super::ecco_steps::EccoRun;
 use super::{Execution, Grid, Observer, Terminated, resolve, wiring};
+use crate::algorithm::ecco::EccoParameters;
+use crate::algorithm::{Algorithm, AlgorithmKind};
 use crate::system::Value;
 use crate::system::model_description::{Causality, Variability};
 use anyhow::{Context, Result, anyhow, bail};
 use std::sync::Mutex;
 
-/// Where a run stands: the grid it follows and the next point on it.
+/// How the points of a run are placed.
+#[derive(Debug, Clone)]
+enum Plan {
+    /// On a fixed grid.
+    Grid(Grid),
+    /// Where ECCO's step-size control puts them.
+    Ecco(Box<EccoRun>),
+}
+
+/// Where a run stands: how its points are placed and the next one.
 #[derive(Debug, Clone)]
 pub struct Stepping {
-    grid: Grid,
-    /// The next point to exchange and record.
+    plan: Plan,
+    /// The next point to exchange and record (its index).
     next: usize,
     /// Set once the last point is recorded or an FMU ended the run.
     over: bool,
@@ -21,7 +33,10 @@ pub struct Stepping {
 impl Stepping {
     /// The time of the next communication point (after the last: the time the run ended at).
     pub fn time(&self) -> f64 {
-        self.grid.time(self.next.min(self.grid.steps))
+        match &self.plan {
+            Plan::Grid(grid) => grid.time(self.next.min(grid.steps)),
+            Plan::Ecco(run) => run.time(),
+        }
     }
 
     /// Points exchanged and recorded so far.
@@ -29,9 +44,29 @@ impl Stepping {
         self.next
     }
 
-    /// The run's communication steps.
+    /// The run's communication steps (under ECCO: those taken and those left at the present step
+    /// size, an estimate).
     pub fn steps(&self) -> usize {
-        self.grid.steps
+        match &self.plan {
+            Plan::Grid(grid) => grid.steps,
+            Plan::Ecco(run) => self.next + run.steps_left() - 1,
+        }
+    }
+
+    /// The next point is the stop time (no step follows it).
+    pub fn at_last_point(&self) -> bool {
+        match &self.plan {
+            Plan::Grid(grid) => self.next == grid.steps,
+            Plan::Ecco(run) => run.at_end(),
+        }
+    }
+
+    /// The ECCO run's state (its step sizes, retries), where ECCO places the points.
+    pub fn ecco(&self) -> Option<&EccoRun> {
+        match &self.plan {
+            Plan::Ecco(run) => Some(run),
+            Plan::Grid(_) => None,
+        }
     }
 
     /// Whether the last point has been recorded (or an FMU ended the run).
@@ -41,12 +76,59 @@ impl Stepping {
 }
 
 impl Execution {
-    /// Checks the grid and initializes every FMU: the next point is the start time.
+    /// The run's algorithm: the run's choice, else the system's, ECCO's settings over the
+    /// system's (or [`EccoParameters::around`] the step `h`), its first step `h`.
+    pub fn algorithm(&self, h: f64) -> Result<Algorithm> {
+        let system = self.system_algorithm;
+        let kind = self.algorithm.unwrap_or(match system {
+            Some(Algorithm::Ecco(_)) => AlgorithmKind::Ecco,
+            _ => AlgorithmKind::FixedStep,
+        });
+        Ok(match kind {
+            AlgorithmKind::FixedStep => Algorithm::FixedStep,
+            AlgorithmKind::Ecco => {
+                let base = match system {
+                    Some(Algorithm::Ecco(p)) => p,
+                    _ => EccoParameters::around(h),
+                };
+                Algorithm::Ecco(self.ecco.over(base, h))
+            }
+        })
+    }
+
+    /// Checks the grid (or ECCO's settings) and initializes every FMU: the next point is the
+    /// start time.
     pub fn begin(&mut self, stop: f64, h: f64) -> Result<Stepping> {
-        let grid = self.grid(stop, h)?;
+        let plan = match self.algorithm(h)? {
+            Algorithm::FixedStep => {
+                if self.rollback {
+                    bail!("--rollback applies to ECCO's steps: give --algorithm ecco too");
+                }
+                Plan::Grid(self.grid(stop, h)?)
+            }
+            Algorithm::Ecco(params) => {
+                if self.bonds.is_empty() {
+                    bail!(
+                        "ECCO steps by the energy its power bonds exchange, and the system has none (an OSP configuration's powerBond connections, or cosim's SSP annotation: see the book's ECCO chapter)"
+                    );
+                }
+                if !self.fixed_step.is_empty() {
+                    bail!(
+                        "ECCO varies the communication step, and {} cannot handle variable communication step sizes",
+                        self.fixed_step.join(", ")
+                    );
+                }
+                if self.rollback {
+                    self.check_rollback()?;
+                }
+                let run =
+                    EccoRun::new(params, self.start_time, stop, self.rollback).context("ECCO")?;
+                Plan::Ecco(Box::new(run))
+            }
+        };
         self.initialize(stop)?;
         Ok(Stepping {
-            grid,
+            plan,
             next: 0,
             over: false,
         })
@@ -64,10 +146,17 @@ impl Execution {
         if stepping.over {
             return Ok(false);
         }
-        let (k, n) = (stepping.next, stepping.grid.steps);
-        let step = (k < n).then(|| stepping.grid.step(k));
-        let t = stepping.grid.time(k);
-        match self.point(t, step, observer) {
+        let t = stepping.time();
+        let last = stepping.at_last_point();
+        let done = match &mut stepping.plan {
+            Plan::Grid(grid) => {
+                let k = stepping.next;
+                let step = (k < grid.steps).then(|| grid.step(k));
+                self.point(t, step, observer)
+            }
+            Plan::Ecco(run) => self.ecco_point(run, observer),
+        };
+        match done {
             Err(e) if e.downcast_ref::<Terminated>().is_some() => {
                 log::warn!("{e}; the run ends at t = {t}");
                 self.terminated = Some(t);
@@ -77,7 +166,7 @@ impl Execution {
             other => other?,
         }
         stepping.next += 1;
-        stepping.over = k == n;
+        stepping.over = last;
         Ok(!stepping.over)
     }
 

@@ -192,6 +192,8 @@ pub struct Instance {
     _callbacks: Box<binding::fmi2CallbackFunctions>,
     /// What this instance logged; the callbacks' environment points here (boxed: a fixed address).
     log: Box<FmuLog>,
+    /// The FMU state `save_state` took last (null: none), freed before the instance.
+    saved: binding::fmi2FMUstate,
 }
 
 // The instance is used by one thread at a time (the sweep workers each own theirs); FMI 2.0 asks
@@ -261,6 +263,7 @@ impl Instance {
             per_step,
             _callbacks: callbacks,
             log,
+            saved: std::ptr::null_mut(),
         })
     }
 
@@ -301,6 +304,35 @@ impl Instance {
     pub fn reset(&mut self) -> Status {
         // SAFETY: a live component.
         Status::from_raw(unsafe { self.binding.fmi2Reset(self.component) })
+    }
+
+    /// Does the FMU export the FMU state functions (used only where it says it can)?
+    pub fn has_fmu_state(&self) -> bool {
+        self.binding.fmi2GetFMUstate.is_ok()
+            && self.binding.fmi2SetFMUstate.is_ok()
+            && self.binding.fmi2FreeFMUstate.is_ok()
+    }
+
+    /// `fmi2GetFMUstate` into the one saved state (the FMU may reuse its memory); checked by the
+    /// caller with `has_fmu_state`.
+    pub fn save_state(&mut self) -> Status {
+        // SAFETY: a live component whose binding has the function; the out-pointer holds null or
+        // a state this instance gave and nobody else holds.
+        Status::from_raw(unsafe {
+            self.binding
+                .fmi2GetFMUstate(self.component, &mut self.saved)
+        })
+    }
+
+    /// `fmi2SetFMUstate` back to the saved state; `None` where none was saved.
+    pub fn restore_state(&mut self) -> Option<Status> {
+        if self.saved.is_null() {
+            return None;
+        }
+        // SAFETY: as above; the state came from this instance and is not freed.
+        Some(Status::from_raw(unsafe {
+            self.binding.fmi2SetFMUstate(self.component, self.saved)
+        }))
     }
 
     #[inline]
@@ -386,6 +418,13 @@ impl Instance {
 
 impl Drop for Instance {
     fn drop(&mut self) {
+        if !self.saved.is_null() {
+            // SAFETY: a state of this live component, freed once.
+            unsafe {
+                self.binding
+                    .fmi2FreeFMUstate(self.component, &mut self.saved)
+            };
+        }
         // SAFETY: the component is live and freed once.
         unsafe { self.binding.fmi2FreeInstance(self.component) }
     }

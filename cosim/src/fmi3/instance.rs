@@ -162,6 +162,8 @@ pub struct Instance {
     per_step: PerStep,
     /// What this instance logged; the environment pointer given to the FMU (boxed: fixed address).
     log: Box<Logged>,
+    /// The FMU state `save_state` took last (null: none), freed before the instance.
+    saved: binding::fmi3FMUState,
 }
 
 /// The instance's name (FMI 3.0's logger callback does not pass it), its kept lines, and
@@ -320,6 +322,7 @@ impl Instance {
             instance,
             per_step,
             log,
+            saved: std::ptr::null_mut(),
         })
     }
 
@@ -538,6 +541,25 @@ impl Instance {
         Status::from_raw(unsafe { self.binding.fmi3SetFMUState(self.instance, state.0) })
     }
 
+    /// `fmi3GetFMUState` into the one saved state (the FMU may reuse its memory); checked by the
+    /// caller with `has_fmu_state`.
+    pub fn save_state(&mut self) -> Status {
+        // SAFETY: a live instance whose binding has the function; the out-pointer holds null or
+        // a state this instance gave and nobody else holds.
+        Status::from_raw(unsafe { self.binding.fmi3GetFMUState(self.instance, &mut self.saved) })
+    }
+
+    /// `fmi3SetFMUState` back to the saved state; `None` where none was saved.
+    pub fn restore_state(&mut self) -> Option<Status> {
+        if self.saved.is_null() {
+            return None;
+        }
+        // SAFETY: as above; the state came from this instance and is not freed.
+        Some(Status::from_raw(unsafe {
+            self.binding.fmi3SetFMUState(self.instance, self.saved)
+        }))
+    }
+
     /// `fmi3FreeFMUState`.
     pub fn free_fmu_state(&mut self, state: FmuState) -> Status {
         let mut raw = state.0;
@@ -599,6 +621,13 @@ impl Instance {
 
 impl Drop for Instance {
     fn drop(&mut self) {
+        if !self.saved.is_null() {
+            // SAFETY: a state of this live instance, freed once.
+            unsafe {
+                self.binding
+                    .fmi3FreeFMUState(self.instance, &mut self.saved)
+            };
+        }
         // SAFETY: the instance is live and freed once; the log it may write to is freed after.
         unsafe { self.binding.fmi3FreeInstance(self.instance) }
     }

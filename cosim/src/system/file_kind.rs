@@ -15,6 +15,8 @@ pub enum FileKind {
     Ssp,
     /// An XML file whose root element is ssd:SystemStructureDescription.
     Ssd,
+    /// An OSP system configuration: `OspSystemStructure.xml` (libcosim's), or a folder holding it.
+    Osp,
 }
 
 impl FileKind {
@@ -24,6 +26,7 @@ impl FileKind {
             FileKind::Fmu => "an FMU (a zip archive with modelDescription.xml)",
             FileKind::Ssp => "an SSP archive (a zip archive with SystemStructure.ssd)",
             FileKind::Ssd => "an SSD file (XML, <ssd:SystemStructureDescription>)",
+            FileKind::Osp => "an OSP system configuration (XML, <OspSystemStructure>)",
         }
     }
 }
@@ -40,9 +43,13 @@ pub fn kind(path: &Path) -> Result<FileKind> {
         bail!("{} does not exist", path.display());
     }
     if path.is_dir() {
+        if path.join(super::osp::FILE_NAME).is_file() {
+            return Ok(FileKind::Osp);
+        }
         bail!(
-            "{} is a folder, not an FMU, SSP or SSD file",
-            path.display()
+            "{} is a folder without an {}, not an FMU, SSP or SSD file",
+            path.display(),
+            super::osp::FILE_NAME
         );
     }
     let mut head = [0u8; 4];
@@ -75,12 +82,13 @@ pub fn kind(path: &Path) -> Result<FileKind> {
     };
     match xml_root(text).as_deref() {
         Ok("SystemStructureDescription") => Ok(FileKind::Ssd),
+        Ok("OspSystemStructure") => Ok(FileKind::Osp),
         Ok("fmiModelDescription") => bail!(
             "{} is a bare model description: cosim runs an FMU, the zip archive of modelDescription.xml with its binaries",
             path.display()
         ),
         Ok(other) => bail!(
-            "{} is XML with the root element <{other}>: expected an SSD file (<ssd:SystemStructureDescription>)",
+            "{} is XML with the root element <{other}>: expected an SSD file (<ssd:SystemStructureDescription>) or an OSP configuration (<OspSystemStructure>)",
             path.display()
         ),
         Err(e) => bail!(
@@ -94,7 +102,7 @@ pub fn kind(path: &Path) -> Result<FileKind> {
 pub fn require_system(path: &Path) -> Result<FileKind> {
     match kind(path)? {
         FileKind::Fmu => bail!(
-            "{} is {}, not a system: expected an SSP archive (.ssp) or an SSD file (.ssd)",
+            "{} is {}, not a system: expected an SSP archive (.ssp), an SSD file (.ssd) or an OSP configuration (OspSystemStructure.xml)",
             path.display(),
             FileKind::Fmu.describe()
         ),

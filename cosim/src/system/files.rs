@@ -3,7 +3,7 @@
 
 use super::file_kind::{FileKind, kind, model_description_in};
 use super::model_description::{Interface, ModelDescription};
-use super::{Component, SystemStructure, ssp};
+use super::{Component, SystemStructure, osp, ssp};
 use crate::execution::Choice;
 use anyhow::Result;
 use std::path::Path;
@@ -17,11 +17,14 @@ pub struct Loaded {
 
 /// An FMU, an SSP archive or an SSD file, whichever `path` holds.
 pub fn load(path: &Path) -> Result<Loaded> {
-    if kind(path)? != FileKind::Fmu {
-        return Ok(Loaded {
-            structure: ssp::load(path)?,
-            single: None,
-        });
+    match kind(path)? {
+        FileKind::Fmu => {}
+        FileKind::Osp | FileKind::Ssp | FileKind::Ssd => {
+            return Ok(Loaded {
+                structure: load_system(path)?,
+                single: None,
+            });
+        }
     }
     let md = model_description_in(path)?;
     let instance = path
@@ -48,6 +51,14 @@ pub fn load(path: &Path) -> Result<Loaded> {
     })
 }
 
+/// A system file (SSP archive, SSD file or OSP configuration) as it is; an FMU is refused.
+pub fn load_system(path: &Path) -> Result<SystemStructure> {
+    match super::file_kind::require_system(path)? {
+        FileKind::Osp => osp::load(path),
+        _ => ssp::load(path),
+    }
+}
+
 /// A system's communication step where neither the run nor the system gives one.
 pub const SYSTEM_STEP: f64 = 0.01;
 
@@ -67,7 +78,7 @@ impl Loaded {
 
     /// The run's communication step: `given`, else for one FMU [`default_step`] through the
     /// interface it runs through (as `interfaces`, the run's `--interface` choices, pick it, else
-    /// its own), else [`SYSTEM_STEP`].
+    /// its own), else the system's (OSP `BaseStepSize`, ECCO's first step), else [`SYSTEM_STEP`].
     pub fn step_size(&self, given: Option<f64>, stop: f64, interfaces: &[(String, Choice)]) -> f64 {
         match (given, &self.single) {
             (Some(h), _) => h,
@@ -79,7 +90,7 @@ impl Loaded {
                 };
                 default_step(md, interface, self.structure.start_time, stop)
             }
-            (None, None) => SYSTEM_STEP,
+            (None, None) => self.structure.step_size.unwrap_or(SYSTEM_STEP),
         }
     }
 

@@ -7,6 +7,7 @@ mod builder;
 pub mod file_kind;
 pub mod files;
 pub mod model_description;
+pub mod osp;
 pub mod resolve;
 pub mod ssp;
 mod ssv;
@@ -204,7 +205,25 @@ impl Connection {
     }
 }
 
-/// A system as read from SSP (or built in code): components, wires, bound values, experiment.
+/// One side of a power bond: its power is the input times the output (effort times flow), each
+/// `(component, variable)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BondSide {
+    pub input: (String, String),
+    pub output: (String, String),
+}
+
+/// A power bond between two subsystems: ECCO steps so that what side a gives and side b takes
+/// stay within its tolerance.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PowerBond {
+    pub name: String,
+    pub a: BondSide,
+    pub b: BondSide,
+}
+
+/// A system as read from SSP or OSP (or built in code): components, wires, bound values,
+/// experiment.
 #[derive(Debug, Default)]
 pub struct SystemStructure {
     pub name: String,
@@ -215,6 +234,11 @@ pub struct SystemStructure {
     pub unmatched: Vec<Unmatched>,
     pub start_time: f64,
     pub stop_time: Option<f64>,
+    /// The system's communication step (OSP `BaseStepSize`, or ECCO's first step).
+    pub step_size: Option<f64>,
+    /// The system's own algorithm (OSP `<Algorithm>`); `None`: fixed step unless the run asks.
+    pub algorithm: Option<crate::algorithm::Algorithm>,
+    pub power_bonds: Vec<PowerBond>,
     /// Keeps an unpacked .ssp archive alive as long as the structure.
     pub _unpacked: Option<tempfile::TempDir>,
 }

@@ -767,6 +767,9 @@ pub fn resolve(system: &SystemStructure, mds: &[&ModelDescription]) -> Result<Re
             unmatched: system.unmatched.clone(),
             start_time: system.start_time,
             stop_time: system.stop_time,
+            step_size: system.step_size,
+            algorithm: system.algorithm,
+            power_bonds: system.power_bonds.clone(),
             _unpacked: None,
         };
         &rewired

@@ -449,18 +449,8 @@ impl Reader<'_> {
     /// A `source` URI: relative to the SSD (or a plain path), `file:` URIs too; inside an archive
     /// it must not climb out.
     fn resolve(&self, source: &str, what: &str) -> Result<PathBuf> {
-        if let Some((scheme, _)) = source.split_once(':')
-            && scheme.len() > 1
-            && scheme != "file"
-        {
-            bail!("{what}: source \"{source}\": only relative and file: URIs are supported");
-        }
-        let s = source
-            .strip_prefix("file://")
-            .or_else(|| source.strip_prefix("file:"))
-            .unwrap_or(source);
-        let decoded = percent_decode(s);
-        let p = Path::new(&decoded);
+        let decoded = uri_path(source, what)?;
+        let p = decoded.as_path();
         let full = if p.is_absolute() {
             p.to_path_buf()
         } else {
@@ -581,6 +571,21 @@ impl Reader<'_> {
             }
         }
     }
+}
+
+/// The path of a relative or `file:` URI (percent-decoded); other schemes are refused.
+pub(super) fn uri_path(source: &str, what: &str) -> Result<PathBuf> {
+    if let Some((scheme, _)) = source.split_once(':')
+        && scheme.len() > 1
+        && scheme != "file"
+    {
+        bail!("{what}: source \"{source}\": only relative and file: URIs are supported");
+    }
+    let s = source
+        .strip_prefix("file://")
+        .or_else(|| source.strip_prefix("file:"))
+        .unwrap_or(source);
+    Ok(PathBuf::from(percent_decode(s)))
 }
 
 fn percent_decode(s: &str) -> String {

@@ -1,6 +1,7 @@
 //! The command line: subcommands, the coupling flags shared by `run` and `paper`, and their
 //! translation into the engine's [`Options`].
 
+use crate::numbers::positive;
 use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 use cosim::algorithm::Scheme;
@@ -83,6 +84,8 @@ pub struct Coupling {
     pub threads: Option<u16>,
     #[command(flatten)]
     pub isolation: IsolationArgs,
+    #[command(flatten)]
+    pub ecco: crate::ecco_args::EccoArgs,
 }
 
 #[derive(Args, Clone, Default)]
@@ -201,13 +204,6 @@ fn interfaces_for(
             (false, _) => Ok((name.clone(), *choice)),
         })
         .collect()
-}
-
-fn positive(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v > 0.0 && v.is_finite() => Ok(v),
-        _ => Err(format!("`{s}` is not a positive number")),
-    }
 }
 
 #[derive(Subcommand)]
@@ -395,6 +391,9 @@ pub fn options(c: &Coupling, quiet: bool, single: Option<&str>) -> Result<Option
         isolation: c.isolation.isolation(single)?,
         event_mode: c.event_mode,
         threads: c.threads.map(usize::from),
+        algorithm: c.ecco.algorithm,
+        ecco: c.ecco.settings(),
+        rollback: c.ecco.rollback,
     })
 }
 

@@ -2,6 +2,8 @@
 //! experiments.
 
 mod args;
+mod ecco_args;
+mod numbers;
 mod run;
 mod studies;
 mod ui;
