@@ -83,3 +83,74 @@ def burner_fmu(folder, once=False):
     if once:
         xml = xml.replace("{burner}", "{burner-once}")
     return build_fmu("burner.c", xml, folder, "Burner", fmi_version="2.0")
+
+
+def _two_mass_xml(kind, state):
+    """The model description of tests/c/two_mass.c's `kind` ("Mass" or "Spring")."""
+    variables = {
+        "Mass": [("F", 0, "input", "continuous", "0"), ("v", 1, "output", "continuous", None),
+                 ("x", 2, "output", "continuous", None), ("m", 3, "parameter", "fixed", "1"),
+                 ("x0", 4, "parameter", "fixed", "0"), ("v0", 5, "parameter", "fixed", "0"),
+                 ("energy", 6, "output", "continuous", None)],
+        "Spring": [("v1", 0, "input", "continuous", "0"), ("v2", 1, "input", "continuous", "0"),
+                   ("F1", 2, "output", "continuous", None), ("F2", 3, "output", "continuous", None),
+                   ("s", 4, "output", "continuous", None), ("k", 5, "parameter", "fixed", "1"),
+                   ("energy", 6, "output", "continuous", None), ("s0", 7, "parameter", "fixed", "0")],
+    }[kind]
+    start_of = {n: "" if start is None else f' start="{start}"' for n, _, _, _, start in variables}
+    rows = "\n".join(
+        f'    <ScalarVariable name="{n}" valueReference="{vr}" causality="{c}" variability="{v}">'
+        f'<Real{start_of[n]}/></ScalarVariable>'
+        for n, vr, c, v, _ in variables)
+    outputs = [i + 1 for i, (_, _, c, _, _) in enumerate(variables) if c == "output"]
+    unknowns = "".join(f'<Unknown index="{i}" dependencies=""/>' for i in outputs)
+    return f"""<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="{kind}" guid="{{{kind.lower()}}}" variableNamingConvention="flat">
+  <CoSimulation modelIdentifier="{kind}" canHandleVariableCommunicationStepSize="true"
+                canGetAndSetFMUstate="{"true" if state else "false"}"/>
+  <ModelVariables>
+{rows}
+  </ModelVariables>
+  <ModelStructure><Outputs>{unknowns}</Outputs></ModelStructure>
+</fmiModelDescription>"""
+
+
+def two_mass_fmus(folder, state=True):
+    """tests/c/two_mass.c as `folder`/Mass.fmu and `folder`/Spring.fmu (the FMU state functions work;
+    `state`: the models say canGetAndSetFMUstate)."""
+    folder = pathlib.Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    return tuple(build_fmu("two_mass.c", _two_mass_xml(kind, state), folder, kind, fmi_version="2.0")
+                 for kind in ("Mass", "Spring"))
+
+
+def two_mass_ssd(path, mass, spring, bonds=True, starts=(("m1.v0", "1"), ("m2.m", "2")), extra=()):
+    """An SSD of two masses m1, m2 and the spring s between them, the spring's ends bonded to the
+    masses with cosim's power-bond annotation (unless not `bonds`); `extra`: more (name, FMU)
+    components, unconnected."""
+    annotation = """<ssd:Annotations><ssc:Annotation type="org.sphere-fmu.cosim">
+      <cosim:PowerBond xmlns:cosim="urn:sphere-fmu:cosim" name="left">
+        <cosim:Side input="m1.F" output="m1.v"/><cosim:Side input="s.v1" output="s.F1"/></cosim:PowerBond>
+      <cosim:PowerBond xmlns:cosim="urn:sphere-fmu:cosim" name="right">
+        <cosim:Side input="m2.F" output="m2.v"/><cosim:Side input="s.v2" output="s.F2"/></cosim:PowerBond>
+    </ssc:Annotation></ssd:Annotations>""" if bonds else ""
+    wires = [("m1", "v", "s", "v1"), ("m2", "v", "s", "v2"), ("s", "F1", "m1", "F"), ("s", "F2", "m2", "F")]
+    connections = "".join(f'<ssd:Connection startElement="{a}" startConnector="{x}" endElement="{b}" '
+                          f'endConnector="{y}"/>' for a, x, b, y in wires)
+    parameters = "".join(f'<ssv:Parameter name="{n}"><ssv:Real value="{v}"/></ssv:Parameter>' for n, v in starts)
+    pathlib.Path(path).write_text(f"""<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
+    xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"
+    xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="TwoMass">
+  <ssd:System name="TwoMass">{annotation}
+    <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="p">
+      <ssv:Parameters>{parameters}</ssv:Parameters>
+    </ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+    <ssd:Elements>
+      <ssd:Component name="m1" source="{mass}"/><ssd:Component name="m2" source="{mass}"/>
+      <ssd:Component name="s" source="{spring}"/>{"".join(f'<ssd:Component name="{n}" source="{f}"/>' for n, f in extra)}
+    </ssd:Elements>
+    <ssd:Connections>{connections}</ssd:Connections>
+  </ssd:System>
+</ssd:SystemStructureDescription>""")
+    return path

@@ -163,8 +163,9 @@ def simulate(path: PathLike, stop_time: Optional[float] = None, step_size: Optio
              strict: bool = False, loop_tolerance: Optional[float] = None,
              loop_max_iterations: Optional[int] = None, event_mode: bool = False,
              threads: Optional[int] = None, isolate: Union[bool, Sequence[str], None] = None,
-             timeout: Optional[float] = None, fmu_logging: bool = True) -> np.ndarray:
-    """Simulate a system (.ssp archive, .ssd file) or one FMU as ``cosim run`` does.
+             timeout: Optional[float] = None, fmu_logging: bool = True, algorithm: Optional[str] = None,
+             ecco: Optional[Dict[str, float]] = None, rollback: bool = False) -> np.ndarray:
+    """Simulate a system (.ssp archive, .ssd file, OSP configuration) or one FMU as ``cosim run`` does.
 
     Returns a numpy structured array: ``time``, then one field per recorded variable named as in
     the CSV (``INSTANCE.VARIABLE``; one FMU's bare), float64, int64, bool or str (object) by type.
@@ -184,6 +185,12 @@ def simulate(path: PathLike, stop_time: Optional[float] = None, step_size: Optio
     isolate: True, or instance names: those FMUs run in worker processes, so that a crash or a
         hang ends the run with a CosimError naming it (``timeout``: seconds a call may take).
     fmu_logging: the FMUs' warnings and errors go to stderr.
+    algorithm: ``"fixed-step"`` or ``"ecco"`` (the power bonds' energy residual sets each step)
+        [default: the system's, an OSP configuration's ``<Algorithm>``].
+    ecco: ECCO's settings over the system's, by ``cosim run``'s ``--ecco-NAME`` names:
+        ``{"tolerance": 1e-4, "min_step": 1e-5}`` (also rtol, atol, max_step, safety, min_rate,
+        max_rate, p_gain, i_gain).
+    rollback: ECCO takes a step above its tolerance again, smaller, from the FMUs' saved states.
 
     Ctrl-C stops the run between steps (KeyboardInterrupt); the GIL is released while it runs.
     """
@@ -192,7 +199,8 @@ def simulate(path: PathLike, stop_time: Optional[float] = None, step_size: Optio
                     relative_tolerance=relative_tolerance, absolute_tolerance=absolute_tolerance,
                     solver=solver, jacobi=jacobi, strict=strict, loop_tolerance=loop_tolerance,
                     loop_max_iterations=loop_max_iterations, event_mode=event_mode,
-                    threads=threads, isolate=isolate, timeout=timeout, fmu_logging=fmu_logging)
+                    threads=threads, isolate=isolate, timeout=timeout, fmu_logging=fmu_logging,
+                    algorithm=algorithm, ecco=ecco, rollback=rollback)
     sim = Simulation(path, **settings)
     try:
         sim.run()

@@ -49,6 +49,16 @@ pub(super) fn resolve_bonds(bonds: &[PowerBond], members: &[Member]) -> Result<V
         .collect()
 }
 
+/// What an ECCO run did: its steps, the smallest and largest, and those taken again.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EccoReport {
+    pub steps: usize,
+    pub smallest: f64,
+    pub largest: f64,
+    pub retries: u64,
+    pub params: EccoParameters,
+}
+
 /// Where an ECCO run stands: times are whole nanoseconds from the start (libcosim's clock).
 #[derive(Debug, Clone)]
 pub struct EccoRun {
@@ -116,6 +126,17 @@ impl EccoRun {
 
     pub fn params(&self) -> &EccoParameters {
         self.controller.params()
+    }
+
+    /// The report after `steps` steps.
+    pub fn report(&self, steps: usize) -> EccoReport {
+        EccoReport {
+            steps,
+            smallest: self.smallest,
+            largest: self.largest,
+            retries: self.retries,
+            params: *self.controller.params(),
+        }
     }
 }
 

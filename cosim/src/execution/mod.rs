@@ -29,7 +29,7 @@ pub mod stepping;
 mod tolerance;
 mod wiring;
 
-pub use ecco_steps::EccoRun;
+pub use ecco_steps::{EccoReport, EccoRun};
 pub use errors::Terminated;
 pub use exchange::{LoopSettings, LoopStats};
 pub use options::{Options, Override, Solvers};
@@ -183,6 +183,10 @@ pub struct Execution {
     ecco: algorithm::ecco::EccoSettings,
     rollback: bool,
     bonds: Vec<ecco_steps::Bond>,
+    /// The scheme the run steps in (an OSP configuration's is Jacobi).
+    scheme: Scheme,
+    /// What the last ECCO run did.
+    last_ecco: Option<EccoReport>,
     /// Where an FMU ended the last run early.
     pub terminated: Option<f64>,
     pub start_time: f64,
@@ -288,6 +292,8 @@ impl Execution {
             ecco: options.ecco,
             rollback: options.rollback,
             bonds,
+            scheme,
+            last_ecco: None,
             terminated: None,
             start_time: system.start_time,
         };
@@ -319,6 +325,16 @@ impl Execution {
                 }
             })
             .collect()
+    }
+
+    /// The scheme the FMUs are stepped in.
+    pub fn scheme(&self) -> Scheme {
+        self.scheme
+    }
+
+    /// What the last run's ECCO did (`None` where it ran at a fixed step).
+    pub fn ecco_report(&self) -> Option<EccoReport> {
+        self.last_ecco
     }
 
     /// The algebraic loops' iteration counts so far.
@@ -775,6 +791,9 @@ impl Execution {
         }
         let elapsed = started.elapsed();
         progress(stepping.steps(), stepping.steps());
+        self.last_ecco = stepping
+            .ecco()
+            .map(|run| run.report(stepping.points().saturating_sub(1)));
         self.end(&stepping, None)?;
         Ok(elapsed)
     }

@@ -159,6 +159,8 @@ impl Reader<'_> {
             &["Connectors", "Elements", "Connections", "ParameterBindings"],
             &what,
         )?;
+        let bonds = annotations::power_bonds(system, prefix, &what)?;
+        self.out.power_bonds.extend(bonds);
         for c in self.connectors(system, &what)? {
             self.out.system_connectors.push(SystemConnector {
                 name: format!("{prefix}{}", c.name),
@@ -261,7 +263,7 @@ impl Reader<'_> {
         let source = required(c, "source", &what)?;
         let fmu = self.resolve(source, &what)?;
         let connectors = self.connectors(c, &what)?;
-        let solver = solver_annotation(c, &what)?;
+        let solver = annotations::solver(c, &what)?;
         if self.out.components.iter().any(|x| x.name == name) {
             bail!("two components are named {name}");
         }
@@ -612,38 +614,8 @@ fn percent_decode(s: &str) -> String {
     String::from_utf8_lossy(&out).into_owned()
 }
 
-/// The type of cosim's own SSP annotations.
-pub const ANNOTATION_TYPE: &str = "org.sphere-fmu.cosim";
-
-/// The Model Exchange solver a component's annotation of cosim's type names:
-/// `<ssd:Annotations><ssc:Annotation type="org.sphere-fmu.cosim"><cosim:Solver method="bdf"/>`.
-/// Other annotations are passed over; one of cosim's type is read whole, anything else in it
-/// refused by name.
-fn solver_annotation(c: Node, what: &str) -> Result<Option<String>> {
-    let mut found = None;
-    let ours = element(c, "Annotations")
-        .into_iter()
-        .flat_map(|a| elements(a, "Annotation"))
-        .filter(|a| a.attribute("type") == Some(ANNOTATION_TYPE));
-    for annotation in ours {
-        let what = format!("{what}: annotation {ANNOTATION_TYPE}");
-        for e in annotation.children().filter(|n| n.is_element()) {
-            if e.tag_name().name() != "Solver" {
-                bail!(
-                    "{what}: <{}> is not one of cosim's annotations (Solver)",
-                    e.tag_name().name()
-                );
-            }
-            only_attributes(e, &["method"], &what)?;
-            let method = required(e, "method", &format!("{what}: <Solver>"))?;
-            if !matches!(method, "dopri5" | "bdf" | "auto") {
-                bail!("{what}: <Solver method=\"{method}\"> is not one of dopri5, bdf, auto");
-            }
-            found = Some(method.to_string());
-        }
-    }
-    Ok(found)
-}
-
+mod annotations;
 #[cfg(test)]
 mod tests;
+
+pub use annotations::ANNOTATION_TYPE;

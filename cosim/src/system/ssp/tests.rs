@@ -1,6 +1,7 @@
 //! The SSD/SSV/SSM reader on its own: what it reads, and every refusal naming what is wrong.
 
 use super::*;
+use crate::system::{BondSide, PowerBond};
 use std::io::Write;
 
 const NS: &str = r#"xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" xmlns:ssm="http://ssp-standard.org/SSP1/SystemStructureParameterMapping""#;
@@ -460,4 +461,40 @@ fn cosims_solver_annotation_is_read_and_others_passed_over() {
             .contains("<Tolerance> is not one of cosim's annotations (Solver)")
     );
     assert!(parse_err(&ours("<Solver/>")).contains("<Solver> has no `method` attribute"));
+}
+
+#[test]
+fn cosims_power_bond_annotation_names_each_sides_input_and_output() {
+    let system = |inner: &str| {
+        ssd(&format!(
+            r#"<ssd:System name="S"><ssd:Elements>
+                 <ssd:System name="car"><ssd:Annotations><ssc:Annotation type="org.sphere-fmu.cosim">{inner}</ssc:Annotation></ssd:Annotations>
+                   <ssd:Elements><ssd:Component name="a" source="A.fmu"/><ssd:Component name="b" source="B.fmu"/></ssd:Elements></ssd:System>
+               </ssd:Elements></ssd:System>"#
+        ))
+    };
+    let bond = r#"<c:PowerBond xmlns:c="urn:c" name="axle"><c:Side input="a.F" output="a.v"/><c:Side input="b.v" output="b.F"/></c:PowerBond>"#;
+    let s = parse(&system(bond), Path::new("/base"), None).unwrap();
+    let pair = |c: &str, v: &str| (c.to_string(), v.to_string());
+    assert_eq!(
+        s.power_bonds,
+        [PowerBond {
+            name: "car.axle".into(),
+            a: BondSide {
+                input: pair("car.a", "F"),
+                output: pair("car.a", "v")
+            },
+            b: BondSide {
+                input: pair("car.b", "v"),
+                output: pair("car.b", "F")
+            },
+        }]
+    );
+    let one = r#"<PowerBond name="p"><Side input="a.F" output="a.v"/></PowerBond>"#;
+    assert!(parse_err(&system(one)).contains("<PowerBond name=\"p\">: 1 sides, a bond has two"));
+    assert!(
+        parse_err(&system("<Bond/>")).contains("<Bond> is not one of a system's cosim annotations")
+    );
+    let bare = r#"<PowerBond name="p"><Side input="F" output="a.v"/><Side input="b.v" output="b.F"/></PowerBond>"#;
+    assert!(parse_err(&system(bare)).contains("`F` is not COMPONENT.VARIABLE"));
 }

@@ -73,8 +73,25 @@ pub fn run(
         ),
         None => "the run stopped".to_string(),
     })?;
-    let steps = execution.steps(stop, step)?;
+    let ecco = execution.ecco_report();
+    let steps = match ecco {
+        Some(r) => r.steps,
+        None => execution.steps(stop, step)?,
+    };
     say_solvers(&execution.solver_report(), steps as u64);
+    if let Some(r) = ecco {
+        say!(
+            "ECCO: {} steps of {:e} to {:e} s (tolerances rel {:e}, abs {:e}; bounds {:e} to {:e} s), {} taken again",
+            r.steps,
+            r.smallest,
+            r.largest,
+            r.params.rel_tolerance,
+            r.params.abs_tolerance,
+            r.params.min_step_size,
+            r.params.max_step_size,
+            r.retries
+        );
+    }
     if execution.has_loops() {
         let l = execution.loop_stats();
         say!(
@@ -85,11 +102,16 @@ pub fn run(
         );
     }
     say!(
-        "{}: {} steps of {step} s to t = {stop} in {:.0} ns per step ({} order: {}), {} columns -> {}",
+        "{}: {} steps {} to t = {stop} in {:.0} ns per step ({} order: {}), {} columns -> {}",
         system.display(),
         steps,
-        elapsed.as_secs_f64() * 1e9 / steps as f64,
-        if opts.scheme == Scheme::Jacobi {
+        if ecco.is_some() {
+            "(ECCO's)".to_string()
+        } else {
+            format!("of {step} s")
+        },
+        elapsed.as_secs_f64() * 1e9 / steps.max(1) as f64,
+        if execution.scheme() == Scheme::Jacobi {
             "Jacobi"
         } else {
             "Gauss-Seidel"
