@@ -26,8 +26,9 @@ pub struct EccoParameters {
 }
 
 /// The tolerance a run gets where neither the system nor the user sets one (BENCHMARKS.md,
-/// "ECCO": the quarter truck's error per step is lowest near it).
-pub const DEFAULT_TOLERANCE: f64 = 1e-4;
+/// "ECCO"): on the quarter truck the loosest at which ECCO's positions are within 1e-3 of their
+/// size, and 30 % closer than fixed step at as many steps.
+pub const DEFAULT_TOLERANCE: f64 = 1e-3;
 
 impl EccoParameters {
     /// The controller of the OSP quarter truck's configuration around a first step `h`: sizes

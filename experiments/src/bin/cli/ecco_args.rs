@@ -14,7 +14,7 @@ pub struct EccoArgs {
     #[arg(long, value_name = "fixed-step|ecco")]
     pub algorithm: Option<AlgorithmKind>,
     /// ECCO: relative and absolute tolerance of the energy residual [default: the system's
-    /// EccoConfiguration, else 1e-4].
+    /// EccoConfiguration, else 1e-3].
     #[arg(long, value_name = "TOL", value_parser = positive)]
     pub ecco_tolerance: Option<f64>,
     /// ECCO: relative tolerance alone (over --ecco-tolerance).
