@@ -420,6 +420,13 @@ fn describe_system(path: &Path, interfaces: &[(String, Choice)]) -> Result<Strin
             s.component, s.variable, s.value, s.origin
         );
     }
+    if system.algorithm.is_some() {
+        let _ = writeln!(
+            out,
+            "\nJacobi (an OSP configuration runs as libcosim runs it): every FMU steps from the values of the last exchange"
+        );
+        return Ok(out);
+    }
     let _ = writeln!(out, "\nGauss-Seidel step order:");
     for ((s, is_loop), through) in stages.iter().zip(&loop_paths) {
         let members: Vec<&str> = s.iter().map(|&i| names[i].as_str()).collect();
