@@ -152,6 +152,26 @@ def test_every_clock_tick_is_taken_under_ecco(cosim, masses, tmp_path, interface
             assert row[stamp] == pytest.approx(done[-1] if done else 0.0, abs=1e-12), (name, row[0])
 
 
+def test_model_exchange_events_are_all_taken_under_ecco(cosim, masses, tmp_path):
+    """A Model Exchange FMU beside the bonded ones (the Reference FMUs' BouncingBall): its solver
+    finds every bounce inside ECCO's steps as inside fixed ones, to the same heights at the end."""
+    folder, mass, spring = masses
+    ball = thirdparty("reference-fmus/BouncingBall.fmu")
+    ssd = two_mass_ssd(tmp_path / "ball.ssd", mass, spring, extra=[("ball", ball)])
+    ends = {}
+    for flags in (("--step", "0.05", "--algorithm", "ecco", "--ecco-tolerance", "1e-3"), ("--step", "0.01")):
+        out = tmp_path / f"ball{len(flags)}.csv"
+        p = run(cosim, ssd, out, "--stop", "3", "--interface", "ball=me", "--record", "ball.h,ball.v", *flags)
+        assert p.returncode == 0, p.output
+        events = p.output.split(" event iterations")[0].rsplit(" ", 1)[1]
+        header, data = rows_of(out)
+        ends[flags[-1]] = (int(events), data[-1, 1:], len(data))
+    (ecco_events, ecco_end, ecco_rows), (fixed_events, fixed_end, _) = ends["1e-3"], ends["0.01"]
+    assert ecco_events == fixed_events > 5
+    assert ecco_rows < 301
+    assert np.abs(ecco_end - fixed_end).max() < 1e-4, (ecco_end, fixed_end)
+
+
 MASS_GROUPS = """<OspModelDescription xmlns="https://open-simulation-platform.com/OspModelDescription/1.0.0" version="1.0">
   <VariableGroups><LinearMechanicalPort name="port">
     <Force name="force"><Variable ref="F"/></Force><LinearVelocity name="velocity"><Variable ref="v"/></LinearVelocity>

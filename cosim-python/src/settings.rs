@@ -315,17 +315,12 @@ impl Settings {
                     .collect::<Result<Vec<_>>>()?,
             ),
         };
-        if self.timeout.is_some() && self.isolate == Selection::None {
-            bail!("timeout applies to isolated FMUs: give isolate too");
-        }
-        let timeout = match self.timeout {
-            None => None,
-            Some(t) => Some(
-                std::time::Duration::try_from_secs_f64(t)
-                    .ok()
-                    .with_context(|| format!("timeout={t:e}: too long for a duration"))?,
-            ),
-        };
+        let timeout = Isolation::call_timeout(
+            self.timeout,
+            self.isolate != Selection::None,
+            "timeout",
+            "isolate",
+        )?;
         if self.isolate != Selection::None && self.worker.is_none() {
             bail!("isolate: no worker program given");
         }

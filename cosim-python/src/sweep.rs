@@ -10,7 +10,7 @@ use cosim::execution::{Observer, Override};
 use cosim::sweep::{Loading, Runner, status_of};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
@@ -26,20 +26,17 @@ impl std::fmt::Display for Interrupted {
 
 impl std::error::Error for Interrupted {}
 
-/// One case: the shared and the case's start values, the run recorded.
+/// One case: the shared and the case's start values, the run to `stop_time` at `step` recorded.
 fn run_case(
     loading: &mut Loading,
     starts: &[Override],
-    settings: &Settings,
-    path: &Path,
+    (stop_time, step): (f64, f64),
     stop: &AtomicBool,
 ) -> anyhow::Result<Recorder> {
     let Loading {
         execution, loaded, ..
     } = loading;
     execution.set_overrides(starts)?;
-    let options = settings.options(loaded.single.as_ref().map(|(i, _)| i.as_str()))?;
-    let (stop_time, step) = run_times(loaded, settings, &options, path)?;
     let mut recorder = Recorder::new(column_names(loaded, execution), execution.column_kinds());
     let mut stepping = execution.begin(stop_time, step)?;
     recorder.reserve(stepping.steps() + 1);
@@ -68,13 +65,14 @@ pub fn sweep<'py>(
     settings: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<(Option<Vec<String>>, Bound<'py, PyList>)> {
     let settings = Settings::from_kwargs(settings).map_err(|e| not_ok(&e, None))?;
-    let single = cosim::system::files::load(&path)
-        .map_err(|e| not_ok(&e, None))?
-        .single
-        .map(|(instance, _)| instance);
+    // Read once here for the names and times every case shares (each runner thread loads its own).
+    let loaded = cosim::system::files::load(&path).map_err(|e| not_ok(&e, None))?;
+    let single = loaded.single.as_ref().map(|(instance, _)| instance.clone());
     let options = settings
         .options(single.as_deref())
         .map_err(|e| not_ok(&e, None))?;
+    let times = run_times(&loaded, &settings, &options, &path).map_err(|e| not_ok(&e, None))?;
+    drop(loaded);
     // Each case: the settings' start values, then its own (later ones win).
     let mut starts = Vec::with_capacity(cases.len());
     for case in &cases {
@@ -95,9 +93,7 @@ pub fn sweep<'py>(
         .clamp(1, starts.len().max(1));
     let runner = Runner::new(jobs, options).map_err(|e| not_ok(&e, None))?;
     let stop = AtomicBool::new(false);
-    let each = |loading: &mut Loading, case: &Vec<Override>| {
-        run_case(loading, case, &settings, &path, &stop)
-    };
+    let each = |loading: &mut Loading, case: &Vec<Override>| run_case(loading, case, times, &stop);
     let mut interrupted = None;
     let work = OnThisThread((&runner, &path, &starts, &each, &stop, &mut interrupted));
     let outcomes = py.detach(move || {

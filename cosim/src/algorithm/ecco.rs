@@ -266,7 +266,7 @@ impl StepController {
     /// at which size? Only above the tolerance (`err > 1`) and above the smallest step; the retry is
     /// at most the safety factor of the step, at least the smallest change rate.
     pub fn retry(&self, err: f64, taken: i64, dt: f64) -> Option<i64> {
-        if !(err > 1.0) || taken <= self.min {
+        if err.is_nan() || err <= 1.0 || taken <= self.min {
             return None;
         }
         let p = &self.params;

@@ -8,6 +8,7 @@ mod clocks;
 mod cosimulation2;
 mod cosimulation3;
 pub mod crash;
+mod ecco_run;
 mod ecco_steps;
 mod errors;
 mod exchange;
@@ -29,7 +30,7 @@ pub mod stepping;
 mod tolerance;
 mod wiring;
 
-pub use ecco_steps::{EccoReport, EccoRun};
+pub use ecco_run::{EccoReport, EccoRun};
 pub use errors::Terminated;
 pub use exchange::{LoopSettings, LoopStats};
 pub use options::{Options, Override, Solvers};
@@ -182,7 +183,7 @@ pub struct Execution {
     algorithm: Option<algorithm::AlgorithmKind>,
     ecco: algorithm::ecco::EccoSettings,
     rollback: bool,
-    bonds: Vec<ecco_steps::Bond>,
+    bonds: Vec<ecco_run::Bond>,
     /// The scheme the run steps in (an OSP configuration's is Jacobi).
     scheme: Scheme,
     /// What the last ECCO run did.
@@ -216,7 +217,7 @@ impl Execution {
         } else {
             options.scheme
         };
-        let bonds = ecco_steps::resolve_bonds(&system.power_bonds, members)?;
+        let bonds = ecco_run::resolve_bonds(&system.power_bonds, members)?;
         let (stage_lists, loops) = stage_order(members, &resolved.connections, scheme);
         // Recorded variables take the read slots after the connected outputs'.
         let wanted = wiring::recorded_variables(options.record.as_deref(), members)?;

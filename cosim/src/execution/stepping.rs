@@ -2,7 +2,7 @@
 //! or a learning agent in Python, a loop that checks for Ctrl-C), and the members' variables read
 //! and written by name between points. `Execution::run` is this loop without the pauses.
 
-use super::ecco_steps::EccoRun;
+use super::ecco_run::EccoRun;
 use super::{Execution, Grid, Observer, Terminated, resolve, wiring};
 use crate::algorithm::ecco::EccoParameters;
 use crate::algorithm::{Algorithm, AlgorithmKind};

@@ -6,6 +6,9 @@ use anyhow::{Context, Result, bail};
 use std::io::Read;
 use std::path::Path;
 
+/// The file name libcosim looks for in a folder given as the configuration.
+pub const OSP_FILE_NAME: &str = "OspSystemStructure.xml";
+
 /// What a file given to `cosim` holds, told by its content, not its name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FileKind {
@@ -43,13 +46,13 @@ pub fn kind(path: &Path) -> Result<FileKind> {
         bail!("{} does not exist", path.display());
     }
     if path.is_dir() {
-        if path.join(super::osp::FILE_NAME).is_file() {
+        if path.join(OSP_FILE_NAME).is_file() {
             return Ok(FileKind::Osp);
         }
         bail!(
             "{} is a folder without an {}, not an FMU, SSP or SSD file",
             path.display(),
-            super::osp::FILE_NAME
+            OSP_FILE_NAME
         );
     }
     let mut head = [0u8; 4];

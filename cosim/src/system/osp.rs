@@ -22,8 +22,7 @@ mod groups;
 #[cfg(test)]
 mod tests;
 
-/// The file name libcosim looks for in a folder given as the configuration.
-pub const FILE_NAME: &str = "OspSystemStructure.xml";
+pub use super::file_kind::OSP_FILE_NAME as FILE_NAME;
 
 /// The configuration file of `path`: the file itself, or `OspSystemStructure.xml` in a folder.
 pub fn config_file(path: &Path) -> PathBuf {
@@ -389,7 +388,7 @@ fn connections_into(
         out.wires.push(Wire {
             start: endpoint(from.simulator, from.name),
             end: endpoint(to.simulator, to.name),
-            transform: Transform::Linear(linear.clone()),
+            transform: Transform::Linear(*linear),
             suppress_unit_conversion: false,
         });
     }

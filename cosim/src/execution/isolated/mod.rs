@@ -64,7 +64,27 @@ pub enum Selection {
 }
 
 impl Isolation {
-    /// Where instance `name` runs.
+    /// A per-call timeout given in seconds, for `isolated` FMUs only: `flag` and `isolate` name
+    /// the setting and the one it needs in messages (`--timeout`, `--isolate`).
+    pub fn call_timeout(
+        seconds: Option<f64>,
+        isolated: bool,
+        flag: &str,
+        isolate: &str,
+    ) -> anyhow::Result<Option<Duration>> {
+        let Some(t) = seconds else {
+            return Ok(None);
+        };
+        if !isolated {
+            anyhow::bail!("{flag} applies to isolated FMUs: give {isolate} too");
+        }
+        match Duration::try_from_secs_f64(t) {
+            Ok(d) if d.is_zero() => anyhow::bail!("{flag} {t:e}: a call needs more time than that"),
+            Ok(d) => Ok(Some(d)),
+            Err(_) => anyhow::bail!("{flag} {t:e}: too long for a duration"),
+        }
+    }
+
     /// Whether instance `name` runs in this process (neither in a worker nor remote).
     pub fn in_this_process(&self, name: &str) -> bool {
         self.place(name) == Place::Here

@@ -67,7 +67,7 @@ fn reads_libcosims_quarter_truck() {
 
 #[test]
 fn reads_every_value_type_times_and_a_linear_transformation() {
-    let s = parse_body(&format!(
+    let s = parse_body(
         r#"<StartTime>1.5</StartTime><EndTime>4</EndTime><BaseStepSize>0.01</BaseStepSize>
 <Algorithm>fixedStep</Algorithm>
 <Simulators>
@@ -87,8 +87,8 @@ fn reads_every_value_type_times_and_a_linear_transformation() {
   <VariableConnection><Variable simulator="a" name="y"/><Variable simulator="b" name="u"/></VariableConnection>
   <SignalConnection><Variable simulator="b" name="y"/><Signal function="gain" name="in"/></SignalConnection>
   <SignalConnection><Signal function="gain" name="out"/><Variable simulator="a" name="u"/></SignalConnection>
-</Connections>"#
-    ))
+</Connections>"#,
+    )
     .unwrap();
     assert_eq!(
         (s.start_time, s.stop_time, s.step_size),

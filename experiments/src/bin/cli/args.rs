@@ -128,18 +128,12 @@ impl IsolationArgs {
                 (None, None) => bail!("--remote {r}: expected INSTANCE=HOST:PORT"),
             })
             .collect::<Result<Vec<_>>>()?;
-        if self.timeout.is_some() && instances == Selection::None && remote.is_empty() {
-            bail!("--timeout applies to isolated FMUs: give --isolate (or --remote) too");
-        }
-        let timeout = match self.timeout {
-            None => None,
-            Some(t) => Some(
-                std::time::Duration::try_from_secs_f64(t)
-                    .ok()
-                    .filter(|d| !d.is_zero())
-                    .with_context(|| format!("--timeout {t:e}: too long for a duration"))?,
-            ),
-        };
+        let timeout = Isolation::call_timeout(
+            self.timeout,
+            instances != Selection::None || !remote.is_empty(),
+            "--timeout",
+            "--isolate (or --remote)",
+        )?;
         let program =
             std::env::current_exe().context("finding the cosim program for its workers")?;
         Ok(Isolation {
