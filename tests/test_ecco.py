@@ -345,3 +345,15 @@ def test_ecco_takes_libcosims_steps_on_the_quarter_truck(cosim, tmp_path, tol, m
     worst = max(abs(mine[-1, i] - at_stop[i]) / abs(at_stop[i]) for i in range(2))
     print(json.dumps({"tolerance": tol, "steps": [len(ours) - 1, steps], "relative difference at 0.5 s": worst}))
     assert worst <= 1e-6
+
+
+def test_the_package_refuses_unknown_algorithms_and_ecco_settings_by_name(two_mass):
+    with pytest.raises(sphere_cosim.CosimError, match="`magic` is not an algorithm: use fixed-step or ecco"):
+        sphere_cosim.simulate(two_mass, stop_time=1.0, algorithm="magic")
+    with pytest.raises(sphere_cosim.CosimError, match="`tol` is not an ECCO setting"):
+        sphere_cosim.simulate(two_mass, stop_time=1.0, algorithm="ecco", ecco={"tol": 1e-3})
+    with pytest.raises(sphere_cosim.CosimError, match="the ECCO step 0.01 must lie within MinimumStepSize 0.1"):
+        sphere_cosim.simulate(two_mass, stop_time=1.0, step_size=0.01, algorithm="ecco", ecco={"min_step": 0.1})
+    ecco = sphere_cosim.simulate(two_mass, stop_time=1.0, step_size=0.01, algorithm="ecco",
+                                 ecco={"tolerance": 1e-3}, output=["m1.x"])
+    assert ecco["time"][-1] == 1.0 and len(ecco) != 101

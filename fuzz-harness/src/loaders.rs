@@ -3,12 +3,14 @@
 //! - 1: an SSD (sources resolve inside a scratch folder and may not leave it);
 //! - 2: an .ssp archive (unpacked into a scratch folder, then loaded);
 //! - 3: a modelDescription.xml, a NUL, then an SSD whose every component gets that description:
-//!   the loader and the resolution of connections, units and start values together.
+//!   the loader and the resolution of connections, units and start values together;
+//! - 0xF0 and above (before the four above, which take the rest by the byte modulo 4): an OSP
+//!   `OspSystemStructure.xml` (its sources resolve inside the scratch folder).
 //!
 //! Whatever the input, the loaders return a value or an error message, never panic or hang.
 
 use cosim::system::model_description::ModelDescription;
-use cosim::system::{resolve, ssp};
+use cosim::system::{osp, resolve, ssp};
 
 /// What the inputs reached, for the corpus replay test.
 #[derive(Debug, Default, Clone, Copy)]
@@ -17,6 +19,7 @@ pub struct LoaderReach {
     pub systems: usize,
     pub archives: usize,
     pub resolved: usize,
+    pub osp: usize,
     pub errors: usize,
 }
 
@@ -30,6 +33,9 @@ pub fn run_loaders(data: &[u8], reach: &mut LoaderReach) {
     };
     let scratch = tempfile::tempdir().expect("scratch folder");
     let ok = match mode % 4 {
+        _ if mode >= 0xF0 => {
+            text(rest).map(|t| osp::parse(t, scratch.path()).map(|_| reach.osp += 1))
+        }
         0 => text(rest).map(|t| ModelDescription::parse(t).map(|_| reach.descriptions += 1)),
         1 => text(rest).map(|t| {
             ssp::parse(t, scratch.path(), Some(scratch.path())).map(|_| reach.systems += 1)

@@ -16,7 +16,11 @@ fn loader_corpus_replays_cleanly_and_reaches_every_loader() {
     println!("{inputs} inputs: {reach:?}");
     assert!(inputs >= 20, "corpus has only {inputs} inputs");
     assert!(
-        reach.descriptions > 0 && reach.systems > 0 && reach.archives > 0 && reach.resolved > 0,
+        reach.descriptions > 0
+            && reach.systems > 0
+            && reach.archives > 0
+            && reach.resolved > 0
+            && reach.osp > 0,
         "{reach:?}"
     );
     assert!(reach.errors > 0, "{reach:?}");
