@@ -88,6 +88,24 @@ def main() -> int:
                   f"{100 * (ratio[1] - 1):+.0f} % |")
     for r in rows["fixed"]:
         print(f"| fixed | | {r['steps']:,} | {r['error'][0]:+.2e} | {r['error'][1]:+.2e} | | | | |")
+    # The issue's way of reading libcosim's run: its last point, past 0.5 s (libcosim ends a run
+    # with the step that crosses the stop time), against the reference at 0.5 s. cosim's steps are
+    # libcosim's, so its first point at or after 0.5 s of a longer run is that point.
+    print()
+    print("| as the issue read libcosim's run | steps | last point (s) | chassis error (m) | against fixed step's |")
+    print("|---|---:|---:|---:|---:|")
+    import sphere_cosim
+    same_steps = {(1e-6, 1e-5): next(r for r in rows["ecco"] if r["tolerance"] == 1e-6),
+                  (1e-4, 1e-4): next(r for r in rows["ecco-min-1e-4"] if r["tolerance"] == 1e-4)}
+    for (tol, min_step), row in same_steps.items():
+        fixed_error = abs(row["fixed_error"][0])
+        with fmus_quiet():
+            longer = sphere_cosim.simulate(str(system), stop_time=STOP + 0.01, output=POSITIONS, fmu_logging=False,
+                                           ecco={"tolerance": tol, "min_step": min_step})
+        k = next(i for i, t in enumerate(longer["time"]) if t >= STOP - 1e-12)
+        e = float(longer[k]["chassis.position"]) - reference[0]
+        print(f"| ECCO {tol:.0e}, minimum step {min_step:.0e} | {k:,} | {longer[k]['time']:.6f} | {e:+.2e} | "
+              f"{100 * (abs(e) / fixed_error - 1):+.0f} % |")
     if args.json:
         pathlib.Path(args.json).write_text(json.dumps({"reference": reference, "rows": rows}, indent=1))
     if args.plot:
