@@ -357,3 +357,17 @@ def test_the_package_refuses_unknown_algorithms_and_ecco_settings_by_name(two_ma
     ecco = sphere_cosim.simulate(two_mass, stop_time=1.0, step_size=0.01, algorithm="ecco",
                                  ecco={"tolerance": 1e-3}, output=["m1.x"])
     assert ecco["time"][-1] == 1.0 and len(ecco) != 101
+
+
+def test_threads_and_worker_processes_give_the_serial_ecco_csv(cosim, two_mass, tmp_path):
+    """ECCO's steps come from values read on each instance's own thread or worker: the CSV of
+    three threads, and of the spring in a worker process, is the serial one byte for byte."""
+    flags = ("--stop", "2", "--step", "0.05", "--algorithm", "ecco", "--ecco-tolerance", "1e-4")
+    csvs = []
+    for extra in (("--threads", "1"), ("--threads", "3"), ("--isolate", "s")):
+        out = tmp_path / f"d{len(csvs)}.csv"
+        p = run(cosim, two_mass, out, *flags, *extra)
+        assert p.returncode == 0, p.output
+        csvs.append(out.read_bytes())
+    assert csvs[0] == csvs[1] == csvs[2]
+    assert csvs[0].count(b"\n") > 20
