@@ -234,11 +234,6 @@ impl StepController {
         &self.params
     }
 
-    /// The smallest step the controller takes (ns).
-    pub fn min_step(&self) -> i64 {
-        self.min
-    }
-
     /// The PI gain for an error `err` after the previous one, within the change rates.
     fn gain(&self, err: f64) -> f64 {
         let p = &self.params;

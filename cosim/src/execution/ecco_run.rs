@@ -119,10 +119,6 @@ impl EccoRun {
         usize::try_from((self.end - self.now).div_euclid(step) + 1).unwrap_or(usize::MAX)
     }
 
-    pub fn params(&self) -> &EccoParameters {
-        self.controller.params()
-    }
-
     /// The report after `steps` steps.
     pub fn report(&self, steps: usize) -> EccoReport {
         EccoReport {

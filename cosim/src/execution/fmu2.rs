@@ -4,7 +4,7 @@
 use super::crash;
 use super::errors::{StatusCheck, Terminated};
 use super::fmu_calls::{
-    CoSimulation2Calls, DiscreteStates, FmuCalls, ModelExchangeCalls, narrow, widen,
+    CoSimulation2Calls, DiscreteStates, FmuCalls, ModelExchangeCalls, StateCalls, narrow, widen,
 };
 use crate::fmi2::{Instance, Status};
 use crate::system::model_description::ModelDescription;
@@ -56,6 +56,29 @@ impl Fmu2 {
             &what,
             &self.instance.log().recent(),
         )
+    }
+}
+
+impl StateCalls for Fmu2 {
+    fn can_save_state(&self) -> bool {
+        self.can_get_and_set_state && self.instance.has_fmu_state()
+    }
+
+    fn save_state(&mut self, t: f64) -> Result<()> {
+        let r = crash::during(&self.name, "fmi2GetFMUstate", t, || {
+            self.instance.save_state()
+        });
+        self.check("fmi2GetFMUstate", t, r)
+    }
+
+    fn restore_state(&mut self, t: f64) -> Result<()> {
+        let r = crash::during(&self.name, "fmi2SetFMUstate", t, || {
+            self.instance.restore_state()
+        });
+        let Some(r) = r else {
+            anyhow::bail!("{}: internal: no FMU state saved before t = {t}", self.name);
+        };
+        self.check("fmi2SetFMUstate", t, r)
     }
 }
 
@@ -302,27 +325,6 @@ impl CoSimulation2Calls for Fmu2 {
             Status::Ok => Ok(()),
             other => self.step_not_ok(t, other),
         }
-    }
-
-    fn can_save_state(&self) -> bool {
-        self.can_get_and_set_state && self.instance.has_fmu_state()
-    }
-
-    fn save_state(&mut self, t: f64) -> Result<()> {
-        let r = crash::during(&self.name, "fmi2GetFMUstate", t, || {
-            self.instance.save_state()
-        });
-        self.check("fmi2GetFMUstate", t, r)
-    }
-
-    fn restore_state(&mut self, t: f64) -> Result<()> {
-        let r = crash::during(&self.name, "fmi2SetFMUstate", t, || {
-            self.instance.restore_state()
-        });
-        let Some(r) = r else {
-            anyhow::bail!("{}: internal: no FMU state saved before t = {t}", self.name);
-        };
-        self.check("fmi2SetFMUstate", t, r)
     }
 }
 

@@ -8,7 +8,7 @@ use super::crash;
 use super::errors::{StatusCheck, call_failed};
 use super::fmu_calls::{
     CoSimulation3Calls, DiscreteStates, FmuCalls, Interval, ModelExchangeCalls, ScheduledCalls,
-    StepReport, narrow, widen,
+    StateCalls, StepReport, narrow, widen,
 };
 use crate::fmi3::{Instance, Qualifier, Status, StepOutcome, Use};
 use crate::system::model_description::{
@@ -551,7 +551,9 @@ impl CoSimulation3Calls for Fmu3 {
         self.check("fmi3FreeFMUState", t, freed)?;
         Ok(stepped)
     }
+}
 
+impl StateCalls for Fmu3 {
     fn can_save_state(&self) -> bool {
         self.instance.has_fmu_state()
     }

@@ -121,12 +121,10 @@ pub(super) trait ModelExchangeCalls: FmuCalls {
     }
 }
 
-/// FMI 2.0 Co-Simulation's step.
-pub(super) trait CoSimulation2Calls: FmuCalls {
-    /// `fmi2DoStep` from `t` of `h`; an FMU that ends the simulation (fmi2Discard, then
-    /// fmi2Terminated) returns a [`Terminated`] error.
-    fn do_step(&mut self, t: f64, h: f64) -> Result<()>;
-    /// Rollback: whether the state can be saved and set back here.
+/// Rollback's calls, for Co-Simulation of either version: an FMU that cannot (or one in a worker
+/// process) keeps the defaults.
+pub(super) trait StateCalls: FmuCalls {
+    /// Whether the state can be saved and set back here (in this process).
     fn can_save_state(&self) -> bool {
         false
     }
@@ -143,6 +141,13 @@ pub(super) trait CoSimulation2Calls: FmuCalls {
     }
 }
 
+/// FMI 2.0 Co-Simulation's step.
+pub(super) trait CoSimulation2Calls: StateCalls {
+    /// `fmi2DoStep` from `t` of `h`; an FMU that ends the simulation (fmi2Discard, then
+    /// fmi2Terminated) returns a [`Terminated`] error.
+    fn do_step(&mut self, t: f64, h: f64) -> Result<()>;
+}
+
 /// What `fmi3DoStep` reports besides its status (checked: the step did not fail).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct StepReport {
@@ -153,7 +158,7 @@ pub(super) struct StepReport {
 }
 
 /// FMI 3.0 Co-Simulation's calls besides the events and clocks it shares with Model Exchange.
-pub(super) trait CoSimulation3Calls: ModelExchangeCalls {
+pub(super) trait CoSimulation3Calls: ModelExchangeCalls + StateCalls {
     /// `fmi3DoStep` from `t` of `h`, its status checked.
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepReport>;
     /// Co-Simulation in Event Mode: back to stepping (`fmi3EnterStepMode`).
@@ -163,21 +168,6 @@ pub(super) trait CoSimulation3Calls: ModelExchangeCalls {
     /// `fmi3DoStep` from `t` of `h` tried from a saved FMU state and undone
     /// (`fmi3GetFMUState`, `fmi3DoStep`, `fmi3SetFMUState`, `fmi3FreeFMUState`).
     fn try_step(&mut self, t: f64, h: f64) -> Result<StepReport>;
-    /// Rollback: whether the state can be saved and set back here (in this process).
-    fn can_save_state(&self) -> bool {
-        false
-    }
-    /// Rollback: the FMU state saved (replacing the one saved before).
-    fn save_state(&mut self, t: f64) -> Result<()> {
-        anyhow::bail!("{}: internal: no FMU state to save at t = {t}", self.name())
-    }
-    /// Back to the saved FMU state.
-    fn restore_state(&mut self, t: f64) -> Result<()> {
-        anyhow::bail!(
-            "{}: internal: no FMU state to set back at t = {t}",
-            self.name()
-        )
-    }
 }
 
 /// FMI 3.0 Scheduled Execution's call.

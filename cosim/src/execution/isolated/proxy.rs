@@ -11,7 +11,7 @@ use super::protocol::{Call, Reply, Request};
 use crate::execution::errors::Terminated;
 use crate::execution::fmu_calls::{
     CoSimulation2Calls, CoSimulation3Calls, DiscreteStates, FmuCalls, Interval, ModelExchangeCalls,
-    ScheduledCalls, StepReport,
+    ScheduledCalls, StateCalls, StepReport,
 };
 use crate::execution::fmu2::Fmu2;
 use crate::execution::fmu3::Fmu3;
@@ -693,6 +693,9 @@ pub struct Proxy3 {
 proxy_calls!(Proxy2, Fmu2);
 proxy_calls!(Proxy3, Fmu3);
 
+/// Rollback does not reach into a worker: the defaults refuse.
+impl StateCalls for Proxy2 {}
+
 impl CoSimulation2Calls for Proxy2 {
     /// Sent without waiting: an FMI 2.0 step returns nothing but its status, and the reply (a
     /// failure included) is read with the next call, which every run makes before it records
@@ -715,6 +718,8 @@ fn stepped(reply: Reply) -> Result<StepReport> {
         other => bail!("the worker answered a step with {other:?}"),
     }
 }
+
+impl StateCalls for Proxy3 {}
 
 impl CoSimulation3Calls for Proxy3 {
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepReport> {
